@@ -24,13 +24,13 @@ import time
 from rich.console import Console
 from rich.table import Table
 
-from engine.context import RenderContext, create_headless_context, gl_info
-from engine.graph import NullProfiler, RenderGraph
-from engine.profiler import create_profiler
-from engine.resources import GLAllocator, TextureDesc, TexturePool
-from engine.scene_file import SceneFile, parse_size
-from engine.workload import add_workload_pass
-from tools.options import default_scene
+from kurv.engine.profiling.profiler import create_profiler
+from kurv.engine.profiling.workload import add_workload_pass
+from kurv.engine.render.context import RenderContext, create_headless_context, gl_info
+from kurv.engine.render.graph import NullProfiler, RenderGraph
+from kurv.engine.render.resources import GLAllocator, TextureDesc, TexturePool
+from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.tools.options import default_scene
 
 PASSES = 10
 TRIVIAL_SIZE = (64, 64)
@@ -137,7 +137,7 @@ def main() -> None:
         table.add_row(name, f"{build:.3f}", f"{run:.3f}", f"{build + run:.3f}")
     console.print(table)
 
-    from engine.offscreen import OffscreenRenderer
+    from kurv.engine.render.offscreen import OffscreenRenderer
 
     offscreen = OffscreenRenderer(ctx)
     offscreen.configure(SceneFile.load(default_scene()), size=size, effect=args.effect,

@@ -13,12 +13,12 @@ from __future__ import annotations
 import argparse
 import time
 
-from engine.offscreen import OffscreenRenderer
-from engine.output import write_text
-from engine.regions import REGIONS
-from engine.scene_file import SceneFile, parse_size
-from tools.compare import compare, effect_variants
-from tools.options import bundled_scenes
+from kurv.engine.output import write_text
+from kurv.engine.reference.regions import REGIONS
+from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.tools.compare import compare, effect_variants
+from kurv.tools.options import bundled_scenes
 
 # scene file -> the two radii (world units): a small one, where curvature dominates, and the
 # scale of the scene's shapes. The analytic scenes' radii are those of their closed forms.

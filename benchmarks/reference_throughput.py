@@ -26,19 +26,19 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from engine.gltf import load_model
-from engine.hemisphere import sobol_net
-from engine.raytrace import RayScene, primary_hits, surface_offset
-from engine.reference_ao import (
+from kurv.engine.reference.hemisphere import sobol_net
+from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offset
+from kurv.engine.reference.reference_ao import (
     RAYS_PER_CHUNK,
     ReferenceSettings,
     default_workers,
     occlusion_counts,
     trace_occlusion,
 )
-from engine.scene_file import SceneFile, parse_size
-from tools.options import default_scene
-from tools.reference import FALLBACK_RADIUS
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.tools.options import default_scene
+from kurv.tools.reference import FALLBACK_RADIUS
 
 
 def _busy_seconds() -> float:

@@ -12,7 +12,7 @@ import inspect
 import pkgutil
 from functools import cache
 
-from effects.base import Effect
+from kurv.effects.base import Effect
 
 
 @cache

@@ -15,8 +15,8 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from engine.params import param
-from engine.resources import TextureDesc
+from kurv.engine.params import param
+from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)

@@ -21,10 +21,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from engine.params import shader_defines
+from kurv.engine.params import shader_defines
 
 if TYPE_CHECKING:
-    from engine.frame import Frame
+    from kurv.engine.render.frame import Frame
 
 
 @dataclass

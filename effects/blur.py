@@ -14,10 +14,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from effects.ao_common import AO_TEXTURE, set_uniforms
-from effects.base import Effect
-from engine.frame import Frame
-from engine.params import param
+from kurv.effects.ao_common import AO_TEXTURE, set_uniforms
+from kurv.effects.base import Effect
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 
 INTERMEDIATE = "ao_blur_h"  # the horizontally blurred AO, read by blur_v
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 from pyglm import glm
 
-from effects.base import Effect
-from engine.frame import Frame
-from engine.params import param
+from kurv.effects.base import Effect
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 
 # View name -> resources it shows (the depth is always read, to mask the background).
 VIEW_INPUTS: dict[str, tuple[str, ...]] = {

@@ -24,11 +24,11 @@ from typing import Any
 
 import moderngl
 
-from effects.base import Effect
-from engine.frame import Frame
-from engine.params import param
-from engine.quadric_ao import NO_CURVATURE
-from engine.resources import TextureDesc
+from kurv.effects.base import Effect
+from kurv.effects.quadric_model import NO_CURVATURE
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
+from kurv.engine.render.resources import TextureDesc
 
 CURVATURE = TextureDesc(2, "f4")
 # Defines every program that includes lib/shape_operator.glsl needs (the curvature pass, fused

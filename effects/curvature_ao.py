@@ -26,12 +26,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from effects.ao_common import AO_TEXTURE, blur_param, radius_param
-from effects.base import Effect
-from effects.curvature import CURVATURE_DEFINES
-from engine.frame import Frame
-from engine.params import param
-from engine.quadric_ao import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
+from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
+from kurv.effects.base import Effect
+from kurv.effects.curvature import CURVATURE_DEFINES
+from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
 

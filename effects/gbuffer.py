@@ -22,11 +22,11 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from effects.base import Effect
-from effects.curvature import CURVATURE, CURVATURE_DEFINES
-from engine.frame import Frame
-from engine.graph import GraphError
-from engine.resources import TextureDesc
+from kurv.effects.base import Effect
+from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES
+from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import GraphError
+from kurv.engine.render.resources import TextureDesc
 
 DEPTH = TextureDesc(1, "f4")
 NORMAL = TextureDesc(4, "f4")

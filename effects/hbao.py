@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from effects.ao_common import (
+from kurv.effects.ao_common import (
     AO_TEXTURE,
     NoiseTexture,
     blur_param,
@@ -32,9 +32,9 @@ from effects.ao_common import (
     radius_param,
     set_uniforms,
 )
-from effects.base import Effect
-from engine.frame import Frame
-from engine.params import param
+from kurv.effects.base import Effect
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 
 NOISE_SEED = 8  # fixed: images are reproducible
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from effects.ao_common import (
+from kurv.effects.ao_common import (
     AO_TEXTURE,
     NoiseTexture,
     blur_param,
@@ -35,9 +35,9 @@ from effects.ao_common import (
     radius_param,
     set_uniforms,
 )
-from effects.base import Effect
-from engine.frame import Frame
-from engine.params import param
+from kurv.effects.base import Effect
+from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 
 KERNEL_SEED = 16  # fixed: images are reproducible
 NOISE_SEED = 4

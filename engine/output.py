@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from engine.errors import KurvError
+from kurv.engine.errors import KurvError
 
 
 @contextlib.contextmanager

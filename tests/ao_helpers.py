@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import tomli_w
+from conftest import SCENES
 
-from effects import registry
-from engine.camera import Camera
-from engine.params import Override, specs
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
+from kurv.effects import registry
+from kurv.engine.params import Override, specs
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.scene_file import SceneFile
 
 # The inside of the unit sphere seen from its centre, wide enough that large kernels and balls of
 # influence stay in view around the axis.

@@ -18,8 +18,8 @@ SHARED_ASSETS = REPO.parent / "shared" / "assets"
 @pytest.fixture(scope="session")
 def gl_context():
     """The session's headless moderngl context (EGL)."""
-    from engine.context import create_headless_context
-    from engine.errors import ContextError
+    from kurv.engine.errors import ContextError
+    from kurv.engine.render.context import create_headless_context
 
     try:
         ctx = create_headless_context()
@@ -32,7 +32,7 @@ def gl_context():
 @pytest.fixture(scope="session")
 def offscreen(gl_context):
     """An OffscreenRenderer on the session context (shared model cache)."""
-    from engine.offscreen import OffscreenRenderer
+    from kurv.engine.render.offscreen import OffscreenRenderer
 
     with gl_context:  # its GL objects must be made in this context, whichever is current
         return OffscreenRenderer(gl_context)
@@ -60,7 +60,7 @@ def gl(gl_context):
 @pytest.fixture
 def render(offscreen, gl):
     """render(scene, exports=(), **configure) -> RenderResult, on the shared renderer."""
-    from engine.scene_file import SceneFile
+    from kurv.engine.scene.scene_file import SceneFile
 
     def _render(scene, exports=(), **kwargs):
         if not isinstance(scene, SceneFile):

@@ -14,8 +14,8 @@ from typing import Any
 
 from moderngl_window.context.base import KeyModifiers
 
-from engine.app import DemoApp, open_demo
-from engine.session import DemoOptions
+from kurv.tools.demo.app import DemoApp, open_demo
+from kurv.tools.demo.session import DemoOptions
 
 FRAME_TIME = 1 / 60
 

@@ -6,10 +6,10 @@ Parametrised over the registry, so an effect added to effects/ is checked withou
 from __future__ import annotations
 
 import pytest
+from ao_helpers import GRAZING_PLANE, max_open_surface_occlusion
 
-from effects import ao_effect_names, registry
-from engine.params import specs
-from tests.ao_helpers import GRAZING_PLANE, max_open_surface_occlusion
+from kurv.effects import ao_effect_names, registry
+from kurv.engine.params import specs
 
 AO_EFFECTS = ao_effect_names()
 

@@ -8,17 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ao_helpers import check_params_reach, render_ao
 from scipy import ndimage
 
-from effects.ao_common import AO_TEXTURE
-from effects.blur import BlurParams
-from effects.gbuffer import DEPTH
-from engine.camera import Camera
-from engine.frame import Frame, FrameSettings
-from engine.graph import RenderGraph
-from engine.params import replace
-from engine.renderer import texture_to_array
-from tests.ao_helpers import check_params_reach, render_ao
+from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.blur import BlurParams
+from kurv.effects.gbuffer import DEPTH
+from kurv.engine.params import replace
+from kurv.engine.render.frame import Frame, FrameSettings
+from kurv.engine.render.graph import RenderGraph
+from kurv.engine.render.renderer import texture_to_array
+from kurv.engine.scene.camera import Camera
 
 SIZE = (96, 64)
 

@@ -10,10 +10,10 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import REPO, SCENES
 from PIL import Image
 
-from tests.conftest import REPO, SCENES
-from tools.cli import main
+from kurv.tools.cli import main
 
 TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
 

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
-from effects import registry
-from effects.base import Effect
-from engine.params import Override, param
-from engine.resources import TextureDesc
-from tests.conftest import SCENES
-from tools.cli import main
-from tools.variants import parse_variants
+from kurv.effects import registry
+from kurv.effects.base import Effect
+from kurv.engine.params import Override, param
+from kurv.engine.render.resources import TextureDesc
+from kurv.tools.cli import main
+from kurv.tools.variants import parse_variants
 
 FRAGMENT = """#version 330 core
 uniform sampler2D u_depth;
@@ -175,8 +175,8 @@ def test_no_ao_scores_the_reference_itself(constant_ao, tmp_path):
 
 
 def test_reference_radius_follows_the_selected_effect(offscreen, gl, monkeypatch):
-    from engine.scene_file import SceneFile
-    from tools.reference import FALLBACK_RADIUS, reference_radius
+    from kurv.engine.scene.scene_file import SceneFile
+    from kurv.tools.reference import FALLBACK_RADIUS, reference_radius
 
     scene = SceneFile.load(SCENES / "box_corner.toml")
     offscreen.configure(scene, effect="none")

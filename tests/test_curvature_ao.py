@@ -10,14 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from effects.curvature import CURVATURE
-from effects.gbuffer import ZBUFFER
-from engine.camera import Camera
-from engine.frame import Frame, FrameSettings
-from engine.graph import RenderGraph
-from engine.params import replace
-from engine.quadric_ao import NO_CURVATURE, occlusion, raycast_occlusion
-from engine.renderer import texture_to_array
+from kurv.effects.curvature import CURVATURE
+from kurv.effects.gbuffer import ZBUFFER
+from kurv.effects.quadric_model import NO_CURVATURE, occlusion, raycast_occlusion
+from kurv.engine.params import replace
+from kurv.engine.render.frame import Frame, FrameSettings
+from kurv.engine.render.graph import RenderGraph
+from kurv.engine.render.renderer import texture_to_array
+from kurv.engine.scene.camera import Camera
 
 GRID = 24  # k values per axis: the image is GRID x GRID, one (k_max, k_min) case per pixel
 

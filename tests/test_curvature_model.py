@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from engine.quadric_ao import (
+from kurv.effects.quadric_model import (
     NO_CURVATURE,
     exact_occlusion,
     horizon,

@@ -1,5 +1,5 @@
 """The curvature estimators and curvature AO on the analytic scenes (radius-1 shapes,
-tools/make_analytic_scenes.py), against their closed forms, in every pipeline: the screen-space
+benchmarks/make_analytic_scenes.py), against their closed forms, in every pipeline: the screen-space
 estimator (``fused``, ``two_pass``) and the G-buffer's own derivatives (``gbuffer``)."""
 
 from __future__ import annotations
@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from conftest import SCENES
 
-from engine.camera import Camera
-from engine.params import Override
-from engine.quadric_ao import NO_CURVATURE, exact_occlusion, horizon
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
-from tools import make_analytic_scenes as analytic
-from tools.cli import main
+from kurv.effects.quadric_model import NO_CURVATURE, exact_occlusion, horizon
+from kurv.engine.params import Override
+from kurv.engine.scene import analytic
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.cli import main
 
 BORDER = 8  # pixels left out at the frame border
 RHO = 1.0  # radius of the analytic shapes, world units

@@ -15,10 +15,10 @@ import textwrap
 
 import numpy as np
 import pytest
+from conftest import REPO, SCENES
 from PIL import Image
 
-from tests.conftest import REPO, SCENES
-from tools.cli import main
+from kurv.tools.cli import main
 
 SCENE = SCENES / "box_corner.toml"
 PANEL = (slice(0, 330), slice(0, 330))  # rows, columns the panel covers in a 480x360 window
@@ -112,7 +112,7 @@ def xvfb():
 def _kurv(display: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     env = {**os.environ, "DISPLAY": display}
     env.pop("MODERNGL_WINDOW", None)
-    return subprocess.run([sys.executable, "-m", "tools.cli", *args], cwd=REPO, env=env,
+    return subprocess.run([sys.executable, "-m", "kurv.tools.cli", *args], cwd=REPO, env=env,
                           capture_output=True, text=True, timeout=timeout)
 
 
@@ -140,8 +140,8 @@ RESIZE_SCRIPT = textwrap.dedent("""
     from pathlib import Path
 
     import glfw
-    from engine.app import open_demo
-    from engine.session import DemoOptions
+    from kurv.tools.demo.app import open_demo
+    from kurv.tools.demo.session import DemoOptions
 
     app = open_demo(DemoOptions(scene=sys.argv[1], size=(320, 240), vsync=False,
                                 shot_dir=Path(sys.argv[2])))

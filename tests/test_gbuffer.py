@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
-from effects.curvature import CURVATURE
-from engine.camera import Camera
-from engine.graph import GraphError
-from engine.params import Override
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
+from kurv.effects.curvature import CURVATURE
+from kurv.engine.params import Override
+from kurv.engine.render.graph import GraphError
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.scene_file import SceneFile
 
 
 def test_plane_depth_is_its_distance(render):

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from conftest import shared_asset
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from engine.gltf import load_model
-from tests.conftest import shared_asset
+from kurv.engine.scene.gltf import load_model
 
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 
@@ -147,7 +147,7 @@ def test_textures_are_kept_for_gltf_and_obj():
 
 
 def test_morton_order_keeps_the_same_triangles():
-    from engine.mesh_order import morton_order
+    from kurv.engine.scene.mesh_order import morton_order
 
     rng = np.random.default_rng(1)
     mesh = trimesh.creation.icosphere(3)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from engine.graph import GraphError, RenderGraph
-from engine.resources import TextureDesc, TexturePool
+from kurv.engine.render.graph import GraphError, RenderGraph
+from kurv.engine.render.resources import TextureDesc, TexturePool
 
 RGBA8 = TextureDesc(4, "f1")
 R16F = TextureDesc(1, "f2")

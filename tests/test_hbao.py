@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from effects import registry
-from engine.params import from_dict
-from tests.ao_helpers import (
+from ao_helpers import (
     WIDE_FROM_CENTRE,
     check_params_reach,
     frustum_margin,
@@ -21,6 +18,9 @@ from tests.ao_helpers import (
     render_ao,
     tile_means,
 )
+
+from kurv.effects import registry
+from kurv.engine.params import from_dict
 
 EXPORTS = ("ao_raw", "ao", "depth", "normal")
 

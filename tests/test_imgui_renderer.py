@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from engine.imgui_renderer import ImGuiRenderer, gather, ortho
-from engine.resources import release_framebuffer
+from kurv.engine.render.resources import release_framebuffer
+from kurv.tools.demo.imgui_renderer import ImGuiRenderer, gather, ortho
 
 W, H = 160, 120
 BACKGROUND = (0.0, 0.0, 1.0, 1.0)

@@ -7,13 +7,13 @@ from functools import cache
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
-from engine.gltf import load_model
-from engine.metrics import error_stats, evaluate, masked_ssim
-from engine.raytrace import RayScene, primary_hits
-from engine.regions import BORDER_CAP, REGIONS, classify, focal_pixels, scored_pixels
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
+from kurv.engine.reference.metrics import error_stats, evaluate, masked_ssim
+from kurv.engine.reference.raytrace import RayScene, primary_hits
+from kurv.engine.reference.regions import BORDER_CAP, REGIONS, classify, focal_pixels, scored_pixels
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.scene_file import SceneFile
 
 SMOOTH, CREASE, CONTACT = (1 + REGIONS.index(r) for r in ("smooth", "crease", "contact"))
 
@@ -126,8 +126,8 @@ def test_a_convex_object_alone_is_smooth():
 
 def _step(gap: float, size=(96, 72)):
     """Synthetic hits: a wall facing the camera at depth 4 with a square panel `gap` in front."""
-    from engine.camera import Camera
-    from engine.raytrace import SurfaceHits, camera_rays
+    from kurv.engine.reference.raytrace import SurfaceHits, camera_rays
+    from kurv.engine.scene.camera import Camera
 
     camera = Camera(eye=(0.0, 0.0, 4.0), target=(0.0, 0.0, 0.0), fov=50.0)
     w, h = size

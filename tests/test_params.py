@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import pytest
 
-from effects import registry
-from engine.errors import ParamError
-from engine.params import (
+from kurv.effects import registry
+from kurv.engine.errors import ParamError
+from kurv.engine.params import (
     Override,
     coerce,
     from_dict,

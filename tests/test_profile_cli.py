@@ -11,17 +11,23 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from conftest import REPO, SCENES
 
-from effects import ao_effect_names
-from effects.base import Effect
-from engine.errors import KurvError
-from engine.params import param
-from engine.profiler import FrameSample, PassSample
-from tests.conftest import REPO, SCENES
-from tools.cli import main
-from tools.profile import DEFAULT_EFFECTS, _with_reference, overrides_for
-from tools.profile_report import EffectRun, ProfileRun, _stack_order, median_interval, summarise
-from tools.variants import Variant, parse_variants
+from kurv.effects import ao_effect_names
+from kurv.effects.base import Effect
+from kurv.engine.errors import KurvError
+from kurv.engine.params import param
+from kurv.engine.profiling.profiler import FrameSample, PassSample
+from kurv.tools.cli import main
+from kurv.tools.profile import DEFAULT_EFFECTS, _with_reference, overrides_for
+from kurv.tools.profile_report import (
+    EffectRun,
+    ProfileRun,
+    _stack_order,
+    median_interval,
+    summarise,
+)
+from kurv.tools.variants import Variant, parse_variants
 
 
 @dataclass
@@ -71,7 +77,7 @@ def test_bad_variants_name_the_problem(text, message):
 
 
 def test_the_default_comparison_matches_the_declared_params():
-    from effects import registry
+    from kurv.effects import registry
 
     effects = registry()
     for item in DEFAULT_EFFECTS:
@@ -84,7 +90,7 @@ def test_blur_is_off_unless_asked_for():
     assert [(o.name, o.text) for o in overrides_for(plain, [], FakeParams())] == [
         ("blur", "false")]
     assert all(o.text != "false" for o in overrides_for(own, [], FakeParams()))
-    from engine.params import Override
+    from kurv.engine.params import Override
 
     given = [Override.parse("fake.blur=true")]
     assert overrides_for(plain, given, FakeParams()) == given
@@ -188,7 +194,7 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
              (("json", "json"), ("csv", "csv"), ("trace", "json"), ("plot", "png"))}
     # A process of its own, as a user runs it (and its GL context stays out of this one's).
     done = subprocess.run(
-        [sys.executable, "-m", "tools.cli", "profile", str(SCENES / "sphere_outside.toml"),
+        [sys.executable, "-m", "kurv.tools.cli", "profile", str(SCENES / "sphere_outside.toml"),
          "--effects", ",".join(variants), "--frames", "5", "--warmup", "1", "--size", "160x120",
          *[a for k, p in paths.items() for a in (f"--{k}", str(p))]],
         cwd=REPO, capture_output=True, text=True, timeout=120)

@@ -7,10 +7,10 @@ import itertools
 import numpy as np
 import pytest
 
-from engine.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
-from engine.graph import NullProfiler, RenderGraph
-from engine.profiler import Profiler, create_profiler
-from engine.resources import release_framebuffer
+from kurv.engine.profiling.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
+from kurv.engine.profiling.profiler import Profiler, create_profiler
+from kurv.engine.render.graph import NullProfiler, RenderGraph
+from kurv.engine.render.resources import release_framebuffer
 
 SIZE = (256, 192)
 # Loop iterations of the workload passes: "double" has twice the fragment work of "single".
@@ -168,7 +168,7 @@ class _NoGL:
 
 
 def _workload_graph(rc, target):
-    from engine.workload import add_workload_pass
+    from kurv.engine.profiling.workload import add_workload_pass
 
     graph = RenderGraph(SIZE)
     graph.import_target("screen", target, SIZE)
@@ -183,8 +183,8 @@ class _Bench:
     """Auto-mode and fenced profilers timing the workload graph, frame by frame in turn."""
 
     def __init__(self, ctx):
-        from engine.context import RenderContext
-        from engine.resources import GLAllocator, TexturePool
+        from kurv.engine.render.context import RenderContext
+        from kurv.engine.render.resources import GLAllocator, TexturePool
 
         self.ctx = ctx
         self.rc = RenderContext(ctx)

@@ -12,15 +12,15 @@ from functools import cache
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
-from engine.camera import Camera
-from engine.gltf import load_model
-from engine.hemisphere import hemisphere_directions, sobol_net
-from engine.raytrace import RayScene, primary_hits
-from engine.reference_ao import ReferenceSettings, compute_reference
-from engine.reference_cache import ReferenceCache
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
+from kurv.engine.reference.hemisphere import hemisphere_directions, sobol_net
+from kurv.engine.reference.raytrace import RayScene, primary_hits
+from kurv.engine.reference.reference_ao import ReferenceSettings, compute_reference
+from kurv.engine.reference.reference_cache import ReferenceCache
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.scene_file import SceneFile
 
 
 @cache
@@ -138,7 +138,7 @@ def test_hemisphere_directions_have_the_right_distribution():
 
 
 def test_workers_do_not_change_the_result(monkeypatch):
-    import engine.reference_ao as reference_ao
+    import kurv.engine.reference.reference_ao as reference_ao
 
     monkeypatch.setattr(reference_ao, "RAYS_PER_CHUNK", 4096)  # many chunks of 256 pixels
     one = _reference("box_corner.toml", (48, 36), 1.0, spp=16, workers=1)
@@ -148,7 +148,7 @@ def test_workers_do_not_change_the_result(monkeypatch):
 
 
 def test_cache_reuses_identical_calls_and_recomputes_on_change(tmp_path, monkeypatch):
-    import engine.reference_ao as reference_ao
+    import kurv.engine.reference.reference_ao as reference_ao
 
     store = ReferenceCache(tmp_path)
     traced = []

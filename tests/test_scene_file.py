@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SCENES
 
-from engine.camera import Camera
-from engine.errors import SceneError
-from engine.gltf import load_model
-from engine.scene_file import SceneFile
-from tests.conftest import SCENES
+from kurv.engine.errors import SceneError
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.scene_file import SceneFile
 
 
 def write(tmp_path, text, name="scene.toml"):

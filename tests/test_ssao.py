@@ -8,11 +8,7 @@ pixels: agreement shows that the texel handling adds no error of its own.
 from __future__ import annotations
 
 import numpy as np
-
-from effects.ao_common import NOISE_TILE, rotation_tile
-from effects.ssao import NOISE_SEED, SSAOParams, hemisphere_kernel
-from engine.camera import Camera
-from tests.ao_helpers import (
+from ao_helpers import (
     WIDE_FROM_CENTRE,
     check_params_reach,
     facing,
@@ -22,6 +18,10 @@ from tests.ao_helpers import (
     tile_means,
     view_rays,
 )
+
+from kurv.effects.ao_common import NOISE_TILE, rotation_tile
+from kurv.effects.ssao import NOISE_SEED, SSAOParams, hemisphere_kernel
+from kurv.engine.scene.camera import Camera
 
 EXPORTS = ("ao_raw", "ao", "depth", "normal")
 

@@ -13,19 +13,19 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from conftest import SCENES
+from demo_driver import FRAME_TIME, DemoDriver
 from imgui_bundle import imgui
 from PIL import Image
 
-from effects import ao_effect_names
-from engine.camera import Camera
-from engine.graph import NullProfiler
-from engine.params import param, specs
-from engine.scene_file import SceneFile
-from engine.session import DemoOptions
-from engine.ui import draw_params, logarithmic, tooltip
-from engine.ui_profiler import pass_timings, time_series
-from tests.conftest import SCENES
-from tests.demo_driver import FRAME_TIME, DemoDriver
+from kurv.effects import ao_effect_names
+from kurv.engine.params import param, specs
+from kurv.engine.render.graph import NullProfiler
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.demo.panel import draw_params, logarithmic, tooltip
+from kurv.tools.demo.panel_profiler import pass_timings, time_series
+from kurv.tools.demo.session import DemoOptions
 
 # -- generic widgets, in a bare ImGui context ----------------------------------------------------
 
@@ -394,7 +394,7 @@ def test_switching_effects_and_views_every_frame(fresh):
 
 def _use_effect_with(demo, attribute: str):
     """Select the first AO effect with a `blur` parameter or with presets; skip if none."""
-    from effects import registry
+    from kurv.effects import registry
 
     def has(name):
         cls = registry()[name]

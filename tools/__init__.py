@@ -1,1 +1,2 @@
-"""The `kurv` command line: one module per subcommand (render, profile, compare, demo)."""
+"""The `kurv` command line: one module per subcommand (tools/cli.py lists them), the demo
+window in tools/demo/."""

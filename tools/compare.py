@@ -21,20 +21,20 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from effects import registry
-from engine.errors import KurvError, ParamError
-from engine.frame import NO_EFFECT
-from engine.hemisphere import WEIGHTINGS
-from engine.metrics import evaluate
-from engine.offscreen import OffscreenRenderer
-from engine.output import write_text
-from engine.params import Override, specs
-from engine.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
-from engine.regions import REGIONS, classify
-from engine.scene_file import SceneFile
-from tools.options import add_set_option, add_size_option, default_scene, parse_frame_options
-from tools.reference import reference_radius, trace_reference
-from tools.variants import Variant, parse_variants
+from kurv.effects import registry
+from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.output import write_text
+from kurv.engine.params import Override, specs
+from kurv.engine.reference.hemisphere import WEIGHTINGS
+from kurv.engine.reference.metrics import evaluate
+from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
+from kurv.engine.reference.regions import REGIONS, classify
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import add_set_option, add_size_option, default_scene, parse_frame_options
+from kurv.tools.reference import reference_radius, trace_reference
+from kurv.tools.variants import Variant, parse_variants
 
 # The paper's comparison, as `kurv profile` runs it: curvature AO in both modes, SSAO-16 and
 # HBAO at 8x4 and 4x4 (16 taps, as many as SSAO-16).
@@ -43,15 +43,13 @@ DEFAULT_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "ssao", "hbao",
 MASK_MISMATCH_WARNING = 0.005  # fraction of covered pixels where GL and rays disagree
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register `kurv compare`."""
-    p = sub.add_parser(
-        "compare",
-        help="score AO effects against a ray-traced reference (MAE, RMSE, bias, SSIM)",
-        description="Render AO effects at one world-space radius and score them against the "
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `kurv compare`."""
+    p.description = (
+        "Render AO effects at one world-space radius and score them against the "
         "ray-traced reference AO (cosine-weighted rays of length R from each visible point "
         "around its geometric normal), over all scored pixels and per region (smooth, crease, "
-        "contact). The reference is cached on disk; see docs/quality.md.",
+        "contact). The reference is cached on disk; see docs/quality.md."
     )
     p.add_argument("scene", nargs="?", metavar="SCENE",
                    help="scene file or model file (default: the bundled dragon scene)")
@@ -78,7 +76,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="threads tracing the reference (default: one per core)")
     p.add_argument("--no-cache", action="store_true",
                    help="trace the reference again instead of reading the cache")
-    p.set_defaults(func=run, effect=None, view=None)
+    p.set_defaults(effect=None, view=None)  # compare sets every effect's radius itself
 
 
 @dataclass
@@ -203,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
         write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
         print(f"wrote {args.json}")
     if args.out:
-        from tools.compare_figure import write_outputs  # matplotlib only when asked
+        from kurv.tools.compare_figure import write_outputs  # matplotlib only when asked
 
         for path in write_outputs(result, Path(args.out)):
             print(f"wrote {path}")

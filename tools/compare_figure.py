@@ -22,8 +22,8 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
 from matplotlib.patches import Patch
 
-from engine.output import atomic_path, write_npy
-from engine.regions import REGIONS
+from kurv.engine.output import atomic_path, write_npy
+from kurv.engine.reference.regions import REGIONS
 
 BACKGROUND = "#8a94a6"  # pixels without geometry, in every panel
 REGION_COLOURS = (BACKGROUND, "#4c9a4c", "#3f5fd8", "#d8483c")  # not scored, then REGIONS

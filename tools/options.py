@@ -7,17 +7,17 @@ import dataclasses
 from importlib import resources
 from pathlib import Path
 
-from effects import ao_effect_names, registry
-from effects.composite import VIEWS
-from engine.errors import KurvError, ParamError
-from engine.frame import NO_EFFECT
-from engine.params import Override, apply_overrides
-from engine.scene_file import check_effect, check_view, parse_size
+from kurv.effects import ao_effect_names, registry
+from kurv.effects.composite import VIEWS
+from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.params import Override, apply_overrides
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.scene.scene_file import check_effect, check_view, parse_size
 
 
 def bundled_scenes() -> Path:
     """The folder of the scene files shipped with kurv."""
-    return Path(str(resources.files("scenes")))
+    return Path(str(resources.files("kurv.scenes")))
 
 
 def default_scene() -> Path:

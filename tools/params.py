@@ -7,19 +7,18 @@ import argparse
 from rich.console import Console
 from rich.table import Table
 
-from effects import registry
-from engine.errors import KurvError
-from engine.params import specs
+from kurv.effects import registry
+from kurv.engine.errors import KurvError
+from kurv.engine.params import specs
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register `kurv params`."""
-    p = sub.add_parser(
-        "params", help="list the parameters of every effect (for --set and scene files)",
-        description="List the declared parameters of every effect, or of the effects named: "
-        "the keys of [params.<effect>] in scene files and of --set effect.param=value.")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `kurv params`."""
+    p.description = (
+        "List the declared parameters of every effect, or of the effects named: "
+        "the keys of [params.<effect>] in scene files and of --set effect.param=value."
+    )
     p.add_argument("effects", nargs="*", metavar="EFFECT", help="only these effects")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -26,22 +26,22 @@ import time
 from pathlib import Path
 from typing import Any
 
-from effects import registry
-from engine.context import gl_info
-from engine.errors import KurvError
-from engine.frame import NO_EFFECT
-from engine.params import Override, to_dict
-from engine.profiler import MODES
-from engine.scene_file import SceneFile
-from tools.options import (
+from kurv.effects import registry
+from kurv.engine.errors import KurvError
+from kurv.engine.params import Override, to_dict
+from kurv.engine.profiling.profiler import MODES
+from kurv.engine.render.context import gl_info
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import (
     add_set_option,
     add_size_option,
     default_scene,
     parse_overrides,
     parse_size_option,
 )
-from tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
-from tools.variants import Variant, parse_variants
+from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
+from kurv.tools.variants import Variant, parse_variants
 
 DEFAULT_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "curvature_ao[pipeline=two_pass]",
                    "curvature_ao[pipeline=gbuffer]", "ssao", "hbao", "hbao[directions=4,steps=4]")
@@ -49,18 +49,16 @@ TIMER_MODES = tuple(m for m in MODES if m != "off")
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register `kurv profile`."""
-    p = sub.add_parser(
-        "profile",
-        help="time every pass of each AO effect on a scene (headless): tables, JSON, plots",
-        description="Render a scene headless with each AO effect, taking turns frame by frame "
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `kurv profile`."""
+    p.description = (
+        "Render a scene headless with each AO effect, taking turns frame by frame "
         "with the frame without AO, and report per-pass GPU times (median, p95, mean), each "
         "effect's AO passes, its AO cost (the difference to the frame without AO over the "
         "passes it adds or changes, paired frame by frame), the frame total, the ratio of each "
         "AO cost to the baseline's and the texture memory of the frame. With no arguments: the "
         "paper's setup (dragon, 1280x960, curvature AO exact and paper, in each pipeline, "
-        "against SSAO-16 and HBAO 8x4 and 4x4, blur off).",
+        "against SSAO-16 and HBAO 8x4 and 4x4, blur off)."
     )
     p.add_argument("scene", nargs="?", metavar="SCENE.toml",
                    help="scene or model file (default: the bundled dragon scene)")
@@ -88,7 +86,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--trace", metavar="PATH.json",
                    help="write a Chrome trace (chrome://tracing, Perfetto): one event per pass "
                    "per frame")
-    p.set_defaults(func=run)
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
@@ -146,8 +143,10 @@ def run(args: argparse.Namespace) -> int:
     overrides = parse_overrides(args.overrides)
     scene = SceneFile.load(Path(args.scene) if args.scene else default_scene())
 
-    from engine.offscreen import OffscreenRenderer  # GL only once the arguments are fine
-    from engine.profiler import create_profiler
+    from kurv.engine.profiling.profiler import create_profiler
+    from kurv.engine.render.offscreen import (
+        OffscreenRenderer,  # GL only once the arguments are fine
+    )
 
     offscreen = OffscreenRenderer()
     load_before = load_average()

@@ -30,8 +30,8 @@ from rich.markup import escape
 from rich.table import Table
 from scipy.stats import binom
 
-from engine.output import atomic_path, write_text
-from engine.profiler import FrameSample
+from kurv.engine.output import atomic_path, write_text
+from kurv.engine.profiling.profiler import FrameSample
 
 MIB = 1024 * 1024
 

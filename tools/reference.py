@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from engine.errors import KurvError
-from engine.frame import NO_EFFECT
-from engine.offscreen import OffscreenRenderer
-from engine.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
-from engine.reference_cache import ReferenceCache
+from kurv.engine.errors import KurvError
+from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
+from kurv.engine.reference.reference_cache import ReferenceCache
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.render.offscreen import OffscreenRenderer
 
 FALLBACK_RADIUS = 0.05
 

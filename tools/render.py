@@ -9,12 +9,12 @@ from pathlib import Path
 
 from rich.progress import Progress
 
-from effects import registry
-from engine.errors import KurvError
-from engine.output import write_npy, write_png
-from engine.reference_ao import DEFAULT_SPP, ReferenceSettings
-from engine.scene_file import SceneFile
-from tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.effects import registry
+from kurv.engine.errors import KurvError
+from kurv.engine.output import write_npy, write_png
+from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceSettings
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_OUT_DIR = Path("kurv-out")
 
@@ -28,14 +28,12 @@ def exportable_buffers() -> list[str]:
     return [*names, "ao_raw", "ao", REFERENCE]
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register `kurv render`."""
-    p = sub.add_parser(
-        "render",
-        help="render scene files or models headless to PNG (and buffers to .npy)",
-        description="Render scene files (.toml) or model files (.glb, .gltf, .obj, .ply) "
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `kurv render`."""
+    p.description = (
+        "Render scene files (.toml) or model files (.glb, .gltf, .obj, .ply) "
         "headless. With no scene, renders the bundled default scene (the Stanford dragon with "
-        f"curvature AO) into ./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered.",
+        f"curvature AO) into ./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered."
     )
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files or model files (default: the bundled dragon scene)")
@@ -53,7 +51,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    "radius, else 5%% of the model's bounding radius)")
     p.add_argument("--reference-spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"rays per pixel of --aov reference (default {DEFAULT_SPP})")
-    p.set_defaults(func=run)
 
 
 @dataclass(frozen=True)
@@ -102,7 +99,9 @@ def run(args: argparse.Namespace) -> int:
     size, effect, view, overrides = parse_frame_options(args)
     aovs = _parse_aovs(args.aov, several)
 
-    from engine.offscreen import OffscreenRenderer  # GL only once the arguments are fine
+    from kurv.engine.render.offscreen import (
+        OffscreenRenderer,  # GL only once the arguments are fine
+    )
 
     renderer = OffscreenRenderer()
     failures = 0
@@ -136,7 +135,7 @@ def _render_one(renderer, path, output, several, size, effect, view, overrides, 
     renderer.configure(scene, size=size, effect=effect, view=view, overrides=overrides)
     result = renderer.render(exports=[a.name for a in aovs if a.name != REFERENCE])
     if any(a.name == REFERENCE for a in aovs):
-        from tools.reference import reference_radius, trace_reference
+        from kurv.tools.reference import reference_radius, trace_reference
 
         settings = ReferenceSettings(reference_radius(renderer, reference["radius"]),
                                      reference["spp"])

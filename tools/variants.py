@@ -12,9 +12,9 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from engine.errors import KurvError, ParamError
-from engine.frame import NO_EFFECT
-from engine.params import Override
+from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.params import Override
+from kurv.engine.render.frame import NO_EFFECT
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 

@@ -12,14 +12,14 @@ from typing import Any
 import numpy as np
 from pyglm import glm
 
-from effects import registry
-from effects.composite import VIEWS
-from engine.camera import Camera
-from engine.context import RenderContext
-from engine.frame import NO_EFFECT, Frame, FrameSettings
-from engine.graph import NullProfiler, RenderGraph
-from engine.resources import GLAllocator, TexturePool
-from engine.scene import GpuScene, Scene
+from kurv.effects import registry
+from kurv.effects.composite import VIEWS
+from kurv.engine.render.context import RenderContext
+from kurv.engine.render.frame import NO_EFFECT, Frame, FrameSettings
+from kurv.engine.render.graph import NullProfiler, RenderGraph
+from kurv.engine.render.resources import GLAllocator, TexturePool
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.model import GpuScene, Scene
 
 # Exported arrays keep these many channels (DESIGN.md: normal and albedo are RGB).
 EXPORT_CHANNELS = {"normal": 3, "albedo": 3}

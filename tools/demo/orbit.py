@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.camera import Camera
+from kurv.engine.scene.camera import Camera
 
 MAX_PITCH = math.radians(89.0)  # stay off the poles, where yaw is undefined
 MIN_DISTANCE = 1e-4

@@ -28,11 +28,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from engine.errors import KurvError
-from engine.gl_queries import TimerQueries
-from engine.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
-from engine.samples import FrameSample, PassSample, PassTiming, summarise_timings
-from engine.timer_calibration import Calibration, calibrate
+from kurv.engine.errors import KurvError
+from kurv.engine.profiling.gl_queries import TimerQueries
+from kurv.engine.profiling.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
+from kurv.engine.profiling.samples import FrameSample, PassSample, PassTiming, summarise_timings
+from kurv.engine.profiling.timer_calibration import Calibration, calibrate
 
 MODES = ("auto", "elapsed", "timestamp", "fenced", "off")
 

@@ -1,7 +1,6 @@
-"""Make the analytic test scenes: simple shapes whose depth, normals, curvature and AO are
-known in closed form, written as glTF (.glb, with exact normals) plus a scene file each.
-
-    python -m tools.make_analytic_scenes [--out scenes]
+"""Analytic scenes: simple shapes whose depth, normals, curvature and AO are known in closed
+form, for the tests and the quality tables (benchmarks/make_analytic_scenes.py writes them as
+.glb plus a scene file each into scenes/).
 
 Scenes (all lengths in world units):
   * plane: the square z = 0 (side 8) facing a camera on the +z axis at distance 2.
@@ -15,7 +14,6 @@ Scenes (all lengths in world units):
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
@@ -108,44 +106,11 @@ SCENES = {
 SIZE = (320, 240)
 
 
-def write_scene(name: str, out: Path) -> tuple[Path, Path]:
-    """Write scenes/assets/analytic/<name>.glb and scenes/<name>.toml; return both paths."""
-    spec = SCENES[name]
+def write_model(name: str, path: Path) -> Path:
+    """Write the meshes of analytic scene `name` as one .glb (exact normals) at `path`."""
     scene = trimesh.Scene()
-    for i, mesh in enumerate(spec["meshes"]()):
+    for i, mesh in enumerate(SCENES[name]["meshes"]()):
         scene.add_geometry(mesh, geom_name=mesh.metadata.get("name", f"{name}_{i}"))
-    asset = out / "assets" / "analytic" / f"{name}.glb"
-    asset.parent.mkdir(parents=True, exist_ok=True)
-    asset.write_bytes(scene.export(file_type="glb", include_normals=True))
-    cam = spec["camera"]
-    lines = [
-        f"# {spec['doc']}",
-        "# Made by tools/make_analytic_scenes.py; tests compare against closed forms.",
-        f'model = "assets/analytic/{name}.glb"',
-        f"size = [{SIZE[0]}, {SIZE[1]}]",
-        'effect = "none"',
-        'view = "composite"',
-        "",
-        "[camera]",
-        *(f"{k} = {v}" for k, v in cam.items()),
-        "",
-    ]
-    toml = out / f"{name}.toml"
-    toml.write_text("\n".join(lines))
-    return asset, toml
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Write all analytic scenes."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--out", type=Path, default=Path(__file__).parent.parent / "scenes",
-                        help="scenes folder (default: the repository's scenes/)")
-    args = parser.parse_args(argv)
-    for name in SCENES:
-        asset, toml = write_scene(name, args.out)
-        print(f"wrote {toml} and {asset}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(scene.export(file_type="glb", include_normals=True))
+    return path

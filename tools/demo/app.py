@@ -23,15 +23,15 @@ import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from engine.errors import KurvError
-from engine.graph import NullProfiler
-from engine.imgui_input import ImGuiInput, key_codes
-from engine.imgui_renderer import ImGuiRenderer
-from engine.output import write_png
-from engine.resources import release_framebuffer
-from engine.scene_file import SceneFile
-from engine.session import WINDOW_BACKENDS, DemoOptions, DemoSession
-from engine.ui import Panel
+from kurv.engine.errors import KurvError
+from kurv.engine.output import write_png
+from kurv.engine.render.graph import NullProfiler
+from kurv.engine.render.resources import release_framebuffer
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.demo.imgui_input import ImGuiInput, key_codes
+from kurv.tools.demo.imgui_renderer import ImGuiRenderer
+from kurv.tools.demo.panel import Panel
+from kurv.tools.demo.session import WINDOW_BACKENDS, DemoOptions, DemoSession
 
 log = logging.getLogger("kurv.demo")
 MIN_DT = 1e-4  # ImGui needs a positive frame time
@@ -39,9 +39,9 @@ MIN_DT = 1e-4  # ImGui needs a positive frame time
 
 def create_profiler(ctx: Any) -> Any:
     """engine/profiler.py's profiler in "auto" mode, or a NullProfiler where it does not exist."""
-    if importlib.util.find_spec("engine.profiler") is None:
+    if importlib.util.find_spec("kurv.engine.profiling.profiler") is None:
         return NullProfiler()
-    from engine.profiler import create_profiler as create
+    from kurv.engine.profiling.profiler import create_profiler as create
 
     return create(ctx, mode="auto")
 

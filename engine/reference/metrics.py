@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from engine.regions import REGIONS
+from kurv.engine.reference.regions import REGIONS
 
 SSIM_WINDOW = 7
 

@@ -27,12 +27,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.camera import Camera
-from engine.errors import ParamError
-from engine.hemisphere import WEIGHTINGS, hemisphere_directions, sobol_net
-from engine.raytrace import RayScene, SurfaceHits, Triangles, primary_hits, surface_offset
-from engine.reference_cache import ReferenceCache
-from engine.scene import Scene
+from kurv.engine.errors import ParamError
+from kurv.engine.reference.hemisphere import WEIGHTINGS, hemisphere_directions, sobol_net
+from kurv.engine.reference.raytrace import (
+    RayScene,
+    SurfaceHits,
+    Triangles,
+    primary_hits,
+    surface_offset,
+)
+from kurv.engine.reference.reference_cache import ReferenceCache
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.model import Scene
 
 DEFAULT_SPP = 256
 MAX_SPP = 65535  # occluded-ray counts are stored as uint16

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from pyglm import glm
 
-from engine.params import param
+from kurv.engine.params import param
 
 
 @dataclass(frozen=True)

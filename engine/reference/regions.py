@@ -34,8 +34,8 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from engine.camera import Camera
-from engine.raytrace import SurfaceHits
+from kurv.engine.reference.raytrace import SurfaceHits
+from kurv.engine.scene.camera import Camera
 
 REGIONS = ("smooth", "crease", "contact")
 BORDER_CAP = 0.25

@@ -20,13 +20,13 @@ from typing import Any
 
 from imgui_bundle import imgui
 
-from effects import registry
-from engine.errors import KurvError
-from engine.frame import NO_EFFECT
-from engine.orbit import NAVIGATION
-from engine.params import ParamSpec, specs
-from engine.session import HOTKEYS, DemoSession
-from engine.ui_profiler import draw_profiler
+from kurv.effects import registry
+from kurv.engine.errors import KurvError
+from kurv.engine.params import ParamSpec, specs
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.tools.demo.orbit import NAVIGATION
+from kurv.tools.demo.panel_profiler import draw_profiler
+from kurv.tools.demo.session import HOTKEYS, DemoSession
 
 PANEL_WIDTH = 330
 LABEL_WIDTH = 130  # room for widget labels right of the frames

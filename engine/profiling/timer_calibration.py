@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from engine.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
-from engine.shaders import ShaderLibrary
-from engine.workload import workload_program
+from kurv.engine.profiling.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
+from kurv.engine.profiling.workload import workload_program
+from kurv.engine.render.shaders import ShaderLibrary
 
 PREFERENCE = ("elapsed", "timestamp")  # cheapest first; fenced is the fallback
 CALIBRATION_SIZE = (256, 256)

@@ -24,7 +24,7 @@ _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 
 def shader_dir() -> Path:
     """The folder holding the shader files (works for a checkout and an installed package)."""
-    return Path(str(resources.files("shaders")))
+    return Path(str(resources.files("kurv.shaders")))
 
 
 class ShaderError(Exception):

@@ -14,8 +14,8 @@ import struct
 import moderngl
 from pyglm import glm
 
-from engine.errors import ContextError
-from engine.shaders import FRAME_BINDING, ShaderLibrary
+from kurv.engine.errors import ContextError
+from kurv.engine.render.shaders import FRAME_BINDING, ShaderLibrary
 
 MIN_GL_VERSION = 330
 NO_CONTEXT_HELP = (

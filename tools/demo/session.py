@@ -15,17 +15,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from effects import ao_effect_names, provider_of
-from effects.composite import VIEW_INPUTS, VIEWS
-from engine.camera import Camera
-from engine.errors import KurvError
-from engine.frame import NO_EFFECT
-from engine.offscreen import OffscreenRenderer
-from engine.orbit import Orbit
-from engine.output import write_png, write_text
-from engine.params import Override, replace, specs
-from engine.scene import Scene
-from engine.scene_file import SceneFile, clip_range
+from kurv.effects import ao_effect_names, provider_of
+from kurv.effects.composite import VIEW_INPUTS, VIEWS
+from kurv.engine.errors import KurvError
+from kurv.engine.output import write_png, write_text
+from kurv.engine.params import Override, replace, specs
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.model import Scene
+from kurv.engine.scene.scene_file import SceneFile, clip_range
+from kurv.tools.demo.orbit import Orbit
 
 WINDOW_BACKENDS = ("glfw", "pyglet", "headless")  # moderngl-window backends the demo runs on
 

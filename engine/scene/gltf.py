@@ -22,9 +22,9 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from engine.errors import SceneError
-from engine.mesh_order import morton_order
-from engine.scene import FLOATS_PER_VERTEX, Batch, Scene
+from kurv.engine.errors import SceneError
+from kurv.engine.scene.mesh_order import morton_order
+from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 
 # trimesh logs recoverable problems at WARNING; they would reach stderr as stray lines.
 logging.getLogger("trimesh").setLevel(logging.ERROR)

@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from effects import ao_effect_names, registry
-from effects.composite import VIEWS
-from engine.camera import Camera
-from engine.errors import ParamError, SceneError
-from engine.frame import NO_EFFECT
-from engine.gltf import supported_suffixes
-from engine.params import coerce, from_dict, param, spec, specs, to_dict
-from engine.scene import Scene
+from kurv.effects import ao_effect_names, registry
+from kurv.effects.composite import VIEWS
+from kurv.engine.errors import ParamError, SceneError
+from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
+from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.gltf import supported_suffixes
+from kurv.engine.scene.model import Scene
 
 MAX_SIZE = 16384
 DEFAULT_SIZE = (1280, 960)

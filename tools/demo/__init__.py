@@ -7,24 +7,22 @@ import os
 import sys
 from pathlib import Path
 
-from engine.errors import KurvError
-from engine.session import WINDOW_BACKENDS, DemoOptions
-from tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.engine.errors import KurvError
+from kurv.tools.demo.session import WINDOW_BACKENDS, DemoOptions
+from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_SHOT_DIR = Path("kurv-out")
 SCREENSHOT_FRAMES = 5  # frames before a --screenshot without --frames (the panel lays out)
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:
-    """Register `kurv demo`."""
-    p = sub.add_parser(
-        "demo",
-        help="interactive window: orbit camera, ImGui panel, live per-pass profiler",
-        description="Open a window showing a scene file (or model file) with the AO effect, "
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `kurv demo`."""
+    p.description = (
+        "Open a window showing a scene file (or model file) with the AO effect, "
         "view and parameters live in an ImGui panel, and the per-pass profiler. With no scene, "
         "shows the bundled default scene. Needs a display: without one, use 'kurv render', or "
         "run under Xvfb (xvfb-run kurv demo). Scripted runs (--frames, --screenshot) render a "
-        "number of frames, write the last one and exit.",
+        "number of frames, write the last one and exit."
     )
     p.add_argument("scene", nargs="?", metavar="SCENE",
                    help="scene file or model file (default: the bundled dragon scene)")
@@ -44,7 +42,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="where the screenshot button (P) writes its PNG and scene file "
                    f"(default ./{DEFAULT_SHOT_DIR})")
     add_frame_options(p)
-    p.set_defaults(func=run)
 
 
 def options_from_args(args: argparse.Namespace) -> DemoOptions:
@@ -84,6 +81,6 @@ def run(args: argparse.Namespace) -> int:
     problem = display_problem(options.window)
     if problem:
         raise KurvError(problem)
-    from engine.app import run_demo  # window libraries only once there can be a window
+    from kurv.tools.demo.app import run_demo  # window libraries only once there can be a window
 
     return run_demo(options)

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from engine.camera import Camera
-from engine.output import atomic_path
-from engine.params import to_dict
+from kurv.engine.output import atomic_path
+from kurv.engine.params import to_dict
+from kurv.engine.scene.camera import Camera
 
 ALGORITHM_VERSION = 1
 CACHE_ENV = "KURV_CACHE_DIR"

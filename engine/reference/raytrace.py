@@ -20,8 +20,8 @@ import numpy as np
 from embreex import rtcore_scene
 from embreex.mesh_construction import TriangleMesh
 
-from engine.camera import Camera
-from engine.scene import Scene
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.model import Scene
 
 
 @dataclass(frozen=True, eq=False)

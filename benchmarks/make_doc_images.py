@@ -1,6 +1,6 @@
 """Make the pictures in docs/images/ (and the README's), each from one `kurv render` command.
 
-    python -m tools.make_doc_images [NAME ...]
+    python -m benchmarks.make_doc_images [NAME ...]
 
 The list below is the only place the pictures are defined: the docs show the command of each.
 """
@@ -11,7 +11,7 @@ import argparse
 import shlex
 from pathlib import Path
 
-from tools.cli import main as kurv
+from kurv.tools.cli import main as kurv
 
 REPO = Path(__file__).resolve().parent.parent
 DOCS = REPO / "docs" / "images"

@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from effects import provider_of
-from engine.camera import Camera
-from engine.graph import RenderGraph
+from kurv.effects import provider_of
+from kurv.engine.render.graph import RenderGraph
+from kurv.engine.scene.camera import Camera
 
 NO_EFFECT = "none"
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from engine.gl_queries import TimerQueries
+from kurv.engine.profiling.gl_queries import TimerQueries
 
 Timing = tuple[float | None, float]  # (start in ms on the profiler's clock, or None; ms)
 

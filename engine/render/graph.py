@@ -23,8 +23,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from engine.profiler import NullProfiler  # also imported from here by the renderer
-from engine.resources import TextureDesc, TexturePool
+from kurv.engine.profiling.profiler import NullProfiler  # also imported from here by the renderer
+from kurv.engine.render.resources import TextureDesc, TexturePool
 
 
 class GraphError(Exception):

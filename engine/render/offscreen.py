@@ -17,14 +17,14 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from engine.camera import Camera
-from engine.context import RenderContext, create_headless_context
-from engine.gltf import load_model
-from engine.params import Override, apply_overrides
-from engine.renderer import Renderer
-from engine.resources import release_framebuffer
-from engine.scene import Scene
-from engine.scene_file import SceneFile, check_effect, check_view
+from kurv.engine.params import Override, apply_overrides
+from kurv.engine.render.context import RenderContext, create_headless_context
+from kurv.engine.render.renderer import Renderer
+from kurv.engine.render.resources import release_framebuffer
+from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.model import Scene
+from kurv.engine.scene.scene_file import SceneFile, check_effect, check_view
 
 
 @dataclass

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from engine.resources import TextureDesc
+from kurv.engine.render.resources import TextureDesc
 
 SHADER = "workload.frag"
 OUTPUT = TextureDesc(4, "f1")

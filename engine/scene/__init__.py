@@ -1,0 +1,1 @@
+"""Scenes: models loaded into world-space batches, the camera, and TOML scene files."""
