@@ -1,8 +1,11 @@
-"""The effect registry: every `Effect` subclass in the modules of this package.
+"""kurv's effects, their registry and the pipeline that ties them to the engine.
 
 Adding an effect means adding one module here (plus its shaders); `registry()` imports every
-module of the package and collects the classes, so scene files, ``--set``, ``--effect``, the
-profiler and the demo's panel see it without any other edit.
+module of the package and collects the `Effect` subclasses, so scene files, ``--set``,
+``--effect``, the profiler, the comparisons and the demo's panel see it without any other edit.
+An `AOEffect` (effects/base.py) is selectable as the frame's ``effect``. `pipeline()` is what the
+engine's renderers are handed: these effects, the frame settings and the frame recipe
+(effects/frame.py).
 """
 
 from __future__ import annotations
@@ -12,33 +15,41 @@ import inspect
 import pkgutil
 from functools import cache
 
-from kurv.effects.base import Effect
+from kurv.effects.base import AOEffect
+from kurv.engine.render.effect import Effect
+from kurv.engine.render.pipeline import Pipeline
+
+NO_AO = "none"  # the AO effect that writes A = 0 (effects/none.py)
 
 
 @cache
 def registry() -> dict[str, type[Effect]]:
-    """All effects by name, in a stable order (AO effects in module order, then the rest)."""
+    """All effects by name, in a stable order: "none", the other AO effects by name, the rest."""
     found: dict[str, type[Effect]] = {}
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        if info.name == "base":
-            continue
         module = importlib.import_module(f"{__name__}.{info.name}")
         for _, cls in inspect.getmembers(module, inspect.isclass):
             if issubclass(cls, Effect) and cls.__module__ == module.__name__ and cls.name:
                 if cls.name in found:
                     raise RuntimeError(f"two effects are named '{cls.name}'")
                 found[cls.name] = cls
-    return dict(sorted(found.items(), key=lambda kv: (not kv[1].is_ao, kv[0])))
+
+    def order(item: tuple[str, type[Effect]]) -> tuple[bool, bool, str]:
+        name, cls = item
+        return (not issubclass(cls, AOEffect), name != NO_AO, name)
+
+    return dict(sorted(found.items(), key=order))
 
 
 def ao_effect_names() -> list[str]:
-    """Names of the selectable AO effects."""
-    return [name for name, cls in registry().items() if cls.is_ao]
+    """Names of the selectable AO effects, "none" first."""
+    return [name for name, cls in registry().items() if issubclass(cls, AOEffect)]
 
 
-def provider_of(resource: str) -> str | None:
-    """The effect that makes `resource` on demand, if any."""
-    for name, cls in registry().items():
-        if resource in cls.provides:
-            return name
-    return None
+@cache
+def pipeline() -> Pipeline:
+    """kurv's pipeline: every registered effect, `FrameSettings` and `declare_frame`."""
+    from kurv.effects.frame import EXPORTS, FrameSettings, declare_frame
+
+    return Pipeline(effects=registry(), Settings=FrameSettings, declare=declare_frame,
+                    exports=EXPORTS)

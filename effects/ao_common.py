@@ -36,7 +36,7 @@ def power_param() -> Any:
 
 
 def blur_param(default: bool = False) -> Any:
-    """Every AO effect's ``blur`` switch (engine/frame.py reads it to build the shared blur)."""
+    """Every AO effect's ``blur`` switch (the frame recipe, effects/frame.py, adds the blur)."""
     return param(
         default,
         doc="Follow with the shared depth-aware blur (blur_h, blur_v); off gives the raw "
@@ -71,7 +71,7 @@ def rotation_tile(seed: int, size: int = NOISE_TILE) -> np.ndarray:
 class NoiseTexture:
     """An effect-owned REPEAT, NEAREST texture holding one `rotation_tile`.
 
-    Created on first use, in the context it is bound in.
+    Created on first use, in the context it is bound in; its effect frees it (`release`).
 
     Args:
         seed: the tile's random seed.
@@ -92,6 +92,12 @@ class NoiseTexture:
             tex.repeat_x = tex.repeat_y = True
             self._texture = tex
         bind_texture(program, uniform, self._texture, unit)
+
+    def release(self) -> None:
+        """Free the texture (it is made again on the next `bind`)."""
+        if self._texture is not None:
+            self._texture.release()
+            self._texture = None
 
 
 def bind_texture(program: moderngl.Program, uniform: str, texture: Any, unit: int) -> None:

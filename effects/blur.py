@@ -6,23 +6,26 @@ linear depth to the centre pixel. gl_ssao scales Δd by a sharpness in 1/world u
 divided by the centre depth, so one sharpness keeps edges at every scene scale and distance.
 Background pixels (depth 0) take no part and stay 0.
 
-Any AO effect uses it through its ``blur`` parameter (see effects/ao_common.blur_param): when on,
-`Frame.resource("ao")` builds this effect, which reads ``ao_raw`` and ``depth`` and writes ``ao``.
+Any AO effect uses it through its ``blur`` parameter (effects/base.AOParams): when on, the frame
+recipe (effects/frame.py) adds this effect, which reads ``ao_raw`` and ``depth`` and writes
+``ao``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE, set_uniforms
-from kurv.effects.base import Effect
 from kurv.engine.params import param
+from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
 
 INTERMEDIATE = "ao_blur_h"  # the horizontally blurred AO, read by blur_v
 
 
-@dataclass
+@dataclass(frozen=True)
 class BlurParams:
     """Parameters of `Blur`."""
 
@@ -40,20 +43,20 @@ class Blur(Effect):
     label = "Depth-aware blur"
     Params = BlurParams
 
-    def build(self, frame: Frame) -> str:
-        program = self.program("blur.frag")
-        depth = frame.resource("depth")
-        passes = (("blur_h", frame.resource("ao_raw"), INTERMEDIATE, (1, 0)),
+    def add(self, frame: Frame, ao_raw: str, depth: str) -> str:
+        """Blur `ao_raw` guided by `depth` (resource names); the blurred resource, ``ao``."""
+        params = frame.params(self)
+        program = self.program("blur.frag", params)
+        passes = (("blur_h", ao_raw, INTERMEDIATE, (1, 0)),
                   ("blur_v", INTERMEDIATE, "ao", (0, 1)))
         for name, source, target, axis in passes:
-            frame.graph.add_pass(name, reads={"u_ao": source, "u_depth": depth},
-                                 writes={target: AO_TEXTURE},
-                                 run=self._runner(program, axis, self.params.sharpness),
-                                 program=program)
+            self.add_pass(frame, name, reads={"u_ao": source, "u_depth": depth},
+                          writes={target: AO_TEXTURE},
+                          run=self._runner(program, axis, params.sharpness), program=program)
         return "ao"
 
-    def _runner(self, program, axis: tuple[int, int], sharpness: float):
-        def run(pc):
+    def _runner(self, program: Any, axis: tuple[int, int], sharpness: float):
+        def run(pc: PassContext) -> None:
             set_uniforms(program, {"u_axis": axis, "u_sharpness": sharpness})
             self.rc.draw_fullscreen(program)
 

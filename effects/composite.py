@@ -1,36 +1,61 @@
 """The composite pass: the lit image, or a debug view of one buffer, into the output target.
 
 Lighting (view ``composite``): albedo x (ambient x (1 - A) + key x max(0, n.l)), with one key
-light fixed relative to the camera, then sRGB encoding. The debug views show one buffer:
-``ao`` and ``ao_raw`` as visibility 1 - A (white = open), ``normal`` as n / 2 + 1/2, ``depth``
-from near (white) to far (black) over the scene's bounds, ``albedo``, and ``curvature`` as the mean
-curvature in a diverging map (red = concave, blue = convex). The pass never knows which AO ran.
+light fixed relative to the camera, then sRGB encoding. The debug views show one buffer each.
+Every view is one row of `VIEWS`: its name (the ``view`` setting), the buffers it shows (bound as
+``u_<buffer>``) and what it shows; the shader branches on ``VIEW == VIEW_<NAME>``, defines made
+from the table, so a view is a row here plus its branch in shaders/composite.frag. The pass never
+knows which AO ran.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from pyglm import glm
 
-from kurv.effects.base import Effect
 from kurv.engine.params import param
+from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
-
-# View name -> resources it shows (the depth is always read, to mask the background).
-VIEW_INPUTS: dict[str, tuple[str, ...]] = {
-    "composite": ("albedo", "normal", "ao"),
-    "ao": ("ao",),
-    "ao_raw": ("ao_raw",),
-    "curvature": ("curvature",),
-    "normal": ("normal",),
-    "depth": (),
-    "albedo": ("albedo",),
-}
-VIEWS = tuple(VIEW_INPUTS)
+from kurv.engine.render.graph import PassContext
 
 
-@dataclass
+@dataclass(frozen=True)
+class View:
+    """One thing the composite can show."""
+
+    name: str
+    inputs: tuple[str, ...]  # buffers read besides ``depth`` (which masks the background)
+    doc: str
+
+
+VIEWS: tuple[View, ...] = (
+    View("composite", ("albedo", "normal", "ao"), "the lit image: albedo, key light, ambient x AO"),
+    View("ao", ("ao",), "visibility 1 - A after the blur (white = open)"),
+    View("ao_raw", ("ao_raw",), "visibility 1 - A before the blur"),
+    View("curvature", ("curvature",),
+         "mean curvature, diverging map (red = concave, blue = convex)"),
+    View("normal", ("normal",), "view-space normal as n / 2 + 1/2"),
+    View("depth", (), "linear depth from near (white) to far (black) over the scene's bounds"),
+    View("albedo", ("albedo",), "base colour"),
+)
+VIEW_BY_NAME = {v.name: v for v in VIEWS}
+
+
+def view_names() -> tuple[str, ...]:
+    """The names of every view, in table order."""
+    return tuple(VIEW_BY_NAME)
+
+
+def view_defines(view: View) -> dict[str, int]:
+    """The shader's view constants: ``VIEW_<NAME>`` for every view, and ``VIEW`` for this one."""
+    defines = {f"VIEW_{v.name.upper()}": i for i, v in enumerate(VIEWS)}
+    defines["VIEW"] = VIEWS.index(view)
+    return defines
+
+
+@dataclass(frozen=True)
 class CompositeParams:
     """Lighting of the composite view and scaling of the debug views."""
 
@@ -50,28 +75,21 @@ class CompositeParams:
 
 
 class Composite(Effect):
-    """Writes the final image (lit or a debug view) into the imported target ``screen``."""
+    """Writes the final image (lit or a debug view) into the imported target `target`."""
 
     name = "composite"
     label = "Composite"
     Params = CompositeParams
 
-    def build(self, frame: Frame) -> str:
-        view = frame.settings.view
-        if view not in VIEW_INPUTS:
-            raise KeyError(f"unknown view '{view}'")
-        reads = {"u_depth": frame.resource("depth")}
-        has_ao = True
-        for res in VIEW_INPUTS[view]:
-            resolved = frame.resource(res)
-            if resolved is None:  # no AO effect: A = 0
-                has_ao = False
-                continue
-            reads[f"u_{res}"] = resolved
-        program = self.program("composite.frag", VIEW=VIEWS.index(view), HAS_AO=int(has_ao))
-        p = self.params
+    def add(self, frame: Frame, view: View, buffers: Mapping[str, str],
+            target: str = "screen") -> str:
+        """Add the composite pass showing `view` from `buffers` (name -> resource)."""
+        p = frame.params(self)
+        reads = {"u_depth": buffers["depth"]}
+        reads.update({f"u_{name}": buffers[name] for name in view.inputs})
+        program = self.program("composite.frag", p, **view_defines(view))
 
-        def run(pc):
+        def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)
             light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
                                            glm.cos(az) * glm.cos(el)))
@@ -81,6 +99,6 @@ class Composite(Effect):
                     program[name] = value
             self.rc.draw_fullscreen(program)
 
-        frame.graph.add_pass("composite", reads=reads, writes={"screen": None}, run=run,
-                             program=program)
-        return "screen"
+        self.add_pass(frame, "composite", reads=reads, writes={target: None}, run=run,
+                      program=program)
+        return target

@@ -13,34 +13,41 @@ Three pipelines, one model:
     effect's parameters) and the same model, so the curvatures never go through memory (the
     same numbers as ``two_pass``);
   * ``gbuffer``: the G-buffer pass itself writes ``curvature``, from the screen-space
-    derivatives of its own interpolated position and normal (`gbuffer_outputs`), then the
+    derivatives of its own interpolated position and normal (`gbuffer_extras`), then the
     ``curvature_ao`` pass reads it as in ``two_pass``. Another estimator, so other numbers:
     per 2x2 quad of one triangle instead of across neighbouring pixels (docs/curvature-ao.md).
-Each writes ``ao_raw``; with ``blur`` on, the frame adds the shared ``blur`` effect after it.
+Each writes ``ao_raw`` (two_pass and gbuffer also hand their ``curvature`` to the frame, so the
+curvature view shows what the AO used); with ``blur`` on, the frame recipe adds the shared blur.
 """
 
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
-from kurv.effects.base import Effect
-from kurv.effects.curvature import CURVATURE_DEFINES
+from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
+from kurv.effects.gbuffer import GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
+# The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
+GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
+                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
 
 
-@dataclass
-class CurvatureAOParams:
+@dataclass(frozen=True)
+class CurvatureAOParams(AOParams):
     """Parameters of curvature AO (declared once: scene files, --set, the UI)."""
 
-    radius: float = radius_param()
     curvature_scale: float = param(
         1.0, 0.0, 1e3,
         doc="Multiplies both curvatures (the paper's strength control); the model depends on "
@@ -61,43 +68,52 @@ class CurvatureAOParams:
         "curvature pass, then the occlusion pass (same result); gbuffer: the G-buffer pass "
         "writes curvature from its own derivatives, then the occlusion pass",
     )
-    blur: bool = blur_param()
 
 
-class CurvatureAO(Effect):
+class CurvatureAO(AOEffect):
     """Writes ``ao_raw`` from the principal curvatures."""
 
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
-    is_ao = True
 
-    def gbuffer_outputs(self) -> tuple[str, ...]:
+    def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""
-        return ("curvature",) if self.params.pipeline == "gbuffer" else ()
+        return (GBUFFER_CURVATURE,) if params.pipeline == "gbuffer" else ()
 
-    def build(self, frame: Frame) -> str:
-        p = self.params
-        if p.pipeline == "fused":
-            estimator = frame.effects["curvature"]  # its parameters and G-buffer sampling
+    def add(self, frame: Frame, params: CurvatureAOParams,
+            gbuffer: Mapping[str, str]) -> dict[str, str]:
+        p = params
+        out: dict[str, str] = {}
+        estimator: Curvature | None = None
+        estimator_params: Any = None
+        if p.pipeline == "fused":  # the estimator runs inside this pass, with its parameters
+            estimator = frame.effect(Curvature)
+            estimator_params = frame.params(estimator)
             pass_name = "curvature_ao_fused"
-            program = self.program(f"{pass_name}.frag", **CURVATURE_DEFINES)
-            reads = estimator.estimator_inputs(frame)
-        else:  # two_pass and gbuffer: the frame knows which pass writes curvature
-            estimator = None
+            program = self.program(f"{pass_name}.frag", p, **CURVATURE_DEFINES)
+            reads = estimator.estimator_inputs(gbuffer)
+        else:
+            if p.pipeline == "two_pass":
+                out["curvature"] = frame.effect(Curvature).add(frame, gbuffer)
+            else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
+                out["curvature"] = gbuffer["curvature"]
             pass_name = "curvature_ao"
-            program = self.program(f"{pass_name}.frag")
-            reads = {"u_curvature": frame.resource("curvature")}
+            program = self.program(f"{pass_name}.frag", p)
+            reads = {"u_curvature": out["curvature"]}
         s, weights = chebyshev_nodes(p.quadrature)
         nodes = np.stack([s, weights], axis=1).astype("f4").tobytes()
 
-        def run(pc):
+        def run(pc: PassContext) -> None:
             program["u_radius_scale"] = p.radius * p.curvature_scale
             if "u_nodes" in program:  # optimised out in paper mode
                 program["u_nodes"].write(nodes)
-            with estimator.estimating(program) if estimator else contextlib.nullcontext():
+            estimating = (estimator.estimating(program, estimator_params) if estimator
+                          else contextlib.nullcontext())
+            with estimating:
                 self.draw_on_geometry(pc, program)
 
-        frame.graph.add_pass(pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                             program=program, depth_test=frame.resource("zbuffer"))
-        return "ao_raw"
+        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
+                      program=program, depth_test=gbuffer["zbuffer"])
+        out["ao_raw"] = "ao_raw"
+        return out

@@ -1,6 +1,6 @@
 """The G-buffer pass: rasterises the scene into linear depth, view-space normal and albedo.
 
-Outputs (DESIGN.md conventions):
+Outputs (docs/architecture.md conventions):
   * ``depth``: linear view depth d = -z_view in world units, R32F; 0 where there is no geometry.
   * ``normal``: view-space unit normal facing the camera in xyz and the linear depth again in w
     (0 on the background), RGBA32F: the curvature estimator gets both in one fetch. Full
@@ -10,22 +10,21 @@ Outputs (DESIGN.md conventions):
   * ``albedo``: linear base colour (factor x texture x vertex colour), RGBA8.
   * ``zbuffer``: the hardware depth attachment.
 
-Optional outputs (`GBuffer.optional_outputs`), written only when the frame's AO effect asks for
-them (`Effect.gbuffer_outputs`), each by a shader variant of its own, so the plain G-buffer pass
-is unchanged:
-  * ``curvature``: principal curvatures (RG32F, as effects/curvature.py's), from the screen-space
-    derivatives of each fragment's interpolated view position and normal (no neighbour fetches;
-    shaders/gbuffer.frag). The curvature-AO ``gbuffer`` pipeline reads it.
+Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
+(`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
+defines of the shaders/gbuffer.frag variant that writes it (fragment outputs after the three
+colour targets, in the order asked). Without extras the pass is the plain variant.
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
-from kurv.effects.base import Effect
-from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES
+from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
-from kurv.engine.render.graph import GraphError
+from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 
 DEPTH = TextureDesc(1, "f4")
@@ -34,38 +33,39 @@ ALBEDO = TextureDesc(4, "f1")
 ZBUFFER = TextureDesc(depth=True)
 
 
+@dataclass(frozen=True)
+class GBufferExtra:
+    """An extra target of the G-buffer pass: what it is called and looks like, and the
+    defines of the gbuffer.frag variant that writes it."""
+
+    name: str
+    desc: TextureDesc
+    defines: dict[str, Any] = field(default_factory=dict)
+
+
 class GBuffer(Effect):
     """Draws the scene's batches into the G-buffer targets."""
 
     name = "gbuffer"
     label = "G-buffer"
-    provides = ("depth", "normal", "albedo", "zbuffer")
-    # Resource -> (descriptor, shader defines). The fragment output locations follow the
-    # colour targets (depth, normal, albedo, then these in this order).
-    optional_outputs: ClassVar[dict[str, tuple[TextureDesc, dict[str, Any]]]] = {
-        "curvature": (CURVATURE, {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}),
-    }
 
-    def build(self, frame: Frame) -> str:
-        wanted = frame.gbuffer_outputs()
-        unknown = sorted(set(wanted) - set(self.optional_outputs))
-        if unknown:
-            raise GraphError(f"the G-buffer cannot write {', '.join(unknown)} (it can write "
-                             f"{', '.join(self.optional_outputs)})")
-        writes = {"depth": DEPTH, "normal": NORMAL, "albedo": ALBEDO, "zbuffer": ZBUFFER}
+    def add(self, frame: Frame, extras: Sequence[GBufferExtra] = ()) -> dict[str, str]:
+        """Add the G-buffer pass; its resources by name (depth, normal, albedo, zbuffer and
+        the extras)."""
+        writes = {"depth": DEPTH, "normal": NORMAL, "albedo": ALBEDO}
         defines: dict[str, Any] = {}
-        for name, (desc, variant) in self.optional_outputs.items():
-            if name in wanted:
-                writes[name] = desc
-                defines.update(variant)
-        program = self.rc.shaders.program("gbuffer.frag", "gbuffer.vert", defines)
+        for extra in extras:
+            writes[extra.name] = extra.desc
+            defines.update(extra.defines)
+        writes["zbuffer"] = ZBUFFER
+        program = self.program("gbuffer.frag", None, "gbuffer.vert", **defines)
         scene = frame.scene
 
-        def run(pc):
+        def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             pc.ctx.enable_only(pc.ctx.DEPTH_TEST)
             if scene is not None:
                 scene.draw(program, "u_base_color")
 
-        frame.graph.add_pass("gbuffer", writes=writes, run=run, program=program)
-        return "depth"
+        self.add_pass(frame, "gbuffer", writes=writes, run=run, program=program)
+        return {name: name for name in writes}

@@ -22,28 +22,22 @@ and the inside of a sphere seen from its centre gives r / (2ρ) up to the step d
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
-from kurv.effects.ao_common import (
-    AO_TEXTURE,
-    NoiseTexture,
-    blur_param,
-    power_param,
-    radius_param,
-    set_uniforms,
-)
-from kurv.effects.base import Effect
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param, set_uniforms
+from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
 
 NOISE_SEED = 8  # fixed: images are reproducible
 
 
-@dataclass
-class HBAOParams:
+@dataclass(frozen=True)
+class HBAOParams(AOParams):
     """Parameters of `HBAO`."""
 
-    radius: float = radius_param()
     directions: int = param(8, 2, 32, define="DIRECTIONS",
                             doc="Screen-space directions per pixel, evenly spaced over the circle")
     steps: int = param(4, 1, 32, define="STEPS", doc="Depth samples marched along each direction")
@@ -53,16 +47,14 @@ class HBAOParams:
     attenuation: bool = param(True, doc="Weight each horizon rise by W(r) = 1 - r²/R²; off gives "
                               "the plain horizon integral sin h - sin t")
     power: float = power_param()
-    blur: bool = blur_param()
 
 
-class HBAO(Effect):
+class HBAO(AOEffect):
     """Horizon-based AO (2008): writes ``ao_raw``."""
 
     name = "hbao"
     label = "HBAO (horizon-based, 2008)"
     Params = HBAOParams
-    is_ao = True
     presets = {"8x4": {"directions": 8, "steps": 4},
                "4x4": {"directions": 4, "steps": 4}}  # 16 taps, as many as SSAO-16
 
@@ -70,13 +62,14 @@ class HBAO(Effect):
         super().__init__(rc)
         self.noise = NoiseTexture(NOISE_SEED)
 
-    def build(self, frame: Frame) -> str:
-        p = self.params
-        program = self.program("hbao.frag")
-        reads = {"u_depth": frame.resource("depth"), "u_normal": frame.resource("normal")}
+    def add(self, frame: Frame, params: HBAOParams,
+            gbuffer: Mapping[str, str]) -> dict[str, str]:
+        p = params
+        program = self.program("hbao.frag", p)
+        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
 
-        def run(pc):
+        def run(pc: PassContext) -> None:
             set_uniforms(program, {
                 "u_radius": p.radius,
                 "u_bias": (math.cos(bias), math.sin(bias)),
@@ -86,6 +79,9 @@ class HBAO(Effect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        frame.graph.add_pass("hbao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                             program=program, depth_test=frame.resource("zbuffer"))
-        return "ao_raw"
+        self.add_pass(frame, "hbao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
+                      program=program, depth_test=gbuffer["zbuffer"])
+        return {"ao_raw": "ao_raw"}
+
+    def release(self) -> None:
+        self.noise.release()

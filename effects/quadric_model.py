@@ -25,8 +25,6 @@ from __future__ import annotations
 from functools import cache
 
 import numpy as np
-from scipy import integrate
-from scipy.stats import qmc
 
 MODES = ("exact", "paper")
 DEFAULT_QUADRATURE = 6  # within 0.002 of the integral for |r k| <= 20 (docs/curvature-ao.md)
@@ -112,6 +110,8 @@ def occlusion(k_max, k_min, radius, *, mode: str = "exact", curvature_scale: flo
 
 def integrated_occlusion(k_max: float, k_min: float, radius: float) -> float:
     """The exact mode's integral by adaptive quadrature in φ (one point; about 1e-10)."""
+    from scipy import integrate  # test-time only: scipy is slow to import
+
     k_max, k_min = (float(v) for v in _ordered(k_max, k_min))
 
     def integrand(phi):
@@ -132,6 +132,8 @@ def raycast_occlusion(k_max: float, k_min: float, radius: float, rays: int = 1 <
     that is positive. The directions are scrambled Sobol points mapped to the cosine-weighted
     hemisphere (Malley's method), so the error is well below 1e-3 for 2^16 rays.
     """
+    from scipy.stats import qmc  # test-time only: scipy is slow to import
+
     u = qmc.Sobol(2, scramble=True, seed=seed).random(rays)
     rho, phi = np.sqrt(u[:, 0]), 2.0 * np.pi * u[:, 1]
     wx, wy = rho * np.cos(phi), rho * np.sin(phi)

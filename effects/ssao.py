@@ -23,38 +23,31 @@ Differences from the references, none of which weakens the algorithm:
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import (
-    AO_TEXTURE,
-    NoiseTexture,
-    blur_param,
-    power_param,
-    radius_param,
-    set_uniforms,
-)
-from kurv.effects.base import Effect
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param, set_uniforms
+from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
 
 KERNEL_SEED = 16  # fixed: images are reproducible
 NOISE_SEED = 4
 
 
-@dataclass
-class SSAOParams:
+@dataclass(frozen=True)
+class SSAOParams(AOParams):
     """Parameters of `SSAO`."""
 
-    radius: float = radius_param()
     samples: int = param(16, 4, 64, define="SAMPLES",
                          doc="Kernel points per pixel (the paper's baseline uses 16)")
     bias: float = param(0.005, 0.0, 10.0, unit="world units",
                         doc="How far behind the visible surface a kernel point must lie to count "
                         "as occluded")
     power: float = power_param()
-    blur: bool = blur_param()
 
 
 def hemisphere_kernel(samples: int, seed: int = KERNEL_SEED) -> np.ndarray:
@@ -76,25 +69,25 @@ def hemisphere_kernel(samples: int, seed: int = KERNEL_SEED) -> np.ndarray:
     return points.astype(np.float32)
 
 
-class SSAO(Effect):
+class SSAO(AOEffect):
     """Chapman / LearnOpenGL SSAO: writes ``ao_raw``."""
 
     name = "ssao"
     label = "SSAO (hemisphere kernel)"
     Params = SSAOParams
-    is_ao = True
 
     def __init__(self, rc):
         super().__init__(rc)
         self.noise = NoiseTexture(NOISE_SEED)
         self._has_kernel: set[int] = set()  # programs (by GL name) whose kernel is uploaded
 
-    def build(self, frame: Frame) -> str:
-        p = self.params
-        program = self.program("ssao.frag")
-        reads = {"u_depth": frame.resource("depth"), "u_normal": frame.resource("normal")}
+    def add(self, frame: Frame, params: SSAOParams,
+            gbuffer: Mapping[str, str]) -> dict[str, str]:
+        p = params
+        program = self.program("ssao.frag", p)
+        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
 
-        def run(pc):
+        def run(pc: PassContext) -> None:
             if program.glo not in self._has_kernel:  # one variant per sample count
                 program["u_kernel"].write(hemisphere_kernel(p.samples).tobytes())
                 self._has_kernel.add(program.glo)
@@ -102,6 +95,9 @@ class SSAO(Effect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        frame.graph.add_pass("ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                             program=program, depth_test=frame.resource("zbuffer"))
-        return "ao_raw"
+        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
+                      program=program, depth_test=gbuffer["zbuffer"])
+        return {"ao_raw": "ao_raw"}
+
+    def release(self) -> None:
+        self.noise.release()

@@ -6,13 +6,16 @@ reads or writes parameters (scene files, the CLI's ``--set effect.param=value``,
 the profiler's JSON) is generic code over these declarations, so adding a parameter is one line.
 
 Supported value types, decided by the type of the default: bool, int, float, str (with
-``choices``) and fixed-length tuples of floats (vectors).
+``choices``) and fixed-length tuples of numbers (vectors of floats, or of ints such as a size).
+Parameter sets are frozen dataclasses: a change makes a new set (`replace`, `Override.apply`),
+so a configuration can be shared without anyone changing it behind another's back.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +32,7 @@ def param(
     *,
     unit: str = "",
     doc: str = "",
-    choices: tuple[str, ...] | None = None,
+    choices: tuple[str, ...] | Callable[[], Iterable[str]] | None = None,
     define: str | None = None,
 ) -> Any:
     """Declare one parameter as a dataclass field.
@@ -40,7 +43,8 @@ def param(
         hi: largest allowed value (inclusive), or None for no bound.
         unit: the unit, e.g. "world units", "px", "degrees"; shown in the UI and the docs.
         doc: one sentence saying what the parameter does.
-        choices: the allowed values of a string parameter.
+        choices: the allowed values of a string parameter, or a function returning them
+            (for sets known only later, such as the registered effects).
         define: the name of the GLSL ``#define`` this parameter sets. Changing such a parameter
             selects another (cached) shader variant instead of a uniform.
     """
@@ -66,6 +70,12 @@ class ParamSpec:
         """The value type: bool, int, float, str or tuple."""
         return type(self.default)
 
+    @property
+    def element(self) -> type:
+        """The type of a tuple's components: int when the default's are all ints, else float."""
+        ints = all(isinstance(v, int) and not isinstance(v, bool) for v in self.default)
+        return int if ints else float
+
     def describe_range(self) -> str:
         """The allowed values as text, e.g. ``[0.05, 4] world units`` or ``one of exact, paper``."""
         if self.choices:
@@ -83,6 +93,9 @@ def specs(params: Any) -> list[ParamSpec]:
     out = []
     for f in dataclasses.fields(params):
         meta = f.metadata
+        choices = meta.get("choices")
+        if callable(choices):
+            choices = tuple(choices())
         out.append(
             ParamSpec(
                 name=f.name,
@@ -91,7 +104,7 @@ def specs(params: Any) -> list[ParamSpec]:
                 hi=meta.get("hi"),
                 unit=meta.get("unit", ""),
                 doc=meta.get("doc", ""),
-                choices=meta.get("choices"),
+                choices=choices,
                 define=meta.get("define"),
             )
         )
@@ -131,7 +144,7 @@ def coerce(s: ParamSpec, value: Any, where: str = "") -> Any:
     if kind is tuple:
         if not isinstance(value, (list, tuple)) or len(value) != len(s.default):
             raise fail(f"expected a list of {len(s.default)} numbers, got {value!r}")
-        return tuple(_number(float, v, s, fail) for v in value)
+        return tuple(_number(s.element, v, s, fail) for v in value)
     return _number(kind, value, s, fail)
 
 
@@ -168,7 +181,7 @@ def parse_text(s: ParamSpec, text: str, where: str = "") -> Any:
         elif kind is float:
             value = float(raw)
         elif kind is tuple:
-            value = [float(v) for v in raw.strip("[]()").split(",")]
+            value = [s.element(v) for v in raw.strip("[]()").split(",")]
     except ValueError:
         pass  # coerce() reports the string with the expected type
     return coerce(s, value, where)

@@ -1,16 +1,9 @@
 // Composite: the lit image or one debug view, sRGB-encoded, into the output target.
 // Inputs: u_depth (linear depth, 0 = background) and, by view, u_albedo, u_normal, u_ao or
 // u_ao_raw (occlusion A), u_curvature (k_max, k_min in 1/world units, positive = concave).
-// Defines: VIEW (index into effects/composite.py VIEWS), HAS_AO (0: no AO effect, A = 0).
+// Defines (from the view table, effects/composite.py VIEWS): VIEW_<NAME> for every view and
+// VIEW, the one shown.
 #include "lib/frame.glsl"
-
-#define VIEW_COMPOSITE 0
-#define VIEW_AO 1
-#define VIEW_AO_RAW 2
-#define VIEW_CURVATURE 3
-#define VIEW_NORMAL 4
-#define VIEW_DEPTH 5
-#define VIEW_ALBEDO 6
 
 in vec2 v_uv;
 out vec4 out_color;
@@ -33,9 +26,7 @@ vec3 srgb_encode(vec3 c) {
 }
 
 float occlusion(ivec2 px) {
-#if HAS_AO == 0
-    return 0.0;
-#elif VIEW == VIEW_AO_RAW
+#if VIEW == VIEW_AO_RAW
     return texelFetch(u_ao_raw, px, 0).r;
 #else
     return texelFetch(u_ao, px, 0).r;

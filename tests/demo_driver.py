@@ -15,7 +15,7 @@ from typing import Any
 from moderngl_window.context.base import KeyModifiers
 
 from kurv.tools.demo.app import DemoApp, open_demo
-from kurv.tools.demo.session import DemoOptions
+from kurv.tools.demo.options import DemoOptions
 
 FRAME_TIME = 1 / 60
 

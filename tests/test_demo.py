@@ -141,7 +141,7 @@ RESIZE_SCRIPT = textwrap.dedent("""
 
     import glfw
     from kurv.tools.demo.app import open_demo
-    from kurv.tools.demo.session import DemoOptions
+    from kurv.tools.demo.options import DemoOptions
 
     app = open_demo(DemoOptions(scene=sys.argv[1], size=(320, 240), vsync=False,
                                 shot_dir=Path(sys.argv[2])))

@@ -23,9 +23,9 @@ from kurv.engine.params import param, specs
 from kurv.engine.render.graph import NullProfiler
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.demo.options import DemoOptions
 from kurv.tools.demo.panel import draw_params, logarithmic, tooltip
 from kurv.tools.demo.panel_profiler import pass_timings, time_series
-from kurv.tools.demo.session import DemoOptions
 
 # -- generic widgets, in a bare ImGui context ----------------------------------------------------
 

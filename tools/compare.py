@@ -12,35 +12,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
-
-from kurv.effects import registry
-from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.output import write_text
-from kurv.engine.params import Override, specs
-from kurv.engine.reference.hemisphere import WEIGHTINGS
-from kurv.engine.reference.metrics import evaluate
-from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
-from kurv.engine.reference.regions import REGIONS, classify
-from kurv.engine.render.frame import NO_EFFECT
-from kurv.engine.render.offscreen import OffscreenRenderer
-from kurv.engine.scene.scene_file import SceneFile
+from kurv.engine.errors import KurvError
+from kurv.engine.reference import DEFAULT_SPP, WEIGHTINGS
 from kurv.tools.options import add_set_option, add_size_option, default_scene, parse_frame_options
-from kurv.tools.reference import reference_radius, trace_reference
-from kurv.tools.variants import Variant, parse_variants
-
-# The paper's comparison, as `kurv profile` runs it: curvature AO in both modes, SSAO-16 and
-# HBAO at 8x4 and 4x4 (16 taps, as many as SSAO-16).
-DEFAULT_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "ssao", "hbao",
-                   "hbao[directions=4,steps=4]")
-MASK_MISMATCH_WARNING = 0.005  # fraction of covered pixels where GL and rays disagree
+from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -56,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects", nargs="+", metavar="EFFECT",
                    help="effects or variants, separated by spaces or commas, e.g. ssao "
                    "'hbao[directions=4,steps=4]' 'curvature_ao[mode=paper]'; 'none' scores "
-                   f"no AO at all (default: {','.join(DEFAULT_EFFECTS)}, as far as this build "
+                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, as far as this build "
                    "has them)")
     p.add_argument("--radius", type=float, metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
@@ -76,124 +53,29 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="threads tracing the reference (default: one per core)")
     p.add_argument("--no-cache", action="store_true",
                    help="trace the reference again instead of reading the cache")
-    p.set_defaults(effect=None, view=None)  # compare sets every effect's radius itself
-
-
-@dataclass
-class Comparison:
-    """The reference, the effects' images and their scores."""
-
-    scene: str
-    size: tuple[int, int]
-    reference: ReferenceAO
-    labels: np.ndarray  # region labels, engine/regions.py
-    geometry: np.ndarray  # pixels covered in both the G-buffer and the reference
-    images: dict[str, np.ndarray] = field(default_factory=dict)  # variant label -> A
-    scores: dict[str, dict] = field(default_factory=dict)  # variant label -> metrics
-
-    def to_json(self) -> dict:
-        """The JSON document of `--json`."""
-        s = self.reference.settings
-        return {"scene": self.scene, "size": list(self.size), "radius": s.radius,
-                "spp": s.spp, "weighting": s.weighting, "effects": self.scores}
-
-
-def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Variant], *,
-            size: tuple[int, int] | None = None, radius: float | None = None,
-            spp: int = DEFAULT_SPP, weighting: str = "cosine",
-            overrides: Sequence[Override] = (), workers: int | None = None,
-            cache: bool = True, progress: bool = True) -> Comparison:
-    """Render every variant, trace the reference and score them (see the module docstring).
-
-    Args:
-        offscreen: the renderer (its model cache is reused between calls).
-        scene: the scene file.
-        variants: the effects to score, in order (tools/variants.py).
-        size: image size, default the scene's.
-        radius: world units; default the rule of tools/reference.py.
-        spp: reference rays per pixel.
-        weighting: "cosine" or "uniform".
-        overrides: ``--set`` values, applied before each variant's own.
-        workers: reference threads (default one per core).
-        cache: read and store the reference in the on-disk cache.
-        progress: show a progress bar while tracing.
-
-    Raises:
-        KurvError: for a variant, radius or setting that cannot run (before anything renders).
-    """
-    offscreen.configure(scene, size=size, overrides=overrides)  # the scene's effect: its radius
-    radius = reference_radius(offscreen, radius)
-    settings = ReferenceSettings(radius, spp, weighting)
-    settings.check()
-    runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
-    offscreen.configure(scene, size=size, effect=NO_EFFECT, overrides=overrides)
-    depth = offscreen.render(exports=("depth",)).arrays["depth"]
-    reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
-                                progress=progress)
-    geometry = reference.hits.mask & (depth > 0)
-    mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
-    if mismatch > MASK_MISMATCH_WARNING * max(1, np.count_nonzero(geometry)):
-        print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} pixels",
-              file=sys.stderr)
-    labels = classify(reference.hits, offscreen.camera, offscreen.size, radius)
-    labels[~geometry] = 0
-    result = Comparison(scene.name, offscreen.size, reference, labels, geometry)
-    for v in variants:
-        offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name])
-        ao = offscreen.render(exports=("ao",)).arrays["ao"]
-        result.images[v.name] = ao
-        result.scores[v.name] = evaluate(ao, reference.ao, labels, geometry)
-    return result
-
-
-def _overrides(variant: Variant, overrides: Sequence[Override],
-               radius: float) -> list[Override]:
-    """What a variant renders with: --set, the variant's values, then the common radius."""
-    if variant.effect == NO_EFFECT:
-        return list(overrides)
-    if variant.sets("radius"):
-        raise KurvError(f"'{variant.name}' sets the radius; compare gives every effect the "
-                        "same one (use --radius)", "--effects")
-    cls = registry()[variant.effect]
-    if not any(s.name == "radius" for s in specs(cls.Params)):
-        raise KurvError(f"effect '{variant.effect}' has no radius parameter", "--effects")
-    own = [*overrides, *variant.overrides, Override(variant.effect, "radius", repr(radius))]
-    params = cls.Params()
-    for o in own:
-        if o.owner == variant.effect:
-            try:
-                params = o.apply(params)
-            except ParamError as err:
-                raise KurvError(err.message, "--radius" if o.name == "radius" else "--set") \
-                    from None
-    return own
-
-
-def effect_variants(texts: list[str] | None) -> list[Variant]:
-    """The --effects list; by default `DEFAULT_EFFECTS`, less what this build lacks."""
-    effects = registry()
-    if texts:
-        return parse_variants(",".join(texts), effects)
-    variants = []
-    for item in DEFAULT_EFFECTS:
-        try:
-            variants += parse_variants(item, effects)
-        except KurvError:  # an effect (or parameter) this build does not have
-            pass
-    return variants
 
 
 def run(args: argparse.Namespace) -> int:
     """Compare, print the table, write what was asked for."""
-    size, _, _, overrides = parse_frame_options(args)
+    options = parse_frame_options(args)
     if args.json and Path(args.json).suffix.lower() != ".json":
         raise KurvError(f"'{args.json}' must end with .json", "--json")
-    variants = effect_variants(args.effects)
-    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene())
-    result = compare(OffscreenRenderer(), scene, variants, size=size,
-                     radius=args.radius, spp=args.spp, weighting=args.weighting,
-                     overrides=overrides, workers=args.workers, cache=not args.no_cache,
-                     progress=sys.stderr.isatty())
+    variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
+                                       COMPARE_EFFECTS)
+    from rich.console import Console
+
+    from kurv.effects import pipeline
+    from kurv.engine.output import write_text
+    from kurv.engine.render.offscreen import OffscreenRenderer
+    from kurv.engine.scene.scene_file import SceneFile
+    from kurv.tools.comparison import compare, score_tables
+
+    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene(), pipeline())
+    with OffscreenRenderer(pipeline()) as offscreen:
+        result = compare(offscreen, scene, variants, size=options.settings.get("size"),
+                         radius=args.radius, spp=args.spp, weighting=args.weighting,
+                         overrides=options.overrides, workers=args.workers,
+                         cache=not args.no_cache, progress=sys.stderr.isatty())
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)
@@ -208,43 +90,3 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def score_tables(result: Comparison) -> list[Table]:
-    """The scores as rich tables: overall, and per region (one row per effect in each)."""
-    ref = result.reference
-    s = ref.settings
-    how = ("read from the cache" if ref.cached else
-           f"traced in {ref.seconds:.1f} s, {ref.rays_per_second / 1e6:.1f} Mrays/s")
-    overall = Table(
-        title=f"{escape(result.scene)} {result.size[0]}x{result.size[1]}: AO error against the "
-        f"reference (radius {s.radius:g}, {s.spp} spp, {s.weighting})",
-        caption=f"{np.count_nonzero(result.labels)} pixels scored; reference mean A "
-        f"{_mean(ref.ao, result.labels > 0)}, {how}. Bias > 0: too much occlusion.")
-    counts = ", ".join(f"{name} {np.count_nonzero(result.labels == i + 1)}"
-                       for i, name in enumerate(REGIONS))
-    regions = Table(title="per region: MAE and bias", caption=f"pixels: {counts}")
-    for table in (overall, regions):
-        table.add_column("effect", style="bold", no_wrap=True)
-    for column in ("MAE", "RMSE", "bias", "SSIM"):
-        overall.add_column(column, justify="right")
-    for name in REGIONS:
-        regions.add_column(f"{name} MAE", justify="right")
-        regions.add_column(f"{name} bias", justify="right")
-    for label, m in result.scores.items():
-        overall.add_row(escape(label), _fmt(m["mae"]), _fmt(m["rmse"]),
-                        _fmt(m["bias"], signed=True), _fmt(m["ssim"]))
-        regions.add_row(escape(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
-                                 for r in REGIONS for k in ("mae", "bias")))
-    if not result.scores:
-        overall.add_row("(no AO effect in this build)", "-", "-", "-", "-")
-        return [overall]
-    return [overall, regions]
-
-
-def _fmt(value: float | None, signed: bool = False) -> str:
-    if value is None:
-        return "-"
-    return f"{value:+.4f}" if signed else f"{value:.4f}"
-
-
-def _mean(values: np.ndarray, mask: np.ndarray) -> str:
-    return f"{values[mask].mean():.4f}" if mask.any() else "-"

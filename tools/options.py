@@ -1,18 +1,27 @@
-"""Command-line options shared by the subcommands (scene, size, effect, view, --set)."""
+"""Command-line options shared by the subcommands: the scene, ``--size``, ``--effect``,
+``--view`` and ``--set``, read and checked through the same declarations as scene files.
+
+``--size``, ``--effect`` and ``--view`` are the frame-level settings (effects/frame.py
+`FrameSettings`); ``--set owner.param=value`` sets any effect's parameter. Both are checked
+before anything renders, against a default `FrameConfig`, so a typo fails at once with one line
+naming the option.
+"""
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
-from kurv.effects import ao_effect_names, registry
-from kurv.effects.composite import VIEWS
+from kurv.effects import pipeline
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override, apply_overrides
-from kurv.engine.render.frame import NO_EFFECT
-from kurv.engine.scene.scene_file import check_effect, check_view, parse_size
+from kurv.engine.params import Override, spec, specs
+from kurv.engine.render.config import FrameConfig
+
+# setting -> the option that gives it on the command line
+SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "view": "--view"}
 
 
 def bundled_scenes() -> Path:
@@ -25,12 +34,26 @@ def default_scene() -> Path:
     return bundled_scenes() / "default.toml"
 
 
+@dataclass(frozen=True)
+class FrameOptions:
+    """What the command line says about the frame: settings given and ``--set`` overrides."""
+
+    settings: dict[str, Any] = field(default_factory=dict)
+    overrides: tuple[Override, ...] = ()
+
+
+def _setting_help(name: str) -> str:
+    s = spec(pipeline().Settings, name)
+    if s.choices:
+        return f"{s.doc}: {', '.join(s.choices)} (overrides the scene file)"
+    return f"{s.doc} (overrides the scene file)"
+
+
 def add_frame_options(parser: argparse.ArgumentParser) -> None:
     """--size, --effect, --view and --set, as every rendering command takes them."""
     add_size_option(parser)
-    parser.add_argument("--effect", metavar="NAME",
-                        help="AO effect: " + ", ".join([NO_EFFECT, *ao_effect_names()]))
-    parser.add_argument("--view", metavar="NAME", help="buffer shown: " + ", ".join(VIEWS))
+    parser.add_argument("--effect", metavar="NAME", help=_setting_help("effect"))
+    parser.add_argument("--view", metavar="NAME", help=_setting_help("view"))
     add_set_option(parser)
 
 
@@ -42,44 +65,40 @@ def add_size_option(parser: argparse.ArgumentParser) -> None:
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
     """--set EFFECT.PARAM=VALUE (repeatable)."""
+    owners = [name for name, cls in pipeline().effects.items() if specs(cls.Params)]
     parser.add_argument(
         "--set", dest="overrides", metavar="EFFECT.PARAM=VALUE", action="append", default=[],
         help="set a parameter, e.g. --set curvature_ao.radius=0.3 (repeatable); effects with "
-        "parameters: " + ", ".join(n for n, c in registry().items() if _has_params(c)))
+        "parameters: " + ", ".join(owners))
 
 
-def _has_params(cls) -> bool:
-    return bool(dataclasses.fields(cls.Params))
-
-
-def parse_frame_options(args: argparse.Namespace):
-    """Check --size, --effect, --view and --set before anything renders.
-
-    Returns:
-        (size or None, effect or None, view or None, list of Override)
-    """
-    size = parse_size_option(args.size)
-    try:
-        effect = check_effect(args.effect) if args.effect else None
-    except ParamError as err:
-        raise KurvError(err.message, "--effect") from None
-    try:
-        view = check_view(args.view) if args.view else None
-    except ParamError as err:
-        raise KurvError(err.message, "--view") from None
-    return size, effect, view, parse_overrides(args.overrides)
-
-
-def parse_size_option(text: str | None) -> tuple[int, int] | None:
-    """Check --size WxH; None when it is not given."""
-    try:
-        return parse_size(text) if text else None
-    except ParamError as err:
-        raise KurvError(err.message, "--size") from None
+def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
+    """Check the frame options present on `args` (--size, --effect, --view, --set)."""
+    settings: dict[str, Any] = {}
+    defaults = FrameConfig.defaults(pipeline())
+    for name, option in SETTING_OPTIONS.items():
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        try:
+            config = defaults.with_settings({name: value})
+        except ParamError as err:
+            raise KurvError(err.message, option) from None
+        settings[name] = getattr(config.settings, name)
+    overrides = parse_overrides(getattr(args, "overrides", []))
+    return FrameOptions(settings, tuple(overrides))
 
 
 def parse_overrides(texts: list[str]) -> list[Override]:
     """Check every --set against the effect's declared parameters (name, type and range)."""
     overrides = [Override.parse(text) for text in texts]
-    apply_overrides({name: cls.Params() for name, cls in registry().items()}, overrides)
+    FrameConfig.defaults(pipeline()).with_overrides(overrides)
     return overrides
+
+
+def parse_size_option(text: str | None) -> tuple[int, int] | None:
+    """Check --size WxH; None when it is not given."""
+    if text is None:
+        return None
+    options = parse_frame_options(argparse.Namespace(size=text))
+    return options.settings["size"]

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from rich.console import Console
-from rich.table import Table
-
-from kurv.effects import registry
+from kurv.effects import pipeline, registry
 from kurv.engine.errors import KurvError
 from kurv.engine.params import specs
 
@@ -15,14 +12,18 @@ from kurv.engine.params import specs
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of `kurv params`."""
     p.description = (
-        "List the declared parameters of every effect, or of the effects named: "
-        "the keys of [params.<effect>] in scene files and of --set effect.param=value."
+        "List the frame settings (a scene file's top-level keys, --size, --effect, --view) and "
+        "the declared parameters of every effect, or of the effects named: the keys of "
+        "[params.<effect>] in scene files and of --set effect.param=value."
     )
     p.add_argument("effects", nargs="*", metavar="EFFECT", help="only these effects")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print one table row per parameter."""
+    """Print one table row per parameter: the frame settings first, then each effect's."""
+    from rich.console import Console
+    from rich.table import Table
+
     effects = registry()
     unknown = [e for e in args.effects if e not in effects]
     if unknown:
@@ -32,10 +33,11 @@ def run(args: argparse.Namespace) -> int:
     table.add_column("default", no_wrap=True)
     table.add_column("allowed")
     table.add_column("what it does")
-    for name, cls in effects.items():
+    owners = [("frame", pipeline().Settings), *((n, c.Params) for n, c in effects.items())]
+    for name, params in owners:
         if args.effects and name not in args.effects:
             continue
-        for s in specs(cls.Params):
+        for s in specs(params):
             note = f" (shader variant {s.define})" if s.define else ""
             table.add_row(f"{name}.{s.name}", repr(s.default), s.describe_range(), s.doc + note)
     Console(width=max(Console().width, 140)).print(table)

@@ -26,13 +26,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-from kurv.effects import registry
+from kurv.effects import NO_AO as NO_EFFECT
+from kurv.effects import pipeline
+from kurv.effects.blur import Blur
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.profiler import MODES
-from kurv.engine.render.context import gl_info
-from kurv.engine.render.frame import NO_EFFECT
-from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import (
     add_set_option,
     add_size_option,
@@ -41,10 +40,8 @@ from kurv.tools.options import (
     parse_size_option,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
-from kurv.tools.variants import Variant, parse_variants
+from kurv.tools.variants import PROFILE_EFFECTS, Variant, variants_or_defaults
 
-DEFAULT_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "curvature_ao[pipeline=two_pass]",
-                   "curvature_ao[pipeline=gbuffer]", "ssao", "hbao", "hbao[directions=4,steps=4]")
 TIMER_MODES = tuple(m for m in MODES if m != "off")
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
 
@@ -66,7 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated AO effects or variants, e.g. "
                    "'curvature_ao[mode=paper],ssao,hbao[directions=4,steps=4]'; 'none', the "
                    "frame without AO, is always timed too, as the reference of the AO costs "
-                   f"(default: {','.join(DEFAULT_EFFECTS)})")
+                   f"(default: {','.join(PROFILE_EFFECTS)})")
     add_size_option(p)
     p.add_argument("--frames", type=int, default=100, metavar="N",
                    help="frames timed per effect, in rounds of one frame per effect (default 100)")
@@ -97,34 +94,18 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def _variants(text: str | None) -> list[Variant]:
     """The --effects list; by default the paper's comparison, less what this build lacks."""
-    effects = registry()
-    if text is not None:
-        return parse_variants(text, effects)
-    variants, skipped = [], []
-    for item in DEFAULT_EFFECTS:
-        try:
-            variants += parse_variants(item, effects)
-        except KurvError:  # an effect (or parameter) this build does not have
-            skipped.append(item)
+    variants, skipped = variants_or_defaults(text, PROFILE_EFFECTS)
     if skipped:
         print(f"kurv profile: not in this build, skipped: {', '.join(skipped)}", file=sys.stderr)
-    return variants or [Variant(NO_EFFECT, NO_EFFECT)]
+    return variants
 
 
-def overrides_for(variant: Variant, overrides: list[Override], params: Any) -> list[Override]:
+def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
     """What a variant runs with: blur off (the paper's setup) unless --set or the variant says
-    otherwise, then the --set values, then the variant's own (the most specific wins).
-
-    Args:
-        variant: the variant.
-        overrides: the --set values (for every effect).
-        params: the variant's effect parameters (None for "none").
-    """
+    otherwise, then the --set values, then the variant's own (the most specific wins)."""
     blur_given = variant.sets("blur") or any(
         o.owner == variant.effect and o.name == "blur" for o in overrides)
-    defaults = []
-    if params is not None and hasattr(params, "blur") and not blur_given:
-        defaults.append(Override(variant.effect, "blur", "false"))
+    defaults = [] if blur_given else [Override(variant.effect, "blur", "false")]
     return [*defaults, *overrides, *variant.overrides]
 
 
@@ -141,33 +122,34 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError(f"'{args.baseline}' is not among the profiled effects", "--baseline")
     size = parse_size_option(args.size)
     overrides = parse_overrides(args.overrides)
-    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene())
 
-    from kurv.engine.profiling.profiler import create_profiler
-    from kurv.engine.render.offscreen import (
-        OffscreenRenderer,  # GL only once the arguments are fine
-    )
+    from kurv.engine.profiling.profiler import create_profiler  # GL once the arguments are fine
+    from kurv.engine.render.context import gl_info
+    from kurv.engine.render.offscreen import OffscreenRenderer
+    from kurv.engine.scene.scene_file import SceneFile
 
-    offscreen = OffscreenRenderer()
-    load_before = load_average()
-    profiler = create_profiler(offscreen.ctx, args.timer, keep_frames=None)
-    offscreen.renderer.profiler = profiler
-    size = size or scene.size
-    target = offscreen.ctx.texture(size, 4)
-    fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-    offscreen.configure(scene, size=size, effect=NO_EFFECT, view="composite",
-                        overrides=overrides)
-    camera = offscreen.camera
-
-    def configure(variant: Variant) -> None:
-        effect = offscreen.renderer.effects.get(variant.effect)
-        offscreen.configure(scene, size=size, effect=variant.effect, view="composite",
-                            overrides=overrides_for(variant, overrides, effect and effect.params),
-                            camera=camera)
-
-    runs = _measure(offscreen.renderer, variants, configure, fbo, size, camera, profiler,
-                    args.frames, args.warmup)
-    info = gl_info(offscreen.ctx)
+    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene(), pipeline())
+    with OffscreenRenderer(pipeline()) as offscreen:
+        load_before = load_average()
+        profiler = create_profiler(offscreen.ctx, args.timer, keep_frames=None)
+        offscreen.renderer.profiler = profiler
+        try:
+            base = offscreen.configure(scene, size=size, effect=NO_EFFECT, view="composite",
+                                       overrides=overrides)
+            camera = offscreen.camera
+            size = offscreen.size
+            configs = {v.name: offscreen.configure(
+                scene, config=base, effect=v.effect,
+                overrides=overrides_for(v, overrides), camera=camera) for v in variants}
+            target = offscreen.ctx.texture(size, 4)
+            fbo = offscreen.ctx.framebuffer(color_attachments=[target])
+            runs = _measure(offscreen.renderer, variants, configs, fbo, size, camera, profiler,
+                            args.frames, args.warmup)
+            info = gl_info(offscreen.ctx)
+            fbo.release()
+            target.release()
+        finally:
+            profiler.close()
     result = ProfileRun(
         scene=str(scene.source), size=size, frames=args.frames, warmup=args.warmup,
         timer=profiler.mode, timer_detail=profiler.describe(),
@@ -176,7 +158,6 @@ def run(args: argparse.Namespace) -> int:
         camera=to_dict(camera), load=(load_before, load_average()),
         baseline=args.baseline, runs=runs, reference=NO_EFFECT)
     write_outputs(result, args)
-    profiler.close()
     return 0
 
 
@@ -188,8 +169,8 @@ def _with_reference(variants: list[Variant]) -> list[Variant]:
     return [Variant(NO_EFFECT, NO_EFFECT), *variants]
 
 
-def _measure(renderer, variants: list[Variant], configure, fbo, size, camera, profiler,
-             frames: int, warmup: int) -> list[EffectRun]:
+def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, size, camera,
+             profiler, frames: int, warmup: int) -> list[EffectRun]:
     """Warm each variant up alone, then time them in turn, one frame each per round.
 
     Interleaving puts every variant's i-th frame next to the reference's i-th frame in time, so
@@ -197,10 +178,9 @@ def _measure(renderer, variants: list[Variant], configure, fbo, size, camera, pr
     """
     graphs, pool_bytes = {}, {}
     for variant in variants:
-        configure(variant)
         renderer.pool.clear()  # so that the pool's bytes are this variant's alone
         for i in range(max(warmup, 1)):  # at least one untimed frame: its graph and pool
-            renderer.render(fbo, size, camera)
+            renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()
             if i == 0:
                 pool_bytes[variant.name] = renderer.pool.allocated_bytes
@@ -209,49 +189,42 @@ def _measure(renderer, variants: list[Variant], configure, fbo, size, camera, pr
     # and allocate them all in one untimed round.
     renderer.pool.max_idle_frames = max(renderer.pool.max_idle_frames, len(variants) + 1)
     for variant in variants:
-        configure(variant)
-        renderer.render(fbo, size, camera)
+        renderer.render(fbo, size, camera, configs[variant.name])
         profiler.resolve()
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
     for _ in range(frames):
         for variant in variants:
-            configure(variant)
             t0 = time.perf_counter()
-            renderer.render(fbo, size, camera)
+            renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
             walls[variant.name].append((time.perf_counter() - t0) * 1e3)
             samples[variant.name].append(profiler.samples[-1])
-    base = {p.name: p for p in graphs[NO_EFFECT].live}
-    runs = []
-    for variant in variants:
-        compiled = graphs[variant.name]
-        ao_passes = tuple(p.name for p in compiled.live if p.name not in base)
-        ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
-        changed = [p for p in compiled.live
-                   if p.name in base and _declared_differently(p, base[p.name])]
-        # A changed pass that reads what the AO passes wrote consumes the AO (the composite
-        # reading ao): the same for every effect, so not part of any effect's AO cost.
-        consumers = tuple(p.name for p in changed if ao_resources & set(p.reads.values()))
-        # The effect's textures: what its passes write and what it has other passes write.
-        ao_resources.update(r for p in changed for r in p.writes if r not in base[p.name].writes)
-        textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
-                    for res, desc in compiled.descs.items()}
-        effect = renderer.effects.get(variant.effect)
-        runs.append(EffectRun(
-            name=variant.name, effect=variant.effect,
-            params=to_dict(effect.params) if effect is not None else {},
-            samples=samples[variant.name], wall_ms=walls[variant.name], ao_passes=ao_passes,
-            textures=textures, ao_textures=tuple(sorted(ao_resources & set(textures))),
-            pool_bytes=pool_bytes[variant.name],
-            changed_passes=tuple(p.name for p in changed if p.name not in consumers),
-            consumer_passes=consumers))
-    return runs
+    return [_effect_run(v, configs[v.name], graphs[v.name], renderer, size, samples[v.name],
+                        walls[v.name], pool_bytes[v.name]) for v in variants]
 
 
-def _declared_differently(p, q) -> bool:
-    """Whether two declarations of a pass differ in what they read, write or run (the
-    G-buffer writing extra targets for an AO effect, the composite reading ``ao``)."""
-    return (p.reads != q.reads or p.writes != q.writes or p.depth_test != q.depth_test
-            or p.program is not q.program)
+def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,
+                walls, pool_bytes: int) -> EffectRun:
+    """What a variant's declarations say it costs: its own passes (and the blur's, when on),
+    the passes it changes (the G-buffer, when it asks for extra targets) and the passes that
+    consume its output (the composite)."""
+    effect = renderer.effects[variant.effect]
+    params = config.of(variant.effect)
+    owners = {variant.effect, *((Blur.name,) if params.blur else ())}
+    ao_passes = tuple(p.name for p in compiled.live if p.owner in owners)
+    ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
+    extras = {extra.name for extra in effect.gbuffer_extras(params)}
+    changed = tuple(p.name for p in compiled.live
+                    if p.name not in ao_passes and extras & set(p.writes))
+    ao_resources |= extras
+    consumers = tuple(p.name for p in compiled.live if p.name not in ao_passes
+                      and p.name not in changed and ao_resources & set(p.reads.values()))
+    textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
+                for res, desc in compiled.descs.items()}
+    return EffectRun(
+        name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
+        wall_ms=walls, ao_passes=ao_passes, textures=textures,
+        ao_textures=tuple(sorted(ao_resources & set(textures))), pool_bytes=pool_bytes,
+        changed_passes=changed, consumer_passes=consumers)

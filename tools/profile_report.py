@@ -28,7 +28,6 @@ import numpy as np
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
-from scipy.stats import binom
 
 from kurv.engine.output import atomic_path, write_text
 from kurv.engine.profiling.profiler import FrameSample
@@ -111,6 +110,8 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 def median_interval(values: list[float], level: float = 0.95) -> tuple[float, float]:
     """A distribution-free confidence interval of the median (binomial order statistics)."""
+    from scipy.stats import binom  # slow to import: only when a report is made
+
     v = np.sort(np.asarray(values, dtype=float))
     k = int(binom.ppf((1 - level) / 2, len(v), 0.5))  # 1-based rank of the lower bound
     k = max(k, 1)

@@ -12,31 +12,23 @@ from __future__ import annotations
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
+from kurv.effects import NO_AO
 from kurv.engine.errors import KurvError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
-from kurv.engine.render.frame import NO_EFFECT
 from kurv.engine.render.offscreen import OffscreenRenderer
 
 FALLBACK_RADIUS = 0.05
-
-
-def effect_radius(offscreen: OffscreenRenderer, effect: str) -> float | None:
-    """The current `radius` parameter of `effect`, or None if it has none."""
-    if effect == NO_EFFECT:
-        return None
-    value = getattr(offscreen.renderer.effects[effect].params, "radius", None)
-    return None if value is None else float(value)
 
 
 def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -> float:
     """The radius to trace with: `given`, else the rule in the module docstring."""
     if given is not None:
         return given
-    radius = effect_radius(offscreen, offscreen.renderer.settings.effect)
-    if radius is None:
-        radius = FALLBACK_RADIUS * offscreen.renderer.scene.scene.radius
-    return radius
+    effect = offscreen.config.settings.effect
+    if effect == NO_AO or offscreen.model is None:
+        return FALLBACK_RADIUS * (offscreen.model.radius if offscreen.model else 1.0)
+    return float(offscreen.config.of(effect).radius)  # every AO effect's (effects/base.py)
 
 
 def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,
@@ -47,13 +39,13 @@ def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *
     Raises:
         ParamError: for bad settings. KurvError: for an unconfigured renderer.
     """
-    if offscreen.renderer.scene is None or offscreen.camera is None:
+    if offscreen.model is None or offscreen.camera is None:
         raise KurvError("nothing to trace: the renderer has no scene yet")
     columns = (TextColumn("[progress.description]{task.description}"), BarColumn(),
                TextColumn("{task.percentage:>3.0f}%"), TimeRemainingColumn())
     with Progress(*columns, transient=True, disable=not progress) as bar:
         task = bar.add_task(f"tracing the reference ({settings.spp} rays per pixel)", total=None)
         return compute_reference(
-            offscreen.renderer.scene.scene, offscreen.camera, offscreen.size, settings,
+            offscreen.model, offscreen.camera, offscreen.size, settings,
             workers=workers, cache=ReferenceCache() if cache else None,
             on_chunk=lambda done, total: bar.update(task, completed=done, total=total))

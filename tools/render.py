@@ -6,15 +6,12 @@ import argparse
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from rich.progress import Progress
-
-from kurv.effects import registry
+from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
-from kurv.engine.output import write_npy, write_png
-from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceSettings
-from kurv.engine.scene.scene_file import SceneFile
-from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.engine.reference import DEFAULT_SPP
+from kurv.tools.options import FrameOptions, add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_OUT_DIR = Path("kurv-out")
 
@@ -22,10 +19,11 @@ DEFAULT_OUT_DIR = Path("kurv-out")
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 
 
+
+
 def exportable_buffers() -> list[str]:
-    """Buffer names `--aov` accepts: what the providers make, ``ao_raw``, ``ao``, ``reference``."""
-    names = [res for cls in registry().values() for res in cls.provides]
-    return [*names, "ao_raw", "ao", REFERENCE]
+    """Buffer names `--aov` accepts: what a frame can hand back, and ``reference``."""
+    return [*pipeline().exports, REFERENCE]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -81,7 +79,7 @@ def _parse_aovs(texts: list[str], several: bool) -> list[_Aov]:
     return aovs
 
 
-def _output_path(scene: SceneFile, output: str | None, several: bool) -> Path:
+def _output_path(scene: Any, output: str | None, several: bool) -> Path:
     if output is None:
         return scene.output or DEFAULT_OUT_DIR / f"{scene.name}.png"
     out = Path(output)
@@ -96,21 +94,21 @@ def run(args: argparse.Namespace) -> int:
     several = len(paths) > 1
     if several and args.output and Path(args.output).suffix.lower() == ".png":
         raise KurvError("give a folder, not a .png file, when rendering several scenes", "-o")
-    size, effect, view, overrides = parse_frame_options(args)
+    options = parse_frame_options(args)
     aovs = _parse_aovs(args.aov, several)
 
-    from kurv.engine.render.offscreen import (
-        OffscreenRenderer,  # GL only once the arguments are fine
-    )
+    from rich.progress import Progress
 
-    renderer = OffscreenRenderer()
+    from kurv.engine.render.offscreen import OffscreenRenderer  # GL once the arguments are fine
+
     failures = 0
-    with Progress(transient=True, disable=not several) as progress:
+    with OffscreenRenderer(pipeline()) as renderer, \
+            Progress(transient=True, disable=not several) as progress:
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
-                written = _render_one(renderer, path, args.output, several, size, effect,
-                                      view, overrides, aovs, reference_options(args, several))
+                written = _render_one(renderer, path, args.output, several, options, aovs,
+                                      reference_options(args, several))
                 for w in written:
                     print(f"wrote {w}")
             except KurvError as err:
@@ -129,10 +127,14 @@ def reference_options(args: argparse.Namespace, several: bool) -> dict:
             "progress": sys.stderr.isatty() and not several}
 
 
-def _render_one(renderer, path, output, several, size, effect, view, overrides, aovs,
-                reference):
-    scene = SceneFile.load(path)
-    renderer.configure(scene, size=size, effect=effect, view=view, overrides=overrides)
+def _render_one(renderer, path: Path, output: str | None, several: bool, options: FrameOptions,
+                aovs: list[_Aov], reference: dict) -> list[Path]:
+    from kurv.engine.output import write_npy, write_png
+    from kurv.engine.reference.reference_ao import ReferenceSettings
+    from kurv.engine.scene.scene_file import SceneFile
+
+    scene = SceneFile.load(path, pipeline())
+    renderer.configure(scene, overrides=options.overrides, **options.settings)
     result = renderer.render(exports=[a.name for a in aovs if a.name != REFERENCE])
     if any(a.name == REFERENCE for a in aovs):
         from kurv.tools.reference import reference_radius, trace_reference

@@ -12,11 +12,19 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from kurv.effects import NO_AO as NO_EFFECT
+from kurv.effects.base import AOEffect
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
-from kurv.engine.render.frame import NO_EFFECT
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
+
+# The paper's comparison: curvature AO in both modes against SSAO-16 and HBAO at 8x4 and 4x4
+# (16 taps, as many as SSAO-16). `kurv profile` also times curvature AO's other pipelines.
+COMPARE_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "ssao", "hbao",
+                   "hbao[directions=4,steps=4]")
+PROFILE_EFFECTS = ("curvature_ao", "curvature_ao[mode=paper]", "curvature_ao[pipeline=two_pass]",
+                   "curvature_ao[pipeline=gbuffer]", "ssao", "hbao", "hbao[directions=4,steps=4]")
 
 
 @dataclass(frozen=True)
@@ -60,6 +68,27 @@ def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects"
     return variants
 
 
+def variants_or_defaults(text: str | None, defaults: tuple[str, ...],
+                         option: str = "--effects") -> tuple[list[Variant], list[str]]:
+    """The variants `text` lists or, when it is None, those of `defaults` this build has.
+
+    Returns:
+        (variants, the default entries skipped because this build lacks their effect).
+    """
+    from kurv.effects import registry
+
+    effects = registry()
+    if text is not None:
+        return parse_variants(text, effects, option), []
+    variants, skipped = [], []
+    for item in defaults:
+        try:
+            variants += parse_variants(item, effects, option)
+        except KurvError:  # an effect (or parameter) this build does not have
+            skipped.append(item)
+    return variants, skipped
+
+
 def _split(text: str, option: str) -> list[str]:
     """Split at the commas outside brackets."""
     items, depth, start = [], 0, 0
@@ -81,13 +110,13 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
     if match is None:
         raise KurvError(f"'{item}' is not NAME or NAME[param=value,...]", option)
     name, inside = match.group(1), match.group(2)
-    ao_names = [n for n, cls in effects.items() if getattr(cls, "is_ao", False)]
+    ao_names = [n for n, cls in effects.items() if issubclass(cls, AOEffect)]
     if name == NO_EFFECT:
         if inside is not None:
             raise KurvError(f"'{NO_EFFECT}' takes no parameters", option)
         return Variant(item, NO_EFFECT)
     if name not in ao_names:
-        known = ", ".join([NO_EFFECT, *ao_names])
+        known = ", ".join(ao_names)
         raise KurvError(f"unknown AO effect '{name}' (known: {known})", option)
     cls = effects[name]
     overrides: list[Override] = []

@@ -20,7 +20,8 @@ import math
 
 import numpy as np
 
-WEIGHTINGS = ("cosine", "uniform")
+from kurv.engine.reference import WEIGHTINGS
+
 _TWO_32 = float(2**32)
 _GOLDEN = 0x9E3779B97F4A7C15  # 2^64 / golden ratio: spreads consecutive seeds
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.engine.errors import ParamError
+from kurv.engine.reference import DEFAULT_SPP
 from kurv.engine.reference.hemisphere import WEIGHTINGS, hemisphere_directions, sobol_net
 from kurv.engine.reference.raytrace import (
     RayScene,
@@ -40,7 +41,6 @@ from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
 
-DEFAULT_SPP = 256
 MAX_SPP = 65535  # occluded-ray counts are stored as uint16
 RAYS_PER_CHUNK = 1 << 19
 SEED = 0x6B757276  # "kurv", selects the per-pixel shifts (changing it: bump ALGORITHM_VERSION)

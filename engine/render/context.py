@@ -56,7 +56,9 @@ FRAME_UBO_SIZE = 4 * 64 + 4 * 16
 
 
 class RenderContext:
-    """A moderngl context plus the state shared by all passes.
+    """A moderngl context plus the state shared by all passes, which it owns and frees in
+    `release` (the programs, the frame uniform block, the full-screen vertex arrays, the white
+    texture); the context itself belongs to whoever created it.
 
     Args:
         ctx: the moderngl context (headless or a window's).
@@ -113,3 +115,16 @@ class RenderContext:
         if self._white is None:
             self._white = self.ctx.texture((1, 1), 4, b"\xff\xff\xff\xff")
         return self._white
+
+    def release(self) -> None:
+        """Free everything this object made in the context. Idempotent."""
+        for vao in self._fullscreen.values():
+            vao.release()
+        self._fullscreen.clear()
+        self.shaders.release()
+        if self._white is not None:
+            self._white.release()
+            self._white = None
+        if self.frame_ubo is not None:
+            self.frame_ubo.release()
+            self.frame_ubo = None

@@ -1,61 +1,49 @@
-"""One frame under construction: the graph plus what effects need to add their passes.
+"""The frame a recipe declares: the graph plus everything its effects need to add their passes.
 
-`Frame.resource(name)` is how a pass asks for an input: if no pass writes it yet, the frame
-builds the effect that makes it (the G-buffer for ``depth``, the curvature pass for
-``curvature``, the selected AO effect for ``ao_raw``, and the AO effect plus, when its ``blur``
-parameter is on, the shared blur for ``ao``). Unused resources are never built, and what is built
-but not read is culled by the graph.
+A `Frame` is made by the renderer for one frame and handed to the pipeline's recipe
+(kurv.effects.frame), which calls the effects in order, each adding passes to `graph` and
+returning the names of the resources it wrote. The frame carries the configuration of this
+frame (`config`: settings and every effect's parameters), the camera, the scene, which buffers
+the caller wants to read back (`exports`) and the overlays to draw last (the demo's UI).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, TypeVar
 
-from kurv.effects import provider_of
+from kurv.engine.render.config import FrameConfig
+from kurv.engine.render.effect import Effect
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.scene.camera import Camera
 
-NO_EFFECT = "none"
-
-
-@dataclass
-class FrameSettings:
-    """The frame-level choices: which AO effect runs and which buffer is shown."""
-
-    effect: str = NO_EFFECT
-    view: str = "composite"
+E = TypeVar("E", bound=Effect)
 
 
 class Frame:
-    """The frame being declared.
+    """One frame being declared.
 
     Attributes:
         graph: the render graph the passes go into.
         rc: the RenderContext.
-        effects: effect instances by name (their ``params`` are current).
+        config: this frame's settings and parameters.
         camera: the camera of this frame.
-        size: frame size in pixels (width, height).
-        scene: the GpuScene drawn by the G-buffer pass.
-        settings: the FrameSettings.
+        scene: the GpuScene the G-buffer draws (None: nothing to draw).
+        exports: buffer names the caller reads back after the frame.
     """
 
-    def __init__(
-        self,
-        graph: RenderGraph,
-        rc: Any,
-        effects: dict[str, Any],
-        camera: Camera,
-        scene: Any,
-        settings: FrameSettings,
-    ):
+    def __init__(self, graph: RenderGraph, rc: Any, effects: Mapping[str, Effect],
+                 config: FrameConfig, camera: Camera, scene: Any,
+                 exports: Sequence[str] = (),
+                 overlays: Sequence[Callable[[Frame], None]] = ()):
         self.graph = graph
         self.rc = rc
-        self.effects = effects
+        self.config = config
         self.camera = camera
         self.scene = scene
-        self.settings = settings
-        self._built: dict[str, str] = {}
+        self.exports = tuple(exports)
+        self._effects = effects
+        self._overlays = tuple(overlays)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -63,47 +51,26 @@ class Frame:
         return self.graph.size
 
     @property
-    def ao_effect(self) -> Any | None:
-        """The selected AO effect instance, or None for ``effect = "none"``."""
-        if self.settings.effect == NO_EFFECT:
-            return None
-        return self.effects[self.settings.effect]
+    def settings(self) -> Any:
+        """The frame-level settings of this frame."""
+        return self.config.settings
 
-    def gbuffer_outputs(self) -> tuple[str, ...]:
-        """The extra targets the G-buffer pass writes in this frame: what the selected AO
-        effect asks for (`Effect.gbuffer_outputs`), none without one."""
-        effect = self.ao_effect
-        return effect.gbuffer_outputs() if effect is not None else ()
+    def effect(self, cls: type[E]) -> E:
+        """The renderer's instance of effect class `cls`."""
+        found = self._effects.get(cls.name)
+        if not isinstance(found, cls):
+            raise KeyError(f"the renderer has no effect {cls.__name__}")
+        return found
 
-    def build(self, name: str) -> str:
-        """Build effect `name` once in this frame; its output resource name."""
-        if name not in self._built:
-            self._built[name] = self.effects[name].build(self)
-        return self._built[name]
+    def effect_named(self, name: str) -> Effect:
+        """The renderer's instance of the effect registered as `name`."""
+        return self._effects[name]
 
-    def resource(self, name: str) -> str | None:
-        """Make sure `name` is written in this frame; the resource it resolves to.
+    def params(self, effect: Effect | type[Effect]) -> Any:
+        """This frame's parameters of `effect` (an instance or its class)."""
+        return self.config.of(effect.name)
 
-        Returns None for ``ao`` and ``ao_raw`` when no AO effect is selected (A = 0).
-        Raises KeyError for a name nothing can make.
-        """
-        if self.graph.has(name):
-            return self.graph.resolve(name)
-        if name in ("ao_raw", "ao"):
-            effect = self.ao_effect
-            if effect is None:
-                return None
-            raw = self.build(effect.name)
-            if name == "ao_raw":
-                return raw
-            if effect.blur_enabled:
-                return self.build("blur")  # the blur effect reads ao_raw and writes ao
-            self.graph.alias("ao", raw)
-            return raw
-        provider = provider_of(name)
-        if provider is None:
-            raise KeyError(f"nothing makes a resource named '{name}'")
-        self.build(provider)
-        if not self.graph.has(name):
-            raise KeyError(f"effect '{provider}' did not make '{name}'")
-        return self.graph.resolve(name)
+    def add_overlays(self) -> None:
+        """Let each overlay add its passes (drawn over the output target, after the rest)."""
+        for overlay in self._overlays:
+            overlay(self)

@@ -56,6 +56,7 @@ class Pass:
     run: Callable[[PassContext], None]
     program: Any = None
     depth_test: str | None = None
+    owner: str = ""
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -102,6 +103,9 @@ class RenderGraph:
         self._exports: set[str] = set()
         self._writer: dict[str, Pass] = {}
         self._compiled: CompiledGraph | None = None
+        # What the frame's recipe called its buffers: export name -> resource (the renderer
+        # reads exported buffers back through it).
+        self.buffers: dict[str, str] = {}
 
     # -- declaration -------------------------------------------------------------------------
 
@@ -120,6 +124,7 @@ class RenderGraph:
         reads: dict[str, str] | None = None,
         program: Any = None,
         depth_test: str | None = None,
+        owner: str = "",
     ) -> Pass:
         """Declare a pass.
 
@@ -135,6 +140,8 @@ class RenderGraph:
                 shaders/fullscreen.vert lies on the far plane, so only pixels where geometry
                 was drawn are shaded, and blocks without any skip the fragment shader. The pass
                 still owns its colour targets: pixels it does not shade keep what was there.
+            owner: the effect that declared the pass (`Effect.add_pass` fills it in); the
+                profiler groups passes by it.
         """
         if any(p.name == name for p in self._passes):
             raise GraphError(f"pass '{name}' is declared twice")
@@ -166,7 +173,7 @@ class RenderGraph:
                 )
             if res in self._aliases:
                 raise GraphError(f"pass '{name}' writes alias '{res}'")
-        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test)
+        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner)
         self._passes.append(p)
         for res in writes:
             self._writer.setdefault(res, p)

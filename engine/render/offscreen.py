@@ -1,9 +1,12 @@
-"""Headless rendering of scene files into images and arrays (for the tools and the tests).
+"""Headless rendering of scene files into images and arrays (for the tools, the API, the tests).
 
-`OffscreenRenderer` holds one standalone context and one `Renderer`; `configure()` applies a
-scene file plus command-line overrides (size, effect, view, ``--set``), `render()` returns the
-image and any exported buffers as numpy arrays. Loaded models are cached by path, so rendering
-several scene files of one model loads it once.
+An `OffscreenRenderer` owns one GL context (its own EGL context unless one is handed in), the
+`Renderer` on it and everything they create; ``with OffscreenRenderer(pipeline) as r:`` frees it
+all on exit. `configure()` takes a scene file plus the command line's layers (``--set``
+overrides, settings such as the effect, view or size) into one checked `FrameConfig`;
+`render()` returns the image and any exported buffers as numpy arrays. Loaded models are cached
+by path and modification time, so rendering several scene files of one model loads it once.
+Every method makes the renderer's context current first: callers never juggle contexts.
 """
 
 from __future__ import annotations
@@ -17,14 +20,17 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.params import Override, apply_overrides
+from kurv.engine.errors import KurvError
+from kurv.engine.params import Override
+from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.context import RenderContext, create_headless_context
+from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.renderer import Renderer
 from kurv.engine.render.resources import release_framebuffer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.model import Scene
-from kurv.engine.scene.scene_file import SceneFile, check_effect, check_view
+from kurv.engine.scene.scene_file import SceneFile
 
 
 @dataclass
@@ -34,76 +40,122 @@ class RenderResult:
     image: np.ndarray  # (h, w, 3) uint8 sRGB, row 0 at the top
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     camera: Camera | None = None
+    config: FrameConfig | None = None
 
 
 class OffscreenRenderer:
     """Renders scene files without a window.
 
     Args:
-        ctx: an existing moderngl context; by default a headless EGL context is created.
+        pipeline: the effects and the frame recipe (`kurv.effects.pipeline()`).
+        ctx: an existing moderngl context to draw in (the caller keeps owning it); by default
+            the renderer creates a headless EGL context and releases it in `close`.
     """
 
-    def __init__(self, ctx: moderngl.Context | None = None):
+    def __init__(self, pipeline: Pipeline, ctx: moderngl.Context | None = None):
+        self.owns_context = ctx is None
         self.ctx = ctx or create_headless_context()
+        self.pipeline = pipeline
+        self.activate()
         self.rc = RenderContext(self.ctx)
-        self.renderer = Renderer(self.rc)
-        self._models: dict[tuple[str, float], Scene] = {}
-        self._targets: dict[tuple[int, int], tuple[Any, Any]] = {}
-        self._scene: Scene | None = None
+        self.renderer = Renderer(self.rc, pipeline)
+        self.config = FrameConfig.defaults(pipeline)
         self.camera: Camera | None = None
-        self.size: tuple[int, int] = (0, 0)
+        self.model: Scene | None = None
+        self._models: dict[tuple[str, float], Scene] = {}
+        self._target: tuple[Any, Any] | None = None
+        self._closed = False
+
+    # -- ownership ---------------------------------------------------------------------------
+
+    def __enter__(self) -> OffscreenRenderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def activate(self) -> None:
+        """Make this renderer's context the current one (every method does this first)."""
+        self.ctx.__enter__()
+
+    def close(self) -> None:
+        """Free every GL object this renderer made, and its context if it created it."""
+        if self._closed:
+            return
+        self.activate()
+        self._release_target()
+        self.renderer.release()
+        self.rc.release()
+        if self.owns_context:
+            self.ctx.release()
+        self._closed = True
+
+    # -- configuration -----------------------------------------------------------------------
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """The configured image size (width, height) in pixels."""
+        return tuple(self.config.settings.size)
 
     def load_model(self, path: Path) -> Scene:
         """The model at `path`, loaded once per process (keyed by path and mtime)."""
-        key = (str(Path(path).resolve()), os.path.getmtime(path))
+        try:
+            key = (str(Path(path).resolve()), os.path.getmtime(path))
+        except OSError as err:
+            raise KurvError(f"cannot read the model ({err.strerror or err})", path) from None
         if key not in self._models:
             self._models[key] = load_model(path)
         return self._models[key]
 
-    def configure(
-        self,
-        scene: SceneFile,
-        *,
-        size: tuple[int, int] | None = None,
-        effect: str | None = None,
-        view: str | None = None,
-        overrides: Iterable[Override] = (),
-        camera: Camera | None = None,
-    ) -> None:
-        """Prepare the next frames: scene, size, effect, view, parameters and camera.
+    def configure(self, scene: SceneFile, *, config: FrameConfig | None = None,
+                  overrides: Iterable[Override] = (), camera: Camera | None = None,
+                  **settings: Any) -> FrameConfig:
+        """Prepare the next frames: scene, configuration and camera.
 
-        Command-line values (`size`, `effect`, `view`, `overrides`) win over the scene file's.
-        Raises SceneError or ParamError for bad input.
+        Layers, each checked: `config` (default: the scene file's), then `overrides`
+        (``--set``), then `settings` (frame-level values such as ``effect="ssao"``; None
+        means "not given"). Raises SceneError or ParamError for bad input; the renderer keeps
+        its previous state then.
         """
+        base = config if config is not None else scene.config
+        given = {k: v for k, v in settings.items() if v is not None}
+        config = base.with_overrides(overrides).with_settings(given)
         model = self.load_model(scene.model)
-        if model is not self._scene:
+        w, h = config.settings.size
+        camera = camera or scene.resolve_camera(model, w / h)
+        self.activate()
+        if model is not self.model:
             self.renderer.set_scene(model)
-            self._scene = model
-        self.size = size or scene.size
-        self.renderer.set_settings(effect=check_effect(effect or scene.effect),
-                                   view=check_view(view or scene.view))
-        effects = self.renderer.effects
-        params = apply_overrides({name: scene.params_for(name) for name in effects},
-                                 list(overrides))
-        for name, effect in effects.items():
-            effect.params = params[name]
-        self.camera = camera or scene.resolve_camera(model, self.size[0] / self.size[1])
+            self.model = model
+        self.config, self.camera = config, camera
+        return config
+
+    # -- frames ------------------------------------------------------------------------------
 
     def render(self, exports: Iterable[str] = ()) -> RenderResult:
         """Render one frame as configured; `exports` are buffer names to return as arrays."""
+        if self.camera is None:
+            raise KurvError("nothing to render: configure() a scene first")
+        self.activate()
         exports = tuple(dict.fromkeys(exports))
-        texture, fbo = self._target(self.size)
-        textures = self.renderer.render(fbo, self.size, self.camera, exports)
-        arrays = {name: self.renderer.read(name, textures, self.size) for name in exports}
-        raw = np.frombuffer(texture.read(), dtype=np.uint8).reshape(self.size[1], self.size[0], 4)
-        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, self.camera)
+        texture, fbo = self._target_for(self.size)
+        textures = self.renderer.render(fbo, self.size, self.camera, self.config, exports)
+        arrays = {name: self.renderer.read(name, textures) for name in exports}
+        w, h = self.size
+        raw = np.frombuffer(texture.read(), dtype=np.uint8).reshape(h, w, 4)
+        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, self.camera,
+                            self.config)
 
-    def _target(self, size: tuple[int, int]):
-        if size not in self._targets:
-            for tex, fbo in self._targets.values():  # one size at a time is the common case
-                release_framebuffer(self.ctx, fbo)
-                tex.release()
-            self._targets.clear()
-            tex = self.ctx.texture(size, 4)
-            self._targets[size] = (tex, self.ctx.framebuffer(color_attachments=[tex]))
-        return self._targets[size]
+    def _target_for(self, size: tuple[int, int]) -> tuple[Any, Any]:
+        if self._target is None or self._target[0].size != size:
+            self._release_target()  # one size at a time is the common case
+            texture = self.ctx.texture(size, 4)
+            self._target = (texture, self.ctx.framebuffer(color_attachments=[texture]))
+        return self._target
+
+    def _release_target(self) -> None:
+        if self._target is not None:
+            texture, fbo = self._target
+            release_framebuffer(self.ctx, fbo)
+            texture.release()
+            self._target = None

@@ -1,100 +1,95 @@
-"""The frame renderer: owns the effects, declares each frame, runs it and reads buffers back.
+"""The frame renderer: owns one instance of each effect, declares each frame, runs and reads it.
 
-Used the same way by the headless tools (engine/offscreen.py) and the demo window: set a scene,
-set the frame settings and effect parameters, then `render(target, size, camera)` once per frame.
+Used the same way by the headless tools (engine/render/offscreen.py) and the demo window: set a
+scene, then `render(target, size, camera, config)` once per frame with that frame's
+configuration. The frame's passes come from the pipeline's recipe; the renderer adds the
+imported target ``screen``, exports what the caller wants to read, and runs the graph with the
+texture pool and the profiler.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from pyglm import glm
 
-from kurv.effects import registry
-from kurv.effects.composite import VIEWS
+from kurv.engine.profiling.profiler import NullProfiler
+from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.context import RenderContext
-from kurv.engine.render.frame import NO_EFFECT, Frame, FrameSettings
-from kurv.engine.render.graph import NullProfiler, RenderGraph
+from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import GraphError, RenderGraph
+from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.resources import GLAllocator, TexturePool
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import GpuScene, Scene
 
-# Exported arrays keep these many channels (DESIGN.md: normal and albedo are RGB).
+# Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
 EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
 _DTYPES = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}
+TARGET = "screen"  # the imported output target every recipe draws its final image into
 
 
 class Renderer:
-    """Renders frames of one scene with the selected AO effect and view.
+    """Renders frames of one scene through a pipeline.
 
     Args:
         rc: the RenderContext to draw with.
+        pipeline: the effects and the recipe (`kurv.effects.pipeline()` for kurv's frame).
     """
 
-    def __init__(self, rc: RenderContext):
+    def __init__(self, rc: RenderContext, pipeline: Pipeline):
         self.rc = rc
-        self.effects = {name: cls(rc) for name, cls in registry().items()}
+        self.pipeline = pipeline
+        self.effects = {name: cls(rc) for name, cls in pipeline.effects.items()}
         self.pool = TexturePool(GLAllocator(rc.ctx))
         self.profiler: Any = NullProfiler()
-        self.settings = FrameSettings()
         self.scene: GpuScene | None = None
         self.last_graph: RenderGraph | None = None
-        # Called after composite with the Frame; each adds passes drawing over "screen" (the
-        # demo's UI), declared and timed like every other pass.
+        # Called last in every frame (Frame.add_overlays); each adds passes drawing over
+        # "screen" (the demo's UI), declared and timed like every other pass.
         self.overlays: list[Callable[[Frame], None]] = []
 
-    # -- configuration ---------------------------------------------------------------------
-
-    def set_scene(self, scene: Scene) -> None:
-        """Upload `scene`, replacing the current one."""
+    def set_scene(self, scene: Scene | None) -> None:
+        """Upload `scene` (None: draw nothing), replacing and freeing the current one."""
         if self.scene is not None:
             self.scene.release()
-        self.scene = GpuScene(self.rc.ctx, scene, self.rc.white_texture)
+            self.scene = None
+        if scene is not None:
+            self.scene = GpuScene(self.rc.ctx, scene, self.rc.white_texture)
 
-    def set_settings(self, effect: str | None = None, view: str | None = None) -> None:
-        """Select the AO effect (or "none") and the view; raises KeyError for unknown names."""
-        if effect is not None:
-            if effect != NO_EFFECT and not getattr(self.effects.get(effect), "is_ao", False):
-                raise KeyError(f"unknown AO effect '{effect}'")
-            self.settings.effect = effect
-        if view is not None:
-            if view not in VIEWS:
-                raise KeyError(f"unknown view '{view}'")
-            self.settings.view = view
-
-    # -- frames ----------------------------------------------------------------------------
-
-    def build_graph(self, target: Any, size: tuple[int, int], camera: Camera,
-                    exports: tuple[str, ...] = ()) -> RenderGraph:
-        """Declare the frame: G-buffer, what the view and exports need, composite, overlays."""
+    def declare(self, target: Any, size: tuple[int, int], camera: Camera, config: FrameConfig,
+                exports: Sequence[str] = ()) -> RenderGraph:
+        """The graph of one frame: the recipe's passes, with `exports` kept readable."""
         graph = RenderGraph(size)
-        graph.import_target("screen", target, size)
-        frame = Frame(graph, self.rc, self.effects, camera, self.scene, self.settings)
-        frame.build("composite")
-        for overlay in self.overlays:
-            overlay(frame)
+        graph.import_target(TARGET, target, size)
+        frame = Frame(graph, self.rc, self.effects, config, camera, self.scene, exports,
+                      self.overlays)
+        buffers = self.pipeline.declare(frame)
         for name in exports:
-            resolved = frame.resource(name)
-            if resolved is not None:
-                graph.export(resolved)
+            if name not in buffers:
+                raise GraphError(f"the frame made no buffer '{name}' (it made: "
+                                 f"{', '.join(buffers)})")
+            graph.export(buffers[name])
+        graph.buffers = dict(buffers)  # export name -> resource, for reading back
         return graph
 
-    def render(self, target: Any, size: tuple[int, int], camera: Camera,
-               exports: tuple[str, ...] = ()) -> dict[str, Any]:
+    def render(self, target: Any, size: tuple[int, int], camera: Camera, config: FrameConfig,
+               exports: Sequence[str] = ()) -> dict[str, Any]:
         """Render one frame into framebuffer `target` of pixel `size`.
 
         Args:
             target: the framebuffer to draw the final image into.
             size: (width, height) in pixels.
             camera: the view.
-            exports: resource names to keep readable (see `read`).
+            config: this frame's settings and effect parameters.
+            exports: buffer names to keep readable (see `read`).
 
         Returns:
-            The exported textures by resource name (valid until the next frame).
+            The exported textures by buffer name (valid until the next frame).
         """
-        graph = self.build_graph(target, size, camera, exports)
+        graph = self.declare(target, size, camera, config, exports)
         view = camera.view_matrix()
         proj = camera.projection(size[0] / size[1])
         radius, depth_range = self._scene_extent(view, camera)
@@ -105,8 +100,7 @@ class Renderer:
         self.profiler.end_frame()
         self.pool.end_frame()
         self.last_graph = graph
-        return {name: textures[graph.resolve(name)] for name in exports
-                if graph.has(name) and graph.resolve(name) in textures}
+        return {name: textures[graph.buffers[name]] for name in exports}
 
     def _scene_extent(self, view: glm.mat4, camera: Camera) -> tuple[float, tuple[float, float]]:
         if self.scene is None:
@@ -116,16 +110,20 @@ class Renderer:
         d = -centre.z
         return s.radius, (max(d - s.radius, camera.near), max(d + s.radius, camera.near * 2))
 
-    def read(self, name: str, textures: dict[str, Any], size: tuple[int, int]) -> np.ndarray:
-        """A rendered buffer as a float32 array, DESIGN.md conventions (row 0 at the top).
-
-        ``ao`` and ``ao_raw`` are zeros when no AO effect runs (A = 0).
-        """
+    @staticmethod
+    def read(name: str, textures: dict[str, Any]) -> np.ndarray:
+        """An exported buffer as a float32 array (row 0 at the top of the image)."""
         if name not in textures:
-            if name in ("ao", "ao_raw") and self.settings.effect == NO_EFFECT:
-                return np.zeros((size[1], size[0]), dtype=np.float32)
             raise KeyError(f"'{name}' was not exported in this frame")
         return texture_to_array(textures[name], EXPORT_CHANNELS.get(name))
+
+    def release(self) -> None:
+        """Free the effects' GL objects, the texture pool and the scene. Idempotent."""
+        for effect in self.effects.values():
+            effect.release()
+        self.pool.clear()
+        self.set_scene(None)
+        self.last_graph = None
 
 
 def texture_to_array(texture: Any, channels: int | None = None) -> np.ndarray:

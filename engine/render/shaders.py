@@ -88,3 +88,9 @@ class ShaderLibrary:
     def cached(self) -> int:
         """How many program variants are compiled."""
         return len(self._programs)
+
+    def release(self) -> None:
+        """Free every compiled program (the cache starts empty again)."""
+        for prog in self._programs.values():
+            prog.release()
+        self._programs.clear()

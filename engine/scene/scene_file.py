@@ -1,13 +1,19 @@
-"""Scene files (TOML): what to render, from where, with which effect and parameters.
+"""Scene files (TOML): what to render, from where, with which settings and parameters.
 
-One loader serves `kurv render`, `kurv profile`, `kurv compare` and the demo. Every key is
-checked when the file is read (unknown keys, types, ranges, effect and view names), so a bad
-file fails before anything is rendered, with one line naming the file and the key.
-The format is documented in docs/scene-format.md; `SceneFile.to_toml()` writes it back.
+One loader serves `kurv render`, `kurv profile`, `kurv compare`, the demo and the Python API.
+The top-level keys are ``model``, ``output``, ``[camera]``, ``[params.<effect>]`` and the
+pipeline's frame-level settings (kurv's: ``size``, ``effect``, ``view``), read by the same
+declarations (engine/params.py) as everything else. Every key is checked when the file is read
+(unknown keys, types, ranges, effect and view names), so a bad file fails before anything is
+rendered, with one line naming the file and the key. The result carries a `FrameConfig`: the
+pipeline's defaults with the file's values on top, which the command line and the demo then
+layer their own values onto. The format is documented in docs/scene-format.md;
+`SceneFile.to_toml()` writes it back.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,24 +22,15 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from kurv.effects import ao_effect_names, registry
-from kurv.effects.composite import VIEWS
 from kurv.engine.errors import ParamError, SceneError
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
-from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.render.config import FrameConfig
+from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf import supported_suffixes
 from kurv.engine.scene.model import Scene
 
-MAX_SIZE = 16384
-DEFAULT_SIZE = (1280, 960)
-TOP_LEVEL_KEYS = ("model", "size", "effect", "view", "output", "camera", "params")
-
-
-def default_effect() -> str:
-    """The effect used when a scene file names none: curvature AO, the heart of kurv."""
-    names = ao_effect_names()
-    return "curvature_ao" if "curvature_ao" in names else (names[0] if names else NO_EFFECT)
+FILE_KEYS = ("model", "output", "camera", "params")  # besides the pipeline's settings
 
 
 @dataclass(frozen=True)
@@ -48,31 +45,28 @@ class Fit:
     up: tuple = param((0.0, 1.0, 0.0), doc="Up direction")
 
 
-@dataclass
+@dataclass(frozen=True)
 class SceneFile:
     """A parsed, checked scene.
 
     Attributes:
         path: the scene file (None for a model rendered directly).
         model: the model file, absolute or relative to the working directory.
-        size: image size in pixels (width, height).
-        effect: AO effect name or "none".
-        view: the buffer shown ("composite", "ao", ...).
+        config: the pipeline's defaults with this file's settings and parameter tables applied.
         output: the PNG to write, or None for the default (./kurv-out/<name>.png).
         camera: an explicit camera table (checked values), or None to fit.
         fit: the fitting options when `camera` is None.
-        params: effect name -> params instance, for the tables the file gives.
+        tables: the effects whose ``[params.<effect>]`` table the file gives (written back by
+            `to_toml`).
     """
 
     path: Path | None
     model: Path
-    size: tuple[int, int] = DEFAULT_SIZE
-    effect: str = field(default_factory=default_effect)
-    view: str = "composite"
+    config: FrameConfig
     output: Path | None = None
     camera: dict[str, Any] | None = None
     fit: Fit = field(default_factory=Fit)
-    params: dict[str, Any] = field(default_factory=dict)
+    tables: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -84,16 +78,21 @@ class SceneFile:
         """The file errors should name."""
         return self.path or self.model
 
+    @property
+    def size(self) -> tuple[int, int]:
+        """The image size the file asks for (width, height)."""
+        return tuple(self.config.settings.size)
+
     # -- reading ---------------------------------------------------------------------------
 
     @classmethod
-    def load(cls, path: str | Path) -> SceneFile:
+    def load(cls, path: str | Path, pipeline: Pipeline) -> SceneFile:
         """Read and check a scene file, or a model file (rendered with a fitted camera)."""
         path = Path(path)
         if path.suffix.lower() in supported_suffixes():
             if not path.is_file():
                 raise SceneError("model file not found", path)
-            return cls(path=None, model=path)
+            return cls(path=None, model=path, config=FrameConfig.defaults(pipeline))
         if path.suffix.lower() != ".toml":
             raise SceneError(
                 "not a scene file (.toml) or a model file ("
@@ -107,15 +106,17 @@ class SceneFile:
         except (UnicodeDecodeError, OSError) as err:
             raise SceneError(f"cannot read the file ({err})", path) from None
         try:
-            return cls._from_table(path, data)
+            return cls._from_table(path, data, FrameConfig.defaults(pipeline))
         except ParamError as err:
             raise SceneError(err.message, path) from None
 
     @classmethod
-    def _from_table(cls, path: Path, data: dict[str, Any]) -> SceneFile:
-        unknown = [k for k in data if k not in TOP_LEVEL_KEYS]
+    def _from_table(cls, path: Path, data: dict[str, Any], config: FrameConfig) -> SceneFile:
+        setting_keys = [s.name for s in specs(config.settings)]
+        known = (*FILE_KEYS[:1], *setting_keys, *FILE_KEYS[1:])
+        unknown = [k for k in data if k not in known]
         if unknown:
-            raise ParamError(f"unknown key '{unknown[0]}' (known: {', '.join(TOP_LEVEL_KEYS)})")
+            raise ParamError(f"unknown key '{unknown[0]}' (known: {', '.join(known)})")
         if "model" not in data:
             raise ParamError("missing key 'model' (the model file, relative to this file)")
         model = path.parent / _string(data, "model")
@@ -123,23 +124,24 @@ class SceneFile:
             raise ParamError(f"model '{data['model']}' not found (looked at {model})")
         if model.suffix.lower() not in supported_suffixes():
             raise ParamError(f"model '{data['model']}' is not a supported model format")
-        scene = cls(path=path, model=model)
-        if "size" in data:
-            scene.size = parse_size(data["size"])
-        if "effect" in data:
-            scene.effect = check_effect(_string(data, "effect"))
-        if "view" in data:
-            scene.view = check_view(_string(data, "view"))
+        config = config.with_settings({k: data[k] for k in setting_keys if k in data})
+        output = None
         if "output" in data:
             out = _string(data, "output")
             if not out.lower().endswith(".png"):
                 raise ParamError(f"output '{out}' must be a .png file")
-            scene.output = path.parent / out
+            output = path.parent / out
+        camera, fit = None, Fit()
         if "camera" in data:
-            scene.camera, scene.fit = _camera_table(data["camera"])
+            camera, fit = _camera_table(data["camera"])
+        tables: tuple[str, ...] = ()
         if "params" in data:
-            scene.params = _params_tables(data["params"])
-        return scene
+            if not isinstance(data["params"], dict):
+                raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
+            config = config.with_tables(data["params"])
+            tables = tuple(data["params"])
+        return cls(path=path, model=model, config=config, output=output, camera=camera,
+                   fit=fit, tables=tables)
 
     # -- using -----------------------------------------------------------------------------
 
@@ -162,19 +164,17 @@ class SceneFile:
             raise SceneError(str(err), self.source) from None
         return camera
 
-    def params_for(self, effect: str) -> Any:
-        """The params instance for `effect`: the file's table, or the defaults."""
-        return self.params.get(effect) or registry()[effect].Params()
+    def with_config(self, config: FrameConfig, tables: tuple[str, ...] | None = None
+                    ) -> SceneFile:
+        """This scene with another configuration (and, optionally, the tables to write)."""
+        return dataclasses.replace(self, config=config,
+                                   tables=self.tables if tables is None else tables)
 
     def to_toml(self, camera: Camera | None = None, relative_to: Path | None = None) -> str:
         """This scene as TOML; with `camera`, an explicit camera replaces fitting."""
         base = relative_to or (self.path.parent if self.path else Path.cwd())
-        table: dict[str, Any] = {
-            "model": _relative(self.model, base),
-            "size": list(self.size),
-            "effect": self.effect,
-            "view": self.view,
-        }
+        table: dict[str, Any] = {"model": _relative(self.model, base),
+                                 **to_dict(self.config.settings)}
         if camera is not None:
             table["camera"] = to_dict(camera)
         elif self.camera is not None:
@@ -183,44 +183,12 @@ class SceneFile:
         else:
             table["camera"] = {"fit": True, **{k: v for k, v in to_dict(self.fit).items()
                                                if k != "fit"}}
-        if self.params:
-            table["params"] = {name: to_dict(p) for name, p in self.params.items()}
+        if self.tables:
+            table["params"] = {name: to_dict(self.config.of(name)) for name in self.tables}
         return tomli_w.dumps(table)
 
 
-# -- checks shared with the command line ------------------------------------------------------
-
-
-def parse_size(value: Any) -> tuple[int, int]:
-    """Check a [width, height] list (or a "WxH" string) of pixel counts in 1..16384."""
-    if isinstance(value, str):
-        parts = value.lower().split("x")
-        try:
-            value = [int(p) for p in parts]
-        except ValueError:
-            raise ParamError(f"size '{value}' is not of the form WIDTHxHEIGHT") from None
-    if (not isinstance(value, (list, tuple)) or len(value) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
-        raise ParamError(f"size must be [width, height] in whole pixels, got {value!r}")
-    w, h = value
-    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
-        raise ParamError(f"size {w}x{h} is out of range: each side must be 1 to {MAX_SIZE} pixels")
-    return int(w), int(h)
-
-
-def check_effect(name: str) -> str:
-    """An AO effect name or "none"; raises ParamError listing the known ones."""
-    known = [NO_EFFECT, *ao_effect_names()]
-    if name not in known:
-        raise ParamError(f"unknown effect '{name}' (known: {', '.join(known)})")
-    return name
-
-
-def check_view(name: str) -> str:
-    """A view name; raises ParamError listing the known ones."""
-    if name not in VIEWS:
-        raise ParamError(f"unknown view '{name}' (known: {', '.join(VIEWS)})")
-    return name
+# -- helpers ----------------------------------------------------------------------------------
 
 
 def clip_range(eye: np.ndarray, bounds: np.ndarray) -> tuple[float, float]:
@@ -273,20 +241,6 @@ def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit]:
     except ValueError as err:
         raise ParamError(str(err)) from None
     return values, Fit()
-
-
-def _params_tables(table: Any) -> dict[str, Any]:
-    if not isinstance(table, dict):
-        raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
-    effects = registry()
-    out = {}
-    for name, values in table.items():
-        if name not in effects:
-            raise ParamError(f"unknown effect 'params.{name}' (known: {', '.join(effects)})")
-        if not isinstance(values, dict):
-            raise ParamError(f"'params.{name}' must be a table")
-        out[name] = from_dict(effects[name].Params, values, f"params.{name}.")
-    return out
 
 
 def _relative(path: Path, base: Path) -> str:

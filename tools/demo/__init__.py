@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from kurv.engine.errors import KurvError
-from kurv.tools.demo.session import WINDOW_BACKENDS, DemoOptions
+from kurv.tools.demo.options import WINDOW_BACKENDS, DemoOptions
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_SHOT_DIR = Path("kurv-out")
@@ -46,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def options_from_args(args: argparse.Namespace) -> DemoOptions:
     """Check the arguments and build the DemoOptions (no window is opened)."""
-    size, effect, view, overrides = parse_frame_options(args)
+    frame = parse_frame_options(args)
     if args.frames is not None and args.frames < 1:
         raise KurvError(f"{args.frames} is not a positive number of frames", "--frames")
     screenshot = Path(args.screenshot) if args.screenshot else None
@@ -58,8 +58,10 @@ def options_from_args(args: argparse.Namespace) -> DemoOptions:
     if args.window == "headless" and frames is None:
         raise KurvError("a headless window cannot be closed: give --frames or --screenshot",
                         "--window")
-    return DemoOptions(scene=Path(args.scene) if args.scene else default_scene(), size=size,
-                       effect=effect, view=view, overrides=overrides, frames=frames,
+    return DemoOptions(scene=Path(args.scene) if args.scene else default_scene(),
+                       size=frame.settings.get("size"), effect=frame.settings.get("effect"),
+                       view=frame.settings.get("view"), overrides=list(frame.overrides),
+                       frames=frames,
                        screenshot=screenshot, ui=args.ui, vsync=args.vsync, window=args.window,
                        shot_dir=Path(args.shot_dir))
 

@@ -12,7 +12,6 @@ panel included, and close. A zero-sized framebuffer (a minimised window) renders
 
 from __future__ import annotations
 
-import importlib.util
 import logging
 import os
 import sys
@@ -23,27 +22,20 @@ import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
 
+from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png
-from kurv.engine.render.graph import NullProfiler
+from kurv.engine.profiling.profiler import create_profiler
 from kurv.engine.render.resources import release_framebuffer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.demo.imgui_input import ImGuiInput, key_codes
 from kurv.tools.demo.imgui_renderer import ImGuiRenderer
+from kurv.tools.demo.options import WINDOW_BACKENDS, DemoOptions
 from kurv.tools.demo.panel import Panel
-from kurv.tools.demo.session import WINDOW_BACKENDS, DemoOptions, DemoSession
+from kurv.tools.demo.session import DemoSession
 
 log = logging.getLogger("kurv.demo")
 MIN_DT = 1e-4  # ImGui needs a positive frame time
-
-
-def create_profiler(ctx: Any) -> Any:
-    """engine/profiler.py's profiler in "auto" mode, or a NullProfiler where it does not exist."""
-    if importlib.util.find_spec("kurv.engine.profiling.profiler") is None:
-        return NullProfiler()
-    from kurv.engine.profiling.profiler import create_profiler as create
-
-    return create(ctx, mode="auto")
 
 
 def window_keys(wnd: Any) -> Any:
@@ -61,7 +53,7 @@ class DemoApp(mglw.WindowConfig):
 
     Attributes:
         session: the scene, renderer, camera and settings.
-        exports: buffers each frame keeps readable (`session.renderer.read(name, textures, size)`).
+        exports: buffers each frame keeps readable (`Renderer.read(name, textures)`).
         textures: the last frame's exported textures.
         gl_errors: GL errors seen after frames (should stay empty).
     """
@@ -77,7 +69,7 @@ class DemoApp(mglw.WindowConfig):
         super().__init__(**kwargs)
         self.options = options
         self.session = DemoSession(self.ctx, options)
-        self.session.renderer.profiler = create_profiler(self.ctx)
+        self.session.renderer.profiler = create_profiler(self.ctx, mode="auto")
         self.session.renderer.overlays.append(self._add_ui_pass)
         self.keys = window_keys(self.wnd)
         self._key_names = key_codes(self.keys)
@@ -251,6 +243,7 @@ class DemoApp(mglw.WindowConfig):
         implot.destroy_context(self._implot_context)
         imgui.destroy_context(self._imgui_context)
         self._imgui_context = self._implot_context = None
+        self.session.offscreen.close()  # the renderer's GL objects (the window owns the context)
 
 
 # -- opening and running ---------------------------------------------------------------------
@@ -261,7 +254,7 @@ def open_demo(options: DemoOptions) -> DemoApp:
     if options.window not in WINDOW_BACKENDS:
         raise KurvError(f"unknown window backend '{options.window}' "
                         f"(known: {', '.join(WINDOW_BACKENDS)})", "--window")
-    size = options.size or SceneFile.load(options.scene).size  # a bad file fails before a window
+    size = options.size or SceneFile.load(options.scene, pipeline()).size  # fails before a window
     window = _create_window(options, size)
     try:
         app = DemoApp(options, ctx=window.ctx, wnd=window, timer=mglw.Timer())

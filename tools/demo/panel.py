@@ -20,10 +20,9 @@ from typing import Any
 
 from imgui_bundle import imgui
 
-from kurv.effects import registry
+from kurv.effects import NO_AO, registry
 from kurv.engine.errors import KurvError
 from kurv.engine.params import ParamSpec, specs
-from kurv.engine.render.frame import NO_EFFECT
 from kurv.tools.demo.orbit import NAVIGATION
 from kurv.tools.demo.panel_profiler import draw_profiler
 from kurv.tools.demo.session import HOTKEYS, DemoSession
@@ -203,24 +202,26 @@ class Panel:
         if chosen:
             s.set_effect(chosen)
         effect = s.active_effect
-        if effect is not None and effect.presets:
+        occludes = effect.name != NO_AO  # "none" has nothing to tune
+        if effect.presets:
             self._presets(s, effect)
-        if s.has_blur:
-            changed, blur = imgui.checkbox("blur (B)", effect.params.blur)
+        if occludes:
+            changed, blur = imgui.checkbox("blur (B)", s.active_params.blur)
             _record(self.rects, "blur")
             if changed:
                 s.set_params(effect.name, blur=blur)
         chosen = combo("view (V)", s.view_names, s.view, key="view", rects=self.rects)
         if chosen:
             s.set_view(chosen)
-        if effect is not None:
+        if occludes:
             self._params(s, effect.name, f"{effect.name} parameters", skip=("blur",),
                          open_=True)
         self._params(s, "composite", "composite lighting", open_=False)
 
     def _presets(self, s: DemoSession, effect: Any) -> None:
+        params = s.params(effect.name)
         current = next((name for name, values in effect.presets.items()
-                        if all(getattr(effect.params, k) == v for k, v in values.items())),
+                        if all(getattr(params, k) == v for k, v in values.items())),
                        "custom")
         chosen = combo("preset", list(effect.presets), current, key="preset", rects=self.rects)
         if chosen:
@@ -233,8 +234,7 @@ class Panel:
         _record(self.rects, f"header:{name}")
         if not expanded:
             return
-        changes = draw_params(s.renderer.effects[name].params, name, skip=skip,
-                              rects=self.rects)
+        changes = draw_params(s.params(name), name, skip=skip, rects=self.rects)
         if changes:
             try:
                 s.set_params(name, **changes)
@@ -271,4 +271,4 @@ class Panel:
 
 
 def _effect_label(name: str) -> str:
-    return (name != NO_EFFECT and registry()[name].label) or name
+    return registry()[name].label or name

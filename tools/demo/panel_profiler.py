@@ -1,9 +1,9 @@
 """The profiler section of the demo's panel: a table of per-pass times and a rolling plot.
 
-It reads the profiler through the interface of engine/profiler.py (``mode``, ``rolling()`` with
-``gpu_ms``, ``cpu_ms`` and ``gpu_p95_ms`` per pass, ``history()`` per pass plus ``"frame"``) and
-falls back gracefully where a profiler lacks part of it (engine.graph.NullProfiler has only the
-mode): the table then says there are no timings, and the plot shows the window's frame times.
+It reads the profiler through the interface of engine/profiling/profiler.py (``mode``,
+``rolling()`` with ``gpu_ms``, ``cpu_ms`` and ``gpu_p95_ms`` per pass, ``history()`` per pass plus
+``"frame"``) and falls back gracefully where a profiler lacks part of it (`NullProfiler` has only
+the mode): the table then says there are no timings, and the plot shows the window's frame times.
 """
 
 from __future__ import annotations

@@ -1,64 +1,35 @@
 """The demo's state and actions, apart from any window.
 
 A `DemoSession` holds what `kurv demo` shows (the scene file and model, the renderer, the orbit
-camera, the frame settings) and everything the panel, the hotkeys and the mouse can do to it:
-select effects and views, change parameters, load or reload scenes (a broken file leaves the
+camera, the frame configuration) and everything the panel, the hotkeys and the mouse can do to
+it: select effects and views, change parameters (each change makes a new `FrameConfig`, layered
+over the scene file's and the command line's), load or reload scenes (a broken file leaves the
 current scene in place and reports the error), frame the scene, and write a screenshot with the
-scene file that re-renders it. engine/app.py connects it to a window; tests drive it directly.
+scene file that re-renders it. tools/demo/app.py connects it to a window; tests drive it
+directly.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from kurv.effects import ao_effect_names, provider_of
-from kurv.effects.composite import VIEW_INPUTS, VIEWS
+from kurv.effects import ao_effect_names, pipeline, registry
+from kurv.effects.base import AOEffect
+from kurv.effects.composite import view_names
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
-from kurv.engine.params import Override, replace, specs
-from kurv.engine.render.frame import NO_EFFECT
+from kurv.engine.params import specs
+from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
 from kurv.engine.scene.scene_file import SceneFile, clip_range
+from kurv.tools.demo.options import DemoOptions
 from kurv.tools.demo.orbit import Orbit
-
-WINDOW_BACKENDS = ("glfw", "pyglet", "headless")  # moderngl-window backends the demo runs on
-
-
-@dataclass
-class DemoOptions:
-    """How `kurv demo` was asked to run (see tools/demo.py).
-
-    Attributes:
-        scene: the scene file (or model file) to show.
-        size: window size in pixels, or None for the scene's size.
-        effect: AO effect overriding the scene's, or None.
-        view: view overriding the scene's, or None.
-        overrides: ``--set`` values, applied over the scene's parameters (also on reload).
-        frames: stop after this many frames (scripted runs), or None to run until closed.
-        screenshot: write the last frame (with the panel) here before exiting.
-        ui: show the ImGui panel at the start (H shows or hides it).
-        vsync: wait for the display's refresh.
-        window: moderngl-window backend: "glfw", "pyglet" or "headless".
-        shot_dir: where the screenshot button writes its PNG and scene file.
-    """
-
-    scene: Path
-    size: tuple[int, int] | None = None
-    effect: str | None = None
-    view: str | None = None
-    overrides: list[Override] = field(default_factory=list)
-    frames: int | None = None
-    screenshot: Path | None = None
-    ui: bool = True
-    vsync: bool = True
-    window: str = "glfw"
-    shot_dir: Path = Path("kurv-out")
 
 
 @dataclass(frozen=True)
@@ -103,9 +74,9 @@ class DemoSession:
 
     def __init__(self, ctx: Any, options: DemoOptions):
         self.options = options
-        self.offscreen = OffscreenRenderer(ctx)  # scene application, model cache, renderer
+        self.offscreen = OffscreenRenderer(pipeline(), ctx)  # model cache, configuration
         self.renderer = self.offscreen.renderer
-        scene = SceneFile.load(options.scene)
+        scene = SceneFile.load(options.scene, pipeline())
         self.size: tuple[int, int] = options.size or scene.size  # the last frame's size
         self.vsync = options.vsync
         self.show_ui = options.ui
@@ -113,7 +84,7 @@ class DemoSession:
         self.status = ""  # the last completed action
         self.screenshot_requested = False
         self.scene: SceneFile = scene
-        self.model: Scene  # the model shown (engine.scene.Scene)
+        self.model: Scene  # the model shown (engine.scene.model.Scene)
         self.orbit: Orbit
         self._apply(scene)
 
@@ -122,9 +93,8 @@ class DemoSession:
     def _apply(self, scene: SceneFile) -> None:
         """Show `scene` with the command line's effect, view and ``--set`` values on top."""
         opts = self.options
-        check_view_available(opts.view or scene.view, scene.source)
-        self.offscreen.configure(scene, size=self.size, effect=opts.effect, view=opts.view,
-                                 overrides=opts.overrides)
+        self.offscreen.configure(scene, overrides=opts.overrides, effect=opts.effect,
+                                 view=opts.view)
         self.scene = scene
         self.model = self.offscreen.load_model(scene.model)  # cached: configure loaded it
         self.orbit = Orbit.from_camera(self.offscreen.camera)
@@ -132,7 +102,7 @@ class DemoSession:
     def load(self, path: str | Path) -> bool:
         """Load another scene file; on failure keep the current scene and set `error`."""
         try:
-            self._apply(SceneFile.load(Path(path)))
+            self._apply(SceneFile.load(Path(path), pipeline()))
         except KurvError as err:
             self.error = str(err)
             return False
@@ -150,38 +120,53 @@ class DemoSession:
     # -- effects, views, parameters ----------------------------------------------------------
 
     @property
+    def config(self) -> FrameConfig:
+        """The configuration the next frame renders with."""
+        return self.offscreen.config
+
+    @config.setter
+    def config(self, config: FrameConfig) -> None:
+        self.offscreen.config = config
+
+    @property
     def effect_names(self) -> list[str]:
         """The selectable AO effects, "none" first."""
-        return [NO_EFFECT, *ao_effect_names()]
+        return ao_effect_names()
 
     @property
     def effect(self) -> str:
         """The selected AO effect name (or "none")."""
-        return self.renderer.settings.effect
+        return self.config.settings.effect
 
     @property
     def view(self) -> str:
         """The selected view."""
-        return self.renderer.settings.view
+        return self.config.settings.view
 
     @property
-    def active_effect(self) -> Any | None:
-        """The selected AO effect instance, None for "none"."""
-        return None if self.effect == NO_EFFECT else self.renderer.effects[self.effect]
+    def active_effect(self) -> AOEffect:
+        """The selected AO effect's instance."""
+        effect = self.renderer.effects[self.effect]
+        assert isinstance(effect, AOEffect)
+        return effect
+
+    @property
+    def active_params(self) -> Any:
+        """The selected AO effect's current parameters."""
+        return self.config.of(self.effect)
 
     def set_effect(self, name: str) -> None:
-        """Select an AO effect by name; the next frame uses it."""
-        self.renderer.set_settings(effect=name)
+        """Select an AO effect by name; the next frame uses it. Raises KurvError if unknown."""
+        self.config = self.config.with_settings({"effect": name})
 
     @property
     def view_names(self) -> list[str]:
-        """The views this build can show."""
-        return available_views()
+        """The views the composite can show."""
+        return list(view_names())
 
     def set_view(self, name: str) -> None:
-        """Select a view by name; the next frame shows it. Raises KurvError if unavailable."""
-        check_view_available(name)
-        self.renderer.set_settings(view=name)
+        """Select a view by name; the next frame shows it. Raises KurvError if unknown."""
+        self.config = self.config.with_settings({"view": name})
 
     def cycle_effect(self, step: int) -> None:
         """Select the next (step 1) or previous (-1) AO effect."""
@@ -191,22 +176,17 @@ class DemoSession:
         """Show the next (step 1) or previous (-1) view."""
         self.set_view(_cycle(self.view_names, self.view, step))
 
+    def params(self, effect: str) -> Any:
+        """The current parameters of `effect`."""
+        return self.config.of(effect)
+
     def set_params(self, effect: str, **changes: Any) -> None:
         """Change parameters of `effect` (checked against their declarations)."""
-        target = self.renderer.effects[effect]
-        target.params = replace(target.params, f"{effect}.", **changes)
-
-    @property
-    def has_blur(self) -> bool:
-        """Whether the selected effect has a ``blur`` parameter (and the blur effect exists)."""
-        effect = self.active_effect
-        return (effect is not None and "blur" in self.renderer.effects
-                and any(s.name == "blur" for s in specs(effect.params)))
+        self.config = self.config.with_params(effect, changes)
 
     def toggle_blur(self) -> None:
-        """Switch the selected effect's blur on or off (if it has one)."""
-        if self.has_blur:
-            self.set_params(self.effect, blur=not self.active_effect.params.blur)
+        """Switch the selected effect's blur on or off."""
+        self.set_params(self.effect, blur=not self.active_params.blur)
 
     # -- camera ------------------------------------------------------------------------------
 
@@ -235,14 +215,13 @@ class DemoSession:
     def render(self, target: Any, size: tuple[int, int], exports: tuple[str, ...] = ()):
         """Render one frame into framebuffer `target`; the exported textures by name."""
         self.size = size
-        return self.renderer.render(target, size, self.camera(), exports)
+        return self.renderer.render(target, size, self.camera(), self.config, exports)
 
     def scene_file(self) -> SceneFile:
         """The current settings as a scene file: size, effect, view and every parameter."""
-        params = {name: effect.params for name, effect in self.renderer.effects.items()
-                  if dataclasses.fields(effect.params)}
-        return dataclasses.replace(self.scene, size=tuple(self.size), effect=self.effect,
-                                   view=self.view, params=params, output=None)
+        config = self.config.with_settings({"size": tuple(self.size)})
+        tables = tuple(name for name, cls in registry().items() if specs(cls.Params))
+        return dataclasses.replace(self.scene.with_config(config, tables), output=None)
 
     def request_screenshot(self) -> None:
         """Ask for a screenshot of the next frame, rendered without the panel."""
@@ -270,20 +249,6 @@ class DemoSession:
             return None
         self.status = f"wrote {png} and {toml.name}"
         return png, toml
-
-
-def available_views() -> list[str]:
-    """The views whose buffers some effect makes (``ao`` and ``ao_raw`` always: A = 0 without
-    an AO effect)."""
-    return [view for view in VIEWS
-            if all(res in ("ao", "ao_raw") or provider_of(res) for res in VIEW_INPUTS[view])]
-
-
-def check_view_available(view: str, source: Any = None) -> None:
-    """Raise KurvError when no effect makes the buffers `view` shows."""
-    if view not in available_views():
-        raise KurvError(f"view '{view}' cannot be shown: no effect makes its buffers "
-                        f"(views: {', '.join(available_views())})", source)
 
 
 def _cycle(names: Iterable[str], current: str, step: int) -> str:

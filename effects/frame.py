@@ -1,0 +1,72 @@
+"""kurv's frame: the settings every frame is configured by, and the recipe that declares it.
+
+The recipe is one linear function in the shape of Frostbite's FrameGraph and Granite's effect
+functions ("graph + inputs -> output handles"): each step is an effect adding its passes to the
+frame's graph and returning the names of what it wrote, and the next step is handed those names.
+Nothing is pulled on demand: the order below is the order of the frame, and the graph culls
+what no later pass, export or output reads (an AO effect behind the ``normal`` view, say).
+
+    gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
+    the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
+    blur, if the AO effect's ``blur`` is on  -> ao        (else ao is ao_raw)
+    curvature, if shown or exported and not made yet
+    composite(view)                          -> screen
+    overlays (the demo's UI)                 -> screen
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from kurv.effects.base import AOEffect
+from kurv.effects.blur import Blur
+from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
+from kurv.effects.curvature import Curvature
+from kurv.effects.gbuffer import GBuffer
+from kurv.engine.params import param
+from kurv.engine.render.config import size_param
+from kurv.engine.render.frame import Frame
+
+DEFAULT_SIZE = (1280, 960)
+DEFAULT_EFFECT = "curvature_ao"  # the heart of kurv
+# What a frame can hand back for reading (``kurv render --aov NAME=...``, the Python API).
+EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
+
+
+def _ao_effect_names() -> tuple[str, ...]:
+    from kurv.effects import ao_effect_names  # the registry scans this package: import late
+
+    return tuple(ao_effect_names())
+
+
+@dataclass(frozen=True)
+class FrameSettings:
+    """The frame-level settings (a scene file's top-level keys; ``--size``, ``--effect``,
+    ``--view`` on the command line; the demo's selectors)."""
+
+    size: tuple = size_param(DEFAULT_SIZE)
+    effect: str = param(DEFAULT_EFFECT, choices=_ao_effect_names,
+                        doc="The AO effect ('none': no AO)")
+    view: str = param("composite", choices=view_names, doc="The buffer shown")
+
+
+def declare_frame(frame: Frame) -> dict[str, str]:
+    """Declare kurv's frame (see the module docstring); every buffer made, by export name."""
+    settings: FrameSettings = frame.settings
+    ao = frame.effect_named(settings.effect)
+    assert isinstance(ao, AOEffect), f"'{settings.effect}' is not an AO effect"
+    ao_params = frame.params(ao)
+    view = VIEW_BY_NAME[settings.view]
+
+    buffers = frame.effect(GBuffer).add(frame, ao.gbuffer_extras(ao_params))
+    buffers.update(ao.add(frame, ao_params, buffers))
+    if ao_params.blur:
+        buffers["ao"] = frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])
+    else:
+        buffers["ao"] = buffers["ao_raw"]
+    wanted = {*view.inputs, *frame.exports}
+    if "curvature" in wanted and "curvature" not in buffers:
+        buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
+    frame.effect(Composite).add(frame, view, buffers)
+    frame.add_overlays()
+    return buffers

@@ -1,0 +1,26 @@
+"""No AO: the AO effect that writes A = 0 everywhere, so a frame without AO has the same shape
+as every other (the composite, the views and the exports never ask whether AO ran)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.base import AOEffect
+from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
+
+
+class NoAO(AOEffect):
+    """Clears ``ao_raw`` to 0 (fully open)."""
+
+    name = "none"
+    label = "No AO"
+
+    def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
+        def run(pc: PassContext) -> None:
+            pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)
+
+        self.add_pass(frame, "no_ao", writes={"ao_raw": AO_TEXTURE}, run=run)
+        return {"ao_raw": "ao_raw"}
