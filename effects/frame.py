@@ -59,11 +59,12 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     view = VIEW_BY_NAME[settings.view]
 
     buffers = frame.effect(GBuffer).add(frame, ao.gbuffer_extras(ao_params))
-    buffers.update(ao.add(frame, ao_params, buffers))
-    if ao_params.blur:
-        buffers["ao"] = frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])
-    else:
-        buffers["ao"] = buffers["ao_raw"]
+    with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
+        buffers.update(ao.add(frame, ao_params, buffers))
+        if ao_params.blur:
+            buffers["ao"] = frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])
+        else:
+            buffers["ao"] = buffers["ao_raw"]
     wanted = {*view.inputs, *frame.exports}
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)

@@ -28,7 +28,6 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects import pipeline
-from kurv.effects.blur import Blur
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.profiler import MODES
@@ -207,13 +206,12 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
 
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,
                 walls, pool_bytes: int) -> EffectRun:
-    """What a variant's declarations say it costs: its own passes (and the blur's, when on),
-    the passes it changes (the G-buffer, when it asks for extra targets) and the passes that
-    consume its output (the composite)."""
+    """What a variant's declarations say it costs: its own passes (with the blur and the
+    curvature pass added on its behalf), the passes it changes (the G-buffer, when it asks for
+    extra targets) and the passes that consume its output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
-    owners = {variant.effect, *((Blur.name,) if params.blur else ())}
-    ao_passes = tuple(p.name for p in compiled.live if p.owner in owners)
+    ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
     changed = tuple(p.name for p in compiled.live

@@ -57,8 +57,9 @@ class Effect:
         return self.rc.shaders.program(fragment, vertex, all_defines)
 
     def add_pass(self, frame: Frame, name: str, **kwargs: Any) -> Pass:
-        """Declare a pass of this effect (`RenderGraph.add_pass`, the owner filled in)."""
-        return frame.graph.add_pass(name, owner=self.name, **kwargs)
+        """Declare a pass of this effect (`RenderGraph.add_pass`); its owner is this effect, or
+        the one the frame works on behalf of (`Frame.on_behalf_of`)."""
+        return frame.graph.add_pass(name, owner=frame.owner or self.name, **kwargs)
 
     def draw_on_geometry(self, pc: PassContext, program: moderngl.Program) -> None:
         """Clear the pass's targets to 0, then draw the full-screen triangle with `program`.

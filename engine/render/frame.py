@@ -9,7 +9,8 @@ the caller wants to read back (`exports`) and the overlays to draw last (the dem
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+import contextlib
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
 
 from kurv.engine.render.config import FrameConfig
@@ -44,6 +45,7 @@ class Frame:
         self.exports = tuple(exports)
         self._effects = effects
         self._overlays = tuple(overlays)
+        self._owners: list[str] = []
 
     @property
     def size(self) -> tuple[int, int]:
@@ -69,6 +71,21 @@ class Frame:
     def params(self, effect: Effect | type[Effect]) -> Any:
         """This frame's parameters of `effect` (an instance or its class)."""
         return self.config.of(effect.name)
+
+    @property
+    def owner(self) -> str | None:
+        """The effect on whose behalf passes are being added (see `on_behalf_of`), or None."""
+        return self._owners[-1] if self._owners else None
+
+    @contextlib.contextmanager
+    def on_behalf_of(self, effect: Effect) -> Iterator[None]:
+        """Passes added inside belong to `effect` (the AO effect's blur and curvature pass are
+        its work: the profiler counts them in its cost)."""
+        self._owners.append(effect.name)
+        try:
+            yield
+        finally:
+            self._owners.pop()
 
     def add_overlays(self) -> None:
         """Let each overlay add its passes (drawn over the output target, after the rest)."""
