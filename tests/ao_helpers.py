@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import tomli_w
-from conftest import SCENES
+from paths import SCENES
 
-from kurv.effects import registry
+from kurv.effects import pipeline, registry
+from kurv.effects.base import AOEffect
 from kurv.engine.params import Override, specs
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
@@ -108,11 +109,11 @@ def check_params_reach(effect: str, tmp_path) -> None:
         else:
             changed[s.name] = s.default * 0.5 if s.lo is None or s.default * 0.5 >= s.lo else s.hi
     table = {"model": str(SCENES / "assets/analytic/plane.glb"), "params": {effect: changed}}
-    if cls.is_ao:
+    if issubclass(cls, AOEffect):
         table["effect"] = effect
     path = tmp_path / f"{effect}.toml"
     path.write_text(tomli_w.dumps(table))
-    from_file = SceneFile.load(path).params_for(effect)
+    from_file = SceneFile.load(path, pipeline()).config.of(effect)
     from_cli = cls.Params()
     for name, value in changed.items():
         from_cli = Override.parse(f"{effect}.{name}={_text(value)}").apply(from_cli)

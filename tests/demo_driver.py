@@ -90,7 +90,7 @@ class DemoDriver:
     def read(self, name: str):
         """A buffer of the last frame (it must be in ``app.exports``) as a float32 array."""
         with self.current():
-            return self.session.renderer.read(name, self.app.textures, self.app.size)
+            return self.session.renderer.read(name, self.app.textures)
 
     def resize(self, width: int, height: int) -> None:
         """Resize the framebuffer as a window backend would (0 x 0: minimised)."""

@@ -11,11 +11,12 @@ import pytest
 from ao_helpers import check_params_reach, render_ao
 from scipy import ndimage
 
+from kurv.effects import pipeline
 from kurv.effects.ao_common import AO_TEXTURE
-from kurv.effects.blur import BlurParams
+from kurv.effects.blur import Blur, BlurParams
 from kurv.effects.gbuffer import DEPTH
-from kurv.engine.params import replace
-from kurv.engine.render.frame import Frame, FrameSettings
+from kurv.engine.render.config import FrameConfig
+from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
 from kurv.engine.scene.camera import Camera
@@ -57,17 +58,13 @@ def run_blur(offscreen, depth, ao, **params):
         ao_texture.write(np.ascontiguousarray(ao[::-1], dtype=np.float16).tobytes())
 
     graph.add_pass("upload", writes={"depth": DEPTH, "ao_raw": AO_TEXTURE}, run=upload)
-    blur = renderer.effects["blur"]
-    saved, blur.params = blur.params, replace(BlurParams(), **params)
+    config = FrameConfig.defaults(pipeline()).with_params("blur", params)
     camera = Camera()
-    try:
-        frame = Frame(graph, rc, renderer.effects, camera, None, FrameSettings())
-        graph.export(frame.build("blur"))
-        rc.set_frame(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
-                     camera.near, camera.far, 1.0, (camera.near, camera.far))
-        textures = graph.execute(rc.ctx, renderer.pool)
-    finally:
-        blur.params = saved
+    frame = Frame(graph, rc, renderer.effects, config, camera, None)
+    graph.export(frame.effect(Blur).add(frame, "ao_raw", "depth"))
+    rc.set_frame(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
+                 camera.near, camera.far, 1.0, (camera.near, camera.far))
+    textures = graph.execute(rc.ctx, renderer.pool)
     assert [p.name for p in graph.compile().live] == ["upload", "blur_h", "blur_v"]
     return texture_to_array(textures["ao"])
 

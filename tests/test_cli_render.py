@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import REPO, SCENES
+from paths import REPO, SCENES
 from PIL import Image
 
 from kurv.tools.cli import main
@@ -112,11 +112,12 @@ def _bad_cases(tmp_path):
         ([tmp_path / "missing.toml"], "scene file not found"),
         ([scene("syntax.toml", 'model = "ok.gltf"\nsize = [1, 2\n')], "TOML syntax error"),
         ([scene("key.toml", 'model = "ok.gltf"\ncolour = 1\n')], "unknown key 'colour'"),
-        ([scene("type.toml", 'model = "ok.gltf"\nsize = [1.5, 2]\n')], "size must be"),
+        ([scene("type.toml", 'model = "ok.gltf"\nsize = [1.5, 2]\n')], "size: expected an integer"),
         ([scene("range.toml", 'model = "ok.gltf"\n[params.composite]\nambient = 99.0\n')],
          "params.composite.ambient: 99 is out of range"),
-        ([scene("effect.toml", 'model = "ok.gltf"\neffect = "rtx"\n')], "unknown effect 'rtx'"),
-        ([scene("view.toml", 'model = "ok.gltf"\nview = "wire"\n')], "unknown view 'wire'"),
+        ([scene("effect.toml", 'model = "ok.gltf"\neffect = "rtx"\n')],
+         "effect: 'rtx' is not one of"),
+        ([scene("view.toml", 'model = "ok.gltf"\nview = "wire"\n')], "view: 'wire' is not one of"),
         ([tmp_path / "trunc.glb"], "truncated"),
         ([tmp_path / "garbage.glb"], "not a binary glTF file"),
         ([tmp_path / "broken.gltf"], "not valid glTF JSON"),
@@ -135,8 +136,8 @@ def _bad_cases(tmp_path):
          "NaN or infinite"),
         ([ok, "--size", "0x10"], "--size: size 0x10 is out of range"),
         ([ok, "--size", "16385x10"], "out of range"),
-        ([ok, "--effect", "rtx"], "--effect: unknown effect 'rtx'"),
-        ([ok, "--view", "wire"], "--view: unknown view 'wire'"),
+        ([ok, "--effect", "rtx"], "--effect: 'rtx' is not one of none"),
+        ([ok, "--view", "wire"], "--view: 'wire' is not one of composite"),
         ([ok, "--set", "composite.ambient=-1"], "--set: composite.ambient: -1 is out of range"),
         ([ok, "--set", "composite.glow=1"], "unknown parameter 'composite.glow'"),
         ([ok, "--set", "nope.x=1"], "unknown effect 'nope'"),

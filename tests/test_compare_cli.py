@@ -12,10 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from paths import SCENES
 
-from kurv.effects import registry
-from kurv.effects.base import Effect
+from kurv.effects import pipeline, registry
+from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import Override, param
 from kurv.engine.render.resources import TextureDesc
 from kurv.tools.cli import main
@@ -30,30 +30,39 @@ void main() { out_ao = texture(u_depth, v_uv).r > 0.0 ? u_level : 0.0; }
 """
 
 
-@dataclass
-class ConstantParams:
-    radius: float = param(0.5, 0.01, 10.0, unit="world units", doc="Ignored")
+@dataclass(frozen=True)
+class ConstantParams(AOParams):
     level: float = param(0.25, 0.0, 1.0, doc="The occlusion written on geometry")
 
 
-class ConstantAO(Effect):
+class ConstantAO(AOEffect):
     name = "constant_ao"
     label = "Constant AO (test only)"
     Params = ConstantParams
-    is_ao = True
     presets = {"dark": {"level": 0.75}}
 
-    def build(self, frame):
-        program = self.rc.ctx.program(vertex_shader=self.rc.shaders.source("fullscreen.vert"),
-                                      fragment_shader=FRAGMENT)
+    def __init__(self, rc):
+        super().__init__(rc)
+        self._program = None
+
+    def add(self, frame, params, gbuffer):
+        if self._program is None:
+            self._program = self.rc.ctx.program(
+                vertex_shader=self.rc.shaders.source("fullscreen.vert"), fragment_shader=FRAGMENT)
+        program = self._program
 
         def run(pc):
-            program["u_level"] = self.params.level
+            program["u_level"] = params.level
             self.rc.draw_fullscreen(program)
 
-        frame.graph.add_pass("constant_ao", reads={"u_depth": frame.resource("depth")},
-                             writes={"ao_raw": TextureDesc(1, "f2")}, run=run, program=program)
-        return "ao_raw"
+        self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer["depth"]},
+                      writes={"ao_raw": TextureDesc(1, "f2")}, run=run, program=program)
+        return {"ao_raw": "ao_raw"}
+
+    def release(self):
+        if self._program is not None:
+            self._program.release()
+            self._program = None
 
 
 @pytest.fixture
@@ -139,7 +148,7 @@ def test_render_exports_the_same_reference(constant_ao, tmp_path):
     (["--effects", "constant_ao[levle=0.5]"], "unknown parameter 'constant_ao.levle'"),
     (["--effects", "constant_ao[level=2]"], "out of range"),
     (["--effects", "constant_ao[bright]"], "neither param=value nor a preset"),
-    (["--effects", "constant_ao", "--radius", "50"], "--radius"),
+    (["--effects", "constant_ao", "--radius", "200"], "--radius"),
     (["--effects", "constant_ao[radius=0.2]"], "use --radius"),
     (["--effects", "constant_ao", "--spp", "0"], "spp must be"),
     (["--effects", "constant_ao", "--json", "scores.txt"], "must end with .json"),
@@ -174,17 +183,14 @@ def test_no_ao_scores_the_reference_itself(constant_ao, tmp_path):
     assert scores["mae"] == pytest.approx(reference[regions > 0].mean(), rel=1e-5)
 
 
-def test_reference_radius_follows_the_selected_effect(offscreen, gl, monkeypatch):
+def test_reference_radius_follows_the_selected_effect(offscreen, gl):
     from kurv.engine.scene.scene_file import SceneFile
     from kurv.tools.reference import FALLBACK_RADIUS, reference_radius
 
-    scene = SceneFile.load(SCENES / "box_corner.toml")
+    scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
     offscreen.configure(scene, effect="none")
     assert reference_radius(offscreen) == pytest.approx(
-        FALLBACK_RADIUS * offscreen.renderer.scene.scene.radius)
+        FALLBACK_RADIUS * offscreen.model.radius)
     assert reference_radius(offscreen, 0.7) == 0.7
-    monkeypatch.setitem(registry(), ConstantAO.name, ConstantAO)
-    monkeypatch.setitem(offscreen.renderer.effects, ConstantAO.name, ConstantAO(offscreen.rc))
-    offscreen.configure(scene, effect="constant_ao", overrides=[
-        Override.parse("constant_ao.radius=0.35")])
+    offscreen.configure(scene, effect="ssao", overrides=[Override.parse("ssao.radius=0.35")])
     assert reference_radius(offscreen) == 0.35

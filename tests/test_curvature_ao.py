@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kurv.effects import pipeline
 from kurv.effects.curvature import CURVATURE
 from kurv.effects.gbuffer import ZBUFFER
 from kurv.effects.quadric_model import NO_CURVATURE, occlusion, raycast_occlusion
-from kurv.engine.params import replace
-from kurv.engine.render.frame import Frame, FrameSettings
+from kurv.engine.render.config import FrameConfig
+from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
 from kurv.engine.scene.camera import Camera
@@ -30,14 +31,14 @@ def _curvature_grid(bound: float) -> np.ndarray:
 
 
 def _shade(offscreen, curvature: np.ndarray, **params) -> np.ndarray:
-    """ao_raw of curvature_ao (two-pass pipeline) for these curvatures, row 0 at the top."""
+    """ao_raw of curvature_ao's occlusion pass for these curvatures, row 0 at the top (the
+    ``gbuffer`` pipeline reads curvature from whatever wrote it: here a pass of known values)."""
     rc, effects = offscreen.rc, offscreen.renderer.effects
-    effect = effects["curvature_ao"]
-    saved = effect.params
-    effect.params = replace(saved, pipeline="two_pass", **params)
+    config = FrameConfig.defaults(pipeline()).with_params(
+        "curvature_ao", {"pipeline": "gbuffer", **params})
     h, w = curvature.shape[:2]
     graph = RenderGraph((w, h))
-    frame = Frame(graph, rc, effects, Camera(), None, FrameSettings(effect="curvature_ao"))
+    frame = Frame(graph, rc, effects, config, Camera(), None)
     texels = np.ascontiguousarray(curvature[::-1], dtype=np.float32).tobytes()  # GL rows go up
 
     def known_curvature(pc):
@@ -46,13 +47,12 @@ def _shade(offscreen, curvature: np.ndarray, **params) -> np.ndarray:
 
     graph.add_pass("known_curvature", writes={"curvature": CURVATURE, "zbuffer": ZBUFFER},
                    run=known_curvature)
-    try:
-        ao = frame.resource("ao_raw")
-        graph.export(ao)
-        textures = graph.execute(rc.ctx, offscreen.renderer.pool)
-        return texture_to_array(textures[ao])
-    finally:
-        effect.params = saved
+    effect = effects["curvature_ao"]
+    ao = effect.add(frame, config.of("curvature_ao"),
+                    {"curvature": "curvature", "zbuffer": "zbuffer"})["ao_raw"]
+    graph.export(ao)
+    textures = graph.execute(rc.ctx, offscreen.renderer.pool)
+    return texture_to_array(textures[ao])
 
 
 @pytest.mark.parametrize("mode", ["exact", "paper"])

@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
-from conftest import SCENES
+from paths import SCENES
 
+from kurv.effects import pipeline
 from kurv.effects.quadric_model import NO_CURVATURE, exact_occlusion, horizon
 from kurv.engine.params import Override
 from kurv.engine.scene import analytic
@@ -27,8 +28,9 @@ def _render(render, scene, *settings, camera=None, size=None):
     kwargs = {"camera": camera} if camera else {}
     if size:
         kwargs["size"] = size
-    result = render(SceneFile.load(SCENES / scene), exports=("curvature", "ao_raw", "depth"),
-                    effect="curvature_ao", overrides=overrides, **kwargs)
+    result = render(SceneFile.load(SCENES / scene, pipeline()),
+                    exports=("curvature", "ao_raw", "depth"), effect="curvature_ao",
+                    overrides=overrides, **kwargs)
     inner = (slice(BORDER, -BORDER), slice(BORDER, -BORDER))
     return {name: array[inner] for name, array in result.arrays.items()}
 

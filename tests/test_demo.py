@@ -15,7 +15,7 @@ import textwrap
 
 import numpy as np
 import pytest
-from conftest import REPO, SCENES
+from paths import REPO, SCENES
 from PIL import Image
 
 from kurv.tools.cli import main

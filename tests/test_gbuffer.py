@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from paths import SCENES
 
+from kurv.effects import pipeline
 from kurv.effects.curvature import CURVATURE
 from kurv.engine.params import Override
-from kurv.engine.render.graph import GraphError
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 
@@ -23,7 +23,8 @@ def test_plane_depth_is_its_distance(render):
 
 def test_plane_depth_follows_the_camera(render):
     camera = Camera(eye=(0.3, -0.2, 3.5), target=(0.3, -0.2, 0.0), near=0.1, far=10.0)
-    result = render(SceneFile.load(SCENES / "plane.toml"), exports=("depth",), camera=camera)
+    result = render(SceneFile.load(SCENES / "plane.toml", pipeline()), exports=("depth",),
+                    camera=camera)
     np.testing.assert_allclose(result.arrays["depth"], 3.5, rtol=1e-3)
 
 
@@ -92,9 +93,10 @@ def test_changing_scene_and_size_between_frames_leaves_no_gl_error(render):
 
 def _gbuffer_frame(offscreen, effect, *settings):
     """The live passes of a frame (by name) with this AO effect and these --set values."""
-    offscreen.configure(SceneFile.load(SCENES / "plane.toml"), effect=effect, size=(64, 48),
-                        overrides=[Override.parse(s) for s in settings])
-    graph = offscreen.renderer.build_graph(None, (64, 48), offscreen.camera)
+    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", pipeline()),
+                                 effect=effect, size=(64, 48),
+                                 overrides=[Override.parse(s) for s in settings])
+    graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config)
     return {p.name: p for p in graph.compile().live}
 
 
@@ -111,14 +113,10 @@ def test_the_plain_gbuffer_pass_writes_only_its_own_targets(offscreen, gl, effec
 
 def test_an_ao_effect_can_have_the_gbuffer_pass_write_curvature(offscreen, gl):
     passes = _gbuffer_frame(offscreen, "curvature_ao", "curvature_ao.pipeline=gbuffer")
-    assert list(passes["gbuffer"].writes) == ["depth", "normal", "albedo", "zbuffer", "curvature"]
+    # Extra colour targets follow the three of the plain pass (fragment output locations 3...).
+    assert list(passes["gbuffer"].writes) == ["depth", "normal", "albedo", "curvature", "zbuffer"]
     assert passes["gbuffer"].writes["curvature"] == CURVATURE
     assert "curvature" not in passes  # the screen-space estimator does not run
     assert passes["curvature_ao"].reads == {"u_curvature": "curvature"}
-
-
-def test_an_unknown_gbuffer_output_is_refused(offscreen, gl, monkeypatch):
-    effect = offscreen.renderer.effects["curvature_ao"]
-    monkeypatch.setattr(effect, "gbuffer_outputs", lambda: ("velocity",))
-    with pytest.raises(GraphError, match="the G-buffer cannot write velocity"):
-        _gbuffer_frame(offscreen, "curvature_ao")
+    assert passes["gbuffer"].program is not offscreen.rc.shaders.program("gbuffer.frag",
+                                                                         "gbuffer.vert")

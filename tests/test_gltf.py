@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from conftest import shared_asset
+from paths import ASSETS, DATA
+from PIL import Image
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -63,13 +64,12 @@ def _positions(scene) -> np.ndarray:
     return np.concatenate([b.vertices[b.indices.ravel(), :3] for b in scene.batches])
 
 
-@pytest.mark.parametrize("asset", [
-    "orientation-test/glTF/OrientationTest.gltf",  # TRS and matrix nodes, nested
-    "simple-meshes/glTF/SimpleMeshes.gltf",  # one mesh used by two nodes
-    "cesium-milk-truck/glTF/CesiumMilkTruck.gltf",  # several primitives, instanced wheels
-])
-def test_every_node_is_placed_with_its_world_transform(asset):
-    path = shared_asset(asset)
+@pytest.mark.parametrize("path", [
+    DATA / "orientation-test/glTF/OrientationTest.gltf",  # TRS and matrix nodes, nested
+    DATA / "simple-meshes/glTF/SimpleMeshes.gltf",  # one mesh used by two nodes
+    ASSETS / "cesium-milk-truck/CesiumMilkTruck.gltf",  # several primitives, instanced wheels
+], ids=lambda p: p.stem)
+def test_every_node_is_placed_with_its_world_transform(path):
     scene = load_model(path)
     expected = _expected_world_positions(path)
     got = _positions(scene)
@@ -79,10 +79,10 @@ def test_every_node_is_placed_with_its_world_transform(asset):
 
 
 def test_instancing_and_primitives_are_all_drawn():
-    simple = load_model(shared_asset("simple-meshes/glTF/SimpleMeshes.gltf"))
+    simple = load_model(DATA / "simple-meshes/glTF/SimpleMeshes.gltf")
     assert simple.node_count == 2 and simple.mesh_count == 1 and simple.triangle_count == 2
     np.testing.assert_allclose(simple.bounds, [[0, 0, 0], [2, 1, 0]])
-    truck = load_model(shared_asset("cesium-milk-truck/glTF/CesiumMilkTruck.gltf"))
+    truck = load_model(ASSETS / "cesium-milk-truck/CesiumMilkTruck.gltf")
     assert truck.node_count == 5
     assert len(truck.batches) == 2  # everything textured in one draw, the rest in another
     textured = [b for b in truck.batches if b.texture is not None]
@@ -94,13 +94,13 @@ def test_instancing_and_primitives_are_all_drawn():
 
 
 def test_a_big_assembly_draws_in_few_calls():
-    saw = load_model(shared_asset("reciprocating-saw/glTF-Binary/ReciprocatingSaw.glb"))
+    saw = load_model(ASSETS / "reciprocating-saw/ReciprocatingSaw.glb")
     assert saw.node_count >= 100 and saw.mesh_count >= 60
     assert len(saw.batches) <= 4
 
 
 def test_missing_normals_are_computed_area_weighted(tmp_path):
-    tri = load_model(shared_asset("triangle-without-indices/glTF/TriangleWithoutIndices.gltf"))
+    tri = load_model(DATA / "triangle-without-indices/glTF/TriangleWithoutIndices.gltf")
     np.testing.assert_allclose(tri.batches[0].vertices[:, 3:6], [[0, 0, 1]] * 3, atol=1e-6)
     # Vertex 0 is shared by a large face in the plane z = 0 and a small one in x = 0.
     v = np.array([[0, 0, 0], [4, 0, 0], [0, 4, 0], [0, 0, 1], [0, 1, 0]], float)
@@ -139,11 +139,20 @@ def test_mirroring_transforms_keep_faces_outward(tmp_path):
     assert np.all(np.einsum("ij,ij->i", cross, centres) > 0)  # every face points outward
 
 
-def test_textures_are_kept_for_gltf_and_obj():
-    helmet = load_model(shared_asset("damaged-helmet/glTF/DamagedHelmet.gltf"))
+def test_textures_are_kept_for_gltf_and_obj(tmp_path):
+    helmet = load_model(ASSETS / "damaged-helmet/DamagedHelmet.glb")
     assert helmet.batches[0].texture is not None and helmet.batches[0].texture.size[0] >= 1024
-    spot = load_model(shared_asset("spot/spot.obj"))
-    assert spot.triangle_count == 5856
+    # An OBJ with uvs, a material file and its texture, as exporters write them.
+    (tmp_path / "quad.obj").write_text(
+        "mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+        "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl red\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n")
+    (tmp_path / "quad.mtl").write_text("newmtl red\nKd 1 1 1\nmap_Kd red.png\n")
+    Image.new("RGB", (4, 4), (255, 0, 0)).save(tmp_path / "red.png")
+    quad = load_model(tmp_path / "quad.obj")
+    assert quad.triangle_count == 2
+    assert quad.batches[0].texture is not None
+    assert np.asarray(quad.batches[0].texture.convert("RGB"))[0, 0].tolist() == [255, 0, 0]
+    np.testing.assert_allclose(np.ptp(quad.batches[0].vertices[:, 6:8], axis=0), [1, 1])
 
 
 def test_morton_order_keeps_the_same_triangles():

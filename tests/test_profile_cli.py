@@ -11,15 +11,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import REPO, SCENES
+from paths import REPO, SCENES
 
 from kurv.effects import ao_effect_names
-from kurv.effects.base import Effect
+from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.none import NoAO
 from kurv.engine.errors import KurvError
 from kurv.engine.params import param
 from kurv.engine.profiling.profiler import FrameSample, PassSample
+from kurv.engine.render.effect import Effect
 from kurv.tools.cli import main
-from kurv.tools.profile import DEFAULT_EFFECTS, _with_reference, overrides_for
+from kurv.tools.profile import _with_reference, overrides_for
 from kurv.tools.profile_report import (
     EffectRun,
     ProfileRun,
@@ -27,24 +29,22 @@ from kurv.tools.profile_report import (
     median_interval,
     summarise,
 )
-from kurv.tools.variants import Variant, parse_variants
+from kurv.tools.variants import PROFILE_EFFECTS, parse_variants
 
 
-@dataclass
-class FakeParams:
+@dataclass(frozen=True)
+class FakeParams(AOParams):
     taps: int = param(8, 1, 32, doc="Samples")
     mode: str = param("exact", choices=("exact", "paper"), doc="Mode")
-    blur: bool = param(True, doc="Blur")
 
 
-class FakeAO(Effect):
+class FakeAO(AOEffect):
     name = "fake"
-    is_ao = True
     Params = FakeParams
     presets = {"quick": {"taps": 2, "blur": False}}
 
 
-REGISTRY = {"fake": FakeAO, "gbuffer": type("G", (Effect,), {"name": "gbuffer"})}
+REGISTRY = {"none": NoAO, "fake": FakeAO, "gbuffer": type("G", (Effect,), {"name": "gbuffer"})}
 
 
 def test_variants_are_parsed_and_checked_against_the_declared_params():
@@ -80,21 +80,19 @@ def test_the_default_comparison_matches_the_declared_params():
     from kurv.effects import registry
 
     effects = registry()
-    for item in DEFAULT_EFFECTS:
+    for item in PROFILE_EFFECTS:
         if item.split("[")[0] in effects:  # effects not in this build are skipped at run time
             parse_variants(item, effects)  # raises for a misspelled or out-of-range parameter
 
 
 def test_blur_is_off_unless_asked_for():
     plain, own = parse_variants("fake,fake[blur=true]", REGISTRY)
-    assert [(o.name, o.text) for o in overrides_for(plain, [], FakeParams())] == [
-        ("blur", "false")]
-    assert all(o.text != "false" for o in overrides_for(own, [], FakeParams()))
+    assert [(o.name, o.text) for o in overrides_for(plain, [])] == [("blur", "false")]
+    assert all(o.text != "false" for o in overrides_for(own, []))
     from kurv.engine.params import Override
 
     given = [Override.parse("fake.blur=true")]
-    assert overrides_for(plain, given, FakeParams()) == given
-    assert overrides_for(Variant("none", "none"), [], None) == []
+    assert overrides_for(plain, given) == given
 
 
 def _frame(index, times):
@@ -228,9 +226,11 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
         assert 0 < e["pool_bytes"] <= e["texture_bytes"]
     assert doc["reference"] == "none"
     none = doc["effects"]["none"]
-    assert none["ao_ms"] == 0 and none["ao_passes"] == [] and none["params"] == {}
-    assert none["ao_cost_ms"] == 0 and none["changed_passes"] == none["consumer_passes"] == {}
-    assert none["ao_texture_bytes"] == 0
+    # No AO is an AO effect too: one pass clearing ao_raw (R16F), which the composite reads.
+    assert none["ao_passes"] == ["no_ao"] and none["params"] == {"radius": 0.2, "blur": False}
+    assert none["ao_cost_ms"] == none["ao_ms"] >= 0 and none["changed_passes"] == {}
+    assert list(none["consumer_passes"]) == ["composite"]
+    assert none["ao_texture_bytes"] == 2 * 160 * 120
     # depth R32F + normal RGBA16F + albedo RGBA8 + zbuffer D32F, at least.
     assert none["texture_bytes"] >= (4 + 8 + 4 + 4) * 160 * 120
     for name in variants[1:]:

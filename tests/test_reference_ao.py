@@ -12,8 +12,9 @@ from functools import cache
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from paths import SCENES
 
+from kurv.effects import pipeline
 from kurv.engine.reference.hemisphere import hemisphere_directions, sobol_net
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.reference_ao import ReferenceSettings, compute_reference
@@ -25,7 +26,7 @@ from kurv.engine.scene.scene_file import SceneFile
 
 @cache
 def _scene(name: str):
-    scene_file = SceneFile.load(SCENES / name)
+    scene_file = SceneFile.load(SCENES / name, pipeline())
     return scene_file, load_model(scene_file.model)
 
 

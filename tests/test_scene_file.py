@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SCENES
+from paths import SCENES
 
+from kurv.effects import pipeline
 from kurv.engine.errors import SceneError
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf import load_model
@@ -36,19 +37,20 @@ far = 50.0
 [params.composite]
 ambient = 0.3
 """)
-    s = SceneFile.load(path)
-    assert s.model == tmp_path / "m.obj" and s.size == (320, 200) and s.view == "normal"
+    s = SceneFile.load(path, pipeline())
+    assert s.model == tmp_path / "m.obj" and s.size == (320, 200)
+    assert s.config.settings.view == "normal"
     assert s.output == tmp_path / "out" / "pic.png"
     cam = s.resolve_camera(load_model(s.model), 1.6)
     assert cam == Camera(eye=(0.0, 0.5, 2.0), target=(0.0, 0.2, 0.0), fov=30.0, near=0.05,
                          far=50.0)
-    assert s.params_for("composite").ambient == 0.3
-    assert s.params_for("gbuffer") == s.params_for("gbuffer")  # defaults
+    assert s.config.of("composite").ambient == 0.3
+    assert s.config.of("blur") == type(s.config.of("blur"))()  # defaults
 
 
 def test_near_and_far_default_to_the_model_bounds(tmp_path):
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\n[camera]\neye = [0, 0, 5]\n'
-                             'target = [0, 0, 0]\n'))
+                             'target = [0, 0, 0]\n'), pipeline())
     cam = s.resolve_camera(load_model(s.model), 1.0)
     assert 0 < cam.near < 5 - 1e-3 and cam.far > np.hypot(5, 1.0)
 
@@ -56,7 +58,7 @@ def test_near_and_far_default_to_the_model_bounds(tmp_path):
 def test_fit_frames_every_vertex(tmp_path):
     model = load_model(SCENES / "assets" / "dragon" / "dragon.glb")
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\n[camera]\nfit = true\nfov = 35\n'
-                             'direction = [1, 0.3, 0.5]\n'))
+                             'direction = [1, 0.3, 0.5]\n'), pipeline())
     cam = s.resolve_camera(model, 4 / 3)
     pts = np.concatenate([b.vertices[:, :3] for b in model.batches])
     view, proj = np.array(cam.view_matrix()), np.array(cam.projection(4 / 3))  # row-major
@@ -72,11 +74,11 @@ def test_fit_frames_every_vertex(tmp_path):
     ('model = "m.obj"\ncolour = 1\n', "unknown key 'colour'"),
     ('size = [10, 10]\n', "missing key 'model'"),
     ('model = "nope.glb"\n', "model 'nope.glb' not found"),
-    ('model = "m.obj"\nsize = [10.5, 10]\n', "size must be"),
+    ('model = "m.obj"\nsize = [10.5, 10]\n', "size: expected an integer, got 10.5"),
     ('model = "m.obj"\nsize = [0, 10]\n', "out of range"),
     ('model = "m.obj"\nsize = [16385, 10]\n', "out of range"),
-    ('model = "m.obj"\neffect = "rtx"\n', "unknown effect 'rtx'"),
-    ('model = "m.obj"\nview = "wire"\n', "unknown view 'wire'"),
+    ('model = "m.obj"\neffect = "rtx"\n', "effect: 'rtx' is not one of none, curvature_ao"),
+    ('model = "m.obj"\nview = "wire"\n', "view: 'wire' is not one of composite, ao"),
     ('model = "m.obj"\noutput = "x.jpg"\n', "must be a .png"),
     ('model = "m.obj"\n[camera]\neye = [0, 0, 1]\n', "camera needs 'target'"),
     ('model = "m.obj"\n[camera]\nfit = true\neye = [0, 0, 1]\n', "cannot be combined"),
@@ -89,18 +91,18 @@ def test_fit_frames_every_vertex(tmp_path):
 def test_bad_scene_files_name_the_file_and_the_problem(tmp_path, text, message):
     path = write(tmp_path, text)
     with pytest.raises(SceneError, match=message) as err:
-        SceneFile.load(path)
+        SceneFile.load(path, pipeline())
     assert str(err.value).startswith(str(path))
     assert "\n" not in str(err.value)
 
 
 def test_written_scene_reads_back_the_same(tmp_path):
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\nview = "depth"\n'
-                             '[params.composite]\nkey = 0.25\n'))
+                             '[params.composite]\nkey = 0.25\n'), pipeline())
     cam = Camera(eye=(1.0, 2.0, 3.0), target=(0.0, 0.0, 0.0), fov=50.0, near=0.1, far=9.0)
     again = write(tmp_path, s.to_toml(camera=cam), "again.toml")
-    t = SceneFile.load(again)
-    assert t.view == "depth" and t.params_for("composite").key == 0.25
+    t = SceneFile.load(again, pipeline())
+    assert t.config.settings.view == "depth" and t.config.of("composite").key == 0.25
     assert t.resolve_camera(load_model(t.model), 1.0) == cam
 
 
@@ -108,4 +110,4 @@ def test_every_shipped_scene_file_loads():
     files = sorted(SCENES.glob("*.toml"))
     assert len(files) >= 12
     for path in files:
-        SceneFile.load(path)
+        SceneFile.load(path, pipeline())

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from conftest import SCENES
 from demo_driver import FRAME_TIME, DemoDriver
 from imgui_bundle import imgui
+from paths import SCENES
 from PIL import Image
 
-from kurv.effects import ao_effect_names
+from kurv.effects import ao_effect_names, pipeline
 from kurv.engine.params import param, specs
 from kurv.engine.render.graph import NullProfiler
 from kurv.engine.scene.camera import Camera
@@ -232,7 +232,7 @@ def test_composite_slider_is_live(fresh):
     before = _scene_region(fresh.image()).mean()
     fresh.drag_slider("composite.ambient", 0.4, 0.02)
     # [0, 4], dragged to 2 % of the frame (the grab's half width keeps it off 0).
-    assert fresh.session.renderer.effects["composite"].params.ambient < 0.3
+    assert fresh.session.params("composite").ambient < 0.3
     assert _scene_region(fresh.image()).mean() < before - 30  # less ambient light: darker
     fresh.click("header:composite")  # collapse it again
 
@@ -356,8 +356,9 @@ def test_screenshot_button_writes_a_scene_file_that_renders_the_same(fresh, offs
     png = sorted(s.options.shot_dir.glob("*.png"))[-1]
     shot = np.asarray(Image.open(png).convert("RGB"))
     assert shot.shape == (SIZE[1], SIZE[0], 3)
-    scene = SceneFile.load(png.with_suffix(".toml"))
-    assert scene.size == SIZE and scene.view == s.view and scene.effect == s.effect
+    scene = SceneFile.load(png.with_suffix(".toml"), pipeline())
+    settings = scene.config.settings
+    assert scene.size == SIZE and settings.view == s.view and settings.effect == s.effect
     offscreen.configure(scene)
     again = offscreen.render().image
     # Same renderer, camera, size and parameters: the same image, and no panel in either.
@@ -398,8 +399,8 @@ def _use_effect_with(demo, attribute: str):
 
     def has(name):
         cls = registry()[name]
-        if attribute == "blur":
-            return "blur" in registry() and any(s.name == "blur" for s in specs(cls.Params))
+        if attribute == "blur":  # every AO effect has one; "none" has nothing to blur
+            return name != "none" and any(s.name == "blur" for s in specs(cls.Params))
         return bool(getattr(cls, attribute))
 
     names = [n for n in ao_effect_names() if has(n)]
@@ -416,11 +417,11 @@ def test_effect_selector_runs_each_ao_effect(fresh):
         pytest.skip("no AO effect on this branch")
     assert fresh.load(SCENES / "box_corner.toml"), s.error  # each AO effect darkens its corner
     fresh.app.exports = ("ao",)
-    for name in ao_effect_names():
+    for name in ao_effect_names()[1:]:  # after "none"
         fresh.choose("effect", name)
         assert s.effect == name
-        live = [p.name for p in s.renderer.last_graph.compile().live]
-        assert any(p.startswith(name) for p in live) and live[-1] == "ui"  # e.g. ssao, hbao
+        live = s.renderer.last_graph.compile().live
+        assert any(p.owner == name for p in live) and live[-1].name == "ui"
         assert fresh.read("ao").max() > 0.1
     fresh.choose("effect", "none")
     assert s.effect == "none" and not fresh.read("ao").any()
@@ -428,21 +429,25 @@ def test_effect_selector_runs_each_ao_effect(fresh):
 
 def test_blur_checkbox_and_hotkey(fresh):
     s = _use_effect_with(fresh, "blur")
-    blur = s.active_effect.params.blur
+    blur = s.active_params.blur
     fresh.click("blur", 0.02)
-    assert s.active_effect.params.blur is (not blur)
+    assert s.active_params.blur is (not blur)
     fresh.key("B")
-    assert s.active_effect.params.blur is blur
+    assert s.active_params.blur is blur
     s.set_params(s.effect, blur=False)
     fresh.frame()
-    assert s.renderer.last_graph.resolve("ao") == "ao_raw"  # no blur: ao is ao_raw
+    assert s.renderer.last_graph.buffers["ao"] == "ao_raw"  # no blur: ao is ao_raw
+    s.set_params(s.effect, blur=True)
+    fresh.frame()
+    assert s.renderer.last_graph.buffers["ao"] == "ao"
+    assert {"blur_h", "blur_v"} <= {p.name for p in s.renderer.last_graph.passes}
 
 
 def test_presets_apply_their_values(fresh):
     s = _use_effect_with(fresh, "presets")
     for name, values in s.active_effect.presets.items():
         fresh.choose("preset", name)
-        assert {k: getattr(s.active_effect.params, k) for k in values} == values
+        assert {k: getattr(s.active_params, k) for k in values} == values
 
 
 # -- the curvature AO parameters, live ------------------------------------------------------------
@@ -455,7 +460,7 @@ def _quadric_ao(x: float) -> float:
 
 
 def _expected_ao(session) -> float:
-    p = session.renderer.effects["curvature_ao"].params
+    p = session.params("curvature_ao")
     return _quadric_ao(p.radius * p.curvature_scale)  # the shader uses radius x scale x k
 
 
@@ -467,11 +472,11 @@ def test_curvature_ao_slider_changes_the_next_ao(fresh, name, end):
     assert s.effect == "curvature_ao"
     fresh.app.exports = ("ao",)
     fresh.frame()
-    before_value = getattr(s.renderer.effects["curvature_ao"].params, name)
+    before_value = getattr(s.params("curvature_ao"), name)
     before = np.median(fresh.read("ao"))
     assert before == pytest.approx(_expected_ao(s), rel=0.05, abs=2e-3)
     fresh.drag_slider(f"curvature_ao.{name}", 0.1, end)  # both sliders are logarithmic
-    value = getattr(s.renderer.effects["curvature_ao"].params, name)
+    value = getattr(s.params("curvature_ao"), name)
     assert value > before_value
     # The frame after the drag already shows the closed form for the new value: more radius
     # or more curvature, more occlusion.
@@ -500,7 +505,7 @@ def test_a_shader_variant_parameter_selects_a_cached_variant(fresh):
     fresh.frame()
     exact = fresh.read("ao")
     fresh.choose("curvature_ao.mode", "paper")  # define="MODE": another program, not a rebuild
-    assert s.renderer.effects["curvature_ao"].params.mode == "paper"
+    assert s.params("curvature_ao").mode == "paper"
     paper = fresh.read("ao")
     cached = s.renderer.rc.shaders.cached
     fresh.choose("curvature_ao.mode", "exact")

@@ -82,8 +82,8 @@ def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
             continue
         try:
             config = defaults.with_settings({name: value})
-        except ParamError as err:
-            raise KurvError(err.message, option) from None
+        except ParamError as err:  # "effect: 'x' is not one of ..." -> "--effect: 'x' is ..."
+            raise KurvError(err.message.removeprefix(f"{name}: "), option) from None
         settings[name] = getattr(config.settings, name)
     overrides = parse_overrides(getattr(args, "overrides", []))
     return FrameOptions(settings, tuple(overrides))
