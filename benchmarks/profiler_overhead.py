@@ -24,12 +24,14 @@ import time
 from rich.console import Console
 from rich.table import Table
 
+from kurv.effects import pipeline
 from kurv.engine.profiling.profiler import create_profiler
 from kurv.engine.profiling.workload import add_workload_pass
+from kurv.engine.render.config import parse_size
 from kurv.engine.render.context import RenderContext, create_headless_context, gl_info
 from kurv.engine.render.graph import NullProfiler, RenderGraph
 from kurv.engine.render.resources import GLAllocator, TextureDesc, TexturePool
-from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import default_scene
 
 PASSES = 10
@@ -139,16 +141,16 @@ def main() -> None:
 
     from kurv.engine.render.offscreen import OffscreenRenderer
 
-    offscreen = OffscreenRenderer(ctx)
-    offscreen.configure(SceneFile.load(default_scene()), size=size, effect=args.effect,
-                        view="composite")
+    offscreen = OffscreenRenderer(pipeline(), ctx)
+    config = offscreen.configure(SceneFile.load(default_scene(), pipeline()), size=size,
+                                 effect=args.effect, view="composite")
     target = ctx.framebuffer(color_attachments=[ctx.texture(size, 4)])
     renderer = offscreen.renderer
     pool = TexturePool(GLAllocator(ctx))
 
     def dragon(prof):
         renderer.profiler = prof
-        renderer.render(target, size, offscreen.camera)
+        renderer.render(target, size, offscreen.camera, config)
 
     def workload(prof):
         prof.begin_frame()

@@ -1,7 +1,7 @@
 """The tables of docs/quality.md: `kurv compare` over the shipped scenes at two radii each.
 
-Each (scene, radius) below is one comparison of the default effect list (tools/compare.py
-`DEFAULT_EFFECTS`) against the cosine reference; the output is Markdown, one table per
+Each (scene, radius) below is one comparison of the default effect list (`COMPARE_EFFECTS` of
+tools/variants.py) against the cosine reference; the output is Markdown, one table per
 comparison, with the command that reproduces it. References are cached, so a second run only
 renders the effects.
 
@@ -13,12 +13,15 @@ from __future__ import annotations
 import argparse
 import time
 
+from kurv.effects import pipeline
 from kurv.engine.output import write_text
 from kurv.engine.reference.regions import REGIONS
+from kurv.engine.render.config import parse_size
 from kurv.engine.render.offscreen import OffscreenRenderer
-from kurv.engine.scene.scene_file import SceneFile, parse_size
-from kurv.tools.compare import compare, effect_variants
+from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.comparison import compare
 from kurv.tools.options import bundled_scenes
+from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
 # scene file -> the two radii (world units): a small one, where curvature dominates, and the
 # scale of the scene's shapes. The analytic scenes' radii are those of their closed forms.
@@ -65,19 +68,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", help="write the Markdown here instead of printing it")
     args = parser.parse_args(argv)
     size = parse_size(args.size)
-    offscreen = OffscreenRenderer()
-    variants = effect_variants(None)
+    variants, _ = variants_or_defaults(None, COMPARE_EFFECTS)
     parts = []
-    for name, radii in CASES.items():
-        scene = SceneFile.load(bundled_scenes() / name)
-        for radius in radii:
-            start = time.perf_counter()
-            result = compare(offscreen, scene, variants, size=size, radius=radius,
-                             spp=args.spp, progress=False)
-            command = (f"kurv compare scenes/{name} --size {args.size} --radius {radius:g} "
-                       f"--spp {args.spp}")
-            parts.append(table(result, command, time.perf_counter() - start))
-            print(parts[-1] if not args.out else f"done: {command}", flush=True)
+    with OffscreenRenderer(pipeline()) as offscreen:
+        for name, radii in CASES.items():
+            scene = SceneFile.load(bundled_scenes() / name, pipeline())
+            for radius in radii:
+                start = time.perf_counter()
+                result = compare(offscreen, scene, variants, size=size, radius=radius,
+                                 spp=args.spp, progress=False)
+                command = (f"kurv compare scenes/{name} --size {args.size} "
+                           f"--radius {radius:g} --spp {args.spp}")
+                parts.append(table(result, command, time.perf_counter() - start))
+                print(parts[-1] if not args.out else f"done: {command}", flush=True)
     if args.out:
         write_text(args.out, "\n".join(parts))
     return 0

@@ -26,6 +26,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from kurv.effects import pipeline
 from kurv.engine.reference.hemisphere import sobol_net
 from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offset
 from kurv.engine.reference.reference_ao import (
@@ -35,8 +36,9 @@ from kurv.engine.reference.reference_ao import (
     occlusion_counts,
     trace_occlusion,
 )
+from kurv.engine.render.config import parse_size
 from kurv.engine.scene.gltf import load_model
-from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import default_scene
 from kurv.tools.reference import FALLBACK_RADIUS
 
@@ -102,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
     size = parse_size(args.size)
-    scene_file = SceneFile.load(args.scene)
+    scene_file = SceneFile.load(args.scene, pipeline())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
     radius = args.radius or FALLBACK_RADIUS * model.radius
