@@ -116,7 +116,7 @@ def spec(params: Any, name: str, where: str = "") -> ParamSpec:
     for s in specs(params):
         if s.name == name:
             return s
-    known = ", ".join(s.name for s in specs(params)) or "none"
+    known = ", ".join(s.name for s in specs(params)) or "it has no parameters"
     raise ParamError(f"unknown parameter '{where}{name}' (known: {known})")
 
 

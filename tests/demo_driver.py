@@ -2,8 +2,8 @@
 
 Synthetic input goes through the window's event functions, the same callbacks a real backend
 calls, so it reaches the app's ``on_*`` handlers and ImGui exactly as a user's would. The demo's
-window has its own GL context: every call that draws makes it current and then makes the shared
-test context (tests/conftest.py) current again, so GL tests keep working around it.
+window has its own GL context, which every call that draws makes current first (as the window
+backend does before it calls the app), the way every other owner of a context does.
 """
 
 from __future__ import annotations
@@ -20,35 +20,19 @@ from kurv.tools.demo.options import DemoOptions
 FRAME_TIME = 1 / 60
 
 
-def make_current(ctx: Any) -> None:
-    """Make `ctx` the current GL context (any context created since took its place).
-
-    Not ``with ctx:``: leaving that block does not bring back the context that was current
-    before (glcontext 3.0); it leaves none current.
-    """
-    ctx.__enter__()
-
-
 class DemoDriver:
     """One demo app plus helpers to feed it frames and input.
 
     Args:
         options: the demo options (the window backend is forced to "headless").
-        restore: the context to make current again after each call (the shared test context).
     """
 
-    def __init__(self, options: DemoOptions, restore: Any = None):
+    def __init__(self, options: DemoOptions):
         options.window = "headless"
-        self.restore = restore
         self.app: DemoApp = open_demo(options)
         self.wnd = self.app.wnd
         self._time = 0.0
         self._mouse = (0, 0)
-        self._restore()
-
-    def _restore(self) -> None:
-        if self.restore is not None:
-            make_current(self.restore)
 
     @property
     def session(self):
@@ -62,12 +46,10 @@ class DemoDriver:
 
     @contextlib.contextmanager
     def current(self) -> Iterator[Any]:
-        """Make the demo's GL context current, and the `restore` context again on exit."""
-        make_current(self.app.ctx)
-        try:
-            yield self.app.ctx
-        finally:
-            self._restore()
+        """The demo's GL context, made current (``with ctx:`` would leave none current on exit:
+        glcontext 3.0 does not restore the previous one)."""
+        self.app.ctx.__enter__()
+        yield self.app.ctx
 
     def frame(self, count: int = 1) -> None:
         """Render `count` frames."""
@@ -194,8 +176,7 @@ class DemoDriver:
         self.frame()
 
     def close(self) -> None:
-        """Close the window and free its context."""
-        make_current(self.app.ctx)
+        """Close the window (the app frees what it made) and its context."""
+        self.app.ctx.__enter__()
         self.wnd.close()
         self.wnd.destroy()
-        self._restore()

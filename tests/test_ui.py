@@ -166,10 +166,9 @@ needs_curvature_ao = pytest.mark.skipif("curvature_ao" not in ao_effect_names(),
 
 
 @pytest.fixture(scope="module")
-def demo(gl_context, tmp_path_factory):
+def demo(tmp_path_factory):
     driver = DemoDriver(DemoOptions(scene=DEMO_SCENE, size=SIZE,
-                                    vsync=False, shot_dir=tmp_path_factory.mktemp("shots")),
-                        restore=gl_context)
+                                    vsync=False, shot_dir=tmp_path_factory.mktemp("shots")))
     driver.frame(3)  # the panel lays itself out
     yield driver
     driver.close()

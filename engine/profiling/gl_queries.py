@@ -36,7 +36,7 @@ _SIGNATURES: dict[str, tuple[Any, ...]] = {
 }
 
 
-def _loader(ctx: Any):
+def gl_loader(ctx: Any):
     """name -> function address, from the loader moderngl made the context with."""
     backend = getattr(getattr(ctx, "mglo", None), "_context", None)
     for attr in ("load_opengl_function", "load"):
@@ -69,7 +69,7 @@ class TimerQueries:
             ctx, "extensions", ()
         ):
             return None
-        load = _loader(ctx)
+        load = gl_loader(ctx)
         if load is None:
             return None
         functions = {}
