@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+from collections.abc import Mapping
 from functools import cache
 
 from kurv.effects.base import AOEffect
@@ -46,10 +47,16 @@ def ao_effect_names() -> list[str]:
     return [name for name, cls in registry().items() if issubclass(cls, AOEffect)]
 
 
-@cache
 def pipeline() -> Pipeline:
-    """kurv's pipeline: every registered effect, `FrameSettings` and `declare_frame`."""
-    from kurv.effects.frame import EXPORTS, FrameSettings, declare_frame
+    """kurv's pipeline: every registered effect, their frame settings and `declare_frame`
+    (made on each call, from the registry as it is: cheap, and a test may register one more)."""
+    return make_pipeline(registry())
 
-    return Pipeline(effects=registry(), Settings=FrameSettings, declare=declare_frame,
+
+def make_pipeline(effects: Mapping[str, type[Effect]]) -> Pipeline:
+    """A pipeline of kurv's frame over these effects (e.g. the registry plus one of a test's)."""
+    from kurv.effects.frame import EXPORTS, declare_frame, frame_settings
+
+    ao = tuple(name for name, cls in effects.items() if issubclass(cls, AOEffect))
+    return Pipeline(effects=dict(effects), Settings=frame_settings(ao), declare=declare_frame,
                     exports=EXPORTS)

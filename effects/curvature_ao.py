@@ -4,7 +4,7 @@ The surface around each pixel is modelled as the quadric z = ½(k_max x² + k_mi
 occlusion within `radius` is computed in closed form per azimuth (no rays, no depth samples):
 mode ``exact`` integrates the anisotropic horizon (1/2π) ∫ c*(rκ(φ))² dφ by Gauss–Chebyshev
 quadrature on the occluding arc, mode ``paper`` is the paper's isotropic simplification from
-k_max + k_min. docs/curvature-ao.md derives both; engine/quadric_ao.py is their numpy twin.
+k_max + k_min. docs/curvature-ao.md derives both; effects/quadric_model.py is their numpy twin.
 
 Three pipelines, one model:
   * ``two_pass``, the paper's form: the ``curvature`` pass (effects/curvature.py) writes

@@ -17,6 +17,8 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
+from typing import Any
 
 from kurv.effects.base import AOEffect
 from kurv.effects.blur import Blur
@@ -33,26 +35,28 @@ DEFAULT_EFFECT = "curvature_ao"  # the heart of kurv
 EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
 
 
-def _ao_effect_names() -> tuple[str, ...]:
-    from kurv.effects import ao_effect_names  # the registry scans this package: import late
+@cache
+def frame_settings(ao_effects: tuple[str, ...]) -> type:
+    """The frame-level settings of a pipeline whose AO effects are `ao_effects` (the choices of
+    ``effect``): a scene file's top-level keys; ``--size``, ``--effect`` and ``--view`` on the
+    command line; the demo's selectors."""
+    default_effect = DEFAULT_EFFECT if DEFAULT_EFFECT in ao_effects else ao_effects[0]
 
-    return tuple(ao_effect_names())
+    @dataclass(frozen=True)
+    class FrameSettings:
+        """The frame-level settings: image size, AO effect and the buffer shown."""
 
+        size: tuple = size_param(DEFAULT_SIZE)
+        effect: str = param(default_effect, choices=ao_effects,
+                            doc="The AO effect ('none': no AO)")
+        view: str = param("composite", choices=view_names(), doc="The buffer shown")
 
-@dataclass(frozen=True)
-class FrameSettings:
-    """The frame-level settings (a scene file's top-level keys; ``--size``, ``--effect``,
-    ``--view`` on the command line; the demo's selectors)."""
-
-    size: tuple = size_param(DEFAULT_SIZE)
-    effect: str = param(DEFAULT_EFFECT, choices=_ao_effect_names,
-                        doc="The AO effect ('none': no AO)")
-    view: str = param("composite", choices=view_names, doc="The buffer shown")
+    return FrameSettings
 
 
 def declare_frame(frame: Frame) -> dict[str, str]:
     """Declare kurv's frame (see the module docstring); every buffer made, by export name."""
-    settings: FrameSettings = frame.settings
+    settings: Any = frame.settings  # a frame_settings() class
     ao = frame.effect_named(settings.effect)
     assert isinstance(ao, AOEffect), f"'{settings.effect}' is not an AO effect"
     ao_params = frame.params(ao)

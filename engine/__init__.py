@@ -1,4 +1,6 @@
-"""kurv's engine: GL context, render graph, resources, scenes, camera and the frame renderer.
+"""kurv's engine: the GL and render-graph core (render/), profiling (profiling/), scenes and
+loading (scene/) and the ray-traced reference with its metrics (reference/).
 
-Nothing here knows which AO effect runs; effects plug in through `effects.registry`.
+Nothing here names an effect: a renderer is handed a `Pipeline` (render/pipeline.py), kurv's being
+`kurv.effects.pipeline()`.
 """

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,7 +31,7 @@ def param(
     *,
     unit: str = "",
     doc: str = "",
-    choices: tuple[str, ...] | Callable[[], Iterable[str]] | None = None,
+    choices: tuple[str, ...] | None = None,
     define: str | None = None,
 ) -> Any:
     """Declare one parameter as a dataclass field.
@@ -43,8 +42,7 @@ def param(
         hi: largest allowed value (inclusive), or None for no bound.
         unit: the unit, e.g. "world units", "px", "degrees"; shown in the UI and the docs.
         doc: one sentence saying what the parameter does.
-        choices: the allowed values of a string parameter, or a function returning them
-            (for sets known only later, such as the registered effects).
+        choices: the allowed values of a string parameter.
         define: the name of the GLSL ``#define`` this parameter sets. Changing such a parameter
             selects another (cached) shader variant instead of a uniform.
     """
@@ -94,8 +92,6 @@ def specs(params: Any) -> list[ParamSpec]:
     for f in dataclasses.fields(params):
         meta = f.metadata
         choices = meta.get("choices")
-        if callable(choices):
-            choices = tuple(choices())
         out.append(
             ParamSpec(
                 name=f.name,

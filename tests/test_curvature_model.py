@@ -1,4 +1,4 @@
-"""The quadric model of curvature AO in numpy (engine/quadric_ao.py), against closed forms, the
+"""The quadric model of curvature AO in numpy (effects/quadric_model.py), against closed forms, the
 integral by adaptive quadrature and a brute-force ray cast. No GL: these pin the reference that
 the shader tests compare with."""
 

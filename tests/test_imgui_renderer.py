@@ -1,4 +1,4 @@
-"""engine/imgui_renderer.py: ImGui 1.92 draw data and textures, rendered with moderngl.
+"""tools/demo/imgui_renderer.py: ImGui 1.92 draw data and textures, rendered with moderngl.
 
 Shapes are drawn with ImGui's draw lists at known pixels into an offscreen framebuffer on the
 shared headless context, and read back: exact colours, alpha blending, clipping, and the font

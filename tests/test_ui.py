@@ -195,7 +195,7 @@ def test_ui_is_a_pass_after_composite_timed_like_any_pass(fresh):
     live = [p.name for p in fresh.session.renderer.last_graph.compile().live]
     assert live[-2:] == ["composite", "ui"]
     profiler = fresh.session.renderer.profiler
-    assert profiler.mode in ("elapsed", "timestamp", "fenced")  # engine/profiler.py, auto
+    assert profiler.mode in ("elapsed", "timestamp", "fenced")  # engine/profiling/profiler.py, auto
     fresh.frame(6)
     with fresh.current():
         profiler.resolve()  # results are read a few frames late; wait for them here
@@ -454,7 +454,7 @@ def test_presets_apply_their_values(fresh):
 
 def _quadric_ao(x: float) -> float:
     """Curvature AO of the inside of a unit sphere (k = 1) at radius x: c*(x)^2, with the
-    horizon c*(x) = (sqrt(1 + x^2) - 1) / x (DESIGN.md)."""
+    horizon c*(x) = (sqrt(1 + x^2) - 1) / x (docs/curvature-ao.md)."""
     return ((math.sqrt(1 + x * x) - 1) / x) ** 2
 
 

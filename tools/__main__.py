@@ -1,4 +1,4 @@
-"""``python -m tools`` runs the `kurv` command."""
+"""``python -m kurv.tools`` runs the `kurv` command."""
 
 import sys
 

@@ -1,10 +1,10 @@
 """`kurv compare`: score AO effects against the ray-traced reference AO.
 
-Renders each effect (or variant, see tools/variants.py) with its `radius` parameter set to the
-same world-space radius, traces the reference at that radius (tools/reference.py; cached), and
-reports per effect MAE, RMSE, bias and SSIM over the scored pixels, and MAE, RMSE and bias per
-region (engine/metrics.py, engine/regions.py; docs/quality.md explains the method). The buffer
-scored is ``ao``, the effect's final output (after its blur, if on).
+Renders each effect (or variant, see tools/variants.py) with its `radius` parameter set to the same
+world-space radius, traces the reference at that radius (tools/reference.py; cached), and reports
+per effect MAE, RMSE, bias and SSIM over the scored pixels, and MAE, RMSE and bias per region
+(engine/reference/metrics.py, engine/reference/regions.py; docs/quality.md explains the method). The
+buffer scored is ``ao``, the effect's final output (after its blur, if on).
 """
 
 from __future__ import annotations

@@ -40,7 +40,7 @@ class Comparison:
     scene: str
     size: tuple[int, int]
     reference: ReferenceAO
-    labels: np.ndarray  # region labels, engine/regions.py
+    labels: np.ndarray  # region labels, engine/reference/regions.py
     geometry: np.ndarray  # pixels covered in both the G-buffer and the reference
     images: dict[str, np.ndarray] = field(default_factory=dict)  # variant label -> A
     scores: dict[str, dict] = field(default_factory=dict)  # variant label -> metrics

@@ -2,16 +2,15 @@
 
 Every effect variant, and the frame without AO (``none``, the reference, always run), is first
 rendered `--warmup` frames alone (shader compilation, texture allocation, the JIT of a CPU
-rasteriser); then `--frames` rounds are timed, each rendering one frame of every variant in
-turn with a fixed camera and no vsync, each pass timed by the profiler (engine/profiler.py).
-Every frame's results are read before the next frame starts, so the frames do not overlap: on a
-CPU rasteriser the Python work of one frame never competes with the rasterisation of another.
-Taking turns puts each variant's frames next to the reference's in time, so that their paired
-differences cancel the load changes of a shared machine. The report (tools/profile_report.py)
-gives per-pass medians, the AO passes (the passes the effect adds to the frame), the AO cost
-(the frame against the reference's, over the passes that differ: this also counts work an
-effect moves into the G-buffer), the frame total, ratios to the baseline (SSAO) and the texture
-memory of the live graph.
+rasteriser); then `--frames` rounds are timed, each rendering one frame of every variant in turn
+with a fixed camera and no vsync, each pass timed by the profiler (engine/profiling/profiler.py).
+Every frame's results are read before the next frame starts, so the frames do not overlap: on a CPU
+rasteriser the Python work of one frame never competes with the rasterisation of another. Taking
+turns puts each variant's frames next to the reference's in time, so that their paired differences
+cancel the load changes of a shared machine. The report (tools/profile_report.py) gives per-pass
+medians, the AO passes (the passes the effect adds to the frame), the AO cost (the frame against the
+reference's, over the passes that differ: this also counts work an effect moves into the G-buffer),
+the frame total, ratios to the baseline (SSAO) and the texture memory of the live graph.
 
 The default run is the paper's setup: the dragon at 1280x960, curvature AO (exact and paper
 modes; the fused default, the paper's two passes and the G-buffer pipeline) against SSAO-16 and

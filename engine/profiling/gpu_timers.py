@@ -15,7 +15,7 @@ that drain the queue at the end of a run.
 * `FencedTimer`: ctx.finish() before and after each pass and the wall clock: always available,
   slowest (it drains the pipeline twice per pass), the fallback and the cross-check.
 
-See ../shared/reference/feasibility.md section 2 for the measurements behind this.
+docs/performance.md ("Timer queries on llvmpipe, measured") has the measurements behind this.
 """
 
 from __future__ import annotations

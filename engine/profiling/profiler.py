@@ -2,8 +2,8 @@
 
 `RenderGraph.execute` calls ``profiler.scope(pass_name)`` around each live pass and the renderer
 calls `begin_frame()` and `end_frame()` around the graph, so passes hold no timing code. For each
-pass the profiler records the GPU time (by one of the timers of engine/gpu_timers.py) and the
-CPU time (Python, inside the scope), and keeps:
+pass the profiler records the GPU time (by one of the timers of engine/profiling/gpu_timers.py) and
+the CPU time (Python, inside the scope), and keeps:
 
 * `samples`: raw per-frame records (`FrameSample`), for the tools (``kurv profile``);
 * `rolling()`: per-pass means and 95th percentiles over the last `window` frames, for the demo;
@@ -14,9 +14,9 @@ GPU results are read a few frames late and only when ready: `end_frame()` never 
 timed (it is counted in `dropped_frames`) rather than stalling the pipeline. Tools that want every
 frame call `resolve(max_pending)`, which does wait.
 
-`create_profiler(ctx, "auto")` calibrates the timer first (engine/timer_calibration.py): it times
-a known draw with each method and keeps the first that agrees with the finish-fenced wall time,
-so the numbers measure real work on this driver, and `describe()` says which mode made them.
+`create_profiler(ctx, "auto")` calibrates the timer first (engine/profiling/timer_calibration.py):
+it times a known draw with each method and keeps the first that agrees with the finish-fenced wall
+time, so the numbers measure real work on this driver, and `describe()` says which mode made them.
 """
 
 from __future__ import annotations
@@ -94,12 +94,11 @@ class Profiler:
     """Times every pass of every frame with one GPU timer, plus the CPU time beside it.
 
     Args:
-        timer: an `ElapsedTimer`, `TimestampTimer` or `FencedTimer` (engine/gpu_timers.py).
-        window: frames in the rolling statistics (`rolling()`).
-        history_frames: frames in `history()`.
-        keep_frames: frames kept in `samples` (None: all, for tools that profile a fixed run).
-        max_frames_in_flight: frames whose GPU results may be pending at once.
-        calibration: how auto mode chose the timer, if it did.
+        timer: an `ElapsedTimer`, `TimestampTimer` or `FencedTimer`
+        (engine/profiling/gpu_timers.py). window: frames in the rolling statistics (`rolling()`).
+        history_frames: frames in `history()`. keep_frames: frames kept in `samples` (None: all, for
+        tools that profile a fixed run). max_frames_in_flight: frames whose GPU results may be
+        pending at once. calibration: how auto mode chose the timer, if it did.
     """
 
     def __init__(self, timer: Any, *, window: int = 60, history_frames: int = 300,

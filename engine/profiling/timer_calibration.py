@@ -1,11 +1,12 @@
 """Auto mode: find out which GPU timer measures real work on this driver.
 
-`calibrate()` draws a known workload (engine/workload.py) into a small target, first raising its
-iteration count until the finish-fenced wall time is a few milliseconds (so that fence overhead is
-negligible), then times the same draw with each timer of engine/gpu_timers.py, interleaved, and
-keeps the first mode, in the order elapsed, timestamp, whose time is within `tolerance` of the
-fenced time. On real GPUs elapsed queries agree; on Mesa llvmpipe they report 1 to 20% of the work
-and timestamps with flushes agree; if neither does, the profiler falls back to fenced.
+`calibrate()` draws a known workload (engine/profiling/workload.py) into a small target, first
+raising its iteration count until the finish-fenced wall time is a few milliseconds (so that fence
+overhead is negligible), then times the same draw with each timer of engine/profiling/gpu_timers.py,
+interleaved, and keeps the first mode, in the order elapsed, timestamp, whose time is within
+`tolerance` of the fenced time. On real GPUs elapsed queries agree; on Mesa llvmpipe they report 1
+to 20% of the work and timestamps with flushes agree; if neither does, the profiler falls back to
+fenced.
 
 Each mode's time is the minimum of several repeats: other processes on the machine only ever add
 time (on a CPU rasteriser they compete for the cores), so the minimum is the stable estimate. A

@@ -1,7 +1,7 @@
 """Error metrics of an AO image against the reference, over the scored pixels and per region.
 
 All metrics are on occlusion A in [0, 1] (the AO buffer itself, not a lit image), with the error
-e = estimate - reference on the scored pixels (engine/regions.py):
+e = estimate - reference on the scored pixels (engine/reference/regions.py):
 
 * MAE = mean |e|, RMSE = sqrt(mean e^2), bias = mean e (the mean signed error: positive means the
   effect over-occludes, negative that it misses occlusion).

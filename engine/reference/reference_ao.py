@@ -1,19 +1,19 @@
 """The ray-traced reference AO: the ground truth every AO effect is measured against.
 
-Definition (XeGTAO's ground truth, ../shared/reference/ao-anchors.md sections 3 and 9): for the
+Definition (the ground truth XeGTAO is validated against; docs/quality.md): for the
 surface point P seen through each pixel centre, with its geometric normal N turned towards the
 camera, A = the fraction of `spp` hemisphere rays around N that hit any triangle within `radius`
 world units. With cosine-weighted rays (the default) this estimates the cosine occlusion
 A_c = 1 - (1/pi) int V(w) cos(theta) dw; with uniform rays the solid-angle occlusion
 A_u = 1 - (1/2pi) int V(w) dw. V is binary visibility within the radius; there is no falloff.
 
-Rays start `surface_offset` above P, and the directions come from engine/hemisphere.py (a
+Rays start `surface_offset` above P, and the directions come from engine/reference/hemisphere.py (a
 digitally shifted Sobol' net per pixel). The estimate's standard error is at most about
 sqrt(A (1 - A) / spp), the value of independent samples; the net's stratification makes it
 smaller in practice. Pixels are traced in chunks of about 2^19 rays (bounded memory) on a pool of
 threads, one per core: embreex releases the GIL while Embree traces, so threads scale without the
 start-up, copies and BVH rebuilds of worker processes (benchmarks/reference_throughput.py
-measures all three). Results are cached on disk (engine/reference_cache.py).
+measures all three). Results are cached on disk (engine/reference/reference_cache.py).
 """
 
 from __future__ import annotations
@@ -79,7 +79,7 @@ class ReferenceAO:
 
     Attributes:
         ao: (h, w) float32 occlusion A in [0, 1], row 0 at the top; 0 where nothing is hit.
-        hits: the visible points, geometric normals and depths (engine/raytrace.py).
+        hits: the visible points, geometric normals and depths (engine/reference/raytrace.py).
         settings: radius, spp and weighting.
         rays: hemisphere rays traced (0 when the result came from the cache).
         seconds: wall time of the computation (or of the cache read).

@@ -1,8 +1,8 @@
 """Which pixels an AO comparison scores, and the regions it splits them into.
 
 Everything here is computed from the reference's own geometry (the points, geometric normals and
-depths of engine/raytrace.py `SurfaceHits`), never from an effect's buffers, so every effect is
-scored on the same pixels. Definitions (docs/quality.md explains the choices):
+depths of engine/reference/raytrace.py `SurfaceHits`), never from an effect's buffers, so every
+effect is scored on the same pixels. Definitions (docs/quality.md explains the choices):
 
 * The radius footprint of pixel p is the disk of r_px(p) = radius * f / d(p) pixels around it,
   where f is the focal length in pixels and d(p) the linear view depth: the screen extent of the

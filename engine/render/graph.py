@@ -32,7 +32,7 @@ class GraphError(Exception):
 
 
 class Profiler(Protocol):
-    """What the executor needs of a profiler (see engine/profiler.py)."""
+    """What the executor needs of a profiler (see engine/profiling/profiler.py)."""
 
     def scope(self, name: str) -> contextlib.AbstractContextManager: ...
 

@@ -1,7 +1,7 @@
 """Scenes ready to draw: world-space vertex batches on the CPU, and their GPU upload.
 
-A model's node hierarchy is flattened at load time (engine/gltf.py): every instance of a mesh is
-transformed to world space and all primitives that share a base-colour texture are merged into
+A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a mesh
+is transformed to world space and all primitives that share a base-colour texture are merged into
 one `Batch`, so a model with hundreds of nodes draws in a handful of calls. Scenes are static, so
 nothing is lost by baking the transforms.
 """

@@ -1,7 +1,7 @@
 """The `kurv demo` window: moderngl-window events, the ImGui pass and scripted runs.
 
 This is the only module that imports moderngl-window's window classes. `DemoApp` connects a
-window to a `DemoSession` (engine/session.py): mouse and keys move the orbit camera or go to
+window to a `DemoSession` (tools/demo/session.py): mouse and keys move the orbit camera or go to
 ImGui (whichever the cursor is over), hotkeys run session actions, and each frame the session's
 Renderer draws into the window's framebuffer, imported as ``screen``, with the panel as the pass
 ``ui`` after ``composite`` (Renderer.overlays), so the profiler times it like any other pass.

@@ -5,7 +5,7 @@ while the program runs, and each frame ImGui lists the textures to create, updat
 of new glyphs) or destroy; every draw command names its texture through ``tex_ref``.
 moderngl-window 3.1.1's integration predates this and fails on current imgui-bundle, so kurv
 carries this small renderer instead. It knows nothing about windows: the caller feeds ImGui's
-input (engine/imgui_input.py) and calls `render()` with the bound framebuffer.
+input (tools/demo/imgui_input.py) and calls `render()` with the bound framebuffer.
 
     renderer = ImGuiRenderer(ctx)           # after imgui.create_context()
     imgui.new_frame(); ...; imgui.render()

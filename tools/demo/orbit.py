@@ -29,7 +29,7 @@ ZOOM_PER_WHEEL_STEP = 0.85
 ZOOM_PER_SECOND = 0.35  # distance factor per second of holding a zoom key
 PAN_VIEWPORTS_PER_SECOND = 0.5
 
-NAVIGATION = (  # (what, how): the mouse and keys that move the camera (engine/app.py)
+NAVIGATION = (  # (what, how): the mouse and keys that move the camera (tools/demo/app.py)
     ("orbit", "left drag, arrow keys"),
     ("pan", "right or middle drag, Shift+left drag, Shift+arrow keys"),
     ("zoom", "wheel, +/- or PageUp/PageDown"),

@@ -5,7 +5,7 @@ bool, a combo for choices, a slider with the declared range and unit for a bound
 (logarithmic when the range spans two decades or more), a drag field for an unbounded one; the
 tooltip is the parameter's doc, its range and whether it selects a shader variant. `Panel` lays
 out the AO effect and its presets, every parameter of that effect, the view, blur, the composite
-lighting, scene loading, screenshots, the profiler (engine/ui_profiler.py) and the hotkeys.
+lighting, scene loading, screenshots, the profiler (tools/demo/panel_profiler.py) and the hotkeys.
 
 The panel changes the session directly; the frame after a change uses it (parameters are
 uniforms or select cached shader variants). It records where each widget was drawn
