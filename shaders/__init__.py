@@ -1,1 +1,1 @@
-"""GLSL sources, one file per pass; shared snippets in lib/. Loaded by engine/shaders.py."""
+"""GLSL sources, one file per pass; shared snippets in lib/. Loaded by engine/render/shaders.py."""
