@@ -109,10 +109,3 @@ def bind_texture(program: moderngl.Program, uniform: str, texture: Any, unit: in
     texture.use(unit)
     if uniform in program:
         program[uniform] = unit
-
-
-def set_uniforms(program: moderngl.Program, values: dict[str, Any]) -> None:
-    """Set uniforms by name, skipping any the compiler removed."""
-    for name, value in values.items():
-        if name in program:
-            program[name] = value

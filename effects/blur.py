@@ -16,11 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from kurv.effects.ao_common import AO_TEXTURE, set_uniforms
+from kurv.effects.ao_common import AO_TEXTURE
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.uniforms import set_uniforms
 
 INTERMEDIATE = "ao_blur_h"  # the horizontally blurred AO, read by blur_v
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from pyglm import glm
 
@@ -48,7 +49,7 @@ def view_names() -> tuple[str, ...]:
     return tuple(VIEW_BY_NAME)
 
 
-def view_defines(view: View) -> dict[str, int]:
+def view_defines(view: View) -> dict[str, Any]:
     """The shader's view constants: ``VIEW_<NAME>`` for every view, and ``VIEW`` for this one."""
     defines = {f"VIEW_{v.name.upper()}": i for i, v in enumerate(VIEWS)}
     defines["VIEW"] = VIEWS.index(view)

@@ -37,6 +37,7 @@ from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_node
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.uniforms import write_uniform
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
@@ -106,8 +107,7 @@ class CurvatureAO(AOEffect):
 
         def run(pc: PassContext) -> None:
             program["u_radius_scale"] = p.radius * p.curvature_scale
-            if "u_nodes" in program:  # optimised out in paper mode
-                program["u_nodes"].write(nodes)
+            write_uniform(program, "u_nodes", nodes)  # optimised out in paper mode
             estimating = (estimator.estimating(program, estimator_params) if estimator
                           else contextlib.nullcontext())
             with estimating:

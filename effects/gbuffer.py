@@ -58,7 +58,7 @@ class GBuffer(Effect):
             writes[extra.name] = extra.desc
             defines.update(extra.defines)
         writes["zbuffer"] = ZBUFFER
-        program = self.program("gbuffer.frag", None, "gbuffer.vert", **defines)
+        program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
 
         def run(pc: PassContext) -> None:

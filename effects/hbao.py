@@ -25,11 +25,12 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param, set_uniforms
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.uniforms import set_uniforms
 
 NOISE_SEED = 8  # fixed: images are reproducible
 

@@ -28,11 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param, set_uniforms
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.uniforms import set_uniforms, write_uniform
 
 KERNEL_SEED = 16  # fixed: images are reproducible
 NOISE_SEED = 4
@@ -89,7 +90,7 @@ class SSAO(AOEffect):
 
         def run(pc: PassContext) -> None:
             if program.glo not in self._has_kernel:  # one variant per sample count
-                program["u_kernel"].write(hemisphere_kernel(p.samples).tobytes())
+                write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
                 self._has_kernel.add(program.glo)
             set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias, "u_power": p.power})
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))

@@ -3,6 +3,11 @@
 GL tests are skipped (not failed) when no OpenGL context can be made; CI installs Mesa so
 they run there. Each GL test checks that it left no GL error behind. Renderers make their own
 context current whenever they work (engine/render/offscreen.py), so no test re-selects one.
+
+Markers: ``gl`` (needs an OpenGL context: every test using these fixtures gets it, and the
+modules that run `kurv` commands declare it) and ``slow`` (a few seconds or more: the demo
+window, the profiler's calibration, end-to-end profiling). ``pytest -m "not slow"`` is the fast
+subset, ``pytest -m "not gl"`` what runs without any OpenGL.
 """
 
 from __future__ import annotations
@@ -11,6 +16,19 @@ from pathlib import Path
 
 import pytest
 from paths import SCENES
+
+GL_FIXTURES = {"gl_context", "gl", "offscreen", "render"}
+SLOW_FIXTURES = {"demo", "fresh"}  # a demo window (tests/test_ui.py)
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that uses a GL fixture with ``gl``, a demo window with ``slow``."""
+    for item in items:
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if GL_FIXTURES & fixtures:
+            item.add_marker(pytest.mark.gl)
+        if SLOW_FIXTURES & fixtures:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")

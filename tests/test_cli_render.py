@@ -170,6 +170,7 @@ def test_an_unwritable_output_is_one_line(tmp_path, capsys, gl_context):
     assert len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.gl
 def test_bad_input_from_a_real_process_has_no_traceback(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('model = "x.glb"\nsize = [0, 0]\n')
@@ -180,6 +181,7 @@ def test_bad_input_from_a_real_process_has_no_traceback(tmp_path):
     assert str(bad) in proc.stderr
 
 
+@pytest.mark.gl
 def test_missing_opengl_is_one_clear_line(tmp_path, capsys, monkeypatch):
     import moderngl
 
@@ -192,6 +194,7 @@ def test_missing_opengl_is_one_clear_line(tmp_path, capsys, monkeypatch):
     assert len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.gl
 @pytest.mark.parametrize("command", [["--help"], ["render", "--help"]])
 def test_help_explains_the_options(command, capsys):
     with pytest.raises(SystemExit) as exit_:

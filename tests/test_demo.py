@@ -20,6 +20,8 @@ from PIL import Image
 
 from kurv.tools.cli import main
 
+pytestmark = [pytest.mark.gl, pytest.mark.slow]
+
 SCENE = SCENES / "box_corner.toml"
 PANEL = (slice(0, 330), slice(0, 330))  # rows, columns the panel covers in a 480x360 window
 

@@ -168,6 +168,7 @@ def test_plot_stacks_passes_in_frame_order():
     assert _stack_order(frames) == ["gbuffer", "curvature", "ssao", "curvature_ao", "composite"]
 
 
+@pytest.mark.gl
 def test_unknown_effect_fails_before_anything_renders(tmp_path, capsys):
     out = tmp_path / "p.json"
     assert main(["profile", "--effects", "none,nope", "--json", str(out)]) == 2
@@ -184,6 +185,7 @@ def _format_bytes(fmt: str) -> int:
     return w * h * per_channel * (1 if channels in ("R", "depth") else len(channels))
 
 
+@pytest.mark.slow
 def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
     variants = ["none", *[v for v in ("curvature_ao[mode=paper]", "curvature_ao[pipeline=gbuffer]",
                                       "ssao", "hbao[directions=4,steps=4]")

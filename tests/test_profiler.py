@@ -249,6 +249,7 @@ def _paired_ratios(auto, fenced, name):
             for a, f in zip(auto.samples, fenced.samples, strict=True)]
 
 
+@pytest.mark.slow
 def test_auto_mode_measures_real_work(bench, timed, gl):
     auto, fenced = timed
     if "llvmpipe" in gl.info["GL_RENDERER"]:

@@ -86,9 +86,10 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
                                 progress=progress)
     geometry = reference.hits.mask & (depth > 0)
     mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
-    if mismatch > MASK_MISMATCH_WARNING * max(1, np.count_nonzero(geometry)):
+    if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
         print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} pixels",
               file=sys.stderr)
+    assert offscreen.camera is not None  # configured above
     labels = classify(reference.hits, offscreen.camera, offscreen.size, radius)
     labels[~geometry] = 0
     result = Comparison(scene.name, offscreen.size, reference, labels, geometry)

@@ -182,8 +182,8 @@ def summarise(result: ProfileRun) -> dict[str, Any]:
     effects = {run.name: _effect_summary(run, ref) for run in result.runs}
     base = effects.get(result.baseline)
     for entry in effects.values():
-        entry["ao_ratio"] = _ratio(entry["ao_cost_ms"], base and base["ao_cost_ms"])
-        entry["ao_passes_ratio"] = _ratio(entry["ao_ms"], base and base["ao_ms"])
+        entry["ao_ratio"] = _ratio(entry["ao_cost_ms"], base["ao_cost_ms"] if base else None)
+        entry["ao_passes_ratio"] = _ratio(entry["ao_ms"], base["ao_ms"] if base else None)
         entry["frame_ratio"] = entry["frame_ms"] / base["frame_ms"] if base else None
     return {
         "device": result.device, "vendor": result.vendor, "gl_version": result.gl_version,

@@ -174,12 +174,12 @@ class TimestampTimer(_QueryTimer):
 
     def _clock_offset(self) -> float:
         """GL clock minus the profiler's clock, in ms (GL timestamps -> trace times)."""
-        best = None
+        best = (float("inf"), 0.0)  # (read duration, offset): keep the tightest of 5 reads
         for _ in range(5):
             before = clock_ms()
             gl = self.queries.now() * 1e-6
             after = clock_ms()
-            if best is None or after - before < best[0]:
+            if after - before < best[0]:
                 best = (after - before, gl - (before + after) / 2)
         return best[1]
 

@@ -83,8 +83,9 @@ def calibrate(ctx, queries, *, tolerance: float = 0.1, target_ms: float = 8.0,
     fbo = ctx.framebuffer(color_attachments=[target])
     program = workload_program(ShaderLibrary(ctx))
     vao = ctx.vertex_array(program, [])
-    timers = {"fenced": FencedTimer(ctx), "elapsed": ElapsedTimer(queries),
-              "timestamp": TimestampTimer(queries)}
+    timers: dict[str, FencedTimer | ElapsedTimer | TimestampTimer] = {
+        "fenced": FencedTimer(ctx), "elapsed": ElapsedTimer(queries),
+        "timestamp": TimestampTimer(queries)}
 
     def time_once(timer) -> float:
         ctx.finish()

@@ -15,6 +15,8 @@ Empty selections give None (JSON null), never NaN.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy import ndimage
 
@@ -59,7 +61,7 @@ def evaluate(estimate: np.ndarray, reference: np.ndarray, labels: np.ndarray,
         geometry: (h, w) bool, pixels with geometry (for the SSIM windows).
     """
     scored = labels > 0
-    result = error_stats(estimate, reference, scored)
+    result: dict[str, Any] = dict(error_stats(estimate, reference, scored))
     result["ssim"] = masked_ssim(estimate, reference, geometry, scored)
     result["regions"] = {name: error_stats(estimate, reference, labels == i + 1)
                          for i, name in enumerate(REGIONS)}

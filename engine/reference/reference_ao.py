@@ -196,6 +196,6 @@ def compute_reference(
     ao = trace_occlusion(ray_scene, hits, settings, workers, on_chunk)
     result = ReferenceAO(ao, hits, settings, rays=int(hits.mask.sum()) * settings.spp,
                          seconds=time.perf_counter() - start)
-    if cache is not None:
+    if cache is not None and key is not None:
         cache.store(key, {"ao": ao, **vars(hits)})
     return result

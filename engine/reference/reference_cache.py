@@ -80,5 +80,5 @@ class ReferenceCache:
         """Store `arrays` under `key` (atomically); returns the file written."""
         path = self.path(key)
         with atomic_path(path) as tmp, open(tmp, "wb") as f:
-            np.savez(f, **arrays)
+            np.savez(f, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
         return path

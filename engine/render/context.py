@@ -31,7 +31,7 @@ def create_headless_context(require: int = MIN_GL_VERSION) -> moderngl.Context:
         ContextError: when no context of at least version `require` can be created.
     """
     try:
-        ctx = moderngl.create_standalone_context(backend="egl", require=require)
+        ctx = moderngl.create_standalone_context(require=require, backend="egl")  # type: ignore[arg-type]  # moderngl's stub says dict
     except Exception as err:  # glcontext raises plain Exceptions with the EGL error in words
         reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ContextError(
@@ -70,6 +70,7 @@ class RenderContext:
         self.frame_ubo = ctx.buffer(reserve=FRAME_UBO_SIZE)
         self._fullscreen: dict[int, moderngl.VertexArray] = {}
         self._white: moderngl.Texture | None = None
+        self._released = False
 
     def set_frame(
         self,
@@ -125,6 +126,6 @@ class RenderContext:
         if self._white is not None:
             self._white.release()
             self._white = None
-        if self.frame_ubo is not None:
+        if not self._released:
             self.frame_ubo.release()
-            self.frame_ubo = None
+            self._released = True

@@ -19,7 +19,7 @@ invalidation code.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -156,7 +156,8 @@ class RenderGraph:
         if depth_test is not None:
             depth_test = self.resolve(depth_test)
             writer = self._writer.get(depth_test)
-            if writer is None or not writer.writes[depth_test].depth:
+            desc = writer.writes[depth_test] if writer is not None else None
+            if desc is None or not desc.depth:
                 raise GraphError(f"pass '{name}' depth-tests against '{depth_test}', which no "
                                  "earlier pass writes as a depth texture")
             if any(d is not None and d.depth for d in writes.values()):
@@ -294,13 +295,14 @@ class RenderGraph:
             if len(p.writes) > 1:
                 raise GraphError(f"pass '{p.name}' mixes an imported target with other outputs")
             return imported[0].framebuffer, imported[0].size
-        colors = [textures[r] for r, d in p.writes.items() if not d.depth]
-        depth = [textures[r] for r, d in p.writes.items() if d.depth]
+        descs = {r: d for r, d in p.writes.items() if d is not None}  # no imports: all transient
+        colors = [textures[r] for r, d in descs.items() if not d.depth]
+        depth = [textures[r] for r, d in descs.items() if d.depth]
         if p.depth_test:
             depth.append(textures[p.depth_test])
         if len(depth) > 1:
             raise GraphError(f"pass '{p.name}' writes more than one depth texture")
-        first = next(iter(p.writes.values()))
+        first = next(iter(descs.values()))
         return pool.framebuffer(colors, depth[0] if depth else None), first.resolve(self.size)
 
     # -- description -------------------------------------------------------------------------
@@ -339,7 +341,7 @@ class RenderGraph:
 
 
 @contextlib.contextmanager
-def _debug_scope(ctx: Any, name: str) -> Iterable[None]:
+def _debug_scope(ctx: Any, name: str) -> Iterator[None]:
     # KHR_debug groups show up in RenderDoc/Nsight captures; moderngl skips them if unsupported.
     if ctx is None or not getattr(ctx, "supports_debug_scopes", False):
         yield

@@ -10,7 +10,7 @@ texture pool and the profiler.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from pyglm import glm
@@ -106,7 +106,8 @@ class Renderer:
         if self.scene is None:
             return 1.0, (camera.near, camera.far)
         s = self.scene.scene
-        centre = view * glm.vec4(*s.centre, 1.0)
+        x, y, z = (float(c) for c in s.centre)
+        centre = cast(glm.vec4, view * glm.vec4(x, y, z, 1.0))  # pyglm's stub: a union
         d = -centre.z
         return s.radius, (max(d - s.radius, camera.near), max(d + s.radius, camera.near * 2))
 

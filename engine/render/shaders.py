@@ -79,8 +79,9 @@ class ShaderLibrary:
                 )
             except moderngl.Error as err:
                 raise ShaderError(f"{vertex} + {fragment} {defines}: {err}") from None
-            if FRAME_BLOCK in prog:
-                prog[FRAME_BLOCK].binding = FRAME_BINDING
+            block = prog.get(FRAME_BLOCK, None)
+            if isinstance(block, moderngl.UniformBlock):
+                block.binding = FRAME_BINDING
             self._programs[key] = prog
         return prog
 

@@ -15,6 +15,7 @@ Scenes (all lengths in world units):
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -75,11 +76,11 @@ def box_corner(side: float = 4.0) -> list[trimesh.Trimesh]:
 
 def _mesh(vertices, faces, normals) -> trimesh.Trimesh:
     mesh = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces), process=False)
-    mesh.vertex_normals = np.asarray(normals, float)
+    mesh.vertex_normals = np.asarray(normals, float)  # type: ignore[method-assign]  # a setter
     return mesh
 
 
-SCENES = {
+SCENES: dict[str, dict[str, Any]] = {
     "plane": dict(meshes=lambda: [plane()],
                   camera=dict(eye=[0.0, 0.0, 2.0], target=[0.0, 0.0, 0.0], fov=45.0,
                               near=0.1, far=10.0),

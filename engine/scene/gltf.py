@@ -105,6 +105,7 @@ def load_model(path: str | os.PathLike) -> Scene:
         ) from None
     if resolver.refused:  # trimesh skips unreadable images with a warning; we refuse the file
         raise SceneError(resolver.refused[0], path)
+    assert isinstance(loaded, trimesh.Scene)  # force="scene"
     return _flatten(loaded, path)
 
 
@@ -151,6 +152,7 @@ def _flatten(loaded: trimesh.Scene, path: Path) -> Scene:
     meshes: set[str] = set()
     for node in loaded.graph.nodes_geometry:
         transform, name = loaded.graph[node]
+        name = str(name)
         geom = loaded.geometry.get(name)
         if not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
             continue

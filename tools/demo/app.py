@@ -60,9 +60,9 @@ class DemoApp(mglw.WindowConfig):
 
     title = "kurv demo"
     gl_version = (3, 3)
-    aspect_ratio = None  # the default 16:9 letterboxes other window shapes
+    aspect_ratio = None  # type: ignore[assignment]  # the default 16:9 letterboxes others
     resizable = True
-    clear_color = None  # composite covers every pixel
+    clear_color = None  # type: ignore[assignment]  # composite covers every pixel
     log_level = logging.WARNING
 
     def __init__(self, options: DemoOptions, **kwargs: Any):
@@ -74,7 +74,7 @@ class DemoApp(mglw.WindowConfig):
         self.keys = window_keys(self.wnd)
         self._key_names = key_codes(self.keys)
         self.wnd.exit_key = None  # Esc is handled here: it must not quit while typing
-        self.size = tuple(self.wnd.buffer_size)
+        self.size: tuple[int, int] = (int(self.wnd.buffer_size[0]), int(self.wnd.buffer_size[1]))
         self.minimised = False
         self.frames = 0
         self.exports: tuple[str, ...] = ()
@@ -85,8 +85,8 @@ class DemoApp(mglw.WindowConfig):
         self._camera_drag = False
         self._ui_now = False
         self._readback: tuple[Any, Any] | None = None
-        self._imgui_context = imgui.create_context()
-        self._implot_context = implot.create_context()
+        self._imgui_context: Any = imgui.create_context()
+        self._implot_context: Any = implot.create_context()
         imgui.get_io().set_ini_filename("")  # no imgui.ini in the working folder
         self.imgui = ImGuiRenderer(self.ctx)
         self.input = ImGuiInput(self.keys, self.wnd.mouse, self._imgui_context)
@@ -268,8 +268,8 @@ def open_demo(options: DemoOptions) -> DemoApp:
 
 
 def _create_window(options: DemoOptions, size: tuple[int, int]) -> Any:
-    kwargs = dict(title=DemoApp.title, gl_version=DemoApp.gl_version, size=size,
-                  resizable=True, vsync=options.vsync, aspect_ratio=None)
+    kwargs: dict[str, Any] = dict(title=DemoApp.title, gl_version=DemoApp.gl_version, size=size,
+                                  resizable=True, vsync=options.vsync, aspect_ratio=None)
     if options.window == "headless":
         kwargs["backend"] = "egl"  # no X display needed
     with warnings.catch_warnings(record=True) as caught:

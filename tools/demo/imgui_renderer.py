@@ -22,6 +22,8 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
+from kurv.engine.render.uniforms import write_uniform
+
 _VERTEX_SHADER = """
 #version 330
 // ImGui vertices: position in display pixels, atlas uv, colour (sRGB bytes, straight alpha).
@@ -157,13 +159,13 @@ class ImGuiRenderer:
         vertices, indices, calls = gather(draw_data, fb_h)
         self._upload(vertices, indices)
         (x0, y0), (w, h) = draw_data.display_pos, draw_data.display_size
-        self.program["u_projection"].write(ortho(x0, x0 + w, y0 + h, y0).tobytes())
+        write_uniform(self.program, "u_projection", ortho(x0, x0 + w, y0 + h, y0).tobytes())
         ctx = self.ctx
         ctx.viewport = (0, 0, fb_w, fb_h)
         ctx.enable_only(moderngl.BLEND)
-        ctx.blend_equation = moderngl.FUNC_ADD
-        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
-                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        ctx.blend_equation = moderngl.FUNC_ADD  # type: ignore[assignment]  # stub: a pair
+        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,  # type: ignore[assignment]
+                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)  # moderngl's stub: a pair
         try:
             for call in calls:
                 texture = self.textures.get(call.texture)
@@ -175,7 +177,7 @@ class ImGuiRenderer:
                 self._vao.render(moderngl.TRIANGLES, vertices=call.count, first=call.first)
         finally:
             ctx.scissor = None
-            ctx.blend_func = moderngl.DEFAULT_BLENDING
+            ctx.blend_func = moderngl.DEFAULT_BLENDING  # type: ignore[assignment]  # as above
             ctx.disable(moderngl.BLEND)
 
     def _upload(self, vertices: np.ndarray, indices: np.ndarray) -> None:
@@ -205,7 +207,7 @@ class ImGuiRenderer:
         self.textures.clear()
         for obj in (self._vao, self._vbo, self._ibo, self.program):
             obj.release()
-        self._vao = None
+        self._vao = None  # type: ignore[assignment]  # released: render() must not run again
 
 
 def framebuffer_size(draw_data: Any) -> tuple[int, int]:

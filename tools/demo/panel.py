@@ -89,7 +89,7 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
     label = f"{s.name}##{key}"
     unit = f" {s.unit}".replace("%", "%%") if s.unit else ""
     clamp = imgui.SliderFlags_.always_clamp
-    bounded = s.lo is not None and s.hi is not None
+    lo, hi = s.lo, s.hi
     width = imgui.calc_item_width()
     if s.kind is bool:
         changed, value = imgui.checkbox(label, value)
@@ -99,16 +99,15 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
     elif s.kind is str:
         changed, value = imgui.input_text(label, value)
     elif s.kind is int:
-        if bounded:
-            changed, value = imgui.slider_int(label, value, int(s.lo), int(s.hi), f"%d{unit}",
-                                              clamp)
+        if lo is not None and hi is not None:
+            changed, value = imgui.slider_int(label, value, int(lo), int(hi), f"%d{unit}", clamp)
         else:
             changed, value = imgui.drag_int(label, value, 1.0, int(s.lo or 0), int(s.hi or 0),
                                             f"%d{unit}", clamp)
     elif s.kind is float:
-        if bounded:
+        if lo is not None and hi is not None:
             flags = clamp | (imgui.SliderFlags_.logarithmic if logarithmic(s) else 0)
-            changed, value = imgui.slider_float(label, value, s.lo, s.hi, f"%.4g{unit}", flags)
+            changed, value = imgui.slider_float(label, value, lo, hi, f"%.4g{unit}", flags)
         else:
             speed = max(abs(value), 1e-3) * 0.01
             changed, value = imgui.drag_float(label, value, speed, s.lo or 0.0, s.hi or 0.0,

@@ -78,8 +78,8 @@ class DemoSession:
         self.renderer = self.offscreen.renderer
         scene = SceneFile.load(options.scene, pipeline())
         self.size: tuple[int, int] = options.size or scene.size  # the last frame's size
-        self.vsync = options.vsync
-        self.show_ui = options.ui
+        self.vsync: bool = options.vsync
+        self.show_ui: bool = options.ui
         self.error: str | None = None  # the last failed action, shown in the panel
         self.status = ""  # the last completed action
         self.screenshot_requested = False
@@ -95,8 +95,9 @@ class DemoSession:
         opts = self.options
         self.offscreen.configure(scene, overrides=opts.overrides, effect=opts.effect,
                                  view=opts.view)
+        assert self.offscreen.camera is not None and self.offscreen.model is not None
         self.scene = scene
-        self.model = self.offscreen.load_model(scene.model)  # cached: configure loaded it
+        self.model = self.offscreen.model
         self.orbit = Orbit.from_camera(self.offscreen.camera)
 
     def load(self, path: str | Path) -> bool:
