@@ -4,6 +4,7 @@ the engine names no effect, and `kurv --help` loads no GL, numpy or model-loadin
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -94,3 +95,13 @@ def test_help_loads_no_heavy_module():
                                 capture_output=True, text=True, check=True).stdout.split()
         assert not {"trimesh", "scipy", "embreex", "matplotlib", "skimage"} & set(loaded), \
             (command, loaded)
+
+
+def test_the_readme_lists_every_module():
+    readme = (REPO / "README.md").read_text()
+    table = readme[readme.index("| module | job |"):readme.index("| folder | contents |")]
+    for module, path in _modules().items():
+        if path.name == "__init__.py" and path.parent.name in LAYERS:
+            continue  # the layers' own docstrings
+        # A cell names a module as `render/context.py` or, after the first, `shaders.py`.
+        assert re.search(rf"[`/]{re.escape(path.name)}`", table), f"README misses {module}"
