@@ -25,7 +25,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, blur_param, power_param
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -38,6 +38,10 @@ NOISE_SEED = 8  # fixed: images are reproducible
 @dataclass(frozen=True)
 class HBAOParams(AOParams):
     """Parameters of `HBAO`."""
+
+    # Blurred by default, as it is used: the raw estimator shows its 4x4 noise tile. `kurv
+    # compare` and `kurv profile` turn the blur off unless asked (the paper's setup).
+    blur: bool = blur_param(True)
 
     directions: int = param(8, 2, 32, define="DIRECTIONS",
                             doc="Screen-space directions per pixel, evenly spaced over the circle")

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, power_param
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, blur_param, power_param
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -42,6 +42,10 @@ NOISE_SEED = 4
 @dataclass(frozen=True)
 class SSAOParams(AOParams):
     """Parameters of `SSAO`."""
+
+    # Blurred by default, as it is used: the raw estimator shows its 4x4 noise tile. `kurv
+    # compare` and `kurv profile` turn the blur off unless asked (the paper's setup).
+    blur: bool = blur_param(True)
 
     samples: int = param(16, 4, 64, define="SAMPLES",
                          doc="Kernel points per pixel (the paper's baseline uses 16)")

@@ -194,3 +194,22 @@ def test_reference_radius_follows_the_selected_effect(offscreen, gl):
     assert reference_radius(offscreen, 0.7) == 0.7
     offscreen.configure(scene, effect="ssao", overrides=[Override.parse("ssao.radius=0.35")])
     assert reference_radius(offscreen) == 0.35
+
+
+def test_compare_scores_raw_estimators_unless_asked(constant_ao, tmp_path, capsys):
+    # SSAO renders blurred by default (as it is used); compare scores it raw unless the variant
+    # or --set asks for the blur.
+    scene, folder = SCENES / "box_corner.toml", tmp_path / "out"
+    assert _compare(scene, "--effects", "ssao,ssao[blur=true]", "--radius", "0.5",
+                    "--out", folder) == 0
+    rendered = {}
+    for name, extra in (("default", []), ("raw", ["--set", "ssao.blur=false"])):
+        path = tmp_path / f"{name}.npy"
+        assert main(["render", str(scene), "--effect", "ssao", "--size", "64x48", "--set",
+                     "ssao.radius=0.5", *extra, "--aov", f"ao={path}",
+                     "-o", str(tmp_path / f"{name}.png")]) == 0
+        rendered[name] = np.load(path)
+    capsys.readouterr()
+    assert not np.array_equal(rendered["default"], rendered["raw"])  # the blur changes it
+    np.testing.assert_array_equal(np.load(folder / "ssao.npy"), rendered["raw"])
+    np.testing.assert_array_equal(np.load(folder / "ssao_blur_true.npy"), rendered["default"])

@@ -4,7 +4,8 @@ Renders each effect (or variant, see tools/variants.py) with its `radius` parame
 world-space radius, traces the reference at that radius (tools/reference.py; cached), and reports
 per effect MAE, RMSE, bias and SSIM over the scored pixels, and MAE, RMSE and bias per region
 (engine/reference/metrics.py, engine/reference/regions.py; docs/quality.md explains the method). The
-buffer scored is ``ao``, the effect's final output (after its blur, if on).
+buffer scored is ``ao``, the effect's final output; every effect's blur is off unless ``--set`` or
+the variant turns it on (``ssao[blur=true]``).
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ Renders each effect (or variant, see tools/variants.py) with its `radius` parame
 same world-space radius, traces the reference at that radius (tools/reference.py; cached), and
 scores per effect MAE, RMSE, bias and SSIM over the scored pixels, and MAE, RMSE and bias per
 region (engine/reference/metrics.py, engine/reference/regions.py; docs/quality.md explains the
-method). The buffer scored is ``ao``, the effect's final output (after its blur, if on).
+method). The buffer scored is ``ao``, the effect's final output: the raw estimator, since the
+blur is off unless ``--set`` or the variant turns it on.
 """
 
 
@@ -28,7 +29,7 @@ from kurv.engine.reference.regions import REGIONS, classify
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.reference import reference_radius, trace_reference
-from kurv.tools.variants import Variant
+from kurv.tools.variants import Variant, blur_default
 
 MASK_MISMATCH_WARNING = 0.005  # fraction of covered pixels where GL and rays disagree
 
@@ -103,14 +104,16 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
 
 def _overrides(variant: Variant, overrides: Sequence[Override],
                radius: float) -> list[Override]:
-    """What a variant renders with: --set, the variant's values, then the common radius."""
+    """What a variant renders with: blur off unless asked (tools/variants.py `blur_default`),
+    --set, the variant's values, then the common radius."""
     if variant.effect == NO_AO:
         return list(overrides)
     if variant.sets("radius"):
         raise KurvError(f"'{variant.name}' sets the radius; compare gives every effect the "
                         "same one (use --radius)", "--effects")
     cls = registry()[variant.effect]
-    own = [*overrides, *variant.overrides, Override(variant.effect, "radius", repr(radius))]
+    own = [*blur_default(variant, overrides), *overrides, *variant.overrides,
+           Override(variant.effect, "radius", repr(radius))]
     params = cls.Params()
     for o in own:
         if o.owner == variant.effect:

@@ -38,7 +38,7 @@ from kurv.tools.options import (
     parse_size_option,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
-from kurv.tools.variants import PROFILE_EFFECTS, Variant, variants_or_defaults
+from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants_or_defaults
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
@@ -101,10 +101,7 @@ def _variants(text: str | None) -> list[Variant]:
 def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
     """What a variant runs with: blur off (the paper's setup) unless --set or the variant says
     otherwise, then the --set values, then the variant's own (the most specific wins)."""
-    blur_given = variant.sets("blur") or any(
-        o.owner == variant.effect and o.name == "blur" for o in overrides)
-    defaults = [] if blur_given else [Override(variant.effect, "blur", "false")]
-    return [*defaults, *overrides, *variant.overrides]
+    return [*blur_default(variant, overrides), *overrides, *variant.overrides]
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ renders, and the variant's name (as written, without spaces) labels its results.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,6 +45,16 @@ class Variant:
     def sets(self, param: str) -> bool:
         """Whether the variant gives a value for `param`."""
         return any(o.name == param for o in self.overrides)
+
+
+def blur_default(variant: Variant, overrides: Sequence[Override]) -> list[Override]:
+    """The paper's setup for a variant compared or profiled: its blur off, unless the variant
+    or `overrides` (``--set``) set it. (SSAO and HBAO blur by default when rendered, as they are
+    used; their comparisons are of the raw estimators unless asked.)"""
+    if variant.sets("blur") or any(o.owner == variant.effect and o.name == "blur"
+                                   for o in overrides):
+        return []
+    return [Override(variant.effect, "blur", "false")]
 
 
 def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects") -> list[Variant]:
