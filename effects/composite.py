@@ -1,11 +1,19 @@
 """The composite pass: the lit image, or a debug view of one buffer, into the output target.
 
-Lighting (view ``composite``): albedo x (ambient x (1 - A) + key x max(0, n.l)), with one key
-light fixed relative to the camera, then sRGB encoding. The debug views show one buffer each.
-Every view is one row of `VIEWS`: its name (the ``view`` setting), the buffers it shows (bound as
-``u_<buffer>``) and what it shows; the shader branches on ``VIEW == VIEW_<NAME>``, defines made
-from the table, so a view is a row here plus its branch in shaders/composite.frag. The pass never
-knows which AO ran.
+Lighting (view ``composite``): albedo x (ambient x (1 - A) + key x (1 - key_occlusion x A) x
+max(0, n.l)), one key light fixed relative to the camera, then sRGB encoding, over a dark
+gradient. The defaults were chosen by looking at the shipped models (docs/architecture.md,
+"Lighting"): ambient + key = 1, so a white surface facing the light is exactly white and nothing
+clips; the ambient carries two thirds of the light, so the AO shows at a glance; the key comes
+from the upper left at 45 degrees, so it models the shape; and half the AO also darkens the key
+light (Unity URP's "direct lighting strength"), a stand-in for the shadows a crease would get.
+
+The debug views show one buffer each, as display values on a flat neutral grey: ``ao`` is the
+paper's "AO only" figure look, depth and curvature use the colour maps of effects/colormaps.py
+(`kurv render` draws their legend, tools/legend.py). Every view is one row of `VIEWS`: its name
+(the ``view`` setting), the buffers it shows (bound as ``u_<buffer>``), its colour map and what
+it shows; the shader branches on ``VIEW == VIEW_<NAME>``, defines made from the table, so a view
+is a row here plus its branch in shaders/composite.frag. The pass never knows which AO ran.
 """
 
 from __future__ import annotations
@@ -14,8 +22,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import moderngl
+import numpy as np
 from pyglm import glm
 
+from kurv.effects.ao_common import bind_texture
+from kurv.effects.colormaps import CURVATURE_COLORMAP, DEPTH_COLORMAP, LUT_SIZE, lut
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
@@ -29,16 +41,19 @@ class View:
     name: str
     inputs: tuple[str, ...]  # buffers read besides ``depth`` (which masks the background)
     doc: str
+    colormap: str | None = None  # matplotlib colour map of a colour-mapped view
 
 
 VIEWS: tuple[View, ...] = (
     View("composite", ("albedo", "normal", "ao"), "the lit image: albedo, key light, ambient x AO"),
-    View("ao", ("ao",), "visibility 1 - A after the blur (white = open)"),
-    View("ao_raw", ("ao_raw",), "visibility 1 - A before the blur"),
+    View("ao", ("ao",), "AO only: visibility 1 - A after the blur (white = open) on grey"),
+    View("ao_raw", ("ao_raw",), "AO only, before the blur"),
     View("curvature", ("curvature",),
-         "mean curvature, diverging map (red = concave, blue = convex)"),
+         "mean curvature, diverging RdBu map (red = concave, blue = convex, white = flat)",
+         CURVATURE_COLORMAP),
     View("normal", ("normal",), "view-space normal as n / 2 + 1/2"),
-    View("depth", (), "linear depth from near (white) to far (black) over the scene's bounds"),
+    View("depth", (), "linear depth, viridis from near (yellow) to far (dark blue) over the "
+         "scene's bounds", DEPTH_COLORMAP),
     View("albedo", ("albedo",), "base colour"),
 )
 VIEW_BY_NAME = {v.name: v for v in VIEWS}
@@ -60,13 +75,16 @@ def view_defines(view: View) -> dict[str, Any]:
 class CompositeParams:
     """Lighting of the composite view and scaling of the debug views."""
 
-    ambient: float = param(0.8, 0.0, 4.0, doc="Ambient light, scaled by (1 - A)")
-    key: float = param(0.3, 0.0, 4.0, doc="Key (directional) light, Lambert")
+    ambient: float = param(0.65, 0.0, 4.0, doc="Ambient light, scaled by (1 - A)")
+    key: float = param(0.35, 0.0, 4.0, doc="Key (directional) light, Lambert")
+    key_occlusion: float = param(
+        0.5, 0.0, 1.0,
+        doc="How much of the AO also darkens the key light: it becomes key x (1 - this x A)")
     light_azimuth: float = param(
-        -35.0, -180.0, 180.0, unit="degrees", doc="Key light direction around the view axis"
+        -45.0, -180.0, 180.0, unit="degrees", doc="Key light direction around the view axis"
     )
     light_elevation: float = param(
-        40.0, -90.0, 90.0, unit="degrees", doc="Key light elevation above the view direction"
+        45.0, -90.0, 90.0, unit="degrees", doc="Key light elevation above the view direction"
     )
     curvature_view_scale: float = param(
         0.05, 1e-4, 100.0, unit="scene radii",
@@ -82,6 +100,10 @@ class Composite(Effect):
     label = "Composite"
     Params = CompositeParams
 
+    def __init__(self, rc: Any):
+        super().__init__(rc)
+        self._luts: dict[str, Any] = {}  # colour map name -> its LUT_SIZE x 1 texture
+
     def add(self, frame: Frame, view: View, buffers: Mapping[str, str],
             target: str = "screen") -> str:
         """Add the composite pass showing `view` from `buffers` (name -> resource)."""
@@ -89,17 +111,38 @@ class Composite(Effect):
         reads = {"u_depth": buffers["depth"]}
         reads.update({f"u_{name}": buffers[name] for name in view.inputs})
         program = self.program("composite.frag", p, **view_defines(view))
+        lut_unit = len(reads)  # effect-owned textures take the units after the pass's reads
 
         def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)
             light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
                                            glm.cos(az) * glm.cos(el)))
             for name, value in (("u_light_dir", light), ("u_ambient", p.ambient),
-                                ("u_key", p.key), ("u_curvature_scale", p.curvature_view_scale)):
+                                ("u_key", p.key), ("u_key_occlusion", p.key_occlusion),
+                                ("u_curvature_scale", p.curvature_view_scale)):
                 if name in program:
                     program[name] = value
+            if view.colormap:
+                bind_texture(program, "u_colormap", self._lut(view.colormap), lut_unit)
             self.rc.draw_fullscreen(program)
 
         self.add_pass(frame, "composite", reads=reads, writes={target: None}, run=run,
                       program=program)
         return target
+
+    def _lut(self, name: str) -> Any:
+        """The colour map's texture: RGB8 display values, linear filtering between texels (the
+        shader samples texel centres, so the ends are the map's ends), made on first use."""
+        if name not in self._luts:
+            values = np.round(lut(name) * 255).astype(np.uint8).reshape(1, LUT_SIZE, 3)
+            texture = self.rc.ctx.texture((LUT_SIZE, 1), 3, values.tobytes())
+            texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            texture.repeat_x = texture.repeat_y = False
+            self._luts[name] = texture
+        return self._luts[name]
+
+    def release(self) -> None:
+        """Free the colour-map textures (made again when next drawn)."""
+        for texture in self._luts.values():
+            texture.release()
+        self._luts.clear()

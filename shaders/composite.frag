@@ -1,8 +1,12 @@
-// Composite: the lit image or one debug view, sRGB-encoded, into the output target.
-// Inputs: u_depth (linear depth, 0 = background) and, by view, u_albedo, u_normal, u_ao or
-// u_ao_raw (occlusion A), u_curvature (k_max, k_min in 1/world units, positive = concave).
+// Composite: the lit image (sRGB-encoded) or one debug view (display values) into the output
+// target. Inputs: u_depth (linear depth, 0 = background) and, by view, u_albedo, u_normal, u_ao
+// or u_ao_raw (occlusion A), u_curvature (k_max, k_min in 1/world units, positive = concave),
+// u_colormap (the view's colour map, 256 x 1 display values; effects/colormaps.py).
 // Defines (from the view table, effects/composite.py VIEWS): VIEW_<NAME> for every view and
 // VIEW, the one shown.
+// Pixels are addressed from v_uv, not gl_FragCoord: the output target may be drawn into a
+// sub-rectangle of a window (the demo's viewport beside its panel), where gl_FragCoord counts
+// from the window's corner while the buffers are the viewport's size.
 #include "lib/frame.glsl"
 
 in vec2 v_uv;
@@ -18,11 +22,20 @@ uniform sampler2D u_curvature;
 uniform vec3 u_light_dir;
 uniform float u_ambient;
 uniform float u_key;
+uniform float u_key_occlusion;
+uniform sampler2D u_colormap;
 uniform float u_curvature_scale;
 
 vec3 srgb_encode(vec3 c) {
     c = clamp(c, 0.0, 1.0);
     return mix(c * 12.92, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
+}
+
+// The colour map at coordinate t in [0, 1]: texel centres 0.5/N .. (N - 0.5)/N, so t = 0 and
+// t = 1 are the map's two ends and linear filtering interpolates between its entries.
+vec3 colormap(float t) {
+    float n = float(textureSize(u_colormap, 0).x);
+    return texture(u_colormap, vec2((clamp(t, 0.0, 1.0) * (n - 1.0) + 0.5) / n, 0.5)).rgb;
 }
 
 float occlusion(ivec2 px) {
@@ -34,11 +47,16 @@ float occlusion(ivec2 px) {
 }
 
 void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
+    ivec2 px = ivec2(v_uv * u_viewport.xy);  // v_uv = (pixel + 1/2) / size at pixel centres
     float d = texelFetch(u_depth, px, 0).r;
     if (d <= 0.0) {
-        vec3 sky = mix(vec3(0.16, 0.17, 0.19), vec3(0.40, 0.42, 0.45), v_uv.y);
+#if VIEW == VIEW_COMPOSITE
+        // A dark blue-grey gradient, lighter at the top: light models stand out from it.
+        vec3 sky = mix(vec3(0.035, 0.038, 0.045), vec3(0.16, 0.17, 0.19), v_uv.y);
         out_color = vec4(srgb_encode(sky), 1.0);
+#else
+        out_color = vec4(vec3(0.5), 1.0);  // debug views: flat neutral grey (display value)
+#endif
         return;
     }
     vec3 c;
@@ -46,23 +64,24 @@ void main() {
     vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
     vec3 n = texelFetch(u_normal, px, 0).xyz;
     float A = occlusion(px);
-    c = albedo * (u_ambient * (1.0 - A) + u_key * max(dot(n, u_light_dir), 0.0));
+    c = albedo * (u_ambient * (1.0 - A)
+                  + u_key * (1.0 - u_key_occlusion * A) * max(dot(n, u_light_dir), 0.0));
 #elif VIEW == VIEW_AO || VIEW == VIEW_AO_RAW
     out_color = vec4(vec3(1.0 - occlusion(px)), 1.0);  // debug views are display values
     return;
 #elif VIEW == VIEW_CURVATURE
+    // Mean curvature H against the scene's radius R: 1/2 + tanh(H s R) / 2 (effects/colormaps.py).
     vec2 k = texelFetch(u_curvature, px, 0).rg;
-    float t = tanh(0.5 * (k.x + k.y) * u_curvature_scale * u_clip.w);
-    c = t > 0.0 ? mix(vec3(0.92), vec3(0.85, 0.15, 0.1), t)
-                : mix(vec3(0.92), vec3(0.1, 0.3, 0.85), -t);
-    out_color = vec4(c, 1.0);
+    float t = 0.5 + 0.5 * tanh(0.5 * (k.x + k.y) * u_curvature_scale * u_clip.w);
+    out_color = vec4(colormap(t), 1.0);
     return;
 #elif VIEW == VIEW_NORMAL
     out_color = vec4(texelFetch(u_normal, px, 0).xyz * 0.5 + 0.5, 1.0);
     return;
 #elif VIEW == VIEW_DEPTH
+    // 1 at the nearest point of the scene's bounding sphere, 0 at its farthest.
     float t = (d - u_depth_range.x) / max(u_depth_range.y - u_depth_range.x, 1e-9);
-    out_color = vec4(vec3(1.0 - clamp(t, 0.0, 1.0)), 1.0);
+    out_color = vec4(colormap(1.0 - t), 1.0);
     return;
 #elif VIEW == VIEW_ALBEDO
     c = texelFetch(u_albedo, px, 0).rgb;

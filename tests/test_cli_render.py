@@ -74,8 +74,9 @@ def test_a_model_file_renders_with_a_fitted_camera(tmp_path, capsys, gl_context)
     status, _, _ = run(capsys, write_gltf(tmp_path / "tri.gltf"), "-o", png, "--size", "40x40",
                        "--view", "depth")
     image = np.asarray(Image.open(png)).astype(int)
-    grey = (image[..., 0] == image[..., 1]) & (image[..., 1] == image[..., 2])  # the background
-    assert status == 0 and 200 < grey.sum() < 40 * 40 / 2  # is bluish; the triangle's depth grey
+    grey = np.all(image == 128, axis=-1)  # the debug views' flat grey background
+    # The triangle (coloured by the viridis depth map) fills a good part of the fitted view.
+    assert status == 0 and 200 < np.count_nonzero(~grey) < 40 * 40 / 2
 
 
 def test_several_scenes_render_even_when_one_is_bad(tmp_path, capsys, gl_context):

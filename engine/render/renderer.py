@@ -92,7 +92,7 @@ class Renderer:
         graph = self.declare(target, size, camera, config, exports)
         view = camera.view_matrix()
         proj = camera.projection(size[0] / size[1])
-        radius, depth_range = self._scene_extent(view, camera)
+        radius, depth_range = self.scene_extent(camera)
         self.rc.set_frame(view, proj, size, camera.fov, camera.near, camera.far, radius,
                           depth_range)
         self.profiler.begin_frame()
@@ -102,7 +102,11 @@ class Renderer:
         self.last_graph = graph
         return {name: textures[graph.buffers[name]] for name in exports}
 
-    def _scene_extent(self, view: glm.mat4, camera: Camera) -> tuple[float, tuple[float, float]]:
+    def scene_extent(self, camera: Camera) -> tuple[float, tuple[float, float]]:
+        """The scene's bounding radius (world units) and the linear depths of the nearest and
+        farthest points of its bounding sphere seen from `camera` (the frame's
+        ``u_clip.w`` and ``u_depth_range``, which scale the depth and curvature views)."""
+        view = camera.view_matrix()
         if self.scene is None:
             return 1.0, (camera.near, camera.far)
         s = self.scene.scene
