@@ -49,6 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "radius, else 5%% of the model's bounding radius)")
     p.add_argument("--reference-spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"rays per pixel of --aov reference (default {DEFAULT_SPP})")
+    p.add_argument("--no-legend", dest="legend", action="store_false",
+                   help="no colour bar in the PNG of a colour-mapped view (depth, curvature)")
 
 
 @dataclass(frozen=True)
@@ -108,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
         for path in paths:
             try:
                 written = _render_one(renderer, path, args.output, several, options, aovs,
-                                      reference_options(args, several))
+                                      reference_options(args, several),
+                                      legend=getattr(args, "legend", True))
                 for w in written:
                     print(f"wrote {w}")
             except KurvError as err:
@@ -128,7 +131,7 @@ def reference_options(args: argparse.Namespace, several: bool) -> dict:
 
 
 def _render_one(renderer, path: Path, output: str | None, several: bool, options: FrameOptions,
-                aovs: list[_Aov], reference: dict) -> list[Path]:
+                aovs: list[_Aov], reference: dict, legend: bool = True) -> list[Path]:
     from kurv.engine.output import write_npy, write_png
     from kurv.engine.reference.reference_ao import ReferenceSettings
     from kurv.engine.scene.scene_file import SceneFile
@@ -143,12 +146,17 @@ def _render_one(renderer, path: Path, output: str | None, several: bool, options
                                      reference["spp"])
         result.arrays[REFERENCE] = trace_reference(renderer, settings,
                                                    progress=reference["progress"]).ao
+    image = result.image
+    if legend:
+        from kurv.tools.legend import with_legend
+
+        image = with_legend(renderer, image)  # the colour bar of a depth or curvature view
     png = _output_path(scene, output, several)
     written = []
     for aov in aovs:  # everything is rendered before anything is written
         target = aov.path_for(scene.name)
         write_npy(target, result.arrays[aov.name])
         written.append(target)
-    write_png(png, result.image)
+    write_png(png, image)
     written.append(png)
     return written
