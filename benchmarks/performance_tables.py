@@ -37,7 +37,7 @@ def table(doc: dict) -> str:
         lo, hi = e.get("ao_cost_ci_ms") or (cost, cost)
         ratios = [f"{base[t] / cost:.2f}x" if t in base and cost > 0 else "-" for t in TARGETS]
         lines.append(
-            f"| `{name}` | {cost:.2f} ({lo:.2f}-{hi:.2f}) | {ratios[0]} | {ratios[1]} "
+            f"| `{name}` | {cost:.2f} [{lo:.2f}, {hi:.2f}] | {ratios[0]} | {ratios[1]} "
             f"| {e['frame_ms']:.1f} | {1000 / e['frame_ms']:.1f} "
             f"| {e['texture_bytes'] / 2**20:.1f} |")
     return "\n".join(lines)

@@ -29,6 +29,7 @@ from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
+from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
 from kurv.tools.options import (
     add_set_option,
@@ -138,8 +139,8 @@ def run(args: argparse.Namespace) -> int:
                 overrides=overrides_for(v, overrides), camera=camera) for v in variants}
             target = offscreen.ctx.texture(size, 4)
             fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-            runs = _measure(offscreen.renderer, variants, configs, fbo, size, camera, profiler,
-                            args.frames, args.warmup)
+            runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                                 profiler, args.frames, args.warmup)
             info = gl_info(offscreen.ctx)
             fbo.release()
             target.release()
@@ -151,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
         calibration=profiler.calibration.as_dict() if profiler.calibration else None,
         device=info["renderer"], vendor=info["vendor"], gl_version=info["version"],
         camera=to_dict(camera), load=(load_before, load_average()),
-        baseline=args.baseline, runs=runs, reference=NO_EFFECT)
+        baseline=args.baseline, runs=runs, reference=NO_EFFECT, cpu=cpu)
     write_outputs(result, args)
     return 0
 
@@ -165,11 +166,13 @@ def _with_reference(variants: list[Variant]) -> list[Variant]:
 
 
 def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, size, camera,
-             profiler, frames: int, warmup: int) -> list[EffectRun]:
+             profiler, frames: int, warmup: int) -> tuple[list[EffectRun], CpuShare | None]:
     """Warm each variant up alone, then time them in turn, one frame each per round.
 
     Interleaving puts every variant's i-th frame next to the reference's i-th frame in time, so
     the paired differences cancel the load changes of a shared machine (docs/performance.md).
+    Returns the runs and the CPU shares of this process and of the others during the timed
+    rounds (engine/profiling/cpu_load.py; None where /proc cannot be read).
     """
     graphs, pool_bytes = {}, {}
     for variant in variants:
@@ -189,6 +192,7 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
+    before = cpu_times()
     for _ in range(frames):
         for variant in variants:
             t0 = time.perf_counter()
@@ -196,8 +200,9 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
             profiler.resolve()  # wait for this frame's results: frames never overlap
             walls[variant.name].append((time.perf_counter() - t0) * 1e3)
             samples[variant.name].append(profiler.samples[-1])
+    share = cpu_share(before, cpu_times())
     return [_effect_run(v, configs[v.name], graphs[v.name], renderer, size, samples[v.name],
-                        walls[v.name], pool_bytes[v.name]) for v in variants]
+                        walls[v.name], pool_bytes[v.name]) for v in variants], share
 
 
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,

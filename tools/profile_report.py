@@ -12,6 +12,11 @@ Two measures of what an effect costs (docs/performance.md, "Reading the report")
     (the composite reading ``ao``) change in the same way for every effect: their change is
     reported but not counted, and the plain frame-time difference is reported beside. All files are
 rendered in memory first and written atomically (engine/output.py), after every effect ran.
+
+The report says when its numbers are not to be trusted (`honesty_warning`): one warning line
+when the 95% confidence interval of an AO cost reaches zero or below (the differences are
+within the noise), or when other processes took more than `BUSY_SHARE` of the machine's CPU
+during the timed rounds (engine/profiling/cpu_load.py), suggesting more ``--frames``.
 """
 
 from __future__ import annotations
@@ -30,9 +35,11 @@ from rich.markup import escape
 from rich.table import Table
 
 from kurv.engine.output import atomic_path, write_text
+from kurv.engine.profiling.cpu_load import CpuShare
 from kurv.engine.profiling.profiler import FrameSample
 
 MIB = 1024 * 1024
+BUSY_SHARE = 0.25  # other processes' share of all CPUs above which timings are called noisy
 
 
 @dataclass
@@ -92,6 +99,7 @@ class ProfileRun:
     baseline: str
     runs: list[EffectRun]
     reference: str | None = None
+    cpu: CpuShare | None = None  # shares of the CPU during the timed rounds (None: unknown)
 
 
 def load_average() -> list[float]:
@@ -192,6 +200,7 @@ def summarise(result: ProfileRun) -> dict[str, Any]:
         "size": list(result.size), "frames": result.frames, "warmup": result.warmup,
         "scene": result.scene, "camera": result.camera,
         "load_average": {"before": result.load[0], "after": result.load[1]},
+        "cpu": {**result.cpu.as_dict(), "cores": os.cpu_count()} if result.cpu else None,
         "baseline": result.baseline if base is not None else None,
         "reference": ref.name if ref is not None else None,
         "effects": effects,
@@ -206,6 +215,38 @@ def _ms(x: float | None) -> str:
     return "-" if x is None else f"{x:.2f}"
 
 
+def interval(ci: list[float] | tuple[float, float] | None) -> str:
+    """A confidence interval as ``[a, b]`` (ms), or "-"."""
+    return "-" if not ci else f"[{ci[0]:.2f}, {ci[1]:.2f}]"
+
+
+def honesty_warning(doc: dict[str, Any]) -> str | None:
+    """One line saying why the numbers of a run are noisy, or None when nothing says so.
+
+    Reasons: an AO cost whose 95% confidence interval includes zero or negative values (the
+    frame without AO, the reference, is not an AO cost and is left out), and other processes
+    taking more than `BUSY_SHARE` of the CPU during the timed rounds.
+    """
+    unsure = [name for name, e in doc["effects"].items()
+              if name != doc.get("reference") and e.get("ao_cost_ci_ms")
+              and e["ao_cost_ci_ms"][0] <= 0]
+    reasons = []
+    if unsure:
+        intervals = ", ".join(f"{name} {interval(doc['effects'][name]['ao_cost_ci_ms'])}"
+                              for name in unsure)
+        reasons.append(f"the 95% confidence interval of the AO cost includes zero or less "
+                       f"({intervals} ms)")
+    cpu = doc.get("cpu")
+    if cpu and cpu["other_share"] > BUSY_SHARE:
+        reasons.append(f"other processes took {cpu['other_share']:.0%} of the CPU during the "
+                       f"timed frames (more than {BUSY_SHARE:.0%})")
+    if not reasons:
+        return None
+    return (f"warning: {' and '.join(reasons)}: these timings are noisy; run again with more "
+            f"--frames (now {doc['frames']}, e.g. --frames {4 * doc['frames']}) on a quieter "
+            "machine")
+
+
 def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
     """The per-pass table and the per-effect summary."""
     # Wide enough for the tables when the output goes to a file or a CI log.
@@ -218,6 +259,10 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
     console.print(escape(f"timer: {doc['timer_detail']}"))
     load = doc["load_average"]
     console.print(escape(f"load average: {load['before']} before, {load['after']} after"))
+    cpu = doc.get("cpu")
+    if cpu:
+        console.print(f"CPU during the timed frames: this process {cpu['own_share']:.0%}, "
+                      f"other processes {cpu['other_share']:.0%} (of {cpu['cores']} cores)")
     passes = Table(title="GPU time per pass (ms)", title_justify="left")
     for col in ("effect", "pass", "median", "p95", "mean", "CPU"):
         passes.add_column(col, justify="left" if col in ("effect", "pass") else "right",
@@ -255,7 +300,7 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
         ci = e["ao_cost_ci_ms"]
         summary.add_row(
             escape(name), _ms(e["ao_ms"]), _ms(e["ao_cost_ms"]),
-            f"{ci[0]:.2f}-{ci[1]:.2f}" if ci else "-", _ms(e["frame_ms"]),
+            interval(ci), _ms(e["frame_ms"]),
             f"{1000 / e['frame_ms']:.1f}", *ratios,
             f"{e['texture_bytes'] / MIB:.1f}", f"{e['ao_texture_bytes'] / MIB:.1f}",
             f"{e['pool_bytes'] / MIB:.1f}")
@@ -348,6 +393,9 @@ def write_outputs(result: ProfileRun, args: Any) -> None:
     """Print the tables and write the files the options ask for."""
     doc = summarise(result)
     print_report(doc)
+    warning = honesty_warning(doc)
+    if warning:
+        print(f"kurv profile: {warning}", file=sys.stderr)
     texts = {}
     if args.json:
         texts[args.json] = json.dumps(doc, indent=2) + "\n"
