@@ -19,6 +19,7 @@ from paths import REPO, SCENES
 from PIL import Image
 
 from kurv.tools.cli import main
+from kurv.tools.demo.panel import PANEL_WIDTH
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
@@ -73,6 +74,7 @@ def test_headless_window_renders_scripted_runs_with_set(tmp_path, capsys):
                      "--set", f"composite.ambient={ambient}"]) == 0
         image = np.asarray(Image.open(path).convert("RGB"))
         assert image.shape == (120, 160, 3)
+        assert f"wrote {path}" in capsys.readouterr().out.splitlines()  # says what it wrote
         means[ambient] = image.mean()
     assert means[1.2] > means[0.1] + 30  # --set reached the composite pass
     assert main(["demo", str(SCENE), "--window", "headless"]) == 2  # it could never be closed
@@ -125,9 +127,12 @@ def test_scripted_screenshot_shows_the_scene_and_the_panel(xvfb, tmp_path):
         run = _kurv(xvfb, "demo", str(SCENE), "--size", "480x360", "--frames", "30",
                     "--screenshot", str(path), "--no-vsync", *extra)
         assert run.returncode == 0, run.stderr
+        assert f"wrote {path}" in run.stdout.splitlines()
         shots[name] = np.asarray(Image.open(path).convert("RGB")).astype(int)
     ui, plain = shots["ui"], shots["no_ui"]
     assert ui.shape == plain.shape == (360, 480, 3)
+    # 480 pixels leave less than MIN_VIEWPORT_WIDTH beside the docked panel (330): the view
+    # takes the whole window and the panel lies over it (tests/test_ui.py checks the docking).
     # The scene: lit walls (light) against the background, not a black or flat image.
     assert plain.mean() > 60 and plain.std() > 15
     right = (slice(0, 360), slice(350, 480))  # beyond the panel: the same scene
@@ -202,5 +207,5 @@ def test_minimise_resizes_and_a_screenshot_in_a_real_window(xvfb, tmp_path):
     assert result["beyond_std"] > 10  # the scene, not an unwritten (flat) area
     assert result["errors"] == [] and result["ctx_error"] == "GL_NO_ERROR"
     shot = np.asarray(Image.open(tmp_path / "box_corner-001.png"))
-    assert shot.shape == (150 + 6 * 49, 200 + 9 * 49, 3)
+    assert shot.shape == (150 + 6 * 49, 200 + 9 * 49 - PANEL_WIDTH, 3)  # the view beside the panel
     assert (tmp_path / "box_corner-001.toml").is_file()

@@ -24,7 +24,7 @@ from kurv.engine.render.graph import NullProfiler
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.demo.options import DemoOptions
-from kurv.tools.demo.panel import draw_params, logarithmic, tooltip
+from kurv.tools.demo.panel import PANEL_WIDTH, draw_params, logarithmic, tooltip
 from kurv.tools.demo.panel_profiler import pass_timings, time_series
 
 # -- generic widgets, in a bare ImGui context ----------------------------------------------------
@@ -160,6 +160,7 @@ def test_profiler_view_falls_back_without_timings():
 # -- the panel in the demo window -----------------------------------------------------------------
 
 SIZE = (640, 720)
+VIEWPORT = (SIZE[0] - PANEL_WIDTH, SIZE[1])  # the 3D view beside the docked panel (no HiDPI)
 DEMO_SCENE = SCENES / "sphere_inside.toml"  # concave everywhere (k = 1): curvature AO > 0
 needs_curvature_ao = pytest.mark.skipif("curvature_ao" not in ao_effect_names(),
                                         reason="effects/curvature_ao.py is not on this branch")
@@ -214,11 +215,13 @@ def test_view_selector_changes_the_next_frame(fresh):
     assert fresh.session.view == "normal"
     after = fresh.image()
     # Seen from the centre, the inside of the sphere faces the camera: the view-space normal
-    # is minus the pixel's view ray, shown as n / 2 + 1/2.
-    w, h = SIZE
+    # is minus the pixel's view ray, shown as n / 2 + 1/2. The view is the viewport right of
+    # the panel: its pixel x - x0.
+    x0, _, w, h = fresh.session.viewport()
+    assert x0 > 0 and x0 + w == SIZE[0]
     ys, xs = np.mgrid[100:700:50, 400:640:40]
     tan = math.tan(math.radians(fresh.session.orbit.fov) / 2)
-    rays = np.stack([((xs + 0.5) / w * 2 - 1) * tan * w / h, (1 - (ys + 0.5) / h * 2) * tan,
+    rays = np.stack([((xs - x0 + 0.5) / w * 2 - 1) * tan * w / h, (1 - (ys + 0.5) / h * 2) * tan,
                      -np.ones(xs.shape)], axis=-1)
     normals = -rays / np.linalg.norm(rays, axis=-1, keepdims=True)
     np.testing.assert_allclose(after[ys, xs], (normals / 2 + 0.5) * 255, atol=3)
@@ -291,11 +294,44 @@ def test_frame_key_fits_the_scene_from_the_current_direction(fresh):
     s.orbit.zoom(5.0)
     s.orbit.pan(0.3, -0.2)
     fresh.key("F")
-    fitted = Camera.fit(s.model.sample_points(), SIZE[0] / SIZE[1], fov=s.orbit.fov,
+    fitted = Camera.fit(s.model.sample_points(), VIEWPORT[0] / VIEWPORT[1], fov=s.orbit.fov,
                         direction=tuple(direction), up=tuple(s.orbit.up))
     np.testing.assert_allclose(s.orbit.eye, fitted.eye, atol=1e-9)
     np.testing.assert_allclose(s.orbit.target, fitted.target, atol=1e-9)
     np.testing.assert_allclose(s.orbit.direction, direction, atol=1e-9)
+
+
+def test_the_view_is_the_window_beside_the_panel(fresh):
+    s = fresh.session
+    assert fresh.load(SCENES / "sphere_outside.toml")  # the camera looks at the sphere's centre
+    fresh.app.exports = ("depth",)
+    fresh.frame(2)
+    panel = np.round(np.array(fresh.app.panel_colour) * 255)
+
+    def check(viewport):
+        x0, y0, w, h = s.viewport()
+        assert (x0, y0, w, h) == viewport
+        depth = fresh.read("depth")
+        assert depth.shape == (h, w)  # the frame is rendered at the viewport's size
+        # The scene's centre projects to the viewport's centre: the sphere is centred there,
+        # in the frame and in the window.
+        rows, cols = np.nonzero(depth > 0)
+        assert cols.mean() == pytest.approx((w - 1) / 2, abs=0.5)
+        assert rows.mean() == pytest.approx((h - 1) / 2, abs=0.5)
+        image = fresh.image().astype(int)
+        lit = np.abs(image[:, x0:] - image[0, -1]).sum(axis=-1) > 30  # not the top right
+        _, cols = np.nonzero(lit)  # columns from the viewport's left edge (symmetric in x)
+        assert cols.mean() == pytest.approx((w - 1) / 2, abs=1.0)
+        return np.all(np.abs(image[:, :PANEL_WIDTH] - panel) <= 1, axis=-1)
+
+    under_panel = check((PANEL_WIDTH, 0, *VIEWPORT))
+    # Under the panel is panel: its (opaque) background wherever no widget is drawn (the
+    # window padding left of the widgets, say); no scene.
+    assert under_panel.mean() > 0.5 and under_panel[SIZE[1] // 2, 2]
+    fresh.key("H")  # hidden: the view takes the whole window
+    assert not check((0, 0, *SIZE)).any()
+    fresh.key("H")
+    assert s.show_ui and check((PANEL_WIDTH, 0, *VIEWPORT)).mean() > 0.5
 
 
 def test_vsync_switch_reaches_the_window(fresh):
@@ -354,10 +390,10 @@ def test_screenshot_button_writes_a_scene_file_that_renders_the_same(fresh, offs
     fresh.click("screenshot")  # the frame after the click is the shot
     png = sorted(s.options.shot_dir.glob("*.png"))[-1]
     shot = np.asarray(Image.open(png).convert("RGB"))
-    assert shot.shape == (SIZE[1], SIZE[0], 3)
+    assert shot.shape == (VIEWPORT[1], VIEWPORT[0], 3)  # the viewport, without the panel
     scene = SceneFile.load(png.with_suffix(".toml"), pipeline())
     settings = scene.config.settings
-    assert scene.size == SIZE and settings.view == s.view and settings.effect == s.effect
+    assert scene.size == VIEWPORT and settings.view == s.view and settings.effect == s.effect
     offscreen.configure(scene)
     again = offscreen.render().image
     # Same renderer, camera, size and parameters: the same image, and no panel in either.
@@ -389,7 +425,7 @@ def test_switching_effects_and_views_every_frame(fresh):
         s.set_view(views[i % len(views)])
         s.set_effect(s.effect_names[i % len(s.effect_names)])
         fresh.frame()
-        assert fresh.read("ao").shape == (SIZE[1], SIZE[0])
+        assert fresh.read("ao").shape == (VIEWPORT[1], VIEWPORT[0])
 
 
 def _use_effect_with(demo, attribute: str):

@@ -29,8 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--frames", type=int, metavar="N",
                    help="render N frames, then exit (scripted runs)")
     p.add_argument("--screenshot", metavar="PATH.png",
-                   help="write the last frame, panel included, to PATH.png and exit (after "
-                   f"--frames frames, default {SCREENSHOT_FRAMES})")
+                   help="write the last frame, panel included, to PATH.png, print 'wrote PATH' "
+                   f"and exit (after --frames frames, default {SCREENSHOT_FRAMES})")
     p.add_argument("--no-ui", dest="ui", action="store_false",
                    help="start with the ImGui panel hidden (H shows it)")
     p.add_argument("--no-vsync", dest="vsync", action="store_false",

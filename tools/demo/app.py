@@ -6,8 +6,14 @@ ImGui (whichever the cursor is over), hotkeys run session actions, and each fram
 Renderer draws into the window's framebuffer, imported as ``screen``, with the panel as the pass
 ``ui`` after ``composite`` (Renderer.overlays), so the profiler times it like any other pass.
 
+The frame is rendered at the size of the session's viewport (the window less the docked panel)
+and drawn into that rectangle of the window: the window framebuffer's viewport is set to it
+while the frame's passes run (a framebuffer's ``use()`` applies its viewport; the ImGui pass
+sets the whole window's itself), and the strip under the panel is cleared to the panel's colour.
+
 Scripted runs (``--frames N --screenshot PATH``) render N frames, write the final window image,
-panel included, and close. A zero-sized framebuffer (a minimised window) renders nothing.
+panel included, print ``wrote PATH`` and close. The screenshot button writes the viewport alone.
+A zero-sized framebuffer (a minimised window) renders nothing.
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.demo.imgui_input import ImGuiInput, key_codes
 from kurv.tools.demo.imgui_renderer import ImGuiRenderer
 from kurv.tools.demo.options import WINDOW_BACKENDS, DemoOptions
-from kurv.tools.demo.panel import Panel
+from kurv.tools.demo.panel import PANEL_WIDTH, Panel
 from kurv.tools.demo.session import DemoSession
 
 log = logging.getLogger("kurv.demo")
@@ -68,13 +74,14 @@ class DemoApp(mglw.WindowConfig):
     def __init__(self, options: DemoOptions, **kwargs: Any):
         super().__init__(**kwargs)
         self.options = options
-        self.session = DemoSession(self.ctx, options)
+        self.size: tuple[int, int] = (int(self.wnd.buffer_size[0]), int(self.wnd.buffer_size[1]))
+        self.session = DemoSession(self.ctx, options, panel_width=self._panel_pixels())
+        self.session.window_size = self.size
         self.session.renderer.profiler = create_profiler(self.ctx, mode="auto")
         self.session.renderer.overlays.append(self._add_ui_pass)
         self.keys = window_keys(self.wnd)
         self._key_names = key_codes(self.keys)
         self.wnd.exit_key = None  # Esc is handled here: it must not quit while typing
-        self.size: tuple[int, int] = (int(self.wnd.buffer_size[0]), int(self.wnd.buffer_size[1]))
         self.minimised = False
         self.frames = 0
         self.exports: tuple[str, ...] = ()
@@ -92,6 +99,7 @@ class DemoApp(mglw.WindowConfig):
         self.input = ImGuiInput(self.keys, self.wnd.mouse, self._imgui_context)
         self.input.resize(self.wnd.size, self.size)
         self.panel = Panel(self.session)
+        self.panel_colour = Panel.background()  # ImGui's context is current here
 
     # -- frames ------------------------------------------------------------------------------
 
@@ -108,19 +116,36 @@ class DemoApp(mglw.WindowConfig):
         if not self._ui_wants_keyboard():
             s.orbit.navigate(self._held, self._shift, frame_time, h)
         self.input.io.delta_time = max(frame_time, MIN_DT)
-        self.textures = s.render(self.wnd.fbo, (w, h), self.exports)
+        s.window_size = (w, h)
+        x, y, vw, vh = s.viewport()
+        fbo = self.wnd.fbo
+        if x > 0:  # under the panel: its own colour, so no stale pixels show through
+            fbo.clear(*self.panel_colour, viewport=(0, 0, x, h))
+        fbo.viewport = (x, y, vw, vh)
+        try:
+            self.textures = s.render(fbo, (vw, vh), self.exports)
+        finally:
+            fbo.viewport = (0, 0, w, h)
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             self.gl_errors.append(error)
             log.warning("GL error after frame %d: %s", self.frames, error)
-        if shot:
+        if shot:  # the viewport alone, rendered without the panel
             s.screenshot_requested = False
-            s.write_screenshot(self.read_image())
+            written = s.write_screenshot(self.read_image()[h - y - vh:h - y, x:x + vw])
+            if written:
+                print("wrote " + " and ".join(str(path) for path in written))
         self.frames += 1
         if self.options.frames is not None and self.frames >= self.options.frames:
             if self.options.screenshot is not None:
                 write_png(self.options.screenshot, self.read_image())
+                print(f"wrote {self.options.screenshot}")
             self.wnd.close()
+
+    def _panel_pixels(self) -> int:
+        """The docked panel's width in framebuffer pixels (ImGui lays it out in window units)."""
+        window_w = max(int(self.wnd.size[0]), 1)
+        return round(PANEL_WIDTH * self.size[0] / window_w)
 
     def _add_ui_pass(self, frame: Any) -> None:
         if self._ui_now:
@@ -164,6 +189,7 @@ class DemoApp(mglw.WindowConfig):
         self.size = (int(width), int(height))
         if width > 0 and height > 0:
             self.input.resize(self.wnd.size, self.size)
+            self.session.panel_width = self._panel_pixels()  # the framebuffer scale may change
 
     def on_iconify(self, iconified: bool) -> None:
         """Stop rendering while minimised."""

@@ -156,10 +156,15 @@ class Panel:
         io = imgui.get_io()
         self.frame_ms.append(io.delta_time * 1000.0)
         s = self.session
-        imgui.set_next_window_pos(imgui.ImVec2(8, 8), imgui.Cond_.first_use_ever)
-        imgui.set_next_window_size(imgui.ImVec2(PANEL_WIDTH, max(io.display_size.y - 16, 100)),
-                                   imgui.Cond_.first_use_ever)
-        visible, _ = imgui.begin("kurv")
+        # Docked to the left edge, the window's full height, opaque: the 3D view is the rest
+        # of the window (DemoSession.viewport), so the panel covers none of the scene.
+        imgui.set_next_window_pos(imgui.ImVec2(0, 0), imgui.Cond_.always)
+        imgui.set_next_window_size(imgui.ImVec2(PANEL_WIDTH, max(io.display_size.y, 100)),
+                                   imgui.Cond_.always)
+        imgui.set_next_window_bg_alpha(1.0)
+        flags = (imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
+                 | imgui.WindowFlags_.no_collapse)
+        visible, _ = imgui.begin("kurv", None, flags)
         if visible:
             imgui.push_item_width(-LABEL_WIDTH)
             self._scene_section(s)
@@ -170,6 +175,12 @@ class Panel:
             self._keys_section()
             imgui.pop_item_width()
         imgui.end()
+
+    @staticmethod
+    def background() -> tuple[float, float, float]:
+        """The panel's background colour (ImGui's window background, as drawn: opaque)."""
+        c = imgui.get_style().color_(imgui.Col_.window_bg)
+        return c.x, c.y, c.z
 
     # -- sections ----------------------------------------------------------------------------
 

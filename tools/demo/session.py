@@ -7,6 +7,12 @@ over the scene file's and the command line's), load or reload scenes (a broken f
 current scene in place and reports the error), frame the scene, and write a screenshot with the
 scene file that re-renders it. tools/demo/app.py connects it to a window; tests drive it
 directly.
+
+The 3D view is the window less the panel: while the panel is shown it is docked to the left
+edge, `panel_width` pixels wide, and the frame is rendered into the rest (`viewport`), so the
+camera's aspect, the fitted camera and `frame_scene` are the viewport's, and the panel hides
+nothing. A window too narrow to leave `MIN_VIEWPORT_WIDTH` pixels beside the panel shows the
+view in the whole window, the panel over it.
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ from kurv.engine.scene.model import Scene
 from kurv.engine.scene.scene_file import SceneFile, clip_range
 from kurv.tools.demo.options import DemoOptions
 from kurv.tools.demo.orbit import Orbit
+
+MIN_VIEWPORT_WIDTH = 160  # pixels beside the docked panel, or the view takes the whole window
 
 
 @dataclass(frozen=True)
@@ -67,19 +75,23 @@ class DemoSession:
     Args:
         ctx: the moderngl context to render with (the window's).
         options: the command-line options.
+        panel_width: framebuffer pixels the docked panel takes from the window's left edge
+            while it is shown (0: the view always takes the whole window).
 
     Raises:
         KurvError: when the initial scene cannot be loaded.
     """
 
-    def __init__(self, ctx: Any, options: DemoOptions):
+    def __init__(self, ctx: Any, options: DemoOptions, panel_width: int = 0):
         self.options = options
         self.offscreen = OffscreenRenderer(pipeline(), ctx)  # model cache, configuration
         self.renderer = self.offscreen.renderer
         scene = SceneFile.load(options.scene, pipeline())
-        self.size: tuple[int, int] = options.size or scene.size  # the last frame's size
+        self.window_size: tuple[int, int] = options.size or scene.size  # the app keeps it
+        self.panel_width = panel_width
         self.vsync: bool = options.vsync
         self.show_ui: bool = options.ui
+        self.size: tuple[int, int] = self.viewport()[2:]  # the last frame's size
         self.error: str | None = None  # the last failed action, shown in the panel
         self.status = ""  # the last completed action
         self.screenshot_requested = False
@@ -98,7 +110,8 @@ class DemoSession:
         assert self.offscreen.camera is not None and self.offscreen.model is not None
         self.scene = scene
         self.model = self.offscreen.model
-        self.orbit = Orbit.from_camera(self.offscreen.camera)
+        w, h = self.viewport()[2:]  # a fitted camera frames the model in the viewport
+        self.orbit = Orbit.from_camera(scene.resolve_camera(self.model, w / max(h, 1)))
 
     def load(self, path: str | Path) -> bool:
         """Load another scene file; on failure keep the current scene and set `error`."""
@@ -189,7 +202,16 @@ class DemoSession:
         """Switch the selected effect's blur on or off."""
         self.set_params(self.effect, blur=not self.active_params.blur)
 
-    # -- camera ------------------------------------------------------------------------------
+    # -- viewport and camera -----------------------------------------------------------------
+
+    def viewport(self) -> tuple[int, int, int, int]:
+        """Where the 3D view goes in the window: (x, y, width, height) in framebuffer pixels,
+        GL's convention (origin at the bottom left): right of the docked panel while it is
+        shown, else the whole window."""
+        w, h = self.window_size
+        docked = self.show_ui and 0 < self.panel_width <= w - MIN_VIEWPORT_WIDTH
+        x = self.panel_width if docked else 0
+        return x, 0, w - x, h
 
     def camera(self) -> Camera:
         """The current view, with clip distances that keep the whole model in view."""
