@@ -26,12 +26,13 @@ IMAGES = {
     "dragon_ao_paper": f"{DRAGON} --view ao --set curvature_ao.mode=paper",
     "dragon_ao_gbuffer": f"{DRAGON} --view ao --set curvature_ao.pipeline=gbuffer",
     "dragon_curvature": f"{DRAGON} --view curvature",
-    "dragon_ssao": f"{DRAGON} --effect ssao --set ssao.blur=true",
-    "dragon_ssao_ao": f"{DRAGON} --effect ssao --set ssao.blur=true --view ao",
-    "dragon_ssao_raw": f"{DRAGON} --effect ssao --view ao",
-    "dragon_hbao": f"{DRAGON} --effect hbao --set hbao.blur=true",
-    "dragon_hbao_ao": f"{DRAGON} --effect hbao --set hbao.blur=true --view ao",
-    "dragon_hbao_raw": f"{DRAGON} --effect hbao --view ao",
+    "dragon_depth": f"{DRAGON} --view depth",
+    "dragon_ssao": f"{DRAGON} --effect ssao",
+    "dragon_ssao_ao": f"{DRAGON} --effect ssao --view ao",
+    "dragon_ssao_raw": f"{DRAGON} --effect ssao --set ssao.blur=false --view ao",
+    "dragon_hbao": f"{DRAGON} --effect hbao",
+    "dragon_hbao_ao": f"{DRAGON} --effect hbao --view ao",
+    "dragon_hbao_raw": f"{DRAGON} --effect hbao --set hbao.blur=false --view ao",
 }
 
 
