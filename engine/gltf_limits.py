@@ -1,0 +1,42 @@
+"""The limits kurv's glTF reader sets on a file, so that a hostile or broken one is refused quickly.
+
+Every limit is checked before the work it bounds (a count read from the JSON, an image's size
+read from its header, a data: URI's length before decoding it), and each one has its own
+one-line `SceneError`. They are far above what real models need: Sponza has 262,267 triangles
+and 381 nodes, the Khronos samples have at most a few hundred nodes and 4096x4096 images.
+"""
+
+from __future__ import annotations
+
+# The JSON text (a .gltf file, or a .glb's JSON chunk), bytes. Embedded data: URIs count.
+MAX_JSON_BYTES = 256 * 1024 * 1024
+# Nesting of JSON arrays and objects. glTF itself nests about 8 deep (a material's texture's
+# KHR_texture_transform offset); `extras` may nest more. Python's JSON parser recurses.
+MAX_JSON_DEPTH = 64
+# A buffer read from a file next to the model, or the .glb's BIN chunk, bytes.
+MAX_BUFFER_BYTES = 2 * 1024 * 1024 * 1024
+# A data: URI's decoded payload, bytes (a buffer or an image embedded in the JSON).
+MAX_DATA_URI_BYTES = 64 * 1024 * 1024
+# Nodes in the file.
+MAX_NODES = 100_000
+# Depth of the node hierarchy (a root is at depth 1).
+MAX_NODE_DEPTH = 256
+# Primitives drawn: every mesh primitive once per node that uses its mesh.
+MAX_PRIMITIVES = 100_000
+# Elements of one accessor (its `count`: vertices, indices, keyframes, ...).
+MAX_ACCESSOR_ELEMENTS = 1 << 24
+# Triangles drawn over the whole scene, instances counted.
+MAX_TRIANGLES = 20_000_000
+# Vertices over the whole scene, instances counted.
+MAX_VERTICES = 40_000_000
+# Morph targets of one primitive.
+MAX_MORPH_TARGETS = 256
+# Joints of one skin: their matrices go to the G-buffer shader in one uniform block, and
+# 256 mat4 fill the 16 KiB every OpenGL 3.3 implementation guarantees.
+MAX_JOINTS = 256
+# Width or height of one image, pixels (GL's texture size limit on most drivers).
+MAX_IMAGE_SIDE = 16384
+# One image decoded to RGBA8, bytes (a 16384 x 4096 or 8192 x 8192 texture).
+MAX_IMAGE_BYTES = 256 * 1024 * 1024
+# All images decoded, bytes.
+MAX_TOTAL_IMAGE_BYTES = 1024 * 1024 * 1024
