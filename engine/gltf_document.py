@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import base64
 import binascii
+import dataclasses
 import json
 import os
 import re
 import struct
-import warnings
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -217,15 +218,74 @@ def read_document(path: Path) -> Document:
     else:
         text = data
     raw = _parse_json(text, path)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            gltf = pygltflib.GLTF2.from_json(bytes(text).decode("utf-8-sig"), infer_missing=True)
-    except Exception as err:  # pygltflib's dataclass decoding raises many types for bad JSON
-        raise SceneError(f"malformed glTF ({type(err).__name__}: {quote(err)})", path) from None
+    gltf = _build(pygltflib.GLTF2, raw, "the document", path)
     doc = Document(path=path, gltf=gltf, raw=raw, bin_chunk=bin_chunk)
     _check_extensions(doc)
     return doc
+
+
+def _field_kinds(cls: type) -> dict[str, tuple[str, Any]]:
+    """pygltflib class -> {field: (kind, class)}: kind is "object" (a nested pygltflib object),
+    "list" (an array of them), "attributes" (pygltflib.Attributes), "dicts" (an array of
+    attribute objects, kept as dicts) or "plain" (a number, string or array of them)."""
+    kinds = _FIELD_KINDS.get(cls)
+    if kinds is None:
+        kinds = {}
+        for key, hint in typing.get_type_hints(cls).items():
+            args = [a for a in typing.get_args(hint) if a is not type(None)]
+            if typing.get_origin(hint) is typing.Union and len(args) == 1:
+                hint = args[0]
+            inner = typing.get_args(hint)[0] if typing.get_origin(hint) is list else None
+            if hint is pygltflib.Attributes:
+                kinds[key] = ("attributes", None)
+            elif inner is pygltflib.Attributes:
+                kinds[key] = ("dicts", None)
+            elif dataclasses.is_dataclass(hint):
+                kinds[key] = ("object", hint)
+            elif inner is not None and dataclasses.is_dataclass(inner):
+                kinds[key] = ("list", inner)
+            else:
+                kinds[key] = ("plain", None)
+        _FIELD_KINDS[cls] = kinds
+    return kinds
+
+
+_FIELD_KINDS: dict[type, dict[str, tuple[str, Any]]] = {}
+
+
+def _build(cls: type, data: Any, where: str, path: Path) -> Any:
+    """pygltflib's dataclass `cls` from a JSON object, fields of the wrong shape refused.
+
+    pygltflib's own decoder (dataclasses-json) takes about 0.4 ms per object (43 s for
+    100,000 nodes) and coerces some wrong types while passing others through; this builds the
+    same objects directly. Values are not coerced: the reader checks each where it is used.
+    Keys pygltflib does not model are dropped here (the raw dict keeps them).
+    """
+    if not isinstance(data, dict):
+        raise SceneError(f"{where} must be a JSON object", path)
+    kinds = _field_kinds(cls)
+    values = {}
+    for key, value in data.items():
+        kind, sub = kinds.get(key, (None, None))
+        if kind is None or value is None:
+            continue
+        if kind == "object":
+            value = _build(sub, value, f"{where}.{key}", path)
+        elif kind in ("list", "dicts"):
+            if not isinstance(value, list):
+                raise SceneError(f"{where}.{key} must be a JSON array", path)
+            if kind == "list":
+                value = [_build(sub, v, f"{where}.{key}[{i}]", path) for i, v in enumerate(value)]
+            elif not all(isinstance(v, dict) for v in value):
+                raise SceneError(f"{where}.{key} must be an array of objects", path)
+        elif kind == "attributes":
+            if not isinstance(value, dict):
+                raise SceneError(f"{where}.{key} must be a JSON object", path)
+            attributes = pygltflib.Attributes()
+            vars(attributes).update(value)
+            value = attributes
+        values[key] = value
+    return cls(**values)
 
 
 def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
@@ -314,10 +374,20 @@ def _parse_json(text: bytes, path: Path) -> dict:
     version = document["asset"].get("version", "")
     if not isinstance(version, str) or not version.startswith("2."):
         raise SceneError(f"glTF version {quote(version)} is not supported (only 2.0)", path)
+    objects = 0
     for key in _ARRAYS:
         value = document.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise SceneError(f"'{key}' must be an array of objects", path)
+        objects += len(value)
+    nodes = len(document.get("nodes", []))
+    if nodes > limits.MAX_NODES:
+        raise SceneError(f"the file has {nodes} nodes, more than kurv reads "
+                         f"(MAX_NODES = {limits.MAX_NODES})", path)
+    if objects > limits.MAX_JSON_OBJECTS:
+        raise SceneError(f"the file has {objects} top-level objects (nodes, accessors, ...), "
+                         f"more than kurv reads (MAX_JSON_OBJECTS = {limits.MAX_JSON_OBJECTS})",
+                         path)
     for key in ("extensionsUsed", "extensionsRequired"):
         value = document.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
