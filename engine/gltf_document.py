@@ -53,6 +53,8 @@ _IDENTIFIER = re.compile(r"[A-Za-z0-9_.\-]{1,80}")
 def quote(text: Any, limit: int = 80) -> str:
     """`text` from a file, safe to print in a one-line message: in single quotes, control
     characters and quotes escaped, cut to `limit` characters with its full length said."""
+    if isinstance(text, int | float) and not isinstance(text, bool):
+        return repr(text)
     text = str(text)
     cut = text[:limit]
     escaped = "".join(
@@ -218,7 +220,7 @@ def read_document(path: Path) -> Document:
     else:
         text = data
     raw = _parse_json(text, path)
-    gltf = _build(pygltflib.GLTF2, raw, "the document", path)
+    gltf = _build(pygltflib.GLTF2, raw, "", path)
     doc = Document(path=path, gltf=gltf, raw=raw, bin_chunk=bin_chunk)
     _check_extensions(doc)
     return doc
@@ -269,18 +271,19 @@ def _build(cls: type, data: Any, where: str, path: Path) -> Any:
         kind, sub = kinds.get(key, (None, None))
         if kind is None or value is None:
             continue
+        key_where = f"{where}.{key}" if where else key
         if kind == "object":
-            value = _build(sub, value, f"{where}.{key}", path)
+            value = _build(sub, value, key_where, path)
         elif kind in ("list", "dicts"):
             if not isinstance(value, list):
-                raise SceneError(f"{where}.{key} must be a JSON array", path)
+                raise SceneError(f"{key_where} must be a JSON array", path)
             if kind == "list":
-                value = [_build(sub, v, f"{where}.{key}[{i}]", path) for i, v in enumerate(value)]
+                value = [_build(sub, v, f"{key_where}[{i}]", path) for i, v in enumerate(value)]
             elif not all(isinstance(v, dict) for v in value):
-                raise SceneError(f"{where}.{key} must be an array of objects", path)
+                raise SceneError(f"{key_where} must be an array of objects", path)
         elif kind == "attributes":
             if not isinstance(value, dict):
-                raise SceneError(f"{where}.{key} must be a JSON object", path)
+                raise SceneError(f"{key_where} must be a JSON object", path)
             attributes = pygltflib.Attributes()
             vars(attributes).update(value)
             value = attributes

@@ -91,10 +91,11 @@ class Hierarchy:
         `transforms` (an animated pose) or the file's own."""
         transforms = transforms or self.transforms
         world = np.tile(np.eye(4), (len(self.transforms), 1, 1))
-        for node in self.order:
-            local = transforms[node].local()
-            p = self.parent[node]
-            world[node] = local if p < 0 else world[p] @ local
+        with np.errstate(over="ignore", invalid="ignore"):  # the caller checks isfinite
+            for node in self.order:
+                local = transforms[node].local()
+                p = self.parent[node]
+                world[node] = local if p < 0 else world[p] @ local
         return world
 
 
@@ -172,6 +173,8 @@ def read_hierarchy(doc: Document) -> Hierarchy:
 
 def _scene_roots(doc: Document, parent: np.ndarray) -> list[int]:
     scenes = doc.gltf.scenes
+    if not scenes and doc.gltf.scene is not None:
+        raise doc.error(f"scene {quote(doc.gltf.scene)} does not exist (the file has no scenes)")
     if not scenes:
         return [int(i) for i in np.flatnonzero(parent < 0)]  # no scene: every root node
     index = doc.gltf.scene if doc.gltf.scene is not None else 0

@@ -153,10 +153,14 @@ class GltfModel:
         entry = self.meshes[instance.mesh]
         return entry[1] if entry is not None else np.zeros(0)
 
-    def world_primitives(self, pose: Pose | None = None) -> Iterator[WorldPrimitive]:
+    def world_primitives(self, pose: Pose | None = None) -> list[WorldPrimitive]:
         """Every drawn primitive at `pose` (the rest pose by default), morphed, skinned and
         transformed to world space on the CPU."""
         pose = pose or self.pose()
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is checked and refused
+            return list(self._world_primitives(pose))
+
+    def _world_primitives(self, pose: Pose) -> Iterator[WorldPrimitive]:
         for instance in self.instances:
             entry = self.meshes[instance.mesh]
             if entry is None:
@@ -246,9 +250,11 @@ def read_gltf(path: str | Path) -> GltfModel:
     for instance in instances:
         targets[instance.node] = len(meshes[instance.mesh][1])
     animations = read_animations(doc, accessors, targets)
-    return GltfModel(doc=doc, hierarchy=hierarchy, meshes=meshes, skins=skins, cameras=cameras,
-                     animations=animations, instances=instances, camera_nodes=camera_nodes,
-                     node_weights=node_weights)
+    model = GltfModel(doc=doc, hierarchy=hierarchy, meshes=meshes, skins=skins,
+                      cameras=cameras, animations=animations, instances=instances,
+                      camera_nodes=camera_nodes, node_weights=node_weights)
+    model.pose()  # the rest pose must be finite
+    return model
 
 
 def _check_totals(doc: Document, accessors: Accessors, instances: list[MeshInstance]) -> None:
