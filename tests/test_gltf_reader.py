@@ -9,14 +9,14 @@ import struct
 
 import numpy as np
 import pytest
+from gltf_builder import GltfBuilder
 from scipy.interpolate import CubicHermiteSpline
 from scipy.spatial.transform import Rotation, Slerp
 
-from engine.errors import SceneError
-from engine.gltf_accessors import Accessors
-from engine.gltf_document import read_document
-from engine.gltf_reader import read_gltf
-from tests.gltf_builder import GltfBuilder
+from kurv.engine.errors import SceneError
+from kurv.engine.scene.gltf_accessors import Accessors
+from kurv.engine.scene.gltf_document import read_document
+from kurv.engine.scene.gltf_reader import read_gltf
 
 TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
 
@@ -202,7 +202,7 @@ def test_bad_hierarchies_are_one_line(tmp_path, nodes, roots, message):
 
 
 def test_a_deep_chain_is_refused_quickly_without_recursion(tmp_path):
-    from engine import gltf_limits
+    from kurv.engine.scene import gltf_limits
 
     n = 10_000
     b = GltfBuilder()
@@ -450,7 +450,7 @@ def test_required_extensions_are_refused_and_used_ones_warned_once(tmp_path):
 
 
 def test_json_depth_is_measured_outside_strings():
-    from engine.gltf_document import json_depth
+    from kurv.engine.scene.gltf_document import json_depth
 
     assert json_depth(b'{"a": "[[[{{\\"]]]\\\\", "b": [[1], {"c": [2]}]}') == 4
     assert json_depth(b"[]") == 1 and json_depth(b"3") == 0
@@ -472,7 +472,7 @@ def test_json_depth_is_measured_outside_strings():
      "MAX_DATA_URI_BYTES", 1000, "data: URI of about 1500 bytes"),
 ])
 def test_limits_are_checked_before_the_work(tmp_path, monkeypatch, make, limit, value, message):
-    from engine import gltf_limits
+    from kurv.engine.scene import gltf_limits
 
     if limit:
         monkeypatch.setattr(gltf_limits, limit, value)

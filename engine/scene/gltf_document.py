@@ -5,7 +5,7 @@ What comes out is a `Document`: pygltflib's typed view of the JSON plus the raw 
 read only from inside the model's folder (a URI with a scheme, an absolute path or a path
 leading out of the folder is refused) or from data: URIs of bounded size. Every problem is one
 `SceneError` line naming the file; text from the file is quoted (`quote`) so that it cannot
-forge lines or reach the terminal as control sequences. Limits: engine/gltf_limits.py.
+forge lines or reach the terminal as control sequences. Limits: engine/scene/gltf_limits.py.
 No GL, no effects: the module only reads.
 """
 
@@ -27,12 +27,12 @@ from urllib.parse import unquote, unquote_to_bytes, urlparse
 import numpy as np
 import pygltflib
 
-from engine import gltf_limits as limits
-from engine.errors import SceneError
+from kurv.engine.errors import SceneError
+from kurv.engine.scene import gltf_limits as limits
 
 # Extensions the reader implements: a file that requires one of these is read.
 # KHR_mesh_quantization only widens the component types attributes may use, which the accessor
-# decoder (engine/gltf_accessors.py) reads anyway.
+# decoder (engine/scene/gltf_accessors.py) reads anyway.
 IMPLEMENTED_EXTENSIONS = frozenset({"KHR_mesh_quantization"})
 # Extensions that change what the file's data means for kurv's pictures if ignored are listed
 # with the reason the refusal gives; any other required extension is refused plainly.

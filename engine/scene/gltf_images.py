@@ -16,9 +16,9 @@ import warnings
 
 from PIL import Image
 
-from engine import gltf_limits as limits
-from engine.errors import SceneError
-from engine.gltf_document import Document, quote
+from kurv.engine.errors import SceneError
+from kurv.engine.scene import gltf_limits as limits
+from kurv.engine.scene.gltf_document import Document, quote
 
 FORMATS = ("PNG", "JPEG")
 

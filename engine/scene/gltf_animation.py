@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from engine.gltf_accessors import Accessors
-from engine.gltf_document import Document, quote
+from kurv.engine.scene.gltf_accessors import Accessors
+from kurv.engine.scene.gltf_document import Document, quote
 
 PATHS = {"translation": 3, "rotation": 4, "scale": 3, "weights": 1}
 INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")

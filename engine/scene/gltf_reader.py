@@ -6,10 +6,10 @@
         ...
     model.camera_views(pose)                   # the file's cameras with their world matrices
 
-The pieces: engine/gltf_document.py (container, URIs, extensions), engine/gltf_accessors.py
-(numpy decoding), engine/gltf_nodes.py (hierarchy, cameras), engine/gltf_geometry.py
-(primitives, morphing, skinning), engine/gltf_animation.py (channels). The limits in
-engine/gltf_limits.py are checked here on counts read from the JSON before any geometry is
+The pieces, all in engine/scene/: gltf_document.py (container, URIs, extensions),
+gltf_accessors.py (numpy decoding), gltf_nodes.py (hierarchy, cameras), gltf_geometry.py
+(primitives, morphing, skinning), gltf_animation.py (channels), gltf_images.py. The limits in
+gltf_limits.py are checked here on counts read from the JSON before any geometry is
 decoded. No GL and no effects: the renderer uploads what this returns.
 """
 
@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from engine import gltf_limits as limits
-from engine.errors import SceneError
-from engine.gltf_accessors import Accessors
-from engine.gltf_animation import Animation, read_animations
-from engine.gltf_document import Document, quote, read_document
-from engine.gltf_geometry import (
+from kurv.engine.errors import SceneError
+from kurv.engine.scene import gltf_limits as limits
+from kurv.engine.scene.gltf_accessors import Accessors
+from kurv.engine.scene.gltf_animation import Animation, read_animations
+from kurv.engine.scene.gltf_document import Document, quote, read_document
+from kurv.engine.scene.gltf_geometry import (
     Primitive,
     read_mesh,
     skin_matrices,
@@ -36,7 +36,13 @@ from engine.gltf_geometry import (
     transform_points,
     triangle_count,
 )
-from engine.gltf_nodes import CameraModel, Hierarchy, numbers, read_cameras, read_hierarchy
+from kurv.engine.scene.gltf_nodes import (
+    CameraModel,
+    Hierarchy,
+    numbers,
+    read_cameras,
+    read_hierarchy,
+)
 
 
 def _is_int(value: Any) -> bool:

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from engine import gltf_limits as limits
-from engine.gltf_document import Document, quote
+from kurv.engine.scene import gltf_limits as limits
+from kurv.engine.scene.gltf_document import Document, quote
 
 
 def _is_int(value: Any) -> bool:

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 import pygltflib
 
-from engine import gltf_limits as limits
-from engine.gltf_document import Document, quote
+from kurv.engine.scene import gltf_limits as limits
+from kurv.engine.scene.gltf_document import Document, quote
 
 COMPONENT_TYPES = {
     5120: np.dtype("i1"), 5121: np.dtype("u1"), 5122: np.dtype("<i2"), 5123: np.dtype("<u2"),

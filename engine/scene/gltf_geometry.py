@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 
-from engine import gltf_limits as limits
-from engine.gltf_accessors import Accessors
-from engine.gltf_document import Document, quote
+from kurv.engine.scene import gltf_limits as limits
+from kurv.engine.scene.gltf_accessors import Accessors
+from kurv.engine.scene.gltf_document import Document, quote
 
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
@@ -121,7 +121,7 @@ def read_mesh(doc: Document, accessors: Accessors, index: int) -> tuple[list[Pri
             targets = max(targets, len(primitive.targets))
     weights = np.zeros(targets)
     if mesh.weights:
-        from engine.gltf_nodes import numbers
+        from kurv.engine.scene.gltf_nodes import numbers
 
         weights = numbers(doc, mesh.weights, len(mesh.weights), f"mesh {index}'s weights")
         if len(weights) != targets:
