@@ -17,6 +17,12 @@ in vec2 v_uv;
 in vec4 v_color;
 
 uniform sampler2D u_base_color;
+// glTF alpha MASK: a fragment whose base-colour alpha is below the cutoff is discarded, so every
+// AO effect sees the cut-out (0 keeps everything).
+uniform float u_alpha_cutoff;
+// MIRRORED_REPEAT per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
+// [0, 1] here and the texture clamps.
+uniform ivec2 u_mirror;
 
 layout(location = 0) out float out_depth;
 layout(location = 1) out vec4 out_normal;
@@ -39,7 +45,21 @@ void main() {
     }
     out_depth = -v_view_position.z;
     out_normal = vec4(n, -v_view_position.z);  // w: the linear depth again (one fetch for both)
-    out_albedo = v_color * texture(u_base_color, v_uv);
+    vec4 texel;
+    if (u_mirror == ivec2(0)) {
+        texel = texture(u_base_color, v_uv);
+    } else {
+        vec2 uv = v_uv;
+        if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
+        if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
+        // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
+        texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    }
+    vec4 albedo = v_color * texel;
+    if (albedo.a < u_alpha_cutoff) {
+        discard;
+    }
+    out_albedo = albedo;
 #ifdef WRITE_CURVATURE
     out_curvature = shape_operator_curvatures(n, dFdx(v_view_position), dFdy(v_view_position),
                                               dFdx(n), dFdy(n));

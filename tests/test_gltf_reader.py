@@ -4,7 +4,6 @@ morph targets, skins, animation sampling and cameras, each checked against numpy
 from __future__ import annotations
 
 import json
-import math
 import struct
 
 import numpy as np
@@ -523,7 +522,6 @@ def test_a_16_mib_file_of_nodes_is_refused_in_seconds(tmp_path):
     path.write_text(json.dumps(doc, separators=(",", ":")))
     assert path.stat().st_size > 16e6
     start = time.perf_counter()
-    with pytest.raises(SceneError, match="MAX_NODES"):
+    with pytest.raises(SceneError, match="MAX_JSON_OBJECTS"):
         read_gltf(path)
-    assert time.perf_counter() - start < 5
-    assert math.isfinite(start)
+    assert time.perf_counter() - start < 3

@@ -1,28 +1,31 @@
-"""Loading models: glTF 2.0 (.gltf with its buffers and images, .glb) and whatever else trimesh
-reads (OBJ, PLY, STL, OFF), into a world-space `Scene`.
+"""Loading models into a world-space `Scene`: glTF 2.0 (.gltf with its buffers and images,
+.glb) through kurv's own reader, and OBJ, PLY, STL and OFF through trimesh.
 
-The only module that imports trimesh. Every node is placed with its world transform (TRS or
-matrix, a mesh used by several nodes appears at each), every primitive keeps its base-colour
-factor and texture, and vertex normals come from the file or, when it has none, are computed
-area-weighted. External files a model refers to are read only from inside the model's folder:
-a URI with a scheme (http:, file:, ...) or a path leading out of the folder is refused.
+glTF files go to engine/scene/gltf_reader.py (the format as a game engine reads it: sparse
+accessors, strips and fans, skins, morph targets, animations, cameras, the limits of
+gltf_limits.py) and engine/scene/gltf_scene.py (batches, posed at a clip and time). This is the
+only module that imports trimesh: every node is placed with its world transform, every mesh
+keeps its colour and texture, and vertex normals come from the file or, when it has none, are
+computed area-weighted. Archives (.zip, .bz2, .tar.*) are refused: trimesh would decompress
+them without a bound. External files a model refers to are read only from inside the model's
+folder: a URI with a scheme (http:, file:, ...) or a path leading out of the folder is refused.
 Whatever is wrong with a file becomes one `SceneError` line naming it.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import os
-import struct
 from pathlib import Path
-from urllib.parse import unquote, urlparse
 
 import numpy as np
 import trimesh
 from PIL import Image
 
 from kurv.engine.errors import SceneError
+from kurv.engine.scene.gltf_document import quote, resolve_uri
+from kurv.engine.scene.gltf_reader import read_gltf
+from kurv.engine.scene.gltf_scene import scene_from_gltf
 from kurv.engine.scene.mesh_order import morton_order
 from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 
@@ -30,14 +33,15 @@ from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 logging.getLogger("trimesh").setLevel(logging.ERROR)
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA for models without any colour
-# Required extensions that change how geometry is stored; trimesh cannot decode them.
-UNSUPPORTED_EXTENSIONS = {"KHR_draco_mesh_compression", "EXT_meshopt_compression",
-                          "KHR_meshopt_compression"}
+
+
+GLTF_SUFFIXES = (".gltf", ".glb")
+TRIMESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
 
 
 def supported_suffixes() -> set[str]:
     """File suffixes `load_model` accepts, with the dot (``.glb``, ``.obj``, ...)."""
-    return {"." + f for f in trimesh.available_formats() if "." not in f and f != "stl_ascii"}
+    return set(GLTF_SUFFIXES + TRIMESH_SUFFIXES)
 
 
 class _FolderResolver(trimesh.resolvers.FilePathResolver):
@@ -51,37 +55,35 @@ class _FolderResolver(trimesh.resolvers.FilePathResolver):
     def get(self, name: str) -> bytes:
         path = self.check(name)
         if not path.is_file():
-            self.refused.append(f"'{name}' does not exist next to the model")
+            self.refused.append(f"{quote(name)} does not exist next to the model")
             raise FileNotFoundError(name)
         return path.read_bytes()
 
     def check(self, name: str) -> Path:
         """The path `name` refers to, or an error (recorded) when it is not allowed."""
-        parsed = urlparse(name.strip())
-        if parsed.scheme or parsed.netloc or name.strip().startswith("//"):
-            self.refused.append(f"refusing external reference '{name}' (not a relative file)")
-            raise PermissionError(name)
-        relative = unquote(parsed.path)
-        if os.path.isabs(relative):
-            self.refused.append(f"refusing absolute path '{name}' (only paths relative to the "
-                                "model's folder are read)")
-            raise PermissionError(name)
-        path = (self.root / relative).resolve()
-        if not path.is_relative_to(self.root):
-            self.refused.append(f"refusing reference '{name}', which leads outside {self.root}")
-            raise PermissionError(name)
-        return path
+        try:
+            return resolve_uri(self.root, name, self.parent)
+        except SceneError as err:
+            self.refused.append(err.message)
+            raise PermissionError(name) from None
 
     def namespaced(self, namespace: str) -> _FolderResolver:
         raise PermissionError(namespace)  # archives with sub-folders are not supported
 
 
-def load_model(path: str | os.PathLike) -> Scene:
+def load_model(path: str | os.PathLike, clip: int | str | None = None,
+               time: float = 0.0) -> Scene:
     """Load a model file into a world-space scene.
+
+    Args:
+        path: the model file.
+        clip: a glTF animation (name or index) to pose the model with, or None for the rest
+            pose; the scene keeps its animation for `Scene.set_pose`.
+        time: the time in `clip`, seconds.
 
     Raises:
         SceneError: the file is missing, unreadable, corrupt, refers outside its folder, has no
-            triangles, or has non-finite vertex positions.
+            triangles, has non-finite vertex positions or passes one of the reader's limits.
     """
     path = Path(path)
     if not path.is_file():
@@ -89,61 +91,23 @@ def load_model(path: str | os.PathLike) -> Scene:
     suffix = path.suffix.lower()
     if suffix not in supported_suffixes():
         known = ", ".join(sorted(supported_suffixes()))
-        raise SceneError(f"unsupported model format '{suffix}' (supported: {known})", path)
-    if suffix in (".gltf", ".glb"):
-        _check_gltf_container(path)
+        raise SceneError(f"unsupported model format {quote(suffix)} (supported: {known})", path)
+    if suffix in GLTF_SUFFIXES:
+        return scene_from_gltf(read_gltf(path), clip, time)
     resolver = _FolderResolver(path)
     try:
         loaded = trimesh.load(str(path), force="scene", process=False, resolver=resolver)
     except Exception as err:  # trimesh raises many types for corrupt input
         if resolver.refused:
             raise SceneError(resolver.refused[0], path) from None
-        reason = str(err).strip().splitlines()[0][:200] if str(err).strip() else ""
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else ""
         raise SceneError(
-            f"cannot read {suffix[1:]} file ({type(err).__name__}{': ' if reason else ''}{reason})",
-            path,
-        ) from None
+            f"cannot read {suffix[1:]} file ({type(err).__name__}"
+            f"{': ' + quote(reason, 200)[1:-1] if reason else ''})", path) from None
     if resolver.refused:  # trimesh skips unreadable images with a warning; we refuse the file
         raise SceneError(resolver.refused[0], path)
     assert isinstance(loaded, trimesh.Scene)  # force="scene"
     return _flatten(loaded, path)
-
-
-def _check_gltf_container(path: Path) -> None:
-    """Check the glTF JSON (and a .glb's header and chunks) before trimesh sees the file.
-
-    trimesh's messages for broken containers are vague or misleading; these say what is wrong.
-    """
-    data = path.read_bytes()
-    if path.suffix.lower() == ".glb":
-        if len(data) < 20 or data[:4] != b"glTF":
-            raise SceneError("not a binary glTF file (no 'glTF' header)", path)
-        version, length = struct.unpack_from("<II", data, 4)
-        if version != 2:
-            raise SceneError(f"glTF version {version} is not supported (only 2.0)", path)
-        if length > len(data):
-            raise SceneError(f"truncated: the header says {length} bytes, the file has "
-                             f"{len(data)}", path)
-        chunk_length, chunk_type = struct.unpack_from("<II", data, 12)
-        if chunk_type != 0x4E4F534A or 20 + chunk_length > len(data):  # "JSON"
-            raise SceneError("corrupt binary glTF: the first chunk is not a complete JSON "
-                             "chunk", path)
-        text = data[20 : 20 + chunk_length]
-    else:
-        text = data
-    try:
-        document = json.loads(text)
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SceneError(f"not valid glTF JSON ({err})", path) from None
-    if not isinstance(document, dict) or not isinstance(document.get("asset"), dict):
-        raise SceneError("not a glTF document (no 'asset' object)", path)
-    version = str(document["asset"].get("version", ""))
-    if not version.startswith("2."):
-        raise SceneError(f"glTF version '{version}' is not supported (only 2.0)", path)
-    required = set(document.get("extensionsRequired") or ()) & UNSUPPORTED_EXTENSIONS
-    if required:
-        raise SceneError(f"the file requires the glTF extension {sorted(required)[0]}, which "
-                         "kurv cannot decode (re-export it without mesh compression)", path)
 
 
 def _flatten(loaded: trimesh.Scene, path: Path) -> Scene:

@@ -223,6 +223,15 @@ def read_document(path: Path) -> Document:
     gltf = _build(pygltflib.GLTF2, raw, "", path)
     doc = Document(path=path, gltf=gltf, raw=raw, bin_chunk=bin_chunk)
     _check_extensions(doc)
+    # Every URI is checked now, used or not: a file that points outside its folder is refused
+    # whole, even where kurv would never read that file.
+    for kind, items in (("buffer", gltf.buffers), ("image", gltf.images)):
+        for index, item in enumerate(items):
+            uri = item.uri
+            if uri is not None and not isinstance(uri, str):
+                raise doc.error(f"{kind} {index} has a uri that is not a string")
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                resolve_uri(doc.root, uri, path)
     return doc
 
 
@@ -333,21 +342,24 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
     return chunks[0][1], (bins[0] if bins else None)
 
 
-def json_depth(text: bytes) -> int:
-    """The deepest nesting of arrays and objects in a JSON text, without parsing it.
+def json_shape(text: bytes) -> tuple[int, int]:
+    """(deepest nesting of arrays and objects, number of objects) of a JSON text, without
+    parsing it.
 
     Escaped backslashes and then escaped quotes are removed (so every quote left delimits a
     string); a bracket counts only outside strings. Done in numpy over blocks, so a large file
-    costs a few passes over its bytes.
+    costs a few passes over its bytes, far less than Python's parser takes to build its objects.
     """
     text = bytes(text).replace(b"\\\\", b"").replace(b'\\"', b"")
-    depth, deepest, inside = 0, 0, 0
+    depth, deepest, inside, objects = 0, 0, 0, 0
     block = 1 << 22
     for start in range(0, len(text), block):
         chunk = np.frombuffer(text, np.uint8, count=min(block, len(text) - start), offset=start)
         quotes = np.cumsum(chunk == 34, dtype=np.int32)
         outside = ((quotes + inside) & 1) == 0
-        step = ((chunk == 91) | (chunk == 123)).astype(np.int32)
+        opens = chunk == 123
+        objects += int(np.count_nonzero(opens & outside))
+        step = (opens | (chunk == 91)).astype(np.int32)
         step -= ((chunk == 93) | (chunk == 125))
         step *= outside
         levels = np.cumsum(step, dtype=np.int64) + depth
@@ -355,14 +367,22 @@ def json_depth(text: bytes) -> int:
             deepest = max(deepest, int(levels.max()))
             depth = int(levels[-1])
             inside = (inside + int(quotes[-1])) & 1
-    return deepest
+    return deepest, objects
+
+
+def json_depth(text: bytes) -> int:
+    """The deepest nesting of arrays and objects in a JSON text (see `json_shape`)."""
+    return json_shape(text)[0]
 
 
 def _parse_json(text: bytes, path: Path) -> dict:
-    depth = json_depth(text)
+    depth, objects = json_shape(text)
     if depth > limits.MAX_JSON_DEPTH:
         raise SceneError(f"the glTF JSON nests {depth} levels deep, more than kurv reads "
                          f"(MAX_JSON_DEPTH = {limits.MAX_JSON_DEPTH})", path)
+    if objects > limits.MAX_JSON_OBJECTS:
+        raise SceneError(f"the glTF JSON has {objects} objects, more than kurv reads "
+                         f"(MAX_JSON_OBJECTS = {limits.MAX_JSON_OBJECTS})", path)
 
     def refuse_constant(token):
         raise ValueError(f"{token} is not valid JSON")
@@ -377,20 +397,14 @@ def _parse_json(text: bytes, path: Path) -> dict:
     version = document["asset"].get("version", "")
     if not isinstance(version, str) or not version.startswith("2."):
         raise SceneError(f"glTF version {quote(version)} is not supported (only 2.0)", path)
-    objects = 0
     for key in _ARRAYS:
         value = document.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise SceneError(f"'{key}' must be an array of objects", path)
-        objects += len(value)
     nodes = len(document.get("nodes", []))
     if nodes > limits.MAX_NODES:
         raise SceneError(f"the file has {nodes} nodes, more than kurv reads "
                          f"(MAX_NODES = {limits.MAX_NODES})", path)
-    if objects > limits.MAX_JSON_OBJECTS:
-        raise SceneError(f"the file has {objects} top-level objects (nodes, accessors, ...), "
-                         f"more than kurv reads (MAX_JSON_OBJECTS = {limits.MAX_JSON_OBJECTS})",
-                         path)
     for key in ("extensionsUsed", "extensionsRequired"):
         value = document.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, str) for v in value):

@@ -13,8 +13,9 @@ MAX_JSON_BYTES = 256 * 1024 * 1024
 # Nesting of JSON arrays and objects. glTF itself nests about 8 deep (a material's texture's
 # KHR_texture_transform offset); `extras` may nest more. Python's JSON parser recurses.
 MAX_JSON_DEPTH = 64
-# Entries of the top-level arrays (nodes, accessors, meshes, ...) together.
-MAX_JSON_OBJECTS = 1_000_000
+# JSON objects in the whole text (counted before parsing: Python's parser takes about 4 s for a
+# million). A node, an accessor or a primitive is one to three objects.
+MAX_JSON_OBJECTS = 500_000
 # A buffer read from a file next to the model, or the .glb's BIN chunk, bytes.
 MAX_BUFFER_BYTES = 2 * 1024 * 1024 * 1024
 # A data: URI's decoded payload, bytes (a buffer or an image embedded in the JSON).

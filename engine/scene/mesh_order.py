@@ -37,9 +37,17 @@ def morton_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
         (vertices, faces): the used vertices in first-use order and the faces sorted along the
         Morton curve, indexing the new vertex array. Unused vertices are dropped.
     """
+    order, new_faces = morton_permutation(vertices[:, :3], faces)
+    return vertices[order], new_faces
+
+
+def morton_permutation(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
+                                                                          np.ndarray]:
+    """The reordering `morton_order` applies, as (vertex rows to keep in their new order,
+    faces indexing them): an animated mesh reorders each new pose's vertices the same way."""
     if len(faces) == 0:
-        return vertices[:0], faces
-    centroids = vertices[faces, :3].mean(axis=1)
+        return np.zeros(0, dtype=np.int64), faces
+    centroids = positions[faces, :3].mean(axis=1)
     lo = centroids.min(axis=0)
     extent = float(np.ptp(centroids, axis=0).max()) or 1.0
     cells = ((centroids - lo) / extent * ((1 << _BITS) - 1)).astype(np.uint64)
@@ -48,6 +56,6 @@ def morton_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
     faces = faces[np.argsort(codes, kind="stable")]
     used, first_use = np.unique(faces.ravel(), return_index=True)
     new_order = used[np.argsort(first_use)]
-    remap = np.empty(len(vertices), dtype=np.int64)
+    remap = np.empty(len(positions), dtype=np.int64)
     remap[new_order] = np.arange(len(new_order))
-    return vertices[new_order], remap[faces]
+    return new_order, remap[faces]

@@ -1,9 +1,12 @@
 """Scenes ready to draw: world-space vertex batches on the CPU, and their GPU upload.
 
-A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a mesh
-is transformed to world space and all primitives that share a base-colour texture are merged into
-one `Batch`, so a model with hundreds of nodes draws in a handful of calls. Scenes are static, so
-nothing is lost by baking the transforms.
+A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a
+mesh is transformed to world space and all primitives that share a base-colour texture, sampler,
+alpha mode and sidedness are merged into one `Batch`, so a model with hundreds of nodes draws in
+a handful of calls. An animated glTF scene keeps its `animation`: `Scene.set_pose` recomputes
+the batches' positions and normals on the CPU for a time (skinning, morph targets, node
+animation), and `GpuScene` rewrites its vertex buffers when it sees the scene's `version`
+change, so every pass and the ray-traced reference see the same deformed surface.
 """
 
 from __future__ import annotations
@@ -21,15 +24,20 @@ VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
 FLOATS_PER_VERTEX = 12
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
+REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
 
 @dataclass
 class Batch:
-    """Triangles drawn in one call: world-space vertices sharing one base-colour texture."""
+    """Triangles drawn in one call: world-space vertices sharing one base-colour texture,
+    sampler, alpha cutoff and sidedness."""
 
     vertices: np.ndarray  # (n, 12) float32, VERTEX_FORMAT
     indices: np.ndarray  # (m, 3) uint32
     texture: Image.Image | None = None
+    sampler: Any = None  # gltf_materials.Sampler: GL filter and wrap enums (None: defaults)
+    alpha_cutoff: float | None = None  # alpha MASK: fragments below it are discarded
+    double_sided: bool = True  # False: back faces are culled (glTF doubleSided false)
 
     @property
     def triangle_count(self) -> int:
@@ -47,6 +55,28 @@ class Scene:
     node_count: int = 0
     mesh_count: int = 0
     info: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)  # what the loader ignored or skipped
+    animation: Any = None  # gltf_scene.GltfAnimation of an animated glTF scene, else None
+    gltf: Any = None  # the gltf_reader.GltfModel it came from (cameras, clips), else None
+    pose_clip: int | str | None = None  # the pose the batches hold
+    pose_time: float = 0.0
+    version: int = 0  # bumped whenever the batches' vertices change
+
+    def set_pose(self, clip: int | str | None, time: float) -> None:
+        """Re-pose an animated scene: `clip` (name or index) at `time` seconds.
+
+        Positions, normals and bounds are recomputed; the triangles and their order stay.
+        A scene without animation ignores the call.
+        """
+        if self.animation is None or (clip, time) == (self.pose_clip, self.pose_time):
+            return
+        rows = self.animation.vertices(clip, time, [b.vertices for b in self.batches])
+        for batch, new in zip(self.batches, rows, strict=True):
+            batch.vertices = new.astype(np.float32)
+        positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
+        self.bounds = np.array([positions.min(axis=0), positions.max(axis=0)], np.float64)
+        self.pose_clip, self.pose_time = clip, float(time)
+        self.version += 1
 
     @property
     def triangle_count(self) -> int:
@@ -83,29 +113,68 @@ class GpuScene:
         self.ctx = ctx
         self.scene = scene
         self._buffers = []
+        self._version = scene.version
+        textures: dict[tuple[int, Any], moderngl.Texture] = {}
         for batch in scene.batches:
             vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
-            tex = _upload_texture(ctx, batch.texture) if batch.texture is not None else white
-            self._buffers.append((vbo, ibo, tex, batch.triangle_count * 3))
+            tex, mirror = white, (False, False)
+            if batch.texture is not None:
+                key = (id(batch.texture), batch.sampler)
+                if key not in textures:
+                    textures[key] = _upload_texture(ctx, batch.texture, batch.sampler)
+                tex = textures[key]
+                if batch.sampler is not None:
+                    mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
+                              batch.sampler.wrap_t == MIRRORED_REPEAT)
+            self._buffers.append((vbo, ibo, tex, batch.triangle_count * 3, mirror, batch))
+        self._textures = list(textures.values())
         self._vaos: dict[int, list] = {}
 
+    def _update(self) -> None:
+        """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
+        for vbo, _, _, _, _, batch in self._buffers:
+            vbo.write(np.ascontiguousarray(batch.vertices, dtype="f4"))
+        self._version = self.scene.version
+
     def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0) -> None:
-        """Draw every batch with `program`, binding each batch's texture to `unit`."""
+        """Draw every batch with `program`, binding each batch's texture to `unit`.
+
+        Per batch it sets `u_alpha_cutoff` (0: keep every fragment) and `u_mirror` (mirrored
+        repeat per axis, done in the shader) when the program has them, and culls back faces
+        of single-sided batches.
+        """
+        if self._version != self.scene.version:
+            self._update()
         vaos = self._vaos.get(program.glo)
         if vaos is None:
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
             vaos = [
                 self.ctx.vertex_array(program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)], ibo,
                                       skip_errors=True)
-                for vbo, ibo, _, _ in self._buffers
+                for vbo, ibo, *_ in self._buffers
             ]
             self._vaos[program.glo] = vaos
         if texture_uniform in program:
             program[texture_uniform] = unit
-        for vao, (_, _, tex, count) in zip(vaos, self._buffers, strict=True):
+        cutoff = program.get("u_alpha_cutoff", None)
+        mirror = program.get("u_mirror", None)
+        culling = False
+        for vao, (_, _, tex, count, mirrored, batch) in zip(vaos, self._buffers, strict=True):
             tex.use(unit)
+            if cutoff is not None:
+                cutoff.value = batch.alpha_cutoff or 0.0
+            if mirror is not None:
+                mirror.value = tuple(int(m) for m in mirrored)
+            if batch.double_sided == culling:  # single-sided batches cull back faces
+                culling = not batch.double_sided
+                if culling:
+                    self.ctx.enable(moderngl.CULL_FACE)
+                else:
+                    self.ctx.disable(moderngl.CULL_FACE)
             vao.render(moderngl.TRIANGLES, vertices=count)
+        if culling:
+            self.ctx.disable(moderngl.CULL_FACE)
 
     @property
     def draw_calls(self) -> int:
@@ -117,21 +186,33 @@ class GpuScene:
         for vaos in self._vaos.values():
             for vao in vaos:
                 vao.release()
-        for vbo, ibo, tex, _ in self._buffers:
+        for vbo, ibo, *_ in self._buffers:
             vbo.release()
             ibo.release()
-            if tex.size != (1, 1):
-                tex.release()
+        for tex in self._textures:
+            tex.release()
         self._buffers.clear()
+        self._textures.clear()
         self._vaos.clear()
 
 
-def _upload_texture(ctx: moderngl.Context, image: Image.Image) -> moderngl.Texture:
-    # trimesh flips glTF's v so that v = 0 is the image's bottom row (OpenGL convention),
-    # and GL's first uploaded row is t = 0: upload bottom row first.
+def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any) -> moderngl.Texture:
+    # The loaders flip v so that v = 0 is the image's bottom row (OpenGL convention), and
+    # GL's first uploaded row is t = 0: upload bottom row first.
     rgba = image.convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
     tex = ctx.texture(rgba.size, 4, rgba.tobytes(), internal_format=SRGB8_ALPHA8)
-    tex.build_mipmaps()
-    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    tex.anisotropy = 8.0
+    if sampler is None:
+        tex.build_mipmaps()
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        tex.anisotropy = 8.0
+        return tex
+    # moderngl's filter constants are GL's enums, which glTF samplers use.
+    if sampler.min_filter not in (moderngl.NEAREST, moderngl.LINEAR):
+        tex.build_mipmaps()
+        tex.anisotropy = 8.0
+    tex.filter = (sampler.min_filter, sampler.mag_filter)
+    # REPEAT or CLAMP_TO_EDGE in GL; a mirrored axis is folded into [0, 1] by the shader and
+    # then clamped.
+    tex.repeat_x = sampler.wrap_s == REPEAT
+    tex.repeat_y = sampler.wrap_t == REPEAT
     return tex

@@ -1,0 +1,217 @@
+"""A posed glTF model as kurv's world-space `Scene`: draw batches, and the animation that
+re-poses them.
+
+Every drawn primitive of `GltfModel.world_primitives` (skinned, morphed and placed on the CPU)
+becomes rows of the interleaved vertex layout (engine/scene/model.py); primitives that share a
+texture, sampler, alpha mode and sidedness are merged into one `Batch` and its triangles put in
+Morton order. The uv column holds the set the base-colour texture reads (its `texCoord`, after
+KHR_texture_transform), flipped to v' = 1 - v for OpenGL's bottom-up textures; the colour
+column is the material's base colour factor times COLOR_0 (a primitive without material is
+0.8 grey, or its COLOR_0). Normals come from the file or, when it has none, are area-weighted
+face normals of the posed triangles.
+
+`GltfAnimation.vertices(clip, t)` redoes the CPU deformation for a time t and returns each
+batch's new rows in the same order, so a renderer only rewrites its vertex buffers: the
+G-buffer, the ray-traced reference and every AO effect all see the deformed surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kurv.engine.scene.gltf_document import quote, resolve_uri
+from kurv.engine.scene.gltf_images import ImageDecoder
+from kurv.engine.scene.gltf_materials import Material, read_materials
+from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
+from kurv.engine.scene.mesh_order import morton_permutation
+from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
+
+DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA of a primitive without material or colour
+
+
+@dataclass
+class _Group:
+    """The primitives merged into one batch and how their rows were reordered."""
+
+    key: tuple
+    slots: list[int] = field(default_factory=list)  # indices into the primitive list
+    order: np.ndarray | None = None  # kept rows of the concatenated primitives, in batch order
+
+
+def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Vertex normals as the sum of adjacent face normals weighted by area, unit length.
+
+    The cross product of two edges has length 2 * area, so summing the raw cross products is
+    the area weighting.
+    """
+    tri = positions[faces]
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    normals = np.zeros_like(positions)
+    for k in range(3):
+        np.add.at(normals, faces[:, k], cross)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return normals / np.where(length > 0, length, 1)
+
+
+class GltfAnimation:
+    """Re-poses a glTF scene's batches: the model, its clips and the batch layout."""
+
+    def __init__(self, model: GltfModel, groups: list[_Group], faces: list[np.ndarray]):
+        self.model = model
+        self._groups = groups
+        self._faces = faces  # per primitive slot, the triangles as drawn (winding fixed)
+
+    @property
+    def clips(self) -> list[tuple[str | None, float]]:
+        """(name, duration in seconds) of each animation of the file."""
+        return [(a.name, a.duration) for a in self.model.animations]
+
+    def clip_index(self, clip: int | str) -> int:
+        """The index of a clip by name or number (a SceneError names the clips otherwise)."""
+        return self.model.animation_index(clip)
+
+    def positions_normals(self, clip: int | str | None, time: float) -> list[tuple[
+            np.ndarray, np.ndarray]]:
+        """Per primitive slot, world positions and unit normals at `time` seconds."""
+        pose = self.model.pose(clip, time)
+        out = []
+        for slot, item in enumerate(self.model.world_primitives(pose)):
+            normals = item.normals
+            if normals is None:
+                normals = area_weighted_normals(item.positions, self._faces[slot])
+            out.append((item.positions, normals))
+        return out
+
+    def vertices(self, clip: int | str | None, time: float,
+                 base: list[np.ndarray]) -> list[np.ndarray]:
+        """Each batch's vertex rows at `time`: `base` (the batches' current rows) with the
+        position and normal columns replaced."""
+        posed = self.positions_normals(clip, time)
+        out = []
+        for group, rows in zip(self._groups, base, strict=True):
+            p = np.concatenate([posed[s][0] for s in group.slots])[group.order]
+            n = np.concatenate([posed[s][1] for s in group.slots])[group.order]
+            new = rows.copy()
+            new[:, 0:3], new[:, 3:6] = p, n
+            out.append(new)
+        return out
+
+
+def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
+                    time: float = 0.0) -> Scene:
+    """The model posed at `time` in `clip` (the rest pose without one) as a Scene."""
+    doc = model.doc
+    path = doc.path
+    materials = read_materials(doc)
+    _warn_unused_missing_images(model, materials)
+    images = ImageDecoder(doc)
+    if clip is not None and not model.animations:
+        doc.warn("the scene asks for an animation, but the file has none")
+        clip = None
+    pose = model.pose(clip, time)
+    items = model.world_primitives(pose)
+    if not items:
+        raise doc.error("the model contains no triangles")
+    rows: list[np.ndarray] = []
+    faces: list[np.ndarray] = []
+    groups: dict[tuple, _Group] = {}
+    textures: dict[tuple, object] = {}
+    blend_warned = False
+    for slot, item in enumerate(items):
+        material = materials[item.primitive.material] if item.primitive.material is not None \
+            else None
+        if material is not None and material.alpha_mode == "BLEND" and not blend_warned:
+            doc.warn("alpha BLEND materials are drawn opaque (the G-buffer keeps one surface "
+                     "per pixel)")
+            blend_warned = True
+        vertex_rows, tri, texture_key = _rows(item, material, images, textures, doc)
+        rows.append(vertex_rows)
+        faces.append(tri)
+        cutoff = material.alpha_cutoff if material is not None and \
+            material.alpha_mode == "MASK" else None
+        double = material.double_sided if material is not None else True
+        key = (texture_key, cutoff, double)
+        groups.setdefault(key, _Group(key)).slots.append(slot)
+    batches = []
+    for group in groups.values():
+        offsets = np.cumsum([0] + [len(rows[s]) for s in group.slots])
+        all_rows = np.concatenate([rows[s] for s in group.slots])
+        all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
+        group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
+        texture_key, cutoff, double = group.key
+        image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
+        batches.append(Batch(all_rows[group.order].astype(np.float32),
+                             batch_faces.astype(np.uint32), image, sampler=sampler,
+                             alpha_cutoff=cutoff, double_sided=double))
+    positions = np.concatenate([b.vertices[:, :3] for b in batches])
+    bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
+    if float(np.max(bounds[1] - bounds[0])) <= 0:
+        raise doc.error("the model has zero size (all vertices at one point)")
+    animated = bool(model.animations)
+    animation = GltfAnimation(model, list(groups.values()), faces) if animated else None
+    meshes = {i.mesh for i in model.instances}
+    scene = Scene(source=Path(path), batches=batches, bounds=bounds,
+                  node_count=len(model.hierarchy.order), mesh_count=len(meshes),
+                  warnings=list(doc.warnings), animation=animation, gltf=model)
+    scene.pose_clip, scene.pose_time = clip, float(time)
+    return scene
+
+
+def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
+          textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None]:
+    prim = item.primitive
+    positions = item.positions
+    faces = prim.triangles.copy()
+    if item.mirrored:  # a mirroring transform turns the winding inside out
+        faces = faces[:, [0, 2, 1]]
+    normals = item.normals
+    if normals is None:
+        normals = area_weighted_normals(positions, faces)
+    else:
+        # Two-sided shading flips normals on back faces, so the winding must agree with the
+        # file's normals: rewind the faces that point against them.
+        tri = positions[faces]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        against = np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)) < 0
+        faces[against] = faces[against][:, [0, 2, 1]]
+    count = len(positions)
+    uv = np.zeros((count, 2))
+    colors = np.tile(DEFAULT_ALBEDO, (count, 1)) if material is None else np.tile(
+        material.base_color, (count, 1))
+    if prim.colors is not None:
+        colors = prim.colors if material is None else colors * prim.colors
+    texture_key = None
+    ref = material.base_texture if material is not None else None
+    if ref is not None:
+        if ref.texcoord < len(prim.texcoords):
+            uv = ref.transform_uv(prim.texcoords[ref.texcoord])
+            uv = np.c_[uv[:, 0], 1.0 - uv[:, 1]]  # glTF's v runs down the image
+            texture_key = (ref.image, ref.sampler)
+            if texture_key not in textures:
+                textures[texture_key] = (images.rgba(ref.image), ref.sampler)
+        else:
+            doc.warn(f"a base-colour texture reads TEXCOORD_{ref.texcoord}, which its primitive "
+                     "lacks (drawn untextured)")
+    out = np.empty((count, FLOATS_PER_VERTEX), dtype=np.float64)
+    out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
+    return out, faces, texture_key
+
+
+def _warn_unused_missing_images(model: GltfModel, materials: list[Material]) -> None:
+    """A missing image file that kurv never reads is a warning, not an error."""
+    doc = model.doc
+    used = {m.base_texture.image for m in materials if m.base_texture is not None}
+    for index, image in enumerate(doc.gltf.images):
+        uri = image.uri
+        if index in used or not isinstance(uri, str) or uri.startswith("data:"):
+            continue
+        try:
+            missing = not resolve_uri(doc.root, uri, doc.path).is_file()
+        except Exception:  # noqa: BLE001 - a refused URI is never read, so it is not missing
+            missing = False
+        if missing:
+            doc.warn(f"image {index} {quote(uri)} is missing (kurv does not use it)")
+
