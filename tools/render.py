@@ -14,6 +14,7 @@ from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import FrameOptions, add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_OUT_DIR = Path("kurv-out")
+MAX_FRAMES = 10_000
 
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
@@ -44,6 +45,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="also write buffer NAME as a float32 .npy array (repeatable): "
         + ", ".join(exportable_buffers())
         + "; with several scenes PATH must contain {scene}, replaced by each scene's name")
+    p.add_argument("--time", type=float, metavar="T",
+                   help="pose an animated glTF model at T seconds of its clip (the scene's "
+                   "[animation] clip, else the first); default: the scene's [animation] time, "
+                   "else the rest pose")
+    p.add_argument("--frames", type=int, metavar="N",
+                   help=f"render N frames of the animation (1 to {MAX_FRAMES}) into the folder "
+                   "-o names, as NAME_0000.png, NAME_0001.png, ...")
+    p.add_argument("--fps", type=float, default=24.0, metavar="F",
+                   help="frames per second of --frames (default 24): frame i is at "
+                   "time + speed * i / F")
     p.add_argument("--reference-radius", type=float, metavar="R",
                    help="ray length of --aov reference, world units (default: the AO effect's "
                    "radius, else 5%% of the model's bounding radius)")
@@ -96,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError("give a folder, not a .png file, when rendering several scenes", "-o")
     options = parse_frame_options(args)
     aovs = _parse_aovs(args.aov, several)
+    timing = _parse_timing(args)
 
     from rich.progress import Progress
 
@@ -108,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         for path in paths:
             try:
                 written = _render_one(renderer, path, args.output, several, options, aovs,
-                                      reference_options(args, several))
+                                      reference_options(args, several), timing)
                 for w in written:
                     print(f"wrote {w}")
             except KurvError as err:
@@ -127,14 +139,63 @@ def reference_options(args: argparse.Namespace, several: bool) -> dict:
             "progress": sys.stderr.isatty() and not several}
 
 
+@dataclass(frozen=True)
+class _Timing:
+    time: float | None = None
+    frames: int | None = None
+    fps: float = 24.0
+
+
+def _parse_timing(args: argparse.Namespace) -> _Timing:
+    import math
+
+    time, frames, fps = args.time, args.frames, args.fps
+    if time is not None and not (math.isfinite(time) and time >= 0):
+        raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "--time")
+    if frames is not None:
+        if not 1 <= frames <= MAX_FRAMES:
+            raise KurvError(f"{frames} is out of range (1 to {MAX_FRAMES} frames)", "--frames")
+        if not (math.isfinite(fps) and 0 < fps <= 1000):
+            raise KurvError(f"{fps!r} is out of range (more than 0, up to 1000)", "--fps")
+        if not args.output or Path(args.output).suffix.lower() == ".png":
+            raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...)",
+                            "--frames")
+        if args.aov:
+            raise KurvError("--aov cannot be combined with --frames", "--frames")
+    return _Timing(time, frames, fps)
+
+
+def _render_frames(renderer, scene, output: str, timing: _Timing) -> list[Path]:
+    """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
+    from kurv.engine.output import write_png
+
+    folder = Path(output)
+    model = renderer.load_model(scene.model)
+    if model.animation is None:
+        raise KurvError("--frames needs an animated glTF model", scene.source)
+    _, start = scene.pose(model, timing.time)
+    speed = scene.animation.speed if scene.animation is not None else 1.0
+    written = []
+    for i in range(timing.frames):
+        renderer.set_time(scene, start + speed * i / timing.fps)
+        target = folder / f"{scene.name}_{i:04d}.png"
+        write_png(target, renderer.render().image)
+        written.append(target)
+    return written
+
+
 def _render_one(renderer, path: Path, output: str | None, several: bool, options: FrameOptions,
-                aovs: list[_Aov], reference: dict) -> list[Path]:
+                aovs: list[_Aov], reference: dict, timing: _Timing = _Timing()) -> list[Path]:
     from kurv.engine.output import write_npy, write_png
     from kurv.engine.reference.reference_ao import ReferenceSettings
     from kurv.engine.scene.scene_file import SceneFile
 
     scene = SceneFile.load(path, pipeline())
-    renderer.configure(scene, overrides=options.overrides, **options.settings)
+    renderer.configure(scene, overrides=options.overrides, time=timing.time, **options.settings)
+    for warning in renderer.load_model(scene.model).warnings:
+        print(f"kurv: warning: {scene.model}: {warning}", file=sys.stderr)
+    if timing.frames is not None:
+        return _render_frames(renderer, scene, output, timing)
     result = renderer.render(exports=[a.name for a in aovs if a.name != REFERENCE])
     if any(a.name == REFERENCE for a in aovs):
         from kurv.tools.reference import reference_radius, trace_reference

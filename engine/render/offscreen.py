@@ -109,18 +109,20 @@ class OffscreenRenderer:
 
     def configure(self, scene: SceneFile, *, config: FrameConfig | None = None,
                   overrides: Iterable[Override] = (), camera: Camera | None = None,
-                  **settings: Any) -> FrameConfig:
-        """Prepare the next frames: scene, configuration and camera.
+                  time: float | None = None, **settings: Any) -> FrameConfig:
+        """Prepare the next frames: scene, configuration, pose and camera.
 
         Layers, each checked: `config` (default: the scene file's), then `overrides`
         (``--set``), then `settings` (frame-level values such as ``effect="ssao"``; None
-        means "not given"). Raises SceneError or ParamError for bad input; the renderer keeps
-        its previous state then.
+        means "not given"). An animated model is posed at the scene's ``[animation]`` (or
+        clip 0 at `time` seconds) before the camera is fitted. Raises SceneError or ParamError
+        for bad input; the renderer keeps its previous state then.
         """
         base = config if config is not None else scene.config
         given = {k: v for k, v in settings.items() if v is not None}
         config = base.with_overrides(overrides).with_settings(given)
         model = self.load_model(scene.model)
+        model.set_pose(*scene.pose(model, time))
         w, h = config.settings.size
         camera = camera or scene.resolve_camera(model, w / h)
         self.activate()
@@ -131,6 +133,12 @@ class OffscreenRenderer:
         return config
 
     # -- frames ------------------------------------------------------------------------------
+
+    def set_time(self, scene: SceneFile, time: float) -> None:
+        """Re-pose the configured model at clip time `time` (seconds); camera and settings
+        stay (a frame of a sequence)."""
+        if self.model is not None:
+            self.model.set_pose(*scene.pose(self.model, time))
 
     def render(self, exports: Iterable[str] = ()) -> RenderResult:
         """Render one frame as configured; `exports` are buffer names to return as arrays."""

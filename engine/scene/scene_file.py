@@ -30,7 +30,8 @@ from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf import supported_suffixes
 from kurv.engine.scene.model import Scene
 
-FILE_KEYS = ("model", "output", "camera", "params")  # besides the pipeline's settings
+FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the settings
+MAX_SPEED = 100.0  # |speed| of [animation]: a playback rate, not a time
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,23 @@ class Fit:
 
 
 @dataclass(frozen=True)
+class AnimationSettings:
+    """``[animation]``: which glTF clip poses the model, at what time, played how fast.
+
+    `clip` is the animation's name or index (None: the first clip), `time` the time in it in
+    seconds, `speed` the playback rate (1 = real time) for the demo and frame sequences.
+    """
+
+    clip: int | str | None = None
+    time: float = 0.0
+    speed: float = 1.0
+
+    def at(self, seconds: float) -> float:
+        """The clip time `seconds` of playback after `time`."""
+        return self.time + self.speed * seconds
+
+
+@dataclass(frozen=True)
 class SceneFile:
     """A parsed, checked scene.
 
@@ -58,6 +76,7 @@ class SceneFile:
         fit: the fitting options when `camera` is None.
         tables: the effects whose ``[params.<effect>]`` table the file gives (written back by
             `to_toml`).
+        animation: the ``[animation]`` table (clip, time, speed), or None for the rest pose.
     """
 
     path: Path | None
@@ -67,6 +86,7 @@ class SceneFile:
     camera: dict[str, Any] | None = None
     fit: Fit = field(default_factory=Fit)
     tables: tuple[str, ...] = ()
+    animation: AnimationSettings | None = None
 
     @property
     def name(self) -> str:
@@ -140,8 +160,9 @@ class SceneFile:
                 raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
             config = config.with_tables(data["params"])
             tables = tuple(data["params"])
+        animation = _animation_table(data["animation"]) if "animation" in data else None
         return cls(path=path, model=model, config=config, output=output, camera=camera,
-                   fit=fit, tables=tables)
+                   fit=fit, tables=tables, animation=animation)
 
     # -- using -----------------------------------------------------------------------------
 
@@ -164,6 +185,21 @@ class SceneFile:
             raise SceneError(str(err), self.source) from None
         return camera
 
+    def pose(self, model: Scene, time: float | None = None) -> tuple[int | str | None, float]:
+        """(clip, time) to pose `model` with: the file's ``[animation]``, with `time` (seconds,
+        e.g. from ``--time``) replacing its time; without either, the rest pose (None, 0)."""
+        settings = self.animation
+        if settings is None and time is None:
+            return None, 0.0
+        settings = settings or AnimationSettings()
+        if time is not None:
+            settings = AnimationSettings(settings.clip, time, settings.speed)
+        if model.animation is None:
+            return None, 0.0  # nothing moves (the loader warned if the file asked for a clip)
+        clip = 0 if settings.clip is None else settings.clip
+        model.animation.clip_index(clip)  # a SceneError naming the clips when unknown
+        return clip, settings.time
+
     def with_config(self, config: FrameConfig, tables: tuple[str, ...] | None = None
                     ) -> SceneFile:
         """This scene with another configuration (and, optionally, the tables to write)."""
@@ -185,6 +221,10 @@ class SceneFile:
                                                if k != "fit"}}
         if self.tables:
             table["params"] = {name: to_dict(self.config.of(name)) for name in self.tables}
+        if self.animation is not None:
+            a = self.animation
+            table["animation"] = {**({"clip": a.clip} if a.clip is not None else {}),
+                                  "time": a.time, "speed": a.speed}
         return tomli_w.dumps(table)
 
 
@@ -208,6 +248,29 @@ def _string(data: dict[str, Any], key: str) -> str:
     if not isinstance(value, str) or not value:
         raise ParamError(f"'{key}' must be a non-empty string, got {value!r}")
     return value
+
+
+def _animation_table(table: Any) -> AnimationSettings:
+    if not isinstance(table, dict):
+        raise ParamError("'animation' must be a table")
+    for key in table:
+        if key not in ("clip", "time", "speed"):
+            raise ParamError(f"unknown key 'animation.{key}' (known: clip, time, speed)")
+    clip = table.get("clip")
+    if clip is not None and not ((isinstance(clip, int) and not isinstance(clip, bool)
+                                  and clip >= 0) or (isinstance(clip, str) and clip)):
+        raise ParamError("animation.clip must be an animation's name or index (0, 1, ...)")
+    values = {}
+    for key, lo, hi in (("time", 0.0, None), ("speed", -MAX_SPEED, MAX_SPEED)):
+        if key not in table:
+            continue
+        value = table[key]
+        if (not isinstance(value, int | float) or isinstance(value, bool)
+                or not np.isfinite(value) or value < lo or (hi is not None and value > hi)):
+            bounds = f"at least {lo:g}" if hi is None else f"from {lo:g} to {hi:g}"
+            raise ParamError(f"animation.{key} must be a number {bounds}, got {value!r}")
+        values[key] = float(value)
+    return AnimationSettings(clip=clip, **values)
 
 
 def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit]:
