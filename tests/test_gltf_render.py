@@ -8,11 +8,13 @@ import io
 
 import numpy as np
 import pytest
-from conftest import SCENES
 from gltf_builder import GltfBuilder
+from paths import SCENES
 from PIL import Image
 
+from kurv.effects import pipeline
 from kurv.engine.errors import SceneError
+from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import AnimationSettings, SceneFile
 from kurv.tools.cli import main
@@ -50,10 +52,16 @@ def quad(b: GltfBuilder, material: dict | None = None, uv=QUAD_UV, image=None, s
     return b
 
 
+def scene_file(path, camera, size, animation=None) -> SceneFile:
+    """A scene of the model at `path` with an explicit camera."""
+    config = FrameConfig.defaults(pipeline()).with_settings({"size": list(size)})
+    return SceneFile(path=None, model=path, config=config, camera=dict(camera),
+                     animation=animation)
+
+
 def draw(render, tmp_path, b: GltfBuilder, name="m.gltf", **kwargs):
     path = b.write_gltf(tmp_path / name)
-    scene = SceneFile(path=None, model=path, camera=dict(CAMERA), size=SIZE)
-    return render(scene, exports=("depth", "albedo"), **kwargs)
+    return render(scene_file(path, CAMERA, SIZE), exports=("depth", "albedo"), **kwargs)
 
 
 def _column(result, x_fraction: float) -> np.ndarray:
@@ -171,10 +179,8 @@ def _strip_scene(tmp_path):
 
 def test_the_g_buffer_draws_the_pose_at_the_scene_time(render, tmp_path):
     path, cam = _strip_scene(tmp_path)
-    rest = render(SceneFile(path=None, model=path, camera=dict(cam), size=(64, 64)),
-                  exports=("depth",))
-    posed_scene = SceneFile(path=None, model=path, camera=dict(cam), size=(64, 64),
-                            animation=AnimationSettings(time=2.0))
+    rest = render(scene_file(path, cam, (64, 64)), exports=("depth",))
+    posed_scene = scene_file(path, cam, (64, 64), AnimationSettings(time=2.0))
     posed = render(posed_scene, exports=("depth",))
     model = load_model(path)
     model.set_pose(0, 2.0)
@@ -210,7 +216,7 @@ def test_kurv_render_time_and_frames(tmp_path, capsys, gl_context):
 
 
 def test_cesium_man_walks(render):
-    scene = SceneFile.load(SCENES / "cesium_man.toml")
+    scene = SceneFile.load(SCENES / "cesium_man.toml", pipeline())
     assert scene.animation == AnimationSettings(None, 0.5, 1.0)
     model = load_model(scene.model)
     assert model.animation.clips[0][1] == pytest.approx(2.0, abs=0.05)
@@ -233,4 +239,4 @@ def test_bad_animation_tables_are_one_line(tmp_path, table, message, offscreen, 
     scene_path = tmp_path / "a.toml"
     scene_path.write_text(f'model = "{path.name}"\n{table}')
     with pytest.raises(SceneError, match=message):
-        offscreen.configure(SceneFile.load(scene_path))
+        offscreen.configure(SceneFile.load(scene_path, pipeline()))
