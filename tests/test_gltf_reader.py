@@ -525,3 +525,33 @@ def test_a_16_mib_file_of_nodes_is_refused_in_seconds(tmp_path):
     with pytest.raises(SceneError, match="MAX_JSON_OBJECTS"):
         read_gltf(path)
     assert time.perf_counter() - start < 3
+
+
+def test_the_files_cameras_as_kurv_cameras(tmp_path):
+    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.gltf_scene import file_cameras
+
+    b = one_triangle()
+    b.add("cameras", {"type": "perspective", "name": "side",
+                      "perspective": {"yfov": 0.6, "znear": 0.05, "zfar": 40}})
+    b.add("cameras", {"type": "orthographic",
+                      "orthographic": {"xmag": 1, "ymag": 1, "znear": 0, "zfar": 9}})
+    b.add("cameras", {"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.1}})
+    # camera 0 at (4, 0, 0) turned +90 degrees about y: local -z looks along world -x
+    q = Rotation.from_euler("y", 90, degrees=True).as_quat().tolist()
+    nodes = [b.node(camera=0, translation=[4, 0, 0], rotation=q), b.node(camera=1),
+             b.node(camera=2, translation=[0.25, 0.25, 5])]
+    b.doc["scenes"][0]["nodes"] += nodes
+    side, ortho, infinite = file_cameras(load_model(b.write_gltf(tmp_path / "c.gltf")))
+    cam = side.camera
+    assert (side.name, side.node, cam.fov, cam.near, cam.far) == ("side", 1, pytest.approx(
+        np.degrees(0.6)), 0.05, 40.0)
+    np.testing.assert_allclose(cam.eye, [4, 0, 0], atol=1e-12)
+    direction = np.subtract(cam.target, cam.eye)
+    np.testing.assert_allclose(direction / np.linalg.norm(direction), [-1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(cam.up, [0, 1, 0], atol=1e-12)
+    assert ortho.camera is None and "orthographic" in ortho.unsupported
+    assert ortho.model.ymag == 1.0
+    # no zfar: far reaches past the farthest corner of the bounds
+    corner = np.linalg.norm(np.array([1, 1, 0]) - [0.25, 0.25, 5])
+    assert infinite.camera.far == pytest.approx(corner * 1.05)

@@ -22,9 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
+from kurv.engine.errors import SceneError
+from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf_document import quote, resolve_uri
 from kurv.engine.scene.gltf_images import ImageDecoder
 from kurv.engine.scene.gltf_materials import Material, read_materials
+from kurv.engine.scene.gltf_nodes import CameraModel
 from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
 from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
@@ -215,3 +218,64 @@ def _warn_unused_missing_images(model: GltfModel, materials: list[Material]) -> 
         if missing:
             doc.warn(f"image {index} {quote(uri)} is missing (kurv does not use it)")
 
+
+
+@dataclass(frozen=True)
+class FileCamera:
+    """A camera of the glTF file as kurv can use it.
+
+    `camera` is the kurv `Camera` (None for an orthographic one, with `unsupported` saying
+    why); `model` is the file's own description (engine/scene/gltf_nodes.py: CameraModel).
+    """
+
+    index: int  # the camera's index in the file's cameras
+    node: int  # the node that carries it
+    name: str | None
+    model: CameraModel
+    camera: Camera | None
+    unsupported: str | None = None
+
+
+def file_cameras(scene: Scene) -> list[FileCamera]:
+    """The file's cameras, placed by their nodes at the scene's current pose.
+
+    A glTF camera looks down its node's local -z with +y up. The kurv camera's eye is the
+    node's world origin, its target one unit along the view direction past the point nearest
+    the scene's centre (so orbiting starts at the model), its fov the file's yfov; near and
+    far are the file's, with a missing zfar (an infinite projection) taken from the scene's
+    bounds. The file's aspectRatio is not kept: kurv's image size sets the aspect.
+    """
+    model = scene.gltf
+    if model is None:
+        return []
+    pose = model.pose(scene.pose_clip, scene.pose_time)
+    out = []
+    for node, c in model.camera_nodes:
+        cam = model.cameras[c]
+        world = pose.world[node]
+        eye = world[:3, 3]
+        forward = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+        up = world[:3, :3] @ np.array([0.0, 1.0, 0.0])
+        length = np.linalg.norm(forward)
+        if not length > 0 or not np.linalg.norm(np.cross(forward, up)) > 0:
+            raise SceneError(f"camera node {node}'s transform is degenerate (no view "
+                             "direction)", scene.source)
+        forward = forward / length
+        if cam.type == "orthographic":
+            out.append(FileCamera(c, node, cam.name, cam, None,
+                                  "orthographic cameras are not drawn: kurv's AO effects "
+                                  "reconstruct positions for a perspective projection"))
+            continue
+        distance = max(float(np.dot(scene.centre - eye, forward)), 1e-3)
+        far = cam.zfar
+        if far is None:  # the farthest corner of the bounds, with a margin
+            lo, hi = scene.bounds
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                for z in (lo[2], hi[2])])
+            far = max(float(np.linalg.norm(corners - eye, axis=1).max()) * 1.05, cam.znear * 2)
+        camera = Camera(eye=tuple(map(float, eye)),
+                        target=tuple(map(float, eye + forward * distance)),
+                        up=tuple(map(float, up / np.linalg.norm(up))),
+                        fov=float(np.degrees(cam.yfov)), near=cam.znear, far=float(far))
+        out.append(FileCamera(c, node, cam.name, cam, camera))
+    return out
