@@ -8,6 +8,9 @@ Outputs (docs/architecture.md conventions):
     noise floor of about 2.4e-4 x focal length / depth under the curvature (5-30 % on a unit
     sphere at 320x240 to 1280x960).
   * ``albedo``: linear base colour (factor x texture x vertex colour), RGBA8.
+  * glTF materials: alpha MASK fragments below the cutoff are discarded (no target sees them),
+    single-sided batches are back-face culled, and a normal texture perturbs ``normal`` (the
+    NORMAL_MAP variant, for the batches that have one).
   * ``zbuffer``: the hardware depth attachment.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
@@ -60,12 +63,17 @@ class GBuffer(Effect):
         writes["zbuffer"] = ZBUFFER
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
+        # Batches with a glTF normal texture are drawn by the NORMAL_MAP variant (compiled only
+        # for scenes that have one, so other scenes' pass is unchanged).
+        mapped = None
+        if scene is not None and scene.has_normal_maps:
+            mapped = self.program("gbuffer.frag", None, "gbuffer.vert", **defines, NORMAL_MAP=1)
 
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             pc.ctx.enable_only(pc.ctx.DEPTH_TEST)
             if scene is not None:
-                scene.draw(program, "u_base_color")
+                scene.draw(program, "u_base_color", normal_mapped=mapped)
 
         self.add_pass(frame, "gbuffer", writes=writes, run=run, program=program)
         return {name: name for name in writes}

@@ -6,6 +6,9 @@
 // A 2x2 quad's derivatives come from one primitive, so they never cross a silhouette; within a
 // triangle they see its plane and its interpolated vertex normals.
 // Surfaces are two-sided: a back face gets the flipped normal, as glTF's doubleSided does.
+// With NORMAL_MAP the normal is the glTF normal texture's tangent-space normal
+// n_t = (2 t - 1) * (scale, scale, 1) turned into view space by the frame (T, B, N), with T the
+// vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -15,6 +18,12 @@ in vec3 v_view_position;
 in vec3 v_view_normal;
 in vec2 v_uv;
 in vec4 v_color;
+#ifdef NORMAL_MAP
+in vec4 v_view_tangent;
+in vec2 v_uv1;
+uniform sampler2D u_normal_map;  // linear RGB, not sRGB
+uniform float u_normal_scale;
+#endif
 
 uniform sampler2D u_base_color;
 // glTF alpha MASK: a fragment whose base-colour alpha is below the cutoff is discarded, so every
@@ -40,6 +49,19 @@ void main() {
         len2 = dot(n, n);
     }
     n *= inversesqrt(max(len2, 1e-30));
+#ifdef NORMAL_MAP
+    vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);
+    if (dot(t, t) > 1e-12) {
+        t = normalize(t);
+        vec3 b = cross(n, t) * (v_view_tangent.w < 0.0 ? -1.0 : 1.0);
+        vec3 tn = texture(u_normal_map, v_uv1).xyz * 2.0 - 1.0;
+        tn.xy *= u_normal_scale;
+        vec3 mapped = t * tn.x + b * tn.y + n * tn.z;
+        if (dot(mapped, mapped) > 1e-12) {
+            n = normalize(mapped);
+        }
+    }
+#endif
     if (!gl_FrontFacing) {
         n = -n;
     }

@@ -240,3 +240,30 @@ def test_bad_animation_tables_are_one_line(tmp_path, table, message, offscreen, 
     scene_path.write_text(f'model = "{path.name}"\n{table}')
     with pytest.raises(SceneError, match=message):
         offscreen.configure(SceneFile.load(scene_path, pipeline()))
+
+
+@pytest.mark.parametrize("tangents", [None, [1, 0, 0, 1], [0, 1, 0, -1]])
+def test_a_normal_texture_turns_the_g_buffer_normal(render, tmp_path, tangents):
+    # One texel holding the tangent-space normal (sin 30, sin 20, ...) scaled by 0.5: the
+    # normal leans towards T by x and towards B = cross(N, T) * w by y.
+    theta = np.radians([30.0, 20.0])
+    tn = np.array([np.sin(theta[0]), np.sin(theta[1]), 0.0])
+    tn[2] = np.sqrt(1 - tn[0] ** 2 - tn[1] ** 2)
+    texel = np.round((tn * 0.5 + 0.5) * 255)
+    b = GltfBuilder()
+    extra = {} if tangents is None else {"TANGENT": b.accessor(np.tile(np.array(
+        tangents, np.float32), (4, 1)))}
+    quad(b, {"normalTexture": {"index": 0, "scale": 0.5}}, image=texel.reshape(1, 1, 3),
+         **extra)
+    path = b.write_gltf(tmp_path / "n.gltf")
+    result = render(scene_file(path, CAMERA, SIZE), exports=("normal",))
+    n = result.arrays["normal"][SIZE[1] // 2, SIZE[0] // 2]
+    decoded = texel / 255 * 2 - 1
+    decoded[:2] *= 0.5
+    # Without a TANGENT the generated one follows +u (world +x here: u runs left to right)
+    # and, with v running down the image, the bitangent points up (+y): w = +1.
+    t = np.array([1.0, 0, 0]) if tangents is None else np.array(tangents[:3], float)
+    w = 1.0 if tangents is None else tangents[3]
+    bt = np.cross([0, 0, 1.0], t) * w
+    expected = decoded[0] * t + decoded[1] * bt + decoded[2] * np.array([0, 0, 1.0])
+    np.testing.assert_allclose(n, expected / np.linalg.norm(expected), atol=2e-3)

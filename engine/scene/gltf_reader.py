@@ -194,7 +194,8 @@ class GltfModel:
                     xyz = (t[:, :3] @ linear.T if linear.ndim == 2
                            else np.einsum("vij,vj->vi", linear, t[:, :3]))
                     xyz /= np.maximum(np.linalg.norm(xyz, axis=1, keepdims=True), 1e-30)
-                    tangents = np.c_[xyz, t[:, 3]]
+                    # a mirroring transform turns the bitangent cross(N, T) over: flip its sign
+                    tangents = np.c_[xyz, t[:, 3] * (-1.0 if mirrored else 1.0)]
                 yield WorldPrimitive(instance, prim, positions, normals, tangents, mirrored)
 
     def camera_views(self, pose: Pose | None = None) -> list[tuple[CameraModel, np.ndarray, int]]:

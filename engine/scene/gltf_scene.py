@@ -8,7 +8,9 @@ Morton order. The uv column holds the set the base-colour texture reads (its `te
 KHR_texture_transform), flipped to v' = 1 - v for OpenGL's bottom-up textures; the colour
 column is the material's base colour factor times COLOR_0 (a primitive without material is
 0.8 grey, or its COLOR_0). Normals come from the file or, when it has none, are area-weighted
-face normals of the posed triangles.
+face normals of the posed triangles. A primitive whose material has a normal texture gets six
+more columns: its tangent (the file's TANGENT, or generated per triangle from the uv set, see
+`generated_tangents`) and the normal texture's uv.
 
 `GltfAnimation.vertices(clip, t)` redoes the CPU deformation for a time t and returns each
 batch's new rows in the same order, so a renderer only rewrites its vertex buffers: the
@@ -30,7 +32,12 @@ from kurv.engine.scene.gltf_materials import Material, read_materials
 from kurv.engine.scene.gltf_nodes import CameraModel
 from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
 from kurv.engine.scene.mesh_order import morton_permutation
-from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
+from kurv.engine.scene.model import (
+    FLOATS_PER_NORMAL_MAPPED_VERTEX,
+    FLOATS_PER_VERTEX,
+    Batch,
+    Scene,
+)
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA of a primitive without material or colour
 
@@ -59,13 +66,47 @@ def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarra
     return normals / np.where(length > 0, length, 1)
 
 
+def generated_tangents(positions: np.ndarray, normals: np.ndarray, uv: np.ndarray,
+                       faces: np.ndarray) -> np.ndarray:
+    """Per-vertex tangents (xyz, bitangent sign w) from the triangles' uv gradients.
+
+    Not MikkTSpace: each triangle's dP/du and dP/dv (Lengyel 2001) are summed at its vertices
+    (weighted by the triangle's size in uv, as the unnormalised sums are), T is made orthogonal
+    to the normal (Gram-Schmidt) and w = sign(dot(cross(N, T), dP/dv)). `uv` is in OpenGL's
+    orientation (v up the image), as glTF's normal maps expect the bitangent to point up.
+    Vertices without a usable uv gradient get any unit vector orthogonal to N.
+    """
+    p, t = positions[faces], uv[faces]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    r = np.where(np.abs(det) > 1e-20, 1.0 / np.where(det == 0, 1, det), 0.0)[:, None]
+    du = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r * np.abs(det)[:, None]
+    dv = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r * np.abs(det)[:, None]
+    tan, bit = np.zeros_like(positions), np.zeros_like(positions)
+    for k in range(3):
+        np.add.at(tan, faces[:, k], du)
+        np.add.at(bit, faces[:, k], dv)
+    tan -= normals * np.einsum("ij,ij->i", normals, tan)[:, None]
+    length = np.linalg.norm(tan, axis=1, keepdims=True)
+    # a fallback tangent: the axis least aligned with N, made orthogonal to it
+    axis = np.eye(3)[np.argmin(np.abs(normals), axis=1)]
+    fallback = axis - normals * np.einsum("ij,ij->i", normals, axis)[:, None]
+    fallback /= np.maximum(np.linalg.norm(fallback, axis=1, keepdims=True), 1e-30)
+    tan = np.where(length > 1e-20, tan / np.maximum(length, 1e-30), fallback)
+    w = np.where(np.einsum("ij,ij->i", np.cross(normals, tan), bit) < 0, -1.0, 1.0)
+    return np.c_[tan, w]
+
+
 class GltfAnimation:
     """Re-poses a glTF scene's batches: the model, its clips and the batch layout."""
 
-    def __init__(self, model: GltfModel, groups: list[_Group], faces: list[np.ndarray]):
+    def __init__(self, model: GltfModel, groups: list[_Group], faces: list[np.ndarray],
+                 uv1: list[np.ndarray | None]):
         self.model = model
         self._groups = groups
         self._faces = faces  # per primitive slot, the triangles as drawn (winding fixed)
+        self._uv1 = uv1  # per primitive slot, the normal texture's uv (None without one)
 
     @property
     def clips(self) -> list[tuple[str | None, float]]:
@@ -76,29 +117,32 @@ class GltfAnimation:
         """The index of a clip by name or number (a SceneError names the clips otherwise)."""
         return self.model.animation_index(clip)
 
-    def positions_normals(self, clip: int | str | None, time: float) -> list[tuple[
-            np.ndarray, np.ndarray]]:
-        """Per primitive slot, world positions and unit normals at `time` seconds."""
-        pose = self.model.pose(clip, time)
-        out = []
-        for slot, item in enumerate(self.model.world_primitives(pose)):
-            normals = item.normals
-            if normals is None:
-                normals = area_weighted_normals(item.positions, self._faces[slot])
-            out.append((item.positions, normals))
-        return out
+    def posed(self, clip: int | str | None, time: float) -> list[WorldPrimitive]:
+        """Per primitive slot, the primitive at `time` seconds with normals filled in."""
+        items = self.model.world_primitives(self.model.pose(clip, time))
+        for slot, item in enumerate(items):
+            if item.normals is None:
+                item.normals = area_weighted_normals(item.positions, self._faces[slot])
+        return items
 
     def vertices(self, clip: int | str | None, time: float,
                  base: list[np.ndarray]) -> list[np.ndarray]:
         """Each batch's vertex rows at `time`: `base` (the batches' current rows) with the
         position and normal columns replaced."""
-        posed = self.positions_normals(clip, time)
+        posed = self.posed(clip, time)
         out = []
         for group, rows in zip(self._groups, base, strict=True):
-            p = np.concatenate([posed[s][0] for s in group.slots])[group.order]
-            n = np.concatenate([posed[s][1] for s in group.slots])[group.order]
+            p = np.concatenate([posed[s].positions for s in group.slots])[group.order]
+            n = np.concatenate([posed[s].normals for s in group.slots])[group.order]
             new = rows.copy()
             new[:, 0:3], new[:, 3:6] = p, n
+            if rows.shape[1] == FLOATS_PER_NORMAL_MAPPED_VERTEX:
+                t = []
+                for s in group.slots:
+                    item = posed[s]
+                    t.append(item.tangents if item.tangents is not None else generated_tangents(
+                        item.positions, item.normals, self._uv1[s], self._faces[s]))
+                new[:, 12:16] = np.concatenate(t)[group.order]
             out.append(new)
         return out
 
@@ -120,6 +164,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         raise doc.error("the model contains no triangles")
     rows: list[np.ndarray] = []
     faces: list[np.ndarray] = []
+    uv1: list[np.ndarray | None] = []
     groups: dict[tuple, _Group] = {}
     textures: dict[tuple, object] = {}
     blend_warned = False
@@ -130,13 +175,14 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
             doc.warn("alpha BLEND materials are drawn opaque (the G-buffer keeps one surface "
                      "per pixel)")
             blend_warned = True
-        vertex_rows, tri, texture_key = _rows(item, material, images, textures, doc)
+        vertex_rows, tri, texture_key, normal_key = _rows(item, material, images, textures, doc)
         rows.append(vertex_rows)
         faces.append(tri)
+        uv1.append(vertex_rows[:, 16:18] if normal_key is not None else None)
         cutoff = material.alpha_cutoff if material is not None and \
             material.alpha_mode == "MASK" else None
         double = material.double_sided if material is not None else True
-        key = (texture_key, cutoff, double)
+        key = (texture_key, cutoff, double, normal_key)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     batches = []
     for group in groups.values():
@@ -144,17 +190,21 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         all_rows = np.concatenate([rows[s] for s in group.slots])
         all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
         group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
-        texture_key, cutoff, double = group.key
+        texture_key, cutoff, double, normal_key = group.key
         image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
+        normal_image, normal_sampler = (textures[normal_key[:2]] if normal_key is not None
+                                        else (None, None))
         batches.append(Batch(all_rows[group.order].astype(np.float32),
                              batch_faces.astype(np.uint32), image, sampler=sampler,
-                             alpha_cutoff=cutoff, double_sided=double))
+                             alpha_cutoff=cutoff, double_sided=double,
+                             normal_texture=normal_image, normal_sampler=normal_sampler,
+                             normal_scale=normal_key[2] if normal_key is not None else 1.0))
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
         raise doc.error("the model has zero size (all vertices at one point)")
     animated = bool(model.animations)
-    animation = GltfAnimation(model, list(groups.values()), faces) if animated else None
+    animation = GltfAnimation(model, list(groups.values()), faces, uv1) if animated else None
     meshes = {i.mesh for i in model.instances}
     scene = Scene(source=Path(path), batches=batches, bounds=bounds,
                   node_count=len(model.hierarchy.order), mesh_count=len(meshes),
@@ -164,7 +214,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
 
 
 def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
-          textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None]:
+          textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None, tuple | None]:
     prim = item.primitive
     positions = item.positions
     faces = prim.triangles.copy()
@@ -198,15 +248,35 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         else:
             doc.warn(f"a base-colour texture reads TEXCOORD_{ref.texcoord}, which its primitive "
                      "lacks (drawn untextured)")
-    out = np.empty((count, FLOATS_PER_VERTEX), dtype=np.float64)
+    normal_key = None
+    ref = material.normal_texture if material is not None else None
+    width = FLOATS_PER_VERTEX
+    if ref is not None:
+        if ref.texcoord < len(prim.texcoords):
+            uv1 = ref.transform_uv(prim.texcoords[ref.texcoord])
+            uv1 = np.c_[uv1[:, 0], 1.0 - uv1[:, 1]]
+            normal_key = (ref.image, ref.sampler, ref.strength)
+            if normal_key[:2] not in textures:
+                textures[normal_key[:2]] = (images.rgba(ref.image), ref.sampler)
+            width = FLOATS_PER_NORMAL_MAPPED_VERTEX
+        else:
+            doc.warn(f"a normal texture reads TEXCOORD_{ref.texcoord}, which its primitive "
+                     "lacks (drawn with the vertex normals)")
+    out = np.empty((count, width), dtype=np.float64)
     out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
-    return out, faces, texture_key
+    if normal_key is not None:
+        tangents = item.tangents
+        if tangents is None:
+            tangents = generated_tangents(positions, normals, uv1, faces)
+        out[:, 12:16], out[:, 16:18] = tangents, uv1
+    return out, faces, texture_key, normal_key
 
 
 def _warn_unused_missing_images(model: GltfModel, materials: list[Material]) -> None:
     """A missing image file that kurv never reads is a warning, not an error."""
     doc = model.doc
-    used = {m.base_texture.image for m in materials if m.base_texture is not None}
+    used = {ref.image for m in materials for ref in (m.base_texture, m.normal_texture)
+            if ref is not None}
     for index, image in enumerate(doc.gltf.images):
         uri = image.uri
         if index in used or not isinstance(uri, str) or uri.startswith("data:"):

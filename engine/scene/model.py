@@ -23,6 +23,10 @@ from PIL import Image
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
 FLOATS_PER_VERTEX = 12
+# A batch with a normal texture adds the tangent (xyz, bitangent sign) and the normal map's uv.
+NORMAL_MAPPED_FORMAT = VERTEX_FORMAT + " 4f 2f"
+NORMAL_MAPPED_ATTRIBUTES = (*VERTEX_ATTRIBUTES, "in_tangent", "in_uv1")
+FLOATS_PER_NORMAL_MAPPED_VERTEX = 18
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
 REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
@@ -32,12 +36,15 @@ class Batch:
     """Triangles drawn in one call: world-space vertices sharing one base-colour texture,
     sampler, alpha cutoff and sidedness."""
 
-    vertices: np.ndarray  # (n, 12) float32, VERTEX_FORMAT
+    vertices: np.ndarray  # (n, 12) float32, VERTEX_FORMAT; (n, 18) with a normal texture
     indices: np.ndarray  # (m, 3) uint32
     texture: Image.Image | None = None
     sampler: Any = None  # gltf_materials.Sampler: GL filter and wrap enums (None: defaults)
     alpha_cutoff: float | None = None  # alpha MASK: fragments below it are discarded
     double_sided: bool = True  # False: back faces are culled (glTF doubleSided false)
+    normal_texture: Image.Image | None = None  # tangent-space normals (linear RGB)
+    normal_sampler: Any = None
+    normal_scale: float = 1.0
 
     @property
     def triangle_count(self) -> int:
@@ -114,67 +121,90 @@ class GpuScene:
         self.scene = scene
         self._buffers = []
         self._version = scene.version
-        textures: dict[tuple[int, Any], moderngl.Texture] = {}
+        textures: dict[tuple[int, Any, bool], moderngl.Texture] = {}
+
+        def texture(image: Image.Image | None, sampler: Any, srgb: bool = True):
+            if image is None:
+                return white
+            key = (id(image), sampler, srgb)
+            if key not in textures:
+                textures[key] = _upload_texture(ctx, image, sampler, srgb)
+            return textures[key]
+
         for batch in scene.batches:
             vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
-            tex, mirror = white, (False, False)
-            if batch.texture is not None:
-                key = (id(batch.texture), batch.sampler)
-                if key not in textures:
-                    textures[key] = _upload_texture(ctx, batch.texture, batch.sampler)
-                tex = textures[key]
-                if batch.sampler is not None:
-                    mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
-                              batch.sampler.wrap_t == MIRRORED_REPEAT)
-            self._buffers.append((vbo, ibo, tex, batch.triangle_count * 3, mirror, batch))
+            mirror = (False, False)
+            if batch.texture is not None and batch.sampler is not None:
+                mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
+                          batch.sampler.wrap_t == MIRRORED_REPEAT)
+            normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
+                          if batch.normal_texture is not None else None)
+            self._buffers.append(_GpuBatch(vbo, ibo, texture(batch.texture, batch.sampler),
+                                           batch.triangle_count * 3, mirror, batch, normal_map))
         self._textures = list(textures.values())
-        self._vaos: dict[int, list] = {}
+        self._vaos: dict[tuple[int, int], Any] = {}
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
-        for vbo, _, _, _, _, batch in self._buffers:
-            vbo.write(np.ascontiguousarray(batch.vertices, dtype="f4"))
+        for b in self._buffers:
+            b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
         self._version = self.scene.version
 
-    def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0) -> None:
+    def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
+        key = (program.glo, index)
+        if key not in self._vaos:
+            if b.batch.vertices.shape[1] == FLOATS_PER_NORMAL_MAPPED_VERTEX:
+                fmt = NORMAL_MAPPED_FORMAT if mapped else VERTEX_FORMAT + " 24x"
+                attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
+            else:
+                fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
+            # skip_errors: a program may not use every attribute (a depth-only variant, say).
+            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
+                                                    b.ibo, skip_errors=True)
+        return self._vaos[key]
+
+    def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0,
+             normal_mapped: moderngl.Program | None = None) -> None:
         """Draw every batch with `program`, binding each batch's texture to `unit`.
 
-        Per batch it sets `u_alpha_cutoff` (0: keep every fragment) and `u_mirror` (mirrored
-        repeat per axis, done in the shader) when the program has them, and culls back faces
-        of single-sided batches.
+        Batches with a normal texture are drawn with `normal_mapped` (the NORMAL_MAP variant
+        of the same shaders), their normal map bound to `unit` + 1; without it they are drawn
+        with their vertex normals. Per batch it sets `u_alpha_cutoff` (0: keep every fragment)
+        and `u_mirror` (mirrored repeat per axis, done in the shader) when the program has
+        them, and culls back faces of single-sided batches.
         """
         if self._version != self.scene.version:
             self._update()
-        vaos = self._vaos.get(program.glo)
-        if vaos is None:
-            # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            vaos = [
-                self.ctx.vertex_array(program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)], ibo,
-                                      skip_errors=True)
-                for vbo, ibo, *_ in self._buffers
-            ]
-            self._vaos[program.glo] = vaos
-        if texture_uniform in program:
-            program[texture_uniform] = unit
-        cutoff = program.get("u_alpha_cutoff", None)
-        mirror = program.get("u_mirror", None)
         culling = False
-        for vao, (_, _, tex, count, mirrored, batch) in zip(vaos, self._buffers, strict=True):
-            tex.use(unit)
-            if cutoff is not None:
-                cutoff.value = batch.alpha_cutoff or 0.0
-            if mirror is not None:
-                mirror.value = tuple(int(m) for m in mirrored)
-            if batch.double_sided == culling:  # single-sided batches cull back faces
-                culling = not batch.double_sided
+        for index, b in enumerate(self._buffers):
+            mapped = b.normal_map is not None and normal_mapped is not None
+            prog = normal_mapped if mapped else program
+            if texture_uniform in prog:
+                prog[texture_uniform] = unit
+            b.texture.use(unit)
+            if mapped:
+                b.normal_map.use(unit + 1)
+                prog["u_normal_map"] = unit + 1
+                prog["u_normal_scale"] = b.batch.normal_scale
+            if "u_alpha_cutoff" in prog:
+                prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
+            if "u_mirror" in prog:
+                prog["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if b.batch.double_sided == culling:  # single-sided batches cull back faces
+                culling = not b.batch.double_sided
                 if culling:
                     self.ctx.enable(moderngl.CULL_FACE)
                 else:
                     self.ctx.disable(moderngl.CULL_FACE)
-            vao.render(moderngl.TRIANGLES, vertices=count)
+            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
         if culling:
             self.ctx.disable(moderngl.CULL_FACE)
+
+    @property
+    def has_normal_maps(self) -> bool:
+        """Whether any batch has a normal texture (the G-buffer then compiles its variant)."""
+        return any(b.normal_map is not None for b in self._buffers)
 
     @property
     def draw_calls(self) -> int:
@@ -183,12 +213,11 @@ class GpuScene:
 
     def release(self) -> None:
         """Free the GPU buffers and textures."""
-        for vaos in self._vaos.values():
-            for vao in vaos:
-                vao.release()
-        for vbo, ibo, *_ in self._buffers:
-            vbo.release()
-            ibo.release()
+        for vao in self._vaos.values():
+            vao.release()
+        for b in self._buffers:
+            b.vbo.release()
+            b.ibo.release()
         for tex in self._textures:
             tex.release()
         self._buffers.clear()
@@ -196,11 +225,25 @@ class GpuScene:
         self._vaos.clear()
 
 
-def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any) -> moderngl.Texture:
+@dataclass
+class _GpuBatch:
+    vbo: Any
+    ibo: Any
+    texture: Any
+    count: int  # indices drawn
+    mirror: tuple[bool, bool]
+    batch: Batch
+    normal_map: Any = None
+
+
+def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
+                    srgb: bool = True) -> moderngl.Texture:
     # The loaders flip v so that v = 0 is the image's bottom row (OpenGL convention), and
-    # GL's first uploaded row is t = 0: upload bottom row first.
+    # GL's first uploaded row is t = 0: upload bottom row first. Colour textures are sRGB
+    # (sampling linearises); normal maps hold linear values.
     rgba = image.convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
-    tex = ctx.texture(rgba.size, 4, rgba.tobytes(), internal_format=SRGB8_ALPHA8)
+    tex = ctx.texture(rgba.size, 4, rgba.tobytes(),
+                      internal_format=SRGB8_ALPHA8 if srgb else None)
     if sampler is None:
         tex.build_mipmaps()
         tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
