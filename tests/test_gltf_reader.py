@@ -555,3 +555,70 @@ def test_the_files_cameras_as_kurv_cameras(tmp_path):
     # no zfar: far reaches past the farthest corner of the bounds
     corner = np.linalg.norm(np.array([1, 1, 0]) - [0.25, 0.25, 5])
     assert infinite.camera.far == pytest.approx(corner * 1.05)
+
+
+def _png_bytes(width=4, height=4) -> bytes:
+    import io
+
+    from PIL import Image
+
+    out = io.BytesIO()
+    Image.new("RGB", (width, height), (10, 20, 30)).save(out, format="PNG")
+    return out.getvalue()
+
+
+def _with_size(png: bytes, width: int, height: int) -> bytes:
+    """The PNG with its IHDR claiming another size (CRC fixed): the header lies."""
+    import zlib
+
+    ihdr = bytearray(png[8:33])  # length, "IHDR", 13 bytes of data, CRC
+    ihdr[8:16] = struct.pack(">II", width, height)
+    ihdr[21:25] = struct.pack(">I", zlib.crc32(bytes(ihdr[4:21])))
+    return png[:8] + bytes(ihdr) + png[33:]
+
+
+def test_images_are_checked_before_they_are_decoded(tmp_path, monkeypatch):
+    import time
+
+    from kurv.engine.scene import gltf_limits
+    from kurv.engine.scene.gltf_images import ImageDecoder
+
+    b = one_triangle()
+    png = _png_bytes()
+    for data in (png, _with_size(png, 20000, 10), _with_size(png, 9000, 9000), png[:45],
+                 b"\x89PNG\r\n\x1a\n" + b"\0" * 40):
+        b.add("images", {"bufferView": b.view(data), "mimeType": "image/png"})
+    decoder = ImageDecoder(read_document(b.write_gltf(tmp_path / "img.gltf")))
+    assert decoder.rgba(0).size == (4, 4) and decoder.rgba(0).mode == "RGBA"
+    start = time.perf_counter()
+    with pytest.raises(SceneError, match="20000x10 pixels; kurv reads images up to 16384"):
+        decoder.rgba(1)
+    with pytest.raises(SceneError, match="9000x9000 pixels, 324000000 bytes decoded"):
+        decoder.rgba(2)
+    assert time.perf_counter() - start < 0.5  # refused from the header alone
+    for index in (3, 4):
+        with pytest.raises(SceneError, match=f"image {index} (cannot be decoded|is not a PNG)"):
+            decoder.rgba(index)
+    monkeypatch.setattr(gltf_limits, "MAX_TOTAL_IMAGE_BYTES", 100)
+    b.add("images", {"bufferView": b.view(png), "mimeType": "image/png"})  # image 5
+    decoder = ImageDecoder(read_document(b.write_gltf(tmp_path / "img2.gltf")))
+    decoder.rgba(0)  # 64 bytes decoded
+    with pytest.raises(SceneError, match="image 5 brings the decoded images past "
+                                         "MAX_TOTAL_IMAGE_BYTES = 100"):
+        decoder.rgba(5)
+
+
+def test_a_missing_image_kurv_never_reads_is_a_warning(tmp_path):
+    from kurv.engine.scene.gltf import load_model
+
+    b = GltfBuilder()
+    b.add("images", {"uri": "missing_orm.png"})
+    b.add("textures", {"source": 0})
+    b.add("materials", {"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0}},
+                        "occlusionTexture": {"index": 0}})
+    b.doc["meshes"] = [{"primitives": [{"attributes": {"POSITION": b.accessor(TRIANGLE)},
+                                        "material": 0}]}]
+    b.scene(b.node(mesh=0))
+    scene = load_model(b.write_gltf(tmp_path / "orm.gltf"))
+    assert scene.warnings == ["image 0 'missing_orm.png' is missing (kurv does not use it)"]
+    assert scene.triangle_count == 1

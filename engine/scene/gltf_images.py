@@ -62,6 +62,8 @@ class ImageDecoder:
                 rgba = image.convert("RGBA")
         except SceneError:
             raise
+        except Image.UnidentifiedImageError:
+            raise doc.error(f"{what} is not a PNG or JPEG image") from None
         except Image.DecompressionBombError:
             raise doc.error(f"{what} is too large to decode (Pillow's decompression-bomb "
                             "limit)") from None
