@@ -1,7 +1,11 @@
 """The composite pass: the lit image, or a debug view of one buffer, into the output target.
 
-Lighting (view ``composite``): albedo x (ambient x (1 - A) + key x max(0, n.l)), with one key
-light fixed relative to the camera, then sRGB encoding. The debug views show one buffer each.
+Lighting (view ``composite``): albedo x (ambient x (1 - A) x B + key x max(0, n.l)) + E, with
+one key light fixed relative to the camera, then sRGB encoding. E is a glTF material's emissive
+colour and B = mix(1, baked, baked_ao) its baked occlusion (the occlusionTexture) when
+``baked_ao`` is above 0, as engines multiply baked and screen-space AO; both come from the
+G-buffer's ``surface`` target, which the frame asks for only when they apply.
+The debug views show one buffer each.
 Every view is one row of `VIEWS`: its name (the ``view`` setting), the buffers it shows (bound as
 ``u_<buffer>``) and what it shows; the shader branches on ``VIEW == VIEW_<NAME>``, defines made
 from the table, so a view is a row here plus its branch in shaders/composite.frag. The pass never
@@ -40,6 +44,9 @@ VIEWS: tuple[View, ...] = (
     View("normal", ("normal",), "view-space normal as n / 2 + 1/2"),
     View("depth", (), "linear depth from near (white) to far (black) over the scene's bounds"),
     View("albedo", ("albedo",), "base colour"),
+    View("baked", ("surface",), "the model's own baked occlusion (glTF occlusionTexture), "
+         "white = open"),
+    View("emissive", ("surface",), "emitted light (glTF emissive)"),
 )
 VIEW_BY_NAME = {v.name: v for v in VIEWS}
 
@@ -68,6 +75,11 @@ class CompositeParams:
     light_elevation: float = param(
         40.0, -90.0, 90.0, unit="degrees", doc="Key light elevation above the view direction"
     )
+    baked_ao: float = param(
+        0.0, 0.0, 1.0,
+        doc="How much of a glTF model's own baked occlusion (occlusionTexture) multiplies the "
+        "ambient term (0: ignored, as in comparisons)",
+    )
     curvature_view_scale: float = param(
         0.05, 1e-4, 100.0, unit="scene radii",
         doc="Curvature view: mean curvature (1/world units) times this times the scene radius "
@@ -88,14 +100,19 @@ class Composite(Effect):
         p = frame.params(self)
         reads = {"u_depth": buffers["depth"]}
         reads.update({f"u_{name}": buffers[name] for name in view.inputs})
-        program = self.program("composite.frag", p, **view_defines(view))
+        surface = view.name == "composite" and "surface" in buffers
+        if surface:  # lit with the emissive colour and the baked occlusion
+            reads["u_surface"] = buffers["surface"]
+        program = self.program("composite.frag", p, **view_defines(view),
+                               **({"HAS_SURFACE": 1} if surface else {}))
 
         def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)
             light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
                                            glm.cos(az) * glm.cos(el)))
             for name, value in (("u_light_dir", light), ("u_ambient", p.ambient),
-                                ("u_key", p.key), ("u_curvature_scale", p.curvature_view_scale)):
+                                ("u_key", p.key), ("u_curvature_scale", p.curvature_view_scale),
+                                ("u_baked_ao", p.baked_ao)):
                 if name in program:
                     program[name] = value
             self.rc.draw_fullscreen(program)

@@ -24,7 +24,7 @@ from kurv.effects.base import AOEffect
 from kurv.effects.blur import Blur
 from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
 from kurv.effects.curvature import Curvature
-from kurv.effects.gbuffer import GBuffer
+from kurv.effects.gbuffer import GBuffer, surface_extra
 from kurv.engine.params import param
 from kurv.engine.render.config import size_param
 from kurv.engine.render.frame import Frame
@@ -62,7 +62,14 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     ao_params = frame.params(ao)
     view = VIEW_BY_NAME[settings.view]
 
-    buffers = frame.effect(GBuffer).add(frame, ao.gbuffer_extras(ao_params))
+    extras = list(ao.gbuffer_extras(ao_params))
+    # The glTF material's emissive colour and baked occlusion, when shown or lit with.
+    scene = frame.scene
+    composite = frame.params(frame.effect(Composite))
+    if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
+            scene.has_emissive or composite.baked_ao > 0)):
+        extras.append(surface_extra(3 + len(extras)))
+    buffers = frame.effect(GBuffer).add(frame, extras)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))
         if ao_params.blur:

@@ -13,6 +13,9 @@ Outputs (docs/architecture.md conventions):
     NORMAL_MAP variant, for the batches that have one).
   * ``zbuffer``: the hardware depth attachment.
 
+The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
+occlusion (its occlusionTexture), written when the frame shows or lights with them.
+
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
 (`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
 defines of the shaders/gbuffer.frag variant that writes it (fragment outputs after the three
@@ -31,6 +34,7 @@ from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 
 DEPTH = TextureDesc(1, "f4")
+SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
 NORMAL = TextureDesc(4, "f4")
 ALBEDO = TextureDesc(4, "f1")
 ZBUFFER = TextureDesc(depth=True)
@@ -44,6 +48,11 @@ class GBufferExtra:
     name: str
     desc: TextureDesc
     defines: dict[str, Any] = field(default_factory=dict)
+
+
+def surface_extra(location: int) -> GBufferExtra:
+    """The ``surface`` target at fragment output `location` (after the other extras)."""
+    return GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1, "SURFACE_LOCATION": location})
 
 
 class GBuffer(Effect):

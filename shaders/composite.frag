@@ -1,6 +1,7 @@
 // Composite: the lit image or one debug view, sRGB-encoded, into the output target.
 // Inputs: u_depth (linear depth, 0 = background) and, by view, u_albedo, u_normal, u_ao or
-// u_ao_raw (occlusion A), u_curvature (k_max, k_min in 1/world units, positive = concave).
+// u_ao_raw (occlusion A), u_curvature (k_max, k_min in 1/world units, positive = concave),
+// u_surface (glTF emissive RGB, baked occlusion in alpha; with HAS_SURFACE in the lit view).
 // Defines (from the view table, effects/composite.py VIEWS): VIEW_<NAME> for every view and
 // VIEW, the one shown.
 #include "lib/frame.glsl"
@@ -14,6 +15,8 @@ uniform sampler2D u_normal;
 uniform sampler2D u_ao;
 uniform sampler2D u_ao_raw;
 uniform sampler2D u_curvature;
+uniform sampler2D u_surface;  // glTF emissive RGB and baked occlusion (HAS_SURFACE, views)
+uniform float u_baked_ao;
 
 uniform vec3 u_light_dir;
 uniform float u_ambient;
@@ -46,7 +49,15 @@ void main() {
     vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
     vec3 n = texelFetch(u_normal, px, 0).xyz;
     float A = occlusion(px);
-    c = albedo * (u_ambient * (1.0 - A) + u_key * max(dot(n, u_light_dir), 0.0));
+    float baked = 1.0;
+    vec3 emitted = vec3(0.0);
+#ifdef HAS_SURFACE
+    vec4 surface = texelFetch(u_surface, px, 0);
+    baked = mix(1.0, surface.a, u_baked_ao);
+    emitted = surface.rgb;
+#endif
+    c = albedo * (u_ambient * (1.0 - A) * baked + u_key * max(dot(n, u_light_dir), 0.0))
+        + emitted;
 #elif VIEW == VIEW_AO || VIEW == VIEW_AO_RAW
     out_color = vec4(vec3(1.0 - occlusion(px)), 1.0);  // debug views are display values
     return;
@@ -66,6 +77,11 @@ void main() {
     return;
 #elif VIEW == VIEW_ALBEDO
     c = texelFetch(u_albedo, px, 0).rgb;
+#elif VIEW == VIEW_BAKED
+    out_color = vec4(vec3(texelFetch(u_surface, px, 0).a), 1.0);  // a display value, as ao
+    return;
+#elif VIEW == VIEW_EMISSIVE
+    c = texelFetch(u_surface, px, 0).rgb;
 #endif
     out_color = vec4(srgb_encode(c), 1.0);
 }

@@ -9,6 +9,9 @@
 // With NORMAL_MAP the normal is the glTF normal texture's tangent-space normal
 // n_t = (2 t - 1) * (scale, scale, 1) turned into view space by the frame (T, B, N), with T the
 // vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
+// With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
+// (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
+// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -38,6 +41,16 @@ layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 #ifdef WRITE_CURVATURE
 layout(location = 3) out vec2 out_curvature;
+#endif
+#ifdef WRITE_SURFACE
+layout(location = SURFACE_LOCATION) out vec4 out_surface;
+uniform vec3 u_emissive;             // emissiveFactor (times KHR_materials_emissive_strength)
+uniform sampler2D u_emissive_map;    // sRGB: sampling linearises; white without one
+uniform sampler2D u_occlusion_map;   // linear, R channel; white without one
+uniform float u_occlusion_strength;  // 0 without an occlusion texture
+#ifdef NORMAL_MAP
+uniform ivec2 u_surface_uv;          // which uv column each map reads: 0 in_uv, 1 in_uv1
+#endif
 #endif
 
 void main() {
@@ -82,6 +95,15 @@ void main() {
         discard;
     }
     out_albedo = albedo;
+#ifdef WRITE_SURFACE
+    vec2 uv_emissive = v_uv, uv_occlusion = v_uv;
+#ifdef NORMAL_MAP
+    if (u_surface_uv.x == 1) uv_emissive = v_uv1;
+    if (u_surface_uv.y == 1) uv_occlusion = v_uv1;
+#endif
+    float occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, uv_occlusion).r - 1.0);
+    out_surface = vec4(u_emissive * texture(u_emissive_map, uv_emissive).rgb, occlusion);
+#endif
 #ifdef WRITE_CURVATURE
     out_curvature = shape_operator_curvatures(n, dFdx(v_view_position), dFdy(v_view_position),
                                               dFdx(n), dFdy(n));

@@ -614,8 +614,7 @@ def test_a_missing_image_kurv_never_reads_is_a_warning(tmp_path):
     b = GltfBuilder()
     b.add("images", {"uri": "missing_orm.png"})
     b.add("textures", {"source": 0})
-    b.add("materials", {"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0}},
-                        "occlusionTexture": {"index": 0}})
+    b.add("materials", {"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0}}})
     b.doc["meshes"] = [{"primitives": [{"attributes": {"POSITION": b.accessor(TRIANGLE)},
                                         "material": 0}]}]
     b.scene(b.node(mesh=0))

@@ -267,3 +267,34 @@ def test_a_normal_texture_turns_the_g_buffer_normal(render, tmp_path, tangents):
     bt = np.cross([0, 0, 1.0], t) * w
     expected = decoded[0] * t + decoded[1] * bt + decoded[2] * np.array([0, 0, 1.0])
     np.testing.assert_allclose(n, expected / np.linalg.norm(expected), atol=2e-3)
+
+
+def test_emissive_adds_to_the_lit_image_and_baked_occlusion_has_its_view(render, tmp_path):
+    from kurv.engine.params import Override
+
+    # Occlusion texel 102 / 255 = 0.4 at strength 0.5: baked = 1 + 0.5 (0.4 - 1) = 0.7.
+    image = np.full((1, 1, 3), 102)
+    b = GltfBuilder()
+    quad(b, {"emissiveFactor": [0.2, 0.4, 0.6], "occlusionTexture": {"index": 0,
+                                                                     "strength": 0.5},
+             "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1.5}}},
+         image=image)
+    path = b.write_gltf(tmp_path / "e.gltf")
+    dark = [Override("composite", "ambient", "0"), Override("composite", "key", "0")]
+    lit = render(scene_file(path, CAMERA, SIZE), overrides=dark, effect="none")
+    centre = lit.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
+    linear = np.array([0.3, 0.6, 0.9])  # emissive x strength 1.5
+    srgb = np.where(linear <= 0.0031308, linear * 12.92, 1.055 * linear ** (1 / 2.4) - 0.055)
+    np.testing.assert_allclose(centre, srgb, atol=1.5 / 255)
+    baked = render(scene_file(path, CAMERA, SIZE), view="baked", effect="none")
+    assert baked.image[SIZE[1] // 2, SIZE[0] // 2, 0] == pytest.approx(0.7 * 255, abs=1.5)
+    # With baked_ao = 1 the ambient term is multiplied by 0.7 (albedo 1, no AO, no key).
+    ambient = [Override("composite", "ambient", "0.5"), Override("composite", "key", "0"),
+               Override("composite", "baked_ao", "1")]
+    b = GltfBuilder()
+    quad(b, {"occlusionTexture": {"index": 0, "strength": 0.5}}, image=image)
+    path = b.write_gltf(tmp_path / "o.gltf")
+    shaded = render(scene_file(path, CAMERA, SIZE), overrides=ambient, effect="none")
+    value = shaded.image[SIZE[1] // 2, SIZE[0] // 2, 0] / 255
+    expected = 0.5 * 0.7
+    assert value == pytest.approx(1.055 * expected ** (1 / 2.4) - 0.055, abs=1.5 / 255)

@@ -33,7 +33,8 @@ from kurv.engine.scene import gltf_limits as limits
 # Extensions the reader implements: a file that requires one of these is read.
 # KHR_mesh_quantization only widens the component types attributes may use, which the accessor
 # decoder (engine/scene/gltf_accessors.py) reads anyway.
-IMPLEMENTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform"})
+IMPLEMENTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform",
+                                    "KHR_materials_emissive_strength"})
 # Extensions that change what the file's data means for kurv's pictures if ignored are listed
 # with the reason the refusal gives; any other required extension is refused plainly.
 REFUSAL_HINTS = {

@@ -175,14 +175,15 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
             doc.warn("alpha BLEND materials are drawn opaque (the G-buffer keeps one surface "
                      "per pixel)")
             blend_warned = True
-        vertex_rows, tri, texture_key, normal_key = _rows(item, material, images, textures, doc)
+        vertex_rows, tri, texture_key, normal_key, surface = _rows(item, material, images,
+                                                                  textures, doc)
         rows.append(vertex_rows)
         faces.append(tri)
         uv1.append(vertex_rows[:, 16:18] if normal_key is not None else None)
         cutoff = material.alpha_cutoff if material is not None and \
             material.alpha_mode == "MASK" else None
         double = material.double_sided if material is not None else True
-        key = (texture_key, cutoff, double, normal_key)
+        key = (texture_key, cutoff, double, normal_key, surface)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     batches = []
     for group in groups.values():
@@ -190,7 +191,12 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         all_rows = np.concatenate([rows[s] for s in group.slots])
         all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
         group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
-        texture_key, cutoff, double, normal_key = group.key
+        texture_key, cutoff, double, normal_key, surface = group.key
+        emissive, emissive_key, occlusion_key, strength, surface_uv = surface
+
+        def image_of(key):
+            return textures[key] if key is not None else (None, None)
+
         image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
         normal_image, normal_sampler = (textures[normal_key[:2]] if normal_key is not None
                                         else (None, None))
@@ -198,7 +204,12 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
                              batch_faces.astype(np.uint32), image, sampler=sampler,
                              alpha_cutoff=cutoff, double_sided=double,
                              normal_texture=normal_image, normal_sampler=normal_sampler,
-                             normal_scale=normal_key[2] if normal_key is not None else 1.0))
+                             normal_scale=normal_key[2] if normal_key is not None else 1.0,
+                             emissive=emissive, emissive_texture=image_of(emissive_key)[0],
+                             emissive_sampler=image_of(emissive_key)[1],
+                             occlusion_texture=image_of(occlusion_key)[0],
+                             occlusion_sampler=image_of(occlusion_key)[1],
+                             occlusion_strength=strength, surface_uv=surface_uv))
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
@@ -214,7 +225,8 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
 
 
 def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
-          textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None, tuple | None]:
+          textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None, tuple | None,
+                                        tuple]:
     prim = item.primitive
     positions = item.positions
     faces = prim.triangles.copy()
@@ -237,17 +249,23 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
     if prim.colors is not None:
         colors = prim.colors if material is None else colors * prim.colors
     texture_key = None
-    ref = material.base_texture if material is not None else None
-    if ref is not None:
-        if ref.texcoord < len(prim.texcoords):
-            uv = ref.transform_uv(prim.texcoords[ref.texcoord])
-            uv = np.c_[uv[:, 0], 1.0 - uv[:, 1]]  # glTF's v runs down the image
-            texture_key = (ref.image, ref.sampler)
-            if texture_key not in textures:
-                textures[texture_key] = (images.rgba(ref.image), ref.sampler)
-        else:
-            doc.warn(f"a base-colour texture reads TEXCOORD_{ref.texcoord}, which its primitive "
-                     "lacks (drawn untextured)")
+    base = material.base_texture if material is not None else None
+    if base is not None and base.texcoord >= len(prim.texcoords):
+        doc.warn(f"a base-colour texture reads TEXCOORD_{base.texcoord}, which its primitive "
+                 "lacks (drawn untextured)")
+        base = None
+    # The uv column holds the base-colour texture's set or, without one, the emissive or
+    # occlusion texture's.
+    uv_ref = base or next((r for r in (material.emissive_texture, material.occlusion_texture)
+                           if r is not None and r.texcoord < len(prim.texcoords)), None) \
+        if material is not None else None
+    if uv_ref is not None:
+        uv = uv_ref.transform_uv(prim.texcoords[uv_ref.texcoord])
+        uv = np.c_[uv[:, 0], 1.0 - uv[:, 1]]  # glTF's v runs down the image
+    if base is not None:
+        texture_key = (base.image, base.sampler)
+        if texture_key not in textures:
+            textures[texture_key] = (images.rgba(base.image), base.sampler)
     normal_key = None
     ref = material.normal_texture if material is not None else None
     width = FLOATS_PER_VERTEX
@@ -269,14 +287,54 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         if tangents is None:
             tangents = generated_tangents(positions, normals, uv1, faces)
         out[:, 12:16], out[:, 16:18] = tangents, uv1
-    return out, faces, texture_key, normal_key
+    surface = _surface_key(material, uv_ref, ref if normal_key is not None else None, images,
+                           textures, doc)
+    return out, faces, texture_key, normal_key, surface
+
+
+def _uv_of(ref) -> tuple:
+    """What decides a texture's uv: its set and its KHR_texture_transform."""
+    return (ref.texcoord, ref.offset, ref.rotation, ref.scale)
+
+
+def _surface_key(material: Material | None, uv_ref, normal_ref, images: ImageDecoder,
+                 textures: dict, doc) -> tuple:
+    """(emissive factor, emissive texture key, occlusion texture key, strength, uv columns):
+    the emissive and occlusion maps read the uv column that has their set and transform (the
+    base colour's, or the normal map's); one that matches neither is dropped with a warning."""
+    if material is None:
+        return ((0.0, 0.0, 0.0), None, None, 0.0, (0, 0))
+    keys, columns = [], []
+    for ref, kind in ((material.emissive_texture, "emissive"),
+                      (material.occlusion_texture, "occlusion")):
+        column = None
+        if ref is not None:
+            if uv_ref is not None and _uv_of(ref) == _uv_of(uv_ref):
+                column = 0
+            elif normal_ref is not None and _uv_of(ref) == _uv_of(normal_ref):
+                column = 1
+            else:
+                doc.warn(f"an {kind} texture reads a uv set (or transform) that neither the "
+                         "base colour nor the normal texture uses (drawn without it)")
+        if column is None:
+            keys.append(None)
+            columns.append(0)
+            continue
+        key = (ref.image, ref.sampler)
+        if key not in textures:
+            textures[key] = (images.rgba(ref.image), ref.sampler)
+        keys.append(key)
+        columns.append(column)
+    strength = material.occlusion_texture.strength if keys[1] is not None else 0.0
+    return (tuple(material.emissive), keys[0], keys[1], strength, tuple(columns))
 
 
 def _warn_unused_missing_images(model: GltfModel, materials: list[Material]) -> None:
     """A missing image file that kurv never reads is a warning, not an error."""
     doc = model.doc
-    used = {ref.image for m in materials for ref in (m.base_texture, m.normal_texture)
-            if ref is not None}
+    used = {ref.image for m in materials
+            for ref in (m.base_texture, m.normal_texture, m.emissive_texture,
+                        m.occlusion_texture) if ref is not None}
     for index, image in enumerate(doc.gltf.images):
         uri = image.uri
         if index in used or not isinstance(uri, str) or uri.startswith("data:"):

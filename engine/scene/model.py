@@ -45,6 +45,13 @@ class Batch:
     normal_texture: Image.Image | None = None  # tangent-space normals (linear RGB)
     normal_sampler: Any = None
     normal_scale: float = 1.0
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)  # linear RGB emissive factor
+    emissive_texture: Image.Image | None = None  # sRGB
+    emissive_sampler: Any = None
+    occlusion_texture: Image.Image | None = None  # glTF's baked AO, R channel, linear
+    occlusion_sampler: Any = None
+    occlusion_strength: float = 0.0  # 0 without an occlusion texture
+    surface_uv: tuple[int, int] = (0, 0)  # uv column of the emissive and occlusion maps
 
     @property
     def triangle_count(self) -> int:
@@ -140,8 +147,11 @@ class GpuScene:
                           batch.sampler.wrap_t == MIRRORED_REPEAT)
             normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
                           if batch.normal_texture is not None else None)
-            self._buffers.append(_GpuBatch(vbo, ibo, texture(batch.texture, batch.sampler),
-                                           batch.triangle_count * 3, mirror, batch, normal_map))
+            self._buffers.append(_GpuBatch(
+                vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
+                mirror, batch, normal_map,
+                texture(batch.emissive_texture, batch.emissive_sampler),
+                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
         self._textures = list(textures.values())
         self._vaos: dict[tuple[int, int], Any] = {}
 
@@ -172,7 +182,8 @@ class GpuScene:
         of the same shaders), their normal map bound to `unit` + 1; without it they are drawn
         with their vertex normals. Per batch it sets `u_alpha_cutoff` (0: keep every fragment)
         and `u_mirror` (mirrored repeat per axis, done in the shader) when the program has
-        them, and culls back faces of single-sided batches.
+        them, and culls back faces of single-sided batches. A program that writes the
+        ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
         """
         if self._version != self.scene.version:
             self._update()
@@ -187,6 +198,15 @@ class GpuScene:
                 b.normal_map.use(unit + 1)
                 prog["u_normal_map"] = unit + 1
                 prog["u_normal_scale"] = b.batch.normal_scale
+            if "u_emissive" in prog:
+                b.emissive_map.use(unit + 2)
+                b.occlusion_map.use(unit + 3)
+                prog["u_emissive"] = b.batch.emissive
+                prog["u_emissive_map"] = unit + 2
+                prog["u_occlusion_map"] = unit + 3
+                prog["u_occlusion_strength"] = b.batch.occlusion_strength
+                if "u_surface_uv" in prog:
+                    prog["u_surface_uv"] = b.batch.surface_uv
             if "u_alpha_cutoff" in prog:
                 prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
             if "u_mirror" in prog:
@@ -200,6 +220,11 @@ class GpuScene:
             self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
         if culling:
             self.ctx.disable(moderngl.CULL_FACE)
+
+    @property
+    def has_emissive(self) -> bool:
+        """Whether any batch emits light (the frame then has the G-buffer write ``surface``)."""
+        return any(any(b.batch.emissive) for b in self._buffers)
 
     @property
     def has_normal_maps(self) -> bool:
@@ -234,6 +259,8 @@ class _GpuBatch:
     mirror: tuple[bool, bool]
     batch: Batch
     normal_map: Any = None
+    emissive_map: Any = None
+    occlusion_map: Any = None
 
 
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
