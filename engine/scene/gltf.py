@@ -93,7 +93,10 @@ def load_model(path: str | os.PathLike, clip: int | str | None = None,
         known = ", ".join(sorted(supported_suffixes()))
         raise SceneError(f"unsupported model format {quote(suffix)} (supported: {known})", path)
     if suffix in GLTF_SUFFIXES:
-        return scene_from_gltf(read_gltf(path), clip, time)
+        # numpy's overflow warnings would leak as stray lines: every result is checked for
+        # finite values instead, and refused with one line.
+        with np.errstate(all="ignore"):
+            return scene_from_gltf(read_gltf(path), clip, time)
     resolver = _FolderResolver(path)
     try:
         loaded = trimesh.load(str(path), force="scene", process=False, resolver=resolver)

@@ -68,11 +68,11 @@ class Accessors:
     def info(self, index: Any, what: str) -> tuple[int, str, bool, int]:
         """(componentType, type, normalized, count) of accessor `index`, each checked."""
         acc = self._accessor(index, what)
-        if acc.componentType not in COMPONENT_TYPES:
+        if not _is_int(acc.componentType) or acc.componentType not in COMPONENT_TYPES:
             raise self.doc.error(f"accessor {index} has componentType "
                                  f"{quote(acc.componentType)} (glTF 2.0 allows "
                                  f"{', '.join(map(str, COMPONENT_TYPES))})")
-        if acc.type not in TYPES:
+        if not isinstance(acc.type, str) or acc.type not in TYPES:
             raise self.doc.error(f"accessor {index} has type {quote(acc.type)} (glTF allows "
                                  f"{', '.join(TYPES)})")
         count = acc.count
@@ -149,7 +149,7 @@ class Accessors:
         if not isinstance(ind, pygltflib.AccessorSparseIndices) or not isinstance(
                 val, pygltflib.AccessorSparseValues):
             raise self.doc.error(f"accessor {index}: sparse needs indices and values")
-        if ind.componentType not in INDEX_TYPES:
+        if not _is_int(ind.componentType) or ind.componentType not in INDEX_TYPES:
             raise self.doc.error(f"accessor {index}: sparse indices have component type "
                                  f"{quote(ind.componentType)} (must be an unsigned integer "
                                  "type)")

@@ -103,7 +103,7 @@ def read_animations(doc: Document, accessors: Accessors, targets: list[int]) -> 
             target = getattr(channel, "target", None)
             path = getattr(target, "path", None)
             node = getattr(target, "node", None)
-            if path not in PATHS:
+            if not isinstance(path, str) or path not in PATHS:
                 if isinstance(path, str):  # e.g. KHR_animation_pointer's "pointer"
                     doc.warn(f"ignoring animation channels with path {quote(path)}")
                     continue

@@ -104,9 +104,9 @@ class Document:
 
     def buffer(self, index: int) -> bytes:
         """The bytes of buffer `index`, at least its byteLength long (checked)."""
-        if index in self._buffers:
-            return self._buffers[index]
         buffers = self.gltf.buffers
+        if isinstance(index, int) and not isinstance(index, bool) and index in self._buffers:
+            return self._buffers[index]
         if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(buffers):
             raise self.error(f"buffer {quote(index)} does not exist ({len(buffers)} buffers)")
         buf = buffers[index]

@@ -67,6 +67,9 @@ class Primitive:
 
 
 def _normalise(v: np.ndarray) -> np.ndarray:
+    # Divide by the largest component first: the norm of huge (finite) vectors would overflow.
+    big = np.max(np.abs(v), axis=1, keepdims=True)
+    v = v / np.where(big > 0, big, 1)
     length = np.linalg.norm(v, axis=1, keepdims=True)
     return v / np.where(length > 0, length, 1)
 
@@ -110,7 +113,7 @@ def read_mesh(doc: Document, accessors: Accessors, index: int) -> tuple[list[Pri
     for p_index, prim in enumerate(prims):
         what = f"mesh {index} primitive {p_index}"
         mode = TRIANGLES if prim.mode is None else prim.mode
-        if mode not in MODE_NAMES:
+        if not isinstance(mode, int) or isinstance(mode, bool) or mode not in MODE_NAMES:
             raise doc.error(f"{what} has mode {quote(mode)} (glTF allows 0 to 6)")
         if mode < TRIANGLES:
             doc.warn("skipping point and line primitives (kurv draws triangles)")
@@ -123,6 +126,8 @@ def read_mesh(doc: Document, accessors: Accessors, index: int) -> tuple[list[Pri
     if mesh.weights:
         from kurv.engine.scene.gltf_nodes import numbers
 
+        if not isinstance(mesh.weights, list):
+            raise doc.error(f"mesh {index}'s weights must be an array of numbers")
         weights = numbers(doc, mesh.weights, len(mesh.weights), f"mesh {index}'s weights")
         if len(weights) != targets:
             raise doc.error(f"mesh {index} has {len(weights)} default weights for {targets} "

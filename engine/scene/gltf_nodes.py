@@ -112,8 +112,9 @@ def read_transform(doc: Document, index: int) -> NodeTransform:
                                                              f"{what}'s translation")
     r = (np.array([0.0, 0, 0, 1]) if node.rotation is None
          else numbers(doc, node.rotation, 4, f"{what}'s rotation"))
-    length = float(np.linalg.norm(r))
-    if not length > 1e-6:
+    with np.errstate(over="ignore"):
+        length = float(np.linalg.norm(r))
+    if not 1e-6 < length < 1e6:  # a unit quaternion, give or take an exporter's rounding
         raise doc.error(f"{what}'s rotation is not a unit quaternion (length {length:g})")
     s = np.ones(3) if node.scale is None else numbers(doc, node.scale, 3, f"{what}'s scale")
     return NodeTransform(None, t, r / length, s)

@@ -45,6 +45,9 @@ from kurv.engine.scene.gltf_nodes import (
 )
 
 
+FLOAT32_MAX = float(np.finfo(np.float32).max) / 16  # headroom for the view transform
+
+
 def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
@@ -129,6 +132,10 @@ class GltfModel:
     def pose(self, animation: int | str | None = None, time: float = 0.0) -> Pose:
         """Node world matrices and morph weights with `animation` sampled at `time` seconds
         (the file's rest pose without an animation)."""
+        with np.errstate(all="ignore"):  # a non-finite result is refused below
+            return self._pose(animation, time)
+
+    def _pose(self, animation: int | str | None, time: float) -> Pose:
         transforms = self.hierarchy.transforms
         weights = {i.node: self._rest_weights(i) for i in self.instances}
         if animation is not None and self.animations:
@@ -163,7 +170,7 @@ class GltfModel:
         """Every drawn primitive at `pose` (the rest pose by default), morphed, skinned and
         transformed to world space on the CPU."""
         pose = pose or self.pose()
-        with np.errstate(over="ignore", invalid="ignore"):  # overflow is checked and refused
+        with np.errstate(all="ignore"):  # overflow is checked and refused
             return list(self._world_primitives(pose))
 
     def _world_primitives(self, pose: Pose) -> Iterator[WorldPrimitive]:
@@ -184,10 +191,14 @@ class GltfModel:
                     m = pose.world[instance.node]
                     mirrored = bool(np.linalg.det(m[:3, :3]) < 0)
                 positions = transform_points(m, p)
-                if not np.isfinite(positions).all():
+                # The GPU draws float32: a finite float64 past its range would become inf.
+                if not np.isfinite(positions).all() or np.abs(positions).max() > FLOAT32_MAX:
                     raise SceneError(f"node {instance.node}'s transformed vertices overflow "
-                                     "(NaN or infinite coordinates)", self.path)
+                                     "(NaN, infinite or beyond float32 coordinates)", self.path)
                 normals = transform_normals(m, n) if n is not None else None
+                if normals is not None and not np.isfinite(normals).all():
+                    raise SceneError(f"node {instance.node}'s transformed normals are not "
+                                     "finite (a degenerate transform or morph)", self.path)
                 tangents = None
                 if t is not None:
                     linear = m[..., :3, :3]
@@ -247,6 +258,8 @@ def read_gltf(path: str | Path) -> GltfModel:
                     raise doc.error(f"mesh {instance.mesh} uses joint {int(prim.joints.max())}"
                                     f", past the {k} joints of skin {instance.skin}")
         raw = doc.raw["nodes"][instance.node].get("weights")  # pygltflib's Node lacks it
+        if raw is not None and not isinstance(raw, list):
+            raise doc.error(f"node {instance.node}'s weights must be an array of numbers")
         if raw:
             w = numbers(doc, raw, len(raw), f"node {instance.node}'s weights")
             if len(w) != len(default):

@@ -84,7 +84,8 @@ class Scene:
         """
         if self.animation is None or (clip, time) == (self.pose_clip, self.pose_time):
             return
-        rows = self.animation.vertices(clip, time, [b.vertices for b in self.batches])
+        with np.errstate(all="ignore"):  # the reader refuses non-finite poses itself
+            rows = self.animation.vertices(clip, time, [b.vertices for b in self.batches])
         for batch, new in zip(self.batches, rows, strict=True):
             batch.vertices = new.astype(np.float32)
         positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
