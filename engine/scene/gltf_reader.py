@@ -44,7 +44,6 @@ from kurv.engine.scene.gltf_nodes import (
     read_hierarchy,
 )
 
-
 FLOAT32_MAX = float(np.finfo(np.float32).max) / 16  # headroom for the view transform
 
 
