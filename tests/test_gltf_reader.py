@@ -621,3 +621,18 @@ def test_a_missing_image_kurv_never_reads_is_a_warning(tmp_path):
     scene = load_model(b.write_gltf(tmp_path / "orm.gltf"))
     assert scene.warnings == ["image 0 'missing_orm.png' is missing (kurv does not use it)"]
     assert scene.triangle_count == 1
+
+
+def test_an_obj_with_uvs_and_no_material_library_is_default_grey(tmp_path):
+    from kurv.engine.scene.gltf import load_model
+
+    obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+    (tmp_path / "plain.obj").write_text(obj)
+    batch = load_model(tmp_path / "plain.obj").batches[0]
+    assert batch.texture is None
+    np.testing.assert_allclose(batch.vertices[:, 8:12], [[0.8, 0.8, 0.8, 1.0]] * 3)
+    # with a material library its diffuse colour is kept
+    (tmp_path / "red.mtl").write_text("newmtl red\nKd 1.0 0.0 0.0\n")
+    (tmp_path / "red.obj").write_text("mtllib red.mtl\nusemtl red\n" + obj)
+    batch = load_model(tmp_path / "red.obj").batches[0]
+    np.testing.assert_allclose(batch.vertices[0, 8:11], [1.0, 0.0, 0.0], atol=1e-6)

@@ -110,10 +110,19 @@ def load_model(path: str | os.PathLike, clip: int | str | None = None,
     if resolver.refused:  # trimesh skips unreadable images with a warning; we refuse the file
         raise SceneError(resolver.refused[0], path)
     assert isinstance(loaded, trimesh.Scene)  # force="scene"
-    return _flatten(loaded, path)
+    # An OBJ without a material library gets trimesh's default material (grey 0.4 times a
+    # grey 2x2 texture: nearly black); kurv draws it in its own default grey instead.
+    materials = suffix != ".obj" or _obj_has_materials(path)
+    return _flatten(loaded, path, materials)
 
 
-def _flatten(loaded: trimesh.Scene, path: Path) -> Scene:
+def _obj_has_materials(path: Path) -> bool:
+    """Whether an OBJ names a material library (an ``mtllib`` line)."""
+    with path.open("rb") as f:
+        return any(line.lstrip().startswith(b"mtllib") for line in f)
+
+
+def _flatten(loaded: trimesh.Scene, path: Path, materials: bool = True) -> Scene:
     groups: dict[int, tuple[Image.Image | None, list[np.ndarray], list[np.ndarray]]] = {}
     nodes = 0
     meshes: set[str] = set()
@@ -126,6 +135,7 @@ def _flatten(loaded: trimesh.Scene, path: Path) -> Scene:
         nodes += 1
         meshes.add(name)
         vertices, faces, texture = _world_vertices(geom, name, np.asarray(transform, np.float64),
+                                                   materials,
                                                    path)
         key = id(texture) if texture is not None else 0
         entry = groups.setdefault(key, (texture, [], []))
@@ -145,7 +155,8 @@ def _flatten(loaded: trimesh.Scene, path: Path) -> Scene:
                  mesh_count=len(meshes))
 
 
-def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, path: Path):
+def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, materials: bool,
+                    path: Path):
     local = np.asarray(geom.vertices, dtype=np.float64)
     bad = int(np.count_nonzero(~np.isfinite(local).all(axis=1)))
     if bad:
@@ -173,19 +184,20 @@ def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, pat
         # file's normals: rewind the faces that point against them.
         against = np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)) < 0
         faces[against] = faces[against][:, [0, 2, 1]]
-    uv, colors, texture = _material(geom, len(positions))
+    uv, colors, texture = _material(geom, len(positions), materials)
     out = np.empty((len(positions), FLOATS_PER_VERTEX), dtype=np.float64)
     out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
     return out, faces, texture
 
 
-def _material(geom: trimesh.Trimesh, count: int):
-    """Per-vertex uv, linear RGBA base colour and the base-colour image (or None)."""
+def _material(geom: trimesh.Trimesh, count: int, materials: bool = True):
+    """Per-vertex uv, linear RGBA base colour and the base-colour image (or None); with
+    `materials` false, trimesh's made-up default material is ignored."""
     visual = geom.visual
     uv = np.zeros((count, 2))
     colors = np.tile(DEFAULT_ALBEDO, (count, 1))
     texture = None
-    if isinstance(visual, trimesh.visual.TextureVisuals):
+    if isinstance(visual, trimesh.visual.TextureVisuals) and materials:
         material = visual.material
         factor = getattr(material, "baseColorFactor", None)
         if factor is None and hasattr(material, "diffuse"):
