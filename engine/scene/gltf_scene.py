@@ -51,6 +51,14 @@ class _Group:
     order: np.ndarray | None = None  # kept rows of the concatenated primitives, in batch order
 
 
+def _vertex_sums(count: int, faces: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(count, 3): for each vertex, the sum of `values` (per face, (m, 3)) over its faces
+    (np.bincount per column: several times faster than np.add.at)."""
+    ids = faces.ravel()
+    per_corner = np.repeat(values, 3, axis=0)
+    return np.stack([np.bincount(ids, per_corner[:, d], count) for d in range(3)], axis=1)
+
+
 def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Vertex normals as the sum of adjacent face normals weighted by area, unit length.
 
@@ -59,9 +67,7 @@ def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarra
     """
     tri = positions[faces]
     cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = np.zeros_like(positions)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], cross)
+    normals = _vertex_sums(len(positions), faces, cross)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return normals / np.where(length > 0, length, 1)
 
@@ -83,10 +89,7 @@ def generated_tangents(positions: np.ndarray, normals: np.ndarray, uv: np.ndarra
     r = np.where(np.abs(det) > 1e-20, 1.0 / np.where(det == 0, 1, det), 0.0)[:, None]
     du = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * r * np.abs(det)[:, None]
     dv = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * r * np.abs(det)[:, None]
-    tan, bit = np.zeros_like(positions), np.zeros_like(positions)
-    for k in range(3):
-        np.add.at(tan, faces[:, k], du)
-        np.add.at(bit, faces[:, k], dv)
+    tan, bit = _vertex_sums(len(positions), faces, du), _vertex_sums(len(positions), faces, dv)
     tan -= normals * np.einsum("ij,ij->i", normals, tan)[:, None]
     length = np.linalg.norm(tan, axis=1, keepdims=True)
     # a fallback tangent: the axis least aligned with N, made orthogonal to it
