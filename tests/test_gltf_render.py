@@ -298,3 +298,30 @@ def test_emissive_adds_to_the_lit_image_and_baked_occlusion_has_its_view(render,
     value = shaded.image[SIZE[1] // 2, SIZE[0] // 2, 0] / 255
     expected = 0.5 * 0.7
     assert value == pytest.approx(1.055 * expected ** (1 / 2.4) - 0.055, abs=1.5 / 255)
+
+
+def test_the_demo_plays_cesium_man_and_a_pauses_it(gl_context, tmp_path):
+    from demo_driver import FRAME_TIME, DemoDriver
+
+    from kurv.tools.demo.options import DemoOptions
+
+    driver = DemoDriver(DemoOptions(scene=SCENES / "cesium_man.toml", size=(320, 240),
+                                    vsync=False, ui=False, shot_dir=tmp_path),
+                        restore=gl_context)
+    try:
+        s = driver.session
+        assert s.playing and s.clip == 0
+        start = s.clip_time
+        driver.frame(4)
+        assert s.clip_time == pytest.approx(start + 4 * FRAME_TIME)  # speed 1
+        assert s.model.pose_time == s.clip_time
+        first = driver.image().copy()
+        driver.frame(6)
+        assert np.abs(driver.image().astype(int) - first).max() > 50  # he walked on
+        driver.key("A")  # pause
+        paused = s.clip_time
+        driver.frame(3)
+        assert not s.playing and s.clip_time == paused
+        assert driver.app.gl_errors == []
+    finally:
+        driver.close()

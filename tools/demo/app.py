@@ -108,6 +108,7 @@ class DemoApp(mglw.WindowConfig):
         if not self._ui_wants_keyboard():
             s.orbit.navigate(self._held, self._shift, frame_time, h)
         self.input.io.delta_time = max(frame_time, MIN_DT)
+        s.advance(frame_time)  # an animated glTF model plays its clip
         self.textures = s.render(self.wnd.fbo, (w, h), self.exports)
         error = self.ctx.error
         if error != "GL_NO_ERROR":

@@ -58,6 +58,7 @@ HOTKEYS = (
     Hotkey("P", "screenshot: PNG + scene file", lambda s: s.request_screenshot()),
     Hotkey("Y", "vsync on/off", lambda s: setattr(s, "vsync", not s.vsync)),
     Hotkey("H", "hide/show this panel", lambda s: setattr(s, "show_ui", not s.show_ui)),
+    Hotkey("A", "play/pause the glTF animation", lambda s: s.toggle_play()),
 )
 
 
@@ -99,6 +100,29 @@ class DemoSession:
         self.scene = scene
         self.model = self.offscreen.model
         self.orbit = Orbit.from_camera(self.offscreen.camera)
+        # An animated glTF model plays its clip (the scene's [animation], else the first),
+        # looping, from the scene's time.
+        self.clip, self.clip_time = scene.pose(self.model)
+        if self.model.animation is not None and self.clip is None:
+            self.clip = 0
+        self.playing = self.model.animation is not None
+
+    # -- animation ---------------------------------------------------------------------------
+
+    def toggle_play(self) -> None:
+        """Pause or resume the animation (a model without one ignores it)."""
+        self.playing = not self.playing and self.model.animation is not None
+
+    def advance(self, seconds: float) -> None:
+        """Move the playing clip on by `seconds` of wall time (times the scene's speed),
+        looping at its end, and pose the model there."""
+        if not self.playing or self.model.animation is None:
+            return
+        speed = self.scene.animation.speed if self.scene.animation is not None else 1.0
+        duration = self.model.animation.clips[self.model.animation.clip_index(self.clip)][1]
+        t = self.clip_time + speed * seconds
+        self.clip_time = t % duration if duration > 0 else 0.0
+        self.model.set_pose(self.clip, self.clip_time)
 
     def load(self, path: str | Path) -> bool:
         """Load another scene file; on failure keep the current scene and set `error`."""
