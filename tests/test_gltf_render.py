@@ -325,3 +325,15 @@ def test_the_demo_plays_cesium_man_and_a_pauses_it(gl_context, tmp_path):
         assert driver.app.gl_errors == []
     finally:
         driver.close()
+
+
+def test_kurv_render_of_cesium_man_at_two_times_gives_two_poses(tmp_path, capsys, gl_context):
+    depth = {}
+    for t in ("0.3", "1.1"):
+        status = main(["render", str(SCENES / "cesium_man.toml"), "--time", t, "--size",
+                       "64x64", "-o", str(tmp_path / f"{t}.png"), "--effect", "none",
+                       "--aov", f"depth={tmp_path / f'{t}.npy'}"])
+        assert status == 0
+        depth[t] = np.load(tmp_path / f"{t}.npy")
+    changed = (depth["0.3"] > 0) != (depth["1.1"] > 0)
+    assert changed.sum() > 30  # the silhouette moved: arms and legs swing
