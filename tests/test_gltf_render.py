@@ -306,8 +306,7 @@ def test_the_demo_plays_cesium_man_and_a_pauses_it(gl_context, tmp_path):
     from kurv.tools.demo.options import DemoOptions
 
     driver = DemoDriver(DemoOptions(scene=SCENES / "cesium_man.toml", size=(320, 240),
-                                    vsync=False, ui=False, shot_dir=tmp_path),
-                        restore=gl_context)
+                                    vsync=False, ui=False, shot_dir=tmp_path))
     try:
         s = driver.session
         assert s.playing and s.clip == 0
