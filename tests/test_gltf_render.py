@@ -209,6 +209,10 @@ def test_kurv_render_time_and_frames(tmp_path, capsys, gl_context):
     assert [f.name for f in files] == [f"strip_{i:04d}.png" for i in range(10)]
     first, last = (np.asarray(Image.open(f)) for f in (files[0], files[-1]))
     assert np.abs(first.astype(int) - last).max() > 50
+    status = main(["render", str(path), "--frames", "4", "--fps", "10", "-o",
+                   str(tmp_path / "walk.gif"), "--size", "32x32"])
+    gif = Image.open(tmp_path / "walk.gif")
+    assert status == 0 and gif.n_frames == 4 and gif.info["duration"] == 100
     capsys.readouterr()
     status = main(["render", str(path), "--frames", "3", "-o", str(tmp_path / "x.png")])
     err = capsys.readouterr().err.strip()

@@ -51,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "else the rest pose")
     p.add_argument("--frames", type=int, metavar="N",
                    help=f"render N frames of the animation (1 to {MAX_FRAMES}) into the folder "
-                   "-o names, as NAME_0000.png, NAME_0001.png, ...")
+                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif")
     p.add_argument("--fps", type=float, default=24.0, metavar="F",
                    help="frames per second of --frames (default 24): frame i is at "
                    "time + speed * i / F")
@@ -158,8 +158,8 @@ def _parse_timing(args: argparse.Namespace) -> _Timing:
         if not (math.isfinite(fps) and 0 < fps <= 1000):
             raise KurvError(f"{fps!r} is out of range (more than 0, up to 1000)", "--fps")
         if not args.output or Path(args.output).suffix.lower() == ".png":
-            raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...)",
-                            "--frames")
+            raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...) "
+                            "or -o NAME.gif", "--frames")
         if args.aov:
             raise KurvError("--aov cannot be combined with --frames", "--frames")
     return _Timing(time, frames, fps)
@@ -175,6 +175,19 @@ def _render_frames(renderer, scene, output: str, timing: _Timing) -> list[Path]:
         raise KurvError("--frames needs an animated glTF model", scene.source)
     _, start = scene.pose(model, timing.time)
     speed = scene.animation.speed if scene.animation is not None else 1.0
+    if folder.suffix.lower() == ".gif":  # an animated GIF (Pillow), written when complete
+        from PIL import Image
+
+        from kurv.engine.output import atomic_path
+
+        frames = []
+        for i in range(timing.frames):
+            renderer.set_time(scene, start + speed * i / timing.fps)
+            frames.append(Image.fromarray(renderer.render().image))
+        with atomic_path(folder) as tmp:
+            frames[0].save(tmp, format="GIF", save_all=True, append_images=frames[1:],
+                           duration=round(1000 / timing.fps), loop=0)
+        return [folder]
     written = []
     for i in range(timing.frames):
         renderer.set_time(scene, start + speed * i / timing.fps)
