@@ -143,6 +143,16 @@ def test_strips_and_fans_make_the_spec_triangles_and_lines_are_skipped(tmp_path)
         assert np.cross(c - a, d - a)[2] > 0
 
 
+def test_a_model_whose_primitives_make_no_triangle_is_refused(tmp_path):
+    from kurv.engine.scene.gltf import load_model
+
+    b = GltfBuilder()
+    b.scene(b.node(mesh=b.mesh(TRIANGLE, indices=[0, 1])), b.node(mesh=b.mesh(TRIANGLE,
+                                                                              mode=1)))
+    with pytest.raises(SceneError, match="contains no triangles"):
+        load_model(b.write_gltf(tmp_path / "none.gltf"))
+
+
 def test_indices_past_the_vertices_are_refused(tmp_path):
     b = GltfBuilder()
     b.scene(b.node(mesh=b.mesh(TRIANGLE, indices=[0, 1, 4294967295])))

@@ -115,14 +115,18 @@ def read_mesh(doc: Document, accessors: Accessors, index: int) -> tuple[list[Pri
         mode = TRIANGLES if prim.mode is None else prim.mode
         if not isinstance(mode, int) or isinstance(mode, bool) or mode not in MODE_NAMES:
             raise doc.error(f"{what} has mode {quote(mode)} (glTF allows 0 to 6)")
+        # the mesh's morph target count, skipped primitives included (glTF: all primitives
+        # of a mesh have the same number of targets)
+        targets = max(targets, len(prim.targets) if isinstance(prim.targets, list) else 0)
         if mode < TRIANGLES:
             doc.warn("skipping point and line primitives (kurv draws triangles)")
             continue
         primitive = read_primitive(doc, accessors, prim, mode, what)
         if primitive is not None:
             out.append(primitive)
-            targets = max(targets, len(primitive.targets))
     weights = np.zeros(targets)
+    for prim in out:  # a primitive with fewer targets than the mesh: the rest are zero
+        prim.targets += [{} for _ in range(targets - len(prim.targets))]
     if mesh.weights:
         from kurv.engine.scene.gltf_nodes import numbers
 

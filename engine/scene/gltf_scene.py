@@ -163,7 +163,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         clip = None
     pose = model.pose(clip, time)
     items = model.world_primitives(pose)
-    if not items:
+    if not any(len(item.primitive.triangles) for item in items):
         raise doc.error("the model contains no triangles")
     rows: list[np.ndarray] = []
     faces: list[np.ndarray] = []
