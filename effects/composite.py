@@ -103,8 +103,12 @@ class Composite(Effect):
         surface = view.name == "composite" and "surface" in buffers
         if surface:  # lit with the emissive colour and the baked occlusion
             reads["u_surface"] = buffers["surface"]
+        transparent = view.name == "composite" and "transparent" in buffers
+        if transparent:  # glTF BLEND surfaces over the lit image
+            reads["u_transparent"] = buffers["transparent"]
         program = self.program("composite.frag", p, **view_defines(view),
-                               **({"HAS_SURFACE": 1} if surface else {}))
+                               **({"HAS_SURFACE": 1} if surface else {}),
+                               **({"HAS_TRANSPARENT": 1} if transparent else {}))
 
         def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)

@@ -10,6 +10,7 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
     blur, if the AO effect's ``blur`` is on  -> ao        (else ao is ao_raw)
     curvature, if shown or exported and not made yet
+    transparent, if the view is composite and the scene has glTF alpha BLEND surfaces
     composite(view)                          -> screen
     overlays (the demo's UI)                 -> screen
 """
@@ -25,6 +26,7 @@ from kurv.effects.blur import Blur
 from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
 from kurv.effects.curvature import Curvature
 from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.transparent import Transparent
 from kurv.engine.params import param
 from kurv.engine.render.config import size_param
 from kurv.engine.render.frame import Frame
@@ -79,6 +81,9 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     wanted = {*view.inputs, *frame.exports}
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
+    if view.name == "composite" and scene is not None and scene.has_blended:
+        # glTF alpha BLEND surfaces: after the opaque ones, sorted, over the lit image
+        buffers["transparent"] = frame.effect(Transparent).add(frame, buffers, composite)
     frame.effect(Composite).add(frame, view, buffers)
     frame.add_overlays()
     return buffers

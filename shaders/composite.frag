@@ -17,6 +17,7 @@ uniform sampler2D u_ao_raw;
 uniform sampler2D u_curvature;
 uniform sampler2D u_surface;  // glTF emissive RGB and baked occlusion (HAS_SURFACE, views)
 uniform float u_baked_ao;
+uniform sampler2D u_transparent;  // glTF BLEND surfaces: premultiplied RGB, coverage (HAS_TRANSPARENT)
 
 uniform vec3 u_light_dir;
 uniform float u_ambient;
@@ -39,8 +40,14 @@ float occlusion(ivec2 px) {
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     float d = texelFetch(u_depth, px, 0).r;
+#ifdef HAS_TRANSPARENT
+    vec4 over = texelFetch(u_transparent, px, 0);  // premultiplied "over" the opaque image
+#endif
     if (d <= 0.0) {
         vec3 sky = mix(vec3(0.16, 0.17, 0.19), vec3(0.40, 0.42, 0.45), v_uv.y);
+#ifdef HAS_TRANSPARENT
+        sky = sky * (1.0 - over.a) + over.rgb;
+#endif
         out_color = vec4(srgb_encode(sky), 1.0);
         return;
     }
@@ -58,6 +65,9 @@ void main() {
 #endif
     c = albedo * (u_ambient * (1.0 - A) * baked + u_key * max(dot(n, u_light_dir), 0.0))
         + emitted;
+#ifdef HAS_TRANSPARENT
+    c = c * (1.0 - over.a) + over.rgb;
+#endif
 #elif VIEW == VIEW_AO || VIEW == VIEW_AO_RAW
     out_color = vec4(vec3(1.0 - occlusion(px)), 1.0);  // debug views are display values
     return;

@@ -340,3 +340,56 @@ def test_kurv_render_of_cesium_man_at_two_times_gives_two_poses(tmp_path, capsys
         depth[t] = np.load(tmp_path / f"{t}.npy")
     changed = (depth["0.3"] > 0) != (depth["1.1"] > 0)
     assert changed.sum() > 30  # the silhouette moved: arms and legs swing
+
+
+def test_alpha_blend_is_drawn_over_the_opaque_image_and_occludes_nothing(render, tmp_path):
+    from kurv.engine.params import Override
+
+    b = GltfBuilder()
+    near = QUAD * [0.5, 0.5, 1] + [0, 0, 1]  # a smaller quad in front, at z = 1
+    for positions, colour, mode in ((QUAD, [0, 0, 1, 1], "OPAQUE"),
+                                    (near, [1, 0, 0, 0.25], "BLEND")):
+        prim = {"attributes": {"POSITION": b.accessor(positions)},
+                "indices": b.accessor(np.array([[0], [1], [2], [0], [2], [3]], np.uint32),
+                                      "u4"),
+                "material": b.add("materials", {"alphaMode": mode, "pbrMetallicRoughness": {
+                    "baseColorFactor": colour}})}
+        b.add("meshes", {"primitives": [prim]})
+    b.scene(b.node(mesh=0), b.node(mesh=1))
+    path = b.write_gltf(tmp_path / "blend.gltf")
+    flat = [Override("composite", "ambient", "1"), Override("composite", "key", "0")]
+    result = render(scene_file(path, CAMERA, SIZE), exports=("depth",), overrides=flat,
+                    effect="none")
+    centre = result.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
+    linear = np.array([0.25, 0, 0.75])  # red x 0.25 over blue x 0.75
+    srgb = np.where(linear <= 0.0031308, linear * 12.92, 1.055 * linear ** (1 / 2.4) - 0.055)
+    np.testing.assert_allclose(centre, srgb, atol=1.5 / 255)
+    # the G-buffer holds only the opaque quad: depth 3 at the centre, not 2
+    assert result.arrays["depth"][SIZE[1] // 2, SIZE[0] // 2] == pytest.approx(3.0, rel=1e-3)
+    edge = result.image[SIZE[1] // 2, 6].astype(float) / 255  # outside the small quad
+    np.testing.assert_allclose(edge, [0, 0, 1], atol=1.5 / 255)
+
+
+def test_blended_triangles_are_sorted_back_to_front(render, tmp_path):
+    from kurv.engine.params import Override
+
+    b = GltfBuilder()
+    # One BLEND primitive: a green quad at z = 1 listed before a red one at z = 0.5 (file
+    # order is front to back; drawn back to front, green ends up on top).
+    quads = np.concatenate([QUAD * [0.5, 0.5, 1] + [0, 0, 1], QUAD * [0.5, 0.5, 1] + [0, 0, .5]])
+    colours = np.repeat(np.array([[0, 1, 0, 0.5], [1, 0, 0, 0.5]], np.float32), 4, axis=0)
+    tris = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], np.uint32).reshape(-1, 1)
+    prim = {"attributes": {"POSITION": b.accessor(quads.astype(np.float32)),
+                           "COLOR_0": b.accessor(colours)},
+            "indices": b.accessor(tris, "u4"),
+            "material": b.add("materials", {"alphaMode": "BLEND", "doubleSided": True})}
+    b.add("meshes", {"primitives": [prim]})
+    quad(b, {"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 1, 1]}}, uv=None)  # mesh 1
+    b.scene(b.node(mesh=1), b.node(mesh=0))  # the blue backdrop at z = 0 and the blend
+    path = b.write_gltf(tmp_path / "sorted.gltf")
+    flat = [Override("composite", "ambient", "1"), Override("composite", "key", "0")]
+    result = render(scene_file(path, CAMERA, SIZE), overrides=flat, effect="none")
+    centre = result.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
+    linear = np.array([0.25, 0.5, 0.25])  # green over (red over blue)
+    srgb = 1.055 * linear ** (1 / 2.4) - 0.055
+    np.testing.assert_allclose(centre, srgb, atol=1.5 / 255)

@@ -170,14 +170,9 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     uv1: list[np.ndarray | None] = []
     groups: dict[tuple, _Group] = {}
     textures: dict[tuple, object] = {}
-    blend_warned = False
     for slot, item in enumerate(items):
         material = materials[item.primitive.material] if item.primitive.material is not None \
             else None
-        if material is not None and material.alpha_mode == "BLEND" and not blend_warned:
-            doc.warn("alpha BLEND materials are drawn opaque (the G-buffer keeps one surface "
-                     "per pixel)")
-            blend_warned = True
         vertex_rows, tri, texture_key, normal_key, surface = _rows(item, material, images,
                                                                   textures, doc)
         rows.append(vertex_rows)
@@ -186,7 +181,8 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         cutoff = material.alpha_cutoff if material is not None and \
             material.alpha_mode == "MASK" else None
         double = material.double_sided if material is not None else True
-        key = (texture_key, cutoff, double, normal_key, surface)
+        blend = material is not None and material.alpha_mode == "BLEND"
+        key = (texture_key, cutoff, double, normal_key, surface, blend)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     batches = []
     for group in groups.values():
@@ -194,7 +190,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         all_rows = np.concatenate([rows[s] for s in group.slots])
         all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
         group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
-        texture_key, cutoff, double, normal_key, surface = group.key
+        texture_key, cutoff, double, normal_key, surface, blend = group.key
         emissive, emissive_key, occlusion_key, strength, surface_uv = surface
 
         def image_of(key):
@@ -212,7 +208,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
                              emissive_sampler=image_of(emissive_key)[1],
                              occlusion_texture=image_of(occlusion_key)[0],
                              occlusion_sampler=image_of(occlusion_key)[1],
-                             occlusion_strength=strength, surface_uv=surface_uv))
+                             occlusion_strength=strength, surface_uv=surface_uv, blend=blend))
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:

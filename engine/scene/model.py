@@ -42,6 +42,7 @@ class Batch:
     sampler: Any = None  # gltf_materials.Sampler: GL filter and wrap enums (None: defaults)
     alpha_cutoff: float | None = None  # alpha MASK: fragments below it are discarded
     double_sided: bool = True  # False: back faces are culled (glTF doubleSided false)
+    blend: bool = False  # alpha BLEND: not in the G-buffer, drawn sorted by effects/transparent
     normal_texture: Image.Image | None = None  # tangent-space normals (linear RGB)
     normal_sampler: Any = None
     normal_scale: float = 1.0
@@ -190,6 +191,8 @@ class GpuScene:
             self._update()
         culling = False
         for index, b in enumerate(self._buffers):
+            if b.batch.blend:
+                continue  # drawn after the opaque surfaces (draw_blended)
             mapped = b.normal_map is not None and normal_mapped is not None
             prog = normal_mapped if mapped else program
             if texture_uniform in prog:
@@ -221,6 +224,43 @@ class GpuScene:
             self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
         if culling:
             self.ctx.disable(moderngl.CULL_FACE)
+
+    def draw_blended(self, program: moderngl.Program, texture_uniform: str,
+                     eye: tuple[float, float, float], unit: int = 0) -> None:
+        """Draw the alpha BLEND batches with `program`, farthest batch first and each one's
+        triangles sorted back to front from `eye` (world units; the index buffer is rewritten
+        when the order changes)."""
+        blended = [(i, b) for i, b in enumerate(self._buffers) if b.batch.blend]
+        if not blended:
+            return
+        if self._version != self.scene.version:
+            self._update()
+        eye = np.asarray(eye, dtype=np.float64)
+        order = []
+        for index, b in blended:
+            v = b.batch.vertices[:, :3]
+            centroids = v[b.batch.indices].mean(axis=1)
+            distance = np.linalg.norm(centroids - eye, axis=1)
+            order.append((float(distance.max()) if len(distance) else 0.0, index, b, distance))
+        if texture_uniform in program:
+            program[texture_uniform] = unit
+        for _, index, b, distance in sorted(order, key=lambda o: -o[0]):
+            sorted_indices = b.batch.indices[np.argsort(-distance, kind="stable")]
+            b.ibo.write(np.ascontiguousarray(sorted_indices, dtype="u4"))
+            b.texture.use(unit)
+            if "u_mirror" in program:
+                program["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if b.batch.double_sided:
+                self.ctx.disable(moderngl.CULL_FACE)
+            else:
+                self.ctx.enable(moderngl.CULL_FACE)
+            self._vao(program, index, b, False).render(moderngl.TRIANGLES, vertices=b.count)
+        self.ctx.disable(moderngl.CULL_FACE)
+
+    @property
+    def has_blended(self) -> bool:
+        """Whether any batch is alpha BLEND (the frame then adds the transparent pass)."""
+        return any(b.batch.blend for b in self._buffers)
 
     @property
     def has_emissive(self) -> bool:

@@ -1,0 +1,56 @@
+"""glTF alpha BLEND surfaces, drawn after the opaque ones into their own target.
+
+The G-buffer holds one surface per pixel, so blended surfaces are not in it: they neither cast
+nor receive AO, and the debug views do not show them. This pass draws them after the G-buffer,
+depth-tested (not written) against its ``zbuffer``, their triangles sorted back to front every
+frame (engine/scene/model.py, `GpuScene.draw_blended`), lit like the composite's surfaces
+without the AO term: albedo x (ambient + key x max(0, n.l)). It writes premultiplied colour
+and coverage, combined with the "over" operator (src 1, dst 1 - alpha); the composite then puts
+them over the lit opaque image: c = c x (1 - a) + rgb.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import moderngl
+from pyglm import glm
+
+from kurv.engine.render.effect import Effect
+from kurv.engine.render.frame import Frame
+from kurv.engine.render.graph import PassContext
+from kurv.engine.render.resources import TextureDesc
+
+TRANSPARENT = TextureDesc(4, "f2")  # premultiplied linear RGB and coverage
+
+
+class Transparent(Effect):
+    """Draws the scene's alpha BLEND batches over nothing, for the composite to lay on top."""
+
+    name = "transparent"
+    label = "Transparent (glTF BLEND)"
+
+    def add(self, frame: Frame, buffers: Mapping[str, str], lighting) -> str:
+        """Add the pass; `lighting` is the composite's parameters (ambient, key, light)."""
+        program = self.program("transparent.frag", None, "gbuffer.vert")
+        scene, camera = frame.scene, frame.camera
+
+        def run(pc: PassContext) -> None:
+            pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)  # the depth is the G-buffer's: kept
+            pc.ctx.depth_func = "<"  # geometry in front of the opaque surfaces
+            pc.ctx.enable(moderngl.BLEND)
+            pc.ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+            az, el = glm.radians(lighting.light_azimuth), glm.radians(lighting.light_elevation)
+            light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
+                                           glm.cos(az) * glm.cos(el)))
+            for uniform, value in (("u_light_dir", light), ("u_ambient", lighting.ambient),
+                                   ("u_key", lighting.key)):
+                if uniform in program:
+                    program[uniform] = value
+            scene.draw_blended(program, "u_base_color", camera.eye)
+            pc.ctx.disable(moderngl.BLEND)
+            pc.ctx.blend_func = moderngl.DEFAULT_BLENDING
+
+        self.add_pass(frame, "transparent", writes={"transparent": TRANSPARENT}, run=run,
+                      program=program, depth_test=buffers["zbuffer"])
+        return "transparent"

@@ -1,0 +1,34 @@
+// glTF alpha BLEND surfaces (effects/transparent.py): lit without AO, premultiplied.
+// Inputs from gbuffer.vert: view-space position and normal, uv, linear RGBA colour.
+// Output: premultiplied linear colour and coverage alpha (blended "over" by the pass).
+#include "lib/frame.glsl"
+
+in vec3 v_view_position;
+in vec3 v_view_normal;
+in vec2 v_uv;
+in vec4 v_color;
+
+uniform sampler2D u_base_color;
+uniform ivec2 u_mirror;  // MIRRORED_REPEAT per axis, as in gbuffer.frag
+uniform vec3 u_light_dir;
+uniform float u_ambient;
+uniform float u_key;
+
+out vec4 out_color;
+
+void main() {
+    vec3 n = v_view_normal;
+    if (!(dot(n, n) > 1e-12)) {
+        n = cross(dFdx(v_view_position), dFdy(v_view_position));
+    }
+    n = normalize(n);
+    if (!gl_FrontFacing) {
+        n = -n;
+    }
+    vec2 uv = v_uv;
+    if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
+    if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
+    vec4 albedo = v_color * textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    vec3 lit = albedo.rgb * (u_ambient + u_key * max(dot(n, u_light_dir), 0.0));
+    out_color = vec4(lit * albedo.a, albedo.a);
+}
