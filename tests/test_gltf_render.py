@@ -309,8 +309,8 @@ def test_the_demo_plays_cesium_man_and_a_pauses_it(gl_context, tmp_path):
 
     from kurv.tools.demo.options import DemoOptions
 
-    driver = DemoDriver(DemoOptions(scene=SCENES / "cesium_man.toml", size=(320, 240),
-                                    vsync=False, ui=False, shot_dir=tmp_path))
+    driver = DemoDriver(DemoOptions(scene=SCENES / "cesium_man.toml", size=(640, 480),
+                                    vsync=False, ui=True, shot_dir=tmp_path))
     try:
         s = driver.session
         assert s.playing and s.clip == 0
@@ -325,6 +325,11 @@ def test_the_demo_plays_cesium_man_and_a_pauses_it(gl_context, tmp_path):
         paused = s.clip_time
         driver.frame(3)
         assert not s.playing and s.clip_time == paused
+        assert {"clip", "play", "clip_time"} <= set(driver.rects)  # the panel's scrubber
+        s.set_clip_time(1.25)
+        driver.frame()
+        assert s.model.pose_time == 1.25 and not s.playing
+        assert s.file_cameras() == []  # CesiumMan has none
         assert driver.app.gl_errors == []
     finally:
         driver.close()
@@ -393,3 +398,30 @@ def test_blended_triangles_are_sorted_back_to_front(render, tmp_path):
     linear = np.array([0.25, 0.5, 0.25])  # green over (red over blue)
     srgb = 1.055 * linear ** (1 / 2.4) - 0.055
     np.testing.assert_allclose(centre, srgb, atol=1.5 / 255)
+
+
+def test_the_demo_looks_through_the_files_camera(gl_context, tmp_path):
+    from demo_driver import DemoDriver
+
+    from kurv.tools.demo.options import DemoOptions
+
+    b = quad(GltfBuilder(), {}, uv=None)
+    b.add("cameras", {"type": "perspective", "name": "front",
+                      "perspective": {"yfov": 0.5, "znear": 0.1, "zfar": 20}})
+    b.doc["scenes"][0]["nodes"].append(b.node(camera=0, translation=[0.5, 0.0, 6.0]))
+    path = b.write_gltf(tmp_path / "cam.gltf")
+    driver = DemoDriver(DemoOptions(scene=path, size=(320, 240), vsync=False, ui=True,
+                                    shot_dir=tmp_path))
+    try:
+        s = driver.session
+        driver.frame(3)  # the panel lays itself out
+        (front,) = s.file_cameras()
+        assert front.name == "front" and "file_camera" in driver.rects
+        s.use_file_camera(0)
+        camera = s.camera()
+        np.testing.assert_allclose(camera.eye, [0.5, 0, 6], atol=1e-9)
+        assert camera.fov == pytest.approx(np.degrees(0.5))
+        driver.frame()
+        assert driver.app.gl_errors == []
+    finally:
+        driver.close()

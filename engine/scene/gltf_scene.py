@@ -373,7 +373,7 @@ def file_cameras(scene: Scene) -> list[FileCamera]:
     bounds. The file's aspectRatio is not kept: kurv's image size sets the aspect.
     """
     model = scene.gltf
-    if model is None:
+    if model is None or not model.camera_nodes:
         return []
     pose = model.pose(scene.pose_clip, scene.pose_time)
     out = []

@@ -164,6 +164,7 @@ class Panel:
             imgui.push_item_width(-LABEL_WIDTH)
             self._scene_section(s)
             self._effect_section(s)
+            self._animation_section(s)
             self._camera_section(s)
             if imgui.collapsing_header("Profiler", imgui.TreeNodeFlags_.default_open):
                 draw_profiler(profiler, list(self.frame_ms))
@@ -240,8 +241,37 @@ class Panel:
             except KurvError as err:  # e.g. a value typed outside the range
                 s.error = str(err)
 
+    def _animation_section(self, s: DemoSession) -> None:
+        clips = s.clips
+        if not clips:
+            return
+        imgui.separator_text("Animation")
+        names = [f"{i}: {name or '(unnamed)'} ({length:.2f} s)"
+                 for i, (name, length) in enumerate(clips)]
+        current = s.model.animation.clip_index(s.clip)
+        chosen = combo("clip", names, names[current], key="clip", rects=self.rects)
+        if chosen:
+            s.set_clip(names.index(chosen))
+        changed, playing = imgui.checkbox("play (A)", s.playing)
+        _record(self.rects, "play")
+        if changed and playing != s.playing:
+            s.toggle_play()
+        length = clips[current][1]
+        changed, t = imgui.slider_float("time##clip", s.clip_time, 0.0, max(length, 1e-3),
+                                        "%.3f s")
+        _record(self.rects, "clip_time")
+        if changed:
+            s.set_clip_time(t)
+
     def _camera_section(self, s: DemoSession) -> None:
         imgui.separator_text("Camera and output")
+        cameras = s.file_cameras()
+        if cameras:
+            names = [f"{c.index}: {c.name or 'camera'} (node {c.node})" for c in cameras]
+            chosen = combo("file camera", ["orbit", *names], "orbit", key="file_camera",
+                           rects=self.rects)
+            if chosen:
+                s.use_file_camera(names.index(chosen))
         if imgui.button("Frame the scene (F)"):
             s.frame_scene()
         _record(self.rects, "frame")

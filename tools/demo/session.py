@@ -113,6 +113,35 @@ class DemoSession:
         """Pause or resume the animation (a model without one ignores it)."""
         self.playing = not self.playing and self.model.animation is not None
 
+    @property
+    def clips(self) -> list[tuple[str | None, float]]:
+        """(name, duration in seconds) of the model's animations (none for a static model)."""
+        return self.model.animation.clips if self.model.animation is not None else []
+
+    def set_clip(self, clip: int | str) -> None:
+        """Play another clip (name or index) from its start."""
+        self.model.animation.clip_index(clip)  # a SceneError for an unknown one
+        self.clip, self.clip_time = clip, 0.0
+        self.model.set_pose(self.clip, 0.0)
+
+    def set_clip_time(self, seconds: float) -> None:
+        """Pose the model at `seconds` of its clip (the panel's scrubber)."""
+        if self.model.animation is None:
+            return
+        duration = self.clips[self.model.animation.clip_index(self.clip)][1]
+        self.clip_time = min(max(float(seconds), 0.0), duration)
+        self.model.set_pose(self.clip, self.clip_time)
+
+    def file_cameras(self) -> list[Any]:
+        """The model file's cameras that kurv can look through (gltf_scene.FileCamera)."""
+        from kurv.engine.scene.gltf_scene import file_cameras
+
+        return [c for c in file_cameras(self.model) if c.camera is not None]
+
+    def use_file_camera(self, index: int) -> None:
+        """Look through the file's camera `index` (of `file_cameras`); orbiting starts there."""
+        self.orbit = Orbit.from_camera(self.file_cameras()[index].camera)
+
     def advance(self, seconds: float) -> None:
         """Move the playing clip on by `seconds` of wall time (times the scene's speed),
         looping at its end, and pose the model there."""
