@@ -106,9 +106,12 @@ class Composite(Effect):
         transparent = view.name == "composite" and "transparent" in buffers
         if transparent:  # glTF BLEND surfaces over the lit image
             reads["u_transparent"] = buffers["transparent"]
-        program = self.program("composite.frag", p, **view_defines(view),
-                               **({"HAS_SURFACE": 1} if surface else {}),
-                               **({"HAS_TRANSPARENT": 1} if transparent else {}))
+        defines: dict[str, Any] = dict(view_defines(view))
+        if surface:
+            defines["HAS_SURFACE"] = 1
+        if transparent:
+            defines["HAS_TRANSPARENT"] = 1
+        program = self.program("composite.frag", p, **defines)
 
         def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)

@@ -76,7 +76,8 @@ class GBuffer(Effect):
         # for scenes that have one, so other scenes' pass is unchanged).
         mapped = None
         if scene is not None and scene.has_normal_maps:
-            mapped = self.program("gbuffer.frag", None, "gbuffer.vert", **defines, NORMAL_MAP=1)
+            mapped = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines,
+                                  NORMAL_MAP=1)
 
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)

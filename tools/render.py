@@ -165,10 +165,11 @@ def _parse_timing(args: argparse.Namespace) -> _Timing:
     return _Timing(time, frames, fps)
 
 
-def _render_frames(renderer, scene, output: str, timing: _Timing) -> list[Path]:
+def _render_frames(renderer, scene, output: str | None, timing: _Timing) -> list[Path]:
     """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
     from kurv.engine.output import write_png
 
+    assert output is not None and timing.frames is not None  # _parse_timing checked both
     folder = Path(output)
     model = renderer.load_model(scene.model)
     if model.animation is None:

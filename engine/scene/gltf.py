@@ -62,7 +62,7 @@ class _FolderResolver(trimesh.resolvers.FilePathResolver):
     def check(self, name: str) -> Path:
         """The path `name` refers to, or an error (recorded) when it is not allowed."""
         try:
-            return resolve_uri(self.root, name, self.parent)
+            return resolve_uri(self.root, name, Path(self.parent))
         except SceneError as err:
             self.refused.append(err.message)
             raise PermissionError(name) from None

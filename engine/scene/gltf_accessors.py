@@ -20,7 +20,7 @@ import pygltflib
 from kurv.engine.scene import gltf_limits as limits
 from kurv.engine.scene.gltf_document import Document, quote
 
-COMPONENT_TYPES = {
+COMPONENT_TYPES: dict[int, np.dtype] = {
     5120: np.dtype("i1"), 5121: np.dtype("u1"), 5122: np.dtype("<i2"), 5123: np.dtype("<u2"),
     5125: np.dtype("<u4"), 5126: np.dtype("<f4"),
 }
@@ -129,10 +129,11 @@ class Accessors:
                                  f"{view_index}, which has {len(data)}")
         dtype = COMPONENT_TYPES[component]
         raw = np.frombuffer(data, np.uint8)
-        rows_view = np.lib.stride_tricks.as_strided(raw[offset:], shape=(count, element),
-                                                    strides=(stride, 1), writeable=False)
+        rows_view: np.ndarray = np.lib.stride_tricks.as_strided(
+            raw[offset:], shape=(count, element), strides=(stride, 1), writeable=False)
         columns = element // column
-        parts = [np.ascontiguousarray(rows_view[:, c * column:c * column + rows * dtype.itemsize])
+        width = rows * dtype.itemsize
+        parts = [np.ascontiguousarray(rows_view[:, c * column:c * column + width])
                  for c in range(columns)]
         packed = parts[0] if columns == 1 else np.concatenate(parts, axis=1)
         return packed.view(dtype).reshape(count, columns * rows).copy()

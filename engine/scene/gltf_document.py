@@ -283,11 +283,13 @@ def _build(cls: type, data: Any, where: str, path: Path) -> Any:
             continue
         key_where = f"{where}.{key}" if where else key
         if kind == "object":
+            assert sub is not None
             value = _build(sub, value, key_where, path)
         elif kind in ("list", "dicts"):
             if not isinstance(value, list):
                 raise SceneError(f"{key_where} must be a JSON array", path)
             if kind == "list":
+                assert sub is not None
                 value = [_build(sub, v, f"{key_where}[{i}]", path) for i, v in enumerate(value)]
             elif not all(isinstance(v, dict) for v in value):
                 raise SceneError(f"{key_where} must be an array of objects", path)

@@ -170,9 +170,11 @@ def read_primitive(doc: Document, accessors: Accessors, prim: Any, mode: int,
 
     normals = attribute("NORMAL", ("VEC3",))
     tangents = attribute("TANGENT", ("VEC4",))
-    texcoords = []
+    texcoords: list[np.ndarray] = []
     while f"TEXCOORD_{len(texcoords)}" in attributes:
-        texcoords.append(attribute(f"TEXCOORD_{len(texcoords)}", ("VEC2",)))
+        uv = attribute(f"TEXCOORD_{len(texcoords)}", ("VEC2",))
+        assert uv is not None
+        texcoords.append(uv)
     colors = attribute("COLOR_0", ("VEC3", "VEC4"))
     if colors is not None and colors.shape[1] == 3:
         colors = np.c_[colors, np.ones(count)]
@@ -182,6 +184,7 @@ def read_primitive(doc: Document, accessors: Accessors, prim: Any, mode: int,
         if len(joints) != count:
             raise doc.error(f"{what}: JOINTS_0 has {len(joints)} elements, POSITION has {count}")
         weights = attribute("WEIGHTS_0", ("VEC4",))
+        assert weights is not None
         if np.any(weights < 0):
             raise doc.error(f"{what}: WEIGHTS_0 has negative weights")
         total = weights.sum(axis=1, keepdims=True)

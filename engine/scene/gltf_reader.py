@@ -120,7 +120,8 @@ class GltfModel:
     def animation_index(self, clip: int | str) -> int:
         """The index of the animation named or numbered `clip`."""
         names = [a.name for a in self.animations]
-        if _is_int(clip) and 0 <= clip < len(self.animations):
+        if isinstance(clip, int) and not isinstance(clip, bool) and 0 <= clip < len(
+                self.animations):
             return clip
         if isinstance(clip, str) and clip in names:
             return names.index(clip)
@@ -182,7 +183,7 @@ class GltfModel:
                       if instance.skin is not None else None)
             for prim in entry[0]:
                 p, n, t = prim.morphed(weights)
-                if joints is not None and prim.joints is not None:
+                if joints is not None and prim.joints is not None and prim.weights is not None:
                     m = skin_matrices(joints, prim.joints, prim.weights)
                     det = np.linalg.det(m[:, :3, :3])
                     mirrored = bool(np.median(det) < 0)
@@ -246,7 +247,9 @@ def read_gltf(path: str | Path) -> GltfModel:
     skins = [_read_skin(doc, accessors, s) for s in range(len(doc.gltf.skins))]
     node_weights = {}
     for instance in instances:
-        prims, default = meshes[instance.mesh]
+        entry = meshes[instance.mesh]
+        assert entry is not None  # every used mesh was read
+        prims, default = entry
         if instance.skin is not None:
             k = len(skins[instance.skin].joints)
             for prim in prims:
@@ -267,7 +270,8 @@ def read_gltf(path: str | Path) -> GltfModel:
             node_weights[instance.node] = w
     targets = [0] * len(nodes)
     for instance in instances:
-        targets[instance.node] = len(meshes[instance.mesh][1])
+        entry = meshes[instance.mesh]
+        targets[instance.node] = len(entry[1]) if entry is not None else 0
     animations = read_animations(doc, accessors, targets)
     model = GltfModel(doc=doc, hierarchy=hierarchy, meshes=meshes, skins=skins,
                       cameras=cameras, animations=animations, instances=instances,

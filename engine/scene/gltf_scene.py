@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -143,8 +144,10 @@ class GltfAnimation:
                 t = []
                 for s in group.slots:
                     item = posed[s]
+                    uv1, normals = self._uv1[s], item.normals
+                    assert uv1 is not None and normals is not None  # normal-mapped, posed
                     t.append(item.tangents if item.tangents is not None else generated_tangents(
-                        item.positions, item.normals, self._uv1[s], self._faces[s]))
+                        item.positions, normals, uv1, self._faces[s]))
                 new[:, 12:16] = np.concatenate(t)[group.order]
             out.append(new)
         return out
@@ -169,7 +172,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     faces: list[np.ndarray] = []
     uv1: list[np.ndarray | None] = []
     groups: dict[tuple, _Group] = {}
-    textures: dict[tuple, object] = {}
+    textures: dict[tuple, tuple[Any, Any]] = {}
     for slot, item in enumerate(items):
         material = materials[item.primitive.material] if item.primitive.material is not None \
             else None
@@ -193,7 +196,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         texture_key, cutoff, double, normal_key, surface, blend = group.key
         emissive, emissive_key, occlusion_key, strength, surface_uv = surface
 
-        def image_of(key):
+        def image_of(key: tuple | None) -> tuple[Any, Any]:
             return textures[key] if key is not None else (None, None)
 
         image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
@@ -303,7 +306,8 @@ def _surface_key(material: Material | None, uv_ref, normal_ref, images: ImageDec
     base colour's, or the normal map's); one that matches neither is dropped with a warning."""
     if material is None:
         return ((0.0, 0.0, 0.0), None, None, 0.0, (0, 0))
-    keys, columns = [], []
+    keys: list[tuple | None] = []
+    columns: list[int] = []
     for ref, kind in ((material.emissive_texture, "emissive"),
                       (material.occlusion_texture, "occlusion")):
         column = None
@@ -315,7 +319,7 @@ def _surface_key(material: Material | None, uv_ref, normal_ref, images: ImageDec
             else:
                 doc.warn(f"an {kind} texture reads a uv set (or transform) that neither the "
                          "base colour nor the normal texture uses (drawn without it)")
-        if column is None:
+        if ref is None or column is None:
             keys.append(None)
             columns.append(0)
             continue
@@ -324,7 +328,8 @@ def _surface_key(material: Material | None, uv_ref, normal_ref, images: ImageDec
             textures[key] = (images.rgba(ref.image), ref.sampler)
         keys.append(key)
         columns.append(column)
-    strength = material.occlusion_texture.strength if keys[1] is not None else 0.0
+    occlusion = material.occlusion_texture
+    strength = occlusion.strength if keys[1] is not None and occlusion is not None else 0.0
     return (tuple(material.emissive), keys[0], keys[1], strength, tuple(columns))
 
 

@@ -194,7 +194,7 @@ class GpuScene:
             if b.batch.blend:
                 continue  # drawn after the opaque surfaces (draw_blended)
             mapped = b.normal_map is not None and normal_mapped is not None
-            prog = normal_mapped if mapped else program
+            prog = normal_mapped if mapped and normal_mapped is not None else program
             if texture_uniform in prog:
                 prog[texture_uniform] = unit
             b.texture.use(unit)
@@ -235,12 +235,12 @@ class GpuScene:
             return
         if self._version != self.scene.version:
             self._update()
-        eye = np.asarray(eye, dtype=np.float64)
+        eye_at = np.asarray(eye, dtype=np.float64)
         order = []
         for index, b in blended:
             v = b.batch.vertices[:, :3]
             centroids = v[b.batch.indices].mean(axis=1)
-            distance = np.linalg.norm(centroids - eye, axis=1)
+            distance = np.linalg.norm(centroids - eye_at, axis=1)
             order.append((float(distance.max()) if len(distance) else 0.0, index, b, distance))
         if texture_uniform in program:
             program[texture_uniform] = unit
