@@ -70,3 +70,13 @@ def test_every_extension_row_is_true(tmp_path, row):
         assert told.startswith("one warning")
         with pytest.raises(SceneError, match=f"requires the glTF extension {extension}"):
             read_gltf(_triangle(extension, True).write_gltf(tmp_path / "required.gltf"))
+
+
+def test_the_limits_table_lists_every_limit_with_its_value():
+    from kurv.engine.scene import gltf_limits
+
+    rows = {r[0].strip("`"): r[1] for r in _table("Limits")}
+    limits = {k: v for k, v in vars(gltf_limits).items() if k.startswith("MAX_")}
+    assert set(rows) == set(limits)
+    for name, value in limits.items():
+        assert rows[name] == f"{value:,}", name

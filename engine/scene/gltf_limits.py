@@ -34,8 +34,8 @@ MAX_TRIANGLES = 20_000_000
 MAX_VERTICES = 40_000_000
 # Morph targets of one primitive.
 MAX_MORPH_TARGETS = 256
-# Joints of one skin: their matrices go to the G-buffer shader in one uniform block, and
-# 256 mat4 fill the 16 KiB every OpenGL 3.3 implementation guarantees.
+# Joints of one skin (skinning runs on the CPU; 256 mat4 would also fit the 16 KiB uniform
+# block every OpenGL 3.3 implementation guarantees, should it move to the vertex shader).
 MAX_JOINTS = 256
 # Width or height of one image, pixels (GL's texture size limit on most drivers).
 MAX_IMAGE_SIDE = 16384
