@@ -8,7 +8,13 @@ Outputs (docs/architecture.md conventions):
     noise floor of about 2.4e-4 x focal length / depth under the curvature (5-30 % on a unit
     sphere at 320x240 to 1280x960).
   * ``albedo``: linear base colour (factor x texture x vertex colour), RGBA8.
+  * glTF materials: alpha MASK fragments below the cutoff are discarded (no target sees them),
+    single-sided batches are back-face culled, and a normal texture perturbs ``normal`` (the
+    NORMAL_MAP variant, for the batches that have one).
   * ``zbuffer``: the hardware depth attachment.
+
+The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
+occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
 (`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
@@ -28,6 +34,7 @@ from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 
 DEPTH = TextureDesc(1, "f4")
+SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
 NORMAL = TextureDesc(4, "f4")
 ALBEDO = TextureDesc(4, "f1")
 ZBUFFER = TextureDesc(depth=True)
@@ -41,6 +48,11 @@ class GBufferExtra:
     name: str
     desc: TextureDesc
     defines: dict[str, Any] = field(default_factory=dict)
+
+
+def surface_extra(location: int) -> GBufferExtra:
+    """The ``surface`` target at fragment output `location` (after the other extras)."""
+    return GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1, "SURFACE_LOCATION": location})
 
 
 class GBuffer(Effect):
@@ -60,12 +72,18 @@ class GBuffer(Effect):
         writes["zbuffer"] = ZBUFFER
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
+        # Batches with a glTF normal texture are drawn by the NORMAL_MAP variant (compiled only
+        # for scenes that have one, so other scenes' pass is unchanged).
+        mapped = None
+        if scene is not None and scene.has_normal_maps:
+            mapped = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines,
+                                  NORMAL_MAP=1)
 
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             pc.ctx.enable_only(pc.ctx.DEPTH_TEST)
             if scene is not None:
-                scene.draw(program, "u_base_color")
+                scene.draw(program, "u_base_color", normal_mapped=mapped)
 
         self.add_pass(frame, "gbuffer", writes=writes, run=run, program=program)
         return {name: name for name in writes}

@@ -6,6 +6,12 @@
 // A 2x2 quad's derivatives come from one primitive, so they never cross a silhouette; within a
 // triangle they see its plane and its interpolated vertex normals.
 // Surfaces are two-sided: a back face gets the flipped normal, as glTF's doubleSided does.
+// With NORMAL_MAP the normal is the glTF normal texture's tangent-space normal
+// n_t = (2 t - 1) * (scale, scale, 1) turned into view space by the frame (T, B, N), with T the
+// vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
+// With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
+// (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
+// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -15,14 +21,36 @@ in vec3 v_view_position;
 in vec3 v_view_normal;
 in vec2 v_uv;
 in vec4 v_color;
+#ifdef NORMAL_MAP
+in vec4 v_view_tangent;
+in vec2 v_uv1;
+uniform sampler2D u_normal_map;  // linear RGB, not sRGB
+uniform float u_normal_scale;
+#endif
 
 uniform sampler2D u_base_color;
+// glTF alpha MASK: a fragment whose base-colour alpha is below the cutoff is discarded, so every
+// AO effect sees the cut-out (0 keeps everything).
+uniform float u_alpha_cutoff;
+// MIRRORED_REPEAT per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
+// [0, 1] here and the texture clamps.
+uniform ivec2 u_mirror;
 
 layout(location = 0) out float out_depth;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 #ifdef WRITE_CURVATURE
 layout(location = 3) out vec2 out_curvature;
+#endif
+#ifdef WRITE_SURFACE
+layout(location = SURFACE_LOCATION) out vec4 out_surface;
+uniform vec3 u_emissive;             // emissiveFactor (times KHR_materials_emissive_strength)
+uniform sampler2D u_emissive_map;    // sRGB: sampling linearises; white without one
+uniform sampler2D u_occlusion_map;   // linear, R channel; white without one
+uniform float u_occlusion_strength;  // 0 without an occlusion texture
+#ifdef NORMAL_MAP
+uniform ivec2 u_surface_uv;          // which uv column each map reads: 0 in_uv, 1 in_uv1
+#endif
 #endif
 
 void main() {
@@ -34,12 +62,48 @@ void main() {
         len2 = dot(n, n);
     }
     n *= inversesqrt(max(len2, 1e-30));
+#ifdef NORMAL_MAP
+    vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);
+    if (dot(t, t) > 1e-12) {
+        t = normalize(t);
+        vec3 b = cross(n, t) * (v_view_tangent.w < 0.0 ? -1.0 : 1.0);
+        vec3 tn = texture(u_normal_map, v_uv1).xyz * 2.0 - 1.0;
+        tn.xy *= u_normal_scale;
+        vec3 mapped = t * tn.x + b * tn.y + n * tn.z;
+        if (dot(mapped, mapped) > 1e-12) {
+            n = normalize(mapped);
+        }
+    }
+#endif
     if (!gl_FrontFacing) {
         n = -n;
     }
     out_depth = -v_view_position.z;
     out_normal = vec4(n, -v_view_position.z);  // w: the linear depth again (one fetch for both)
-    out_albedo = v_color * texture(u_base_color, v_uv);
+    vec4 texel;
+    if (u_mirror == ivec2(0)) {
+        texel = texture(u_base_color, v_uv);
+    } else {
+        vec2 uv = v_uv;
+        if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
+        if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
+        // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
+        texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    }
+    vec4 albedo = v_color * texel;
+    if (albedo.a < u_alpha_cutoff) {
+        discard;
+    }
+    out_albedo = albedo;
+#ifdef WRITE_SURFACE
+    vec2 uv_emissive = v_uv, uv_occlusion = v_uv;
+#ifdef NORMAL_MAP
+    if (u_surface_uv.x == 1) uv_emissive = v_uv1;
+    if (u_surface_uv.y == 1) uv_occlusion = v_uv1;
+#endif
+    float occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, uv_occlusion).r - 1.0);
+    out_surface = vec4(u_emissive * texture(u_emissive_map, uv_emissive).rgb, occlusion);
+#endif
 #ifdef WRITE_CURVATURE
     out_curvature = shape_operator_curvatures(n, dFdx(v_view_position), dFdy(v_view_position),
                                               dFdx(n), dFdy(n));
