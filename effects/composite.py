@@ -1,12 +1,16 @@
 """The composite pass: the lit image, or a debug view of one buffer, into the output target.
 
-Lighting (view ``composite``): albedo x (ambient x (1 - A) + key x (1 - key_occlusion x A) x
-max(0, n.l)), one key light fixed relative to the camera, then sRGB encoding, over a dark
-gradient. The defaults were chosen by looking at the shipped models (docs/architecture.md,
-"Lighting"): ambient + key = 1, so a white surface facing the light is exactly white and nothing
-clips; the ambient carries two thirds of the light, so the AO shows at a glance; the key comes
-from the upper left at 45 degrees, so it models the shape; and half the AO also darkens the key
-light (Unity URP's "direct lighting strength"), a stand-in for the shadows a crease would get.
+Lighting (view ``composite``): albedo x (ambient x (1 - A) x B + key x (1 - key_occlusion x A)
+x max(0, n.l)) + E, one key light fixed relative to the camera, then sRGB encoding, over a dark
+gradient. E is a glTF material's emissive colour and B = mix(1, baked, baked_ao) its baked
+occlusion (the occlusionTexture) when ``baked_ao`` is above 0, as engines multiply baked and
+screen-space AO; both come from the G-buffer's ``surface`` target, which the frame asks for only
+when they apply. The defaults were chosen by looking at the shipped models (docs/architecture.md,
+"Lighting and views"): ambient + key = 1, so a white surface facing the light is exactly white
+and nothing clips; the ambient carries two thirds of the light, so the AO shows at a glance; the
+key comes from the upper left at 45 degrees, so it models the shape; and half the AO also darkens
+the key light (Unity URP's "direct lighting strength"), a stand-in for the shadows a crease
+would get.
 
 The debug views show one buffer each, as display values on a flat neutral grey: ``ao`` is the
 paper's "AO only" figure look, depth and curvature use the colour maps of effects/colormaps.py
@@ -55,6 +59,9 @@ VIEWS: tuple[View, ...] = (
     View("depth", (), "linear depth, viridis from near (yellow) to far (dark blue) over the "
          "scene's bounds", DEPTH_COLORMAP),
     View("albedo", ("albedo",), "base colour"),
+    View("baked", ("surface",), "the model's own baked occlusion (glTF occlusionTexture), "
+         "white = open"),
+    View("emissive", ("surface",), "emitted light (glTF emissive)"),
 )
 VIEW_BY_NAME = {v.name: v for v in VIEWS}
 
@@ -86,6 +93,11 @@ class CompositeParams:
     light_elevation: float = param(
         45.0, -90.0, 90.0, unit="degrees", doc="Key light elevation above the view direction"
     )
+    baked_ao: float = param(
+        0.0, 0.0, 1.0,
+        doc="How much of a glTF model's own baked occlusion (occlusionTexture) multiplies the "
+        "ambient term (0: ignored, as in comparisons)",
+    )
     curvature_view_scale: float = param(
         0.05, 1e-4, 100.0, unit="scene radii",
         doc="Curvature view: mean curvature (1/world units) times this times the scene radius "
@@ -110,7 +122,18 @@ class Composite(Effect):
         p = frame.params(self)
         reads = {"u_depth": buffers["depth"]}
         reads.update({f"u_{name}": buffers[name] for name in view.inputs})
-        program = self.program("composite.frag", p, **view_defines(view))
+        surface = view.name == "composite" and "surface" in buffers
+        if surface:  # lit with the emissive colour and the baked occlusion
+            reads["u_surface"] = buffers["surface"]
+        transparent = view.name == "composite" and "transparent" in buffers
+        if transparent:  # glTF BLEND surfaces over the lit image
+            reads["u_transparent"] = buffers["transparent"]
+        defines: dict[str, Any] = dict(view_defines(view))
+        if surface:
+            defines["HAS_SURFACE"] = 1
+        if transparent:
+            defines["HAS_TRANSPARENT"] = 1
+        program = self.program("composite.frag", p, **defines)
         lut_unit = len(reads)  # effect-owned textures take the units after the pass's reads
 
         def run(pc: PassContext) -> None:
@@ -119,7 +142,8 @@ class Composite(Effect):
                                            glm.cos(az) * glm.cos(el)))
             for name, value in (("u_light_dir", light), ("u_ambient", p.ambient),
                                 ("u_key", p.key), ("u_key_occlusion", p.key_occlusion),
-                                ("u_curvature_scale", p.curvature_view_scale)):
+                                ("u_curvature_scale", p.curvature_view_scale),
+                                ("u_baked_ao", p.baked_ao)):
                 if name in program:
                     program[name] = value
             if view.colormap:

@@ -4,8 +4,8 @@ The depth and curvature views show a buffer through a colour map (effects/colorm
 PNGs carry a colour bar with the map's title and five values of this frame (depths in world
 units from far to near; mean curvatures in 1/world units around 0), on a translucent dark box in
 the corner that hides the least of the model (bottom left when they tie). Images smaller than
-`MIN_SIZE` get none (there is no room for it), nor does ``kurv render --no-legend``. The arrays
-of ``--aov`` never carry one.
+`MIN_SIZE` get none (there is no room for it), nor does ``kurv render --no-legend``, nor the
+frames of an animation (``--frames``). The arrays of ``--aov`` never carry one.
 """
 
 from __future__ import annotations

@@ -1,9 +1,12 @@
 """Scenes ready to draw: world-space vertex batches on the CPU, and their GPU upload.
 
-A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a mesh
-is transformed to world space and all primitives that share a base-colour texture are merged into
-one `Batch`, so a model with hundreds of nodes draws in a handful of calls. Scenes are static, so
-nothing is lost by baking the transforms.
+A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a
+mesh is transformed to world space and all primitives that share a base-colour texture, sampler,
+alpha mode and sidedness are merged into one `Batch`, so a model with hundreds of nodes draws in
+a handful of calls. An animated glTF scene keeps its `animation`: `Scene.set_pose` recomputes
+the batches' positions and normals on the CPU for a time (skinning, morph targets, node
+animation), and `GpuScene` rewrites its vertex buffers when it sees the scene's `version`
+change, so every pass and the ray-traced reference see the same deformed surface.
 """
 
 from __future__ import annotations
@@ -20,16 +23,36 @@ from PIL import Image
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
 FLOATS_PER_VERTEX = 12
+# A batch with a normal texture adds the tangent (xyz, bitangent sign) and the normal map's uv.
+NORMAL_MAPPED_FORMAT = VERTEX_FORMAT + " 4f 2f"
+NORMAL_MAPPED_ATTRIBUTES = (*VERTEX_ATTRIBUTES, "in_tangent", "in_uv1")
+FLOATS_PER_NORMAL_MAPPED_VERTEX = 18
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
+REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
 
 @dataclass
 class Batch:
-    """Triangles drawn in one call: world-space vertices sharing one base-colour texture."""
+    """Triangles drawn in one call: world-space vertices sharing one base-colour texture,
+    sampler, alpha cutoff and sidedness."""
 
-    vertices: np.ndarray  # (n, 12) float32, VERTEX_FORMAT
+    vertices: np.ndarray  # (n, 12) float32, VERTEX_FORMAT; (n, 18) with a normal texture
     indices: np.ndarray  # (m, 3) uint32
     texture: Image.Image | None = None
+    sampler: Any = None  # gltf_materials.Sampler: GL filter and wrap enums (None: defaults)
+    alpha_cutoff: float | None = None  # alpha MASK: fragments below it are discarded
+    double_sided: bool = True  # False: back faces are culled (glTF doubleSided false)
+    blend: bool = False  # alpha BLEND: not in the G-buffer, drawn sorted by effects/transparent
+    normal_texture: Image.Image | None = None  # tangent-space normals (linear RGB)
+    normal_sampler: Any = None
+    normal_scale: float = 1.0
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)  # linear RGB emissive factor
+    emissive_texture: Image.Image | None = None  # sRGB
+    emissive_sampler: Any = None
+    occlusion_texture: Image.Image | None = None  # glTF's baked AO, R channel, linear
+    occlusion_sampler: Any = None
+    occlusion_strength: float = 0.0  # 0 without an occlusion texture
+    surface_uv: tuple[int, int] = (0, 0)  # uv column of the emissive and occlusion maps
 
     @property
     def triangle_count(self) -> int:
@@ -47,6 +70,29 @@ class Scene:
     node_count: int = 0
     mesh_count: int = 0
     info: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)  # what the loader ignored or skipped
+    animation: Any = None  # gltf_scene.GltfAnimation of an animated glTF scene, else None
+    gltf: Any = None  # the gltf_reader.GltfModel it came from (cameras, clips), else None
+    pose_clip: int | str | None = None  # the pose the batches hold
+    pose_time: float = 0.0
+    version: int = 0  # bumped whenever the batches' vertices change
+
+    def set_pose(self, clip: int | str | None, time: float) -> None:
+        """Re-pose an animated scene: `clip` (name or index) at `time` seconds.
+
+        Positions, normals and bounds are recomputed; the triangles and their order stay.
+        A scene without animation ignores the call.
+        """
+        if self.animation is None or (clip, time) == (self.pose_clip, self.pose_time):
+            return
+        with np.errstate(all="ignore"):  # the reader refuses non-finite poses itself
+            rows = self.animation.vertices(clip, time, [b.vertices for b in self.batches])
+        for batch, new in zip(self.batches, rows, strict=True):
+            batch.vertices = new.astype(np.float32)
+        positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
+        self.bounds = np.array([positions.min(axis=0), positions.max(axis=0)], np.float64)
+        self.pose_clip, self.pose_time = clip, float(time)
+        self.version += 1
 
     @property
     def triangle_count(self) -> int:
@@ -83,29 +129,148 @@ class GpuScene:
         self.ctx = ctx
         self.scene = scene
         self._buffers = []
+        self._version = scene.version
+        textures: dict[tuple[int, Any, bool], moderngl.Texture] = {}
+
+        def texture(image: Image.Image | None, sampler: Any, srgb: bool = True):
+            if image is None:
+                return white
+            key = (id(image), sampler, srgb)
+            if key not in textures:
+                textures[key] = _upload_texture(ctx, image, sampler, srgb)
+            return textures[key]
+
         for batch in scene.batches:
             vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
-            tex = _upload_texture(ctx, batch.texture) if batch.texture is not None else white
-            self._buffers.append((vbo, ibo, tex, batch.triangle_count * 3))
-        self._vaos: dict[int, list] = {}
+            mirror = (False, False)
+            if batch.texture is not None and batch.sampler is not None:
+                mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
+                          batch.sampler.wrap_t == MIRRORED_REPEAT)
+            normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
+                          if batch.normal_texture is not None else None)
+            self._buffers.append(_GpuBatch(
+                vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
+                mirror, batch, normal_map,
+                texture(batch.emissive_texture, batch.emissive_sampler),
+                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
+        self._textures = list(textures.values())
+        self._vaos: dict[tuple[int, int], Any] = {}
 
-    def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0) -> None:
-        """Draw every batch with `program`, binding each batch's texture to `unit`."""
-        vaos = self._vaos.get(program.glo)
-        if vaos is None:
+    def _update(self) -> None:
+        """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
+        for b in self._buffers:
+            b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
+        self._version = self.scene.version
+
+    def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
+        key = (program.glo, index)
+        if key not in self._vaos:
+            if b.batch.vertices.shape[1] == FLOATS_PER_NORMAL_MAPPED_VERTEX:
+                fmt = NORMAL_MAPPED_FORMAT if mapped else VERTEX_FORMAT + " 24x"
+                attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
+            else:
+                fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            vaos = [
-                self.ctx.vertex_array(program, [(vbo, VERTEX_FORMAT, *VERTEX_ATTRIBUTES)], ibo,
-                                      skip_errors=True)
-                for vbo, ibo, _, _ in self._buffers
-            ]
-            self._vaos[program.glo] = vaos
+            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
+                                                    b.ibo, skip_errors=True)
+        return self._vaos[key]
+
+    def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0,
+             normal_mapped: moderngl.Program | None = None) -> None:
+        """Draw every batch with `program`, binding each batch's texture to `unit`.
+
+        Batches with a normal texture are drawn with `normal_mapped` (the NORMAL_MAP variant
+        of the same shaders), their normal map bound to `unit` + 1; without it they are drawn
+        with their vertex normals. Per batch it sets `u_alpha_cutoff` (0: keep every fragment)
+        and `u_mirror` (mirrored repeat per axis, done in the shader) when the program has
+        them, and culls back faces of single-sided batches. A program that writes the
+        ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
+        """
+        if self._version != self.scene.version:
+            self._update()
+        culling = False
+        for index, b in enumerate(self._buffers):
+            if b.batch.blend:
+                continue  # drawn after the opaque surfaces (draw_blended)
+            mapped = b.normal_map is not None and normal_mapped is not None
+            prog = normal_mapped if mapped and normal_mapped is not None else program
+            if texture_uniform in prog:
+                prog[texture_uniform] = unit
+            b.texture.use(unit)
+            if mapped:
+                b.normal_map.use(unit + 1)
+                prog["u_normal_map"] = unit + 1
+                prog["u_normal_scale"] = b.batch.normal_scale
+            if "u_emissive" in prog:
+                b.emissive_map.use(unit + 2)
+                b.occlusion_map.use(unit + 3)
+                prog["u_emissive"] = b.batch.emissive
+                prog["u_emissive_map"] = unit + 2
+                prog["u_occlusion_map"] = unit + 3
+                prog["u_occlusion_strength"] = b.batch.occlusion_strength
+                if "u_surface_uv" in prog:
+                    prog["u_surface_uv"] = b.batch.surface_uv
+            if "u_alpha_cutoff" in prog:
+                prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
+            if "u_mirror" in prog:
+                prog["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if b.batch.double_sided == culling:  # single-sided batches cull back faces
+                culling = not b.batch.double_sided
+                if culling:
+                    self.ctx.enable(moderngl.CULL_FACE)
+                else:
+                    self.ctx.disable(moderngl.CULL_FACE)
+            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
+        if culling:
+            self.ctx.disable(moderngl.CULL_FACE)
+
+    def draw_blended(self, program: moderngl.Program, texture_uniform: str,
+                     eye: tuple[float, float, float], unit: int = 0) -> None:
+        """Draw the alpha BLEND batches with `program`, farthest batch first and each one's
+        triangles sorted back to front from `eye` (world units; the index buffer is rewritten
+        when the order changes)."""
+        blended = [(i, b) for i, b in enumerate(self._buffers) if b.batch.blend]
+        if not blended:
+            return
+        if self._version != self.scene.version:
+            self._update()
+        eye_at = np.asarray(eye, dtype=np.float64)
+        order = []
+        for index, b in blended:
+            v = b.batch.vertices[:, :3]
+            centroids = v[b.batch.indices].mean(axis=1)
+            distance = np.linalg.norm(centroids - eye_at, axis=1)
+            order.append((float(distance.max()) if len(distance) else 0.0, index, b, distance))
         if texture_uniform in program:
             program[texture_uniform] = unit
-        for vao, (_, _, tex, count) in zip(vaos, self._buffers, strict=True):
-            tex.use(unit)
-            vao.render(moderngl.TRIANGLES, vertices=count)
+        for _, index, b, distance in sorted(order, key=lambda o: -o[0]):
+            sorted_indices = b.batch.indices[np.argsort(-distance, kind="stable")]
+            b.ibo.write(np.ascontiguousarray(sorted_indices, dtype="u4"))
+            b.texture.use(unit)
+            if "u_mirror" in program:
+                program["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if b.batch.double_sided:
+                self.ctx.disable(moderngl.CULL_FACE)
+            else:
+                self.ctx.enable(moderngl.CULL_FACE)
+            self._vao(program, index, b, False).render(moderngl.TRIANGLES, vertices=b.count)
+        self.ctx.disable(moderngl.CULL_FACE)
+
+    @property
+    def has_blended(self) -> bool:
+        """Whether any batch is alpha BLEND (the frame then adds the transparent pass)."""
+        return any(b.batch.blend for b in self._buffers)
+
+    @property
+    def has_emissive(self) -> bool:
+        """Whether any batch emits light (the frame then has the G-buffer write ``surface``)."""
+        return any(any(b.batch.emissive) for b in self._buffers)
+
+    @property
+    def has_normal_maps(self) -> bool:
+        """Whether any batch has a normal texture (the G-buffer then compiles its variant)."""
+        return any(b.normal_map is not None for b in self._buffers)
 
     @property
     def draw_calls(self) -> int:
@@ -114,24 +279,51 @@ class GpuScene:
 
     def release(self) -> None:
         """Free the GPU buffers and textures."""
-        for vaos in self._vaos.values():
-            for vao in vaos:
-                vao.release()
-        for vbo, ibo, tex, _ in self._buffers:
-            vbo.release()
-            ibo.release()
-            if tex.size != (1, 1):
-                tex.release()
+        for vao in self._vaos.values():
+            vao.release()
+        for b in self._buffers:
+            b.vbo.release()
+            b.ibo.release()
+        for tex in self._textures:
+            tex.release()
         self._buffers.clear()
+        self._textures.clear()
         self._vaos.clear()
 
 
-def _upload_texture(ctx: moderngl.Context, image: Image.Image) -> moderngl.Texture:
-    # trimesh flips glTF's v so that v = 0 is the image's bottom row (OpenGL convention),
-    # and GL's first uploaded row is t = 0: upload bottom row first.
+@dataclass
+class _GpuBatch:
+    vbo: Any
+    ibo: Any
+    texture: Any
+    count: int  # indices drawn
+    mirror: tuple[bool, bool]
+    batch: Batch
+    normal_map: Any = None
+    emissive_map: Any = None
+    occlusion_map: Any = None
+
+
+def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
+                    srgb: bool = True) -> moderngl.Texture:
+    # The loaders flip v so that v = 0 is the image's bottom row (OpenGL convention), and
+    # GL's first uploaded row is t = 0: upload bottom row first. Colour textures are sRGB
+    # (sampling linearises); normal maps hold linear values.
     rgba = image.convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
-    tex = ctx.texture(rgba.size, 4, rgba.tobytes(), internal_format=SRGB8_ALPHA8)
-    tex.build_mipmaps()
-    tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-    tex.anisotropy = 8.0
+    tex = ctx.texture(rgba.size, 4, rgba.tobytes(),
+                      internal_format=SRGB8_ALPHA8 if srgb else None)
+    if sampler is None:
+        tex.build_mipmaps()
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        tex.anisotropy = 8.0
+        return tex
+    # moderngl's filter constants are GL's enums, which glTF samplers use.
+    if sampler.min_filter not in (moderngl.NEAREST, moderngl.LINEAR):
+        tex.build_mipmaps()
+        tex.anisotropy = 8.0
+    tex.filter = (sampler.min_filter, sampler.mag_filter)
+    # REPEAT or CLAMP_TO_EDGE in GL; a mirrored axis is folded into [0, 1] by the shader and
+    # then clamped.
+    tex.repeat_x = sampler.wrap_s == REPEAT
+    tex.repeat_y = sampler.wrap_t == REPEAT
     return tex

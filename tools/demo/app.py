@@ -116,6 +116,7 @@ class DemoApp(mglw.WindowConfig):
         if not self._ui_wants_keyboard():
             s.orbit.navigate(self._held, self._shift, frame_time, h)
         self.input.io.delta_time = max(frame_time, MIN_DT)
+        s.advance(frame_time)  # an animated glTF model plays its clip
         s.window_size = (w, h)
         x, y, vw, vh = s.viewport()
         fbo = self.wnd.fbo
