@@ -100,8 +100,8 @@ class CompositeParams:
     )
     curvature_view_scale: float = param(
         0.05, 1e-4, 100.0, unit="scene radii",
-        doc="Curvature view: mean curvature (1/world units) times this times the scene radius "
-        "gives full colour",
+        doc="Curvature view: the colour is 1/2 + tanh(H x this x scene radius) / 2 along the "
+        "diverging map, H the mean curvature (1/world units)",
     )
 
 
