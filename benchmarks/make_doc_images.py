@@ -32,6 +32,10 @@ IMAGES = {
     "dragon_hbao": f"{DRAGON} --effect hbao --set hbao.blur=true",
     "dragon_hbao_ao": f"{DRAGON} --effect hbao --set hbao.blur=true --view ao",
     "dragon_hbao_raw": f"{DRAGON} --effect hbao --view ao",
+    "dragon_gtao": f"{DRAGON} --effect gtao --set gtao.blur=true",
+    "dragon_gtao_ao": f"{DRAGON} --effect gtao --set gtao.blur=true --view ao",
+    "dragon_gtao_raw": f"{DRAGON} --effect gtao --view ao",
+    "dragon_gtao_bitmask_raw": f"{DRAGON} --effect gtao --set gtao.mode=bitmask --view ao",
 }
 
 

@@ -11,7 +11,9 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     rasterises (per-fragment derivatives no later pass can see); default none;
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and
     returns the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any
-    other it computed on the way that the frame can show (``curvature``).
+    other it computed on the way that the frame can show (``curvature``);
+  * `add_blur(frame, params, buffers)` makes ``ao`` when its ``blur`` is on: the shared blur,
+    unless the effect has a denoiser of its own (GTAO's).
 
 "No AO" is an AO effect too (effects/none.py): every frame has the same shape.
 """
@@ -23,6 +25,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from kurv.effects.ao_common import blur_param, radius_param
+from kurv.effects.blur import Blur
 from kurv.engine.render.effect import Effect
 
 if TYPE_CHECKING:
@@ -50,3 +53,10 @@ class AOEffect(Effect):
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         """Add this effect's passes; the buffers made, by name (``ao_raw`` at least)."""
         raise NotImplementedError
+
+    def add_blur(self, frame: Frame, params: Any, buffers: Mapping[str, str]) -> str:
+        """Add the passes that make ``ao`` from this effect's ``ao_raw`` when its ``blur`` is on
+        (`buffers`: the G-buffer's and this effect's); the resource written. Default: the
+        shared depth-aware blur (effects/blur.py); an effect with a denoiser of its own (GTAO's)
+        overrides this."""
+        return frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])

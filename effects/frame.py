@@ -8,7 +8,8 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
 
     gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
-    blur, if the AO effect's ``blur`` is on  -> ao        (else ao is ao_raw)
+    its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
+                                                           blur unless it has its own)
     curvature, if shown or exported and not made yet
     transparent, if the view is composite and the scene has glTF alpha BLEND surfaces
     composite(view)                          -> screen
@@ -22,7 +23,6 @@ from functools import cache
 from typing import Any
 
 from kurv.effects.base import AOEffect
-from kurv.effects.blur import Blur
 from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
 from kurv.effects.curvature import Curvature
 from kurv.effects.gbuffer import GBuffer, surface_extra
@@ -75,7 +75,7 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))
         if ao_params.blur:
-            buffers["ao"] = frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])
+            buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
         else:
             buffers["ao"] = buffers["ao_raw"]
     wanted = {*view.inputs, *frame.exports}

@@ -13,8 +13,8 @@ reference's, over the passes that differ: this also counts work an effect moves 
 the frame total, ratios to the baseline (SSAO) and the texture memory of the live graph.
 
 The default run is the paper's setup: the dragon at 1280x960, curvature AO (exact and paper
-modes; the fused default, the paper's two passes and the G-buffer pipeline) against SSAO-16 and
-HBAO (8x4 and 4x4), blur off.
+modes; the fused default, the paper's two passes and the G-buffer pipeline) against SSAO-16,
+HBAO (8x4 and 4x4) and GTAO (its default preset, XeGTAO's high), blur off.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "passes it adds or changes, paired frame by frame), the frame total, the ratio of each "
         "AO cost to the baseline's and the texture memory of the frame. With no arguments: the "
         "paper's setup (dragon, 1280x960, curvature AO exact and paper, in each pipeline, "
-        "against SSAO-16 and HBAO 8x4 and 4x4, blur off)."
+        "against SSAO-16, HBAO 8x4 and 4x4 and GTAO, blur off)."
     )
     p.add_argument("scene", nargs="?", metavar="SCENE.toml",
                    help="scene or model file (default: the bundled dragon scene)")
