@@ -33,10 +33,11 @@ IMAGES = {
     "dragon_hbao": f"{DRAGON} --effect hbao",
     "dragon_hbao_ao": f"{DRAGON} --effect hbao --view ao",
     "dragon_hbao_raw": f"{DRAGON} --effect hbao --set hbao.blur=false --view ao",
-    "dragon_gtao": f"{DRAGON} --effect gtao --set gtao.blur=true",
-    "dragon_gtao_ao": f"{DRAGON} --effect gtao --set gtao.blur=true --view ao",
-    "dragon_gtao_raw": f"{DRAGON} --effect gtao --view ao",
-    "dragon_gtao_bitmask_raw": f"{DRAGON} --effect gtao --set gtao.mode=bitmask --view ao",
+    "dragon_gtao": f"{DRAGON} --effect gtao",
+    "dragon_gtao_ao": f"{DRAGON} --effect gtao --view ao",
+    "dragon_gtao_raw": f"{DRAGON} --effect gtao --set gtao.blur=false --view ao",
+    "dragon_gtao_bitmask_raw": f"{DRAGON} --effect gtao --set gtao.blur=false "
+                               "--set gtao.mode=bitmask --view ao",
 }
 
 

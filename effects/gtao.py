@@ -64,7 +64,9 @@ class GTAOParams(AOParams):
     """Parameters of `GTAO` (XeGTAO's defaults, auto-tuned by Intel against a cosine-weighted,
     radius-bounded ray-traced reference like kurv's); ``blur`` runs XeGTAO's denoiser."""
 
-    blur: bool = param(False, doc="Follow with XeGTAO's edge-aware denoiser (denoise_passes 3x3 "
+    # Denoised by default, as XeGTAO is used (raw, its spatial noise shows); `kurv compare` and
+    # `kurv profile` turn it off unless asked (tools/variants.py blur_default).
+    blur: bool = param(True, doc="Follow with XeGTAO's edge-aware denoiser (denoise_passes 3x3 "
                        "passes; not the shared blur); off gives the raw estimator")
     mode: str = param("horizon", choices=MODES, define="MODE",
                       doc="horizon: GTAO's two horizons per slice; bitmask: 32 sectors per "
