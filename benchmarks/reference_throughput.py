@@ -27,6 +27,7 @@ from rich.console import Console
 from rich.table import Table
 
 from kurv.effects import pipeline
+from kurv.effects.frame import ao_radius
 from kurv.engine.reference.hemisphere import sobol_net
 from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offset
 from kurv.engine.reference.reference_ao import (
@@ -40,7 +41,6 @@ from kurv.engine.render.config import parse_size
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import default_scene
-from kurv.tools.reference import FALLBACK_RADIUS
 
 
 def _busy_seconds() -> float:
@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     scene_file = SceneFile.load(args.scene, pipeline())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
-    radius = args.radius or FALLBACK_RADIUS * model.radius
+    radius = args.radius or ao_radius(scene_file.config, model.radius)
     settings = ReferenceSettings(radius, args.spp)
     sobol_net(1)  # scipy.stats loads once, outside the timings
 

@@ -1,5 +1,6 @@
-"""What the AO effects share: the AO texture format, the ``radius``, ``power`` and
-``blur`` declarations, the 4x4 rotation-noise tile and the binding of effect-owned textures.
+"""What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
+frame's), ``power`` and ``blur`` declarations, the 4x4 rotation-noise tile and the binding of
+effect-owned textures.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
 gl_ssao, with two fixes of common copies: the rotations are unit vectors spread evenly over the
@@ -20,13 +21,16 @@ from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
-DEFAULT_RADIUS = 0.2  # world units: the bundled dragon scene's radius (the dragon is 1.8 long)
+FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
 
 
-def radius_param(default: float = DEFAULT_RADIUS) -> Any:
-    """The AO ``radius``: one meaning for every effect and for the ray-traced reference."""
-    return param(default, 1e-4, 100.0, unit="world units",
-                 doc="AO radius: surfaces farther than this from the shaded point do not occlude")
+def radius_param() -> Any:
+    """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
+    (effects/frame.py) applies; a positive value, in world units, wins over it. One meaning for
+    every effect and for the ray-traced reference."""
+    return param(FRAME_RADIUS, 0.0, None, unit="world units",
+                 doc="AO radius of this effect: surfaces farther than this from the shaded point "
+                 "do not occlude; 0 (the default) uses the frame's radius")
 
 
 def power_param() -> Any:

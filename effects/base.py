@@ -5,8 +5,10 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
 (effects/frame.py) runs whichever one the frame's ``effect`` setting names:
 
   * its parameters subclass `AOParams`, so every AO effect has the same ``radius`` (world units,
-    the same meaning as the ray-traced reference's) and ``blur`` (the shared depth-aware blur
-    after it), declared once here;
+    the same meaning as the ray-traced reference's; unset by default, when the frame-level
+    ``radius`` of effects/frame.py applies) and ``blur`` (the shared depth-aware blur after
+    it), declared once here. The recipe resolves the radius before it calls `add`: there,
+    ``params.radius`` is always the radius this frame runs with, in world units;
   * `gbuffer_extras(params)` names extra targets it wants the G-buffer pass to write while it
     rasterises (per-fragment derivatives no later pass can see); default none;
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and

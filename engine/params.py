@@ -6,7 +6,9 @@ reads or writes parameters (scene files, the CLI's ``--set effect.param=value``,
 the profiler's JSON) is generic code over these declarations, so adding a parameter is one line.
 
 Supported value types, decided by the type of the default: bool, int, float, str (with
-``choices``) and fixed-length tuples of numbers (vectors of floats, or of ints such as a size).
+``choices``), fixed-length tuples of numbers (vectors of floats, or of ints such as a size), and
+"a keyword or a number": a str default with ``choices`` and ``number=True`` also takes any number
+in the range (the frame's ``radius``: ``"auto"`` or world units).
 Parameter sets are frozen dataclasses: a change makes a new set (`replace`, `Override.apply`),
 so a configuration can be shared without anyone changing it behind another's back.
 """
@@ -33,6 +35,8 @@ def param(
     doc: str = "",
     choices: tuple[str, ...] | None = None,
     define: str | None = None,
+    number: bool = False,
+    lo_open: bool = False,
 ) -> Any:
     """Declare one parameter as a dataclass field.
 
@@ -45,8 +49,12 @@ def param(
         choices: the allowed values of a string parameter.
         define: the name of the GLSL ``#define`` this parameter sets. Changing such a parameter
             selects another (cached) shader variant instead of a uniform.
+        number: for a str parameter with `choices`: a number within [lo, hi] is accepted too
+            (as a float), besides the keywords.
+        lo_open: `lo` itself is excluded (a value must be greater than it: "any positive").
     """
-    meta = {"lo": lo, "hi": hi, "unit": unit, "doc": doc, "choices": choices, "define": define}
+    meta = {"lo": lo, "hi": hi, "unit": unit, "doc": doc, "choices": choices, "define": define,
+            "number": number, "lo_open": lo_open}
     return field(default=default, metadata=meta)
 
 
@@ -62,6 +70,8 @@ class ParamSpec:
     doc: str
     choices: tuple[str, ...] | None
     define: str | None
+    number: bool = False  # a keyword parameter that takes numbers too
+    lo_open: bool = False  # lo is excluded
 
     @property
     def kind(self) -> type:
@@ -76,13 +86,19 @@ class ParamSpec:
 
     def describe_range(self) -> str:
         """The allowed values as text, e.g. ``[0.05, 4] world units`` or ``one of exact, paper``."""
-        if self.choices:
+        if self.choices and not self.number:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
             return "true or false"
+        if self.choices:
+            return f"{', '.join(self.choices)} or a number in {self.numeric_range()}"
+        return self.numeric_range()
+
+    def numeric_range(self) -> str:
+        """The allowed numbers as text, e.g. ``[0.05, 4] world units`` or ``(0, inf]``."""
         lo = "-inf" if self.lo is None else f"{self.lo:g}"
         hi = "inf" if self.hi is None else f"{self.hi:g}"
-        text = f"[{lo}, {hi}]"
+        text = f"{'(' if self.lo_open else '['}{lo}, {hi}]"
         return f"{text} {self.unit}" if self.unit else text
 
 
@@ -102,6 +118,8 @@ def specs(params: Any) -> list[ParamSpec]:
                 doc=meta.get("doc", ""),
                 choices=choices,
                 define=meta.get("define"),
+                number=meta.get("number", False),
+                lo_open=meta.get("lo_open", False),
             )
         )
     return out
@@ -131,6 +149,8 @@ def coerce(s: ParamSpec, value: Any, where: str = "") -> Any:
         if not isinstance(value, bool):
             raise fail(f"expected true or false, got {value!r}")
         return value
+    if kind is str and s.number and not isinstance(value, str):
+        return _number(float, value, s, fail)  # the keyword parameter's numeric form
     if kind is str:
         if not isinstance(value, str):
             raise fail(f"expected a string, got {value!r}")
@@ -156,8 +176,9 @@ def _number(kind: type, value: Any, s: ParamSpec, fail) -> Any:
         value = float(value)
         if not math.isfinite(value):
             raise fail(f"{value} is not a finite number")
-    if (s.lo is not None and value < s.lo) or (s.hi is not None and value > s.hi):
-        raise fail(f"{value:g} is out of range {s.describe_range()}")
+    below = s.lo is not None and (value <= s.lo if s.lo_open else value < s.lo)
+    if below or (s.hi is not None and value > s.hi):
+        raise fail(f"{value:g} is out of range {s.numeric_range()}")
     return value
 
 
@@ -178,6 +199,8 @@ def parse_text(s: ParamSpec, text: str, where: str = "") -> Any:
             value = float(raw)
         elif kind is tuple:
             value = [s.element(v) for v in raw.strip("[]()").split(",")]
+        elif kind is str and s.number and raw not in (s.choices or ()):
+            value = float(raw)
     except ValueError:
         pass  # coerce() reports the string with the expected type
     return coerce(s, value, where)
@@ -236,6 +259,11 @@ class Override:
     text: str
 
     @classmethod
+    def of(cls, owner: str, name: str, value: Any) -> Override:
+        """The override that sets `value` (a declared value, e.g. from the Python API)."""
+        return cls(owner, name, value_text(value))
+
+    @classmethod
     def parse(cls, text: str) -> Override:
         """Split ``owner.param=value``; raises ParamError when the form is wrong."""
         key, sep, value = text.partition("=")
@@ -252,6 +280,15 @@ class Override:
         except ParamError as err:
             raise ParamError(err.message, "--set") from None
         return dataclasses.replace(params, **{self.name: value})
+
+
+def value_text(value: Any) -> str:
+    """A declared value as ``--set`` would write it (`parse_text` reads it back exactly)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return ",".join(value_text(v) for v in value)
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 def apply_overrides(params: dict[str, Any], overrides: list[Override]) -> dict[str, Any]:

@@ -148,7 +148,8 @@ def test_render_exports_the_same_reference(constant_ao, tmp_path):
     (["--effects", "constant_ao[levle=0.5]"], "unknown parameter 'constant_ao.levle'"),
     (["--effects", "constant_ao[level=2]"], "out of range"),
     (["--effects", "constant_ao[bright]"], "neither param=value nor a preset"),
-    (["--effects", "constant_ao", "--radius", "200"], "--radius"),
+    (["--effects", "constant_ao", "--radius", "0"], "--radius"),
+    (["--effects", "constant_ao", "--radius", "-1"], "--radius"),
     (["--effects", "constant_ao[radius=0.2]"], "use --radius"),
     (["--effects", "constant_ao", "--spp", "0"], "spp must be"),
     (["--effects", "constant_ao", "--json", "scores.txt"], "must end with .json"),
@@ -184,13 +185,16 @@ def test_no_ao_scores_the_reference_itself(constant_ao, tmp_path):
 
 
 def test_reference_radius_follows_the_selected_effect(offscreen, gl):
+    from kurv.effects.frame import AUTO_RADIUS
     from kurv.engine.scene.scene_file import SceneFile
-    from kurv.tools.reference import FALLBACK_RADIUS, reference_radius
+    from kurv.tools.reference import reference_radius
 
     scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
-    offscreen.configure(scene, effect="none")
-    assert reference_radius(offscreen) == pytest.approx(
-        FALLBACK_RADIUS * offscreen.model.radius)
+    offscreen.configure(scene, effect="none")  # radius "auto": a fraction of the bounds
+    assert reference_radius(offscreen) == pytest.approx(AUTO_RADIUS * offscreen.model.radius)
     assert reference_radius(offscreen, 0.7) == 0.7
-    offscreen.configure(scene, effect="ssao", overrides=[Override.parse("ssao.radius=0.35")])
+    offscreen.configure(scene, effect="ssao", radius=0.5)  # the frame's radius
+    assert reference_radius(offscreen) == 0.5
+    offscreen.configure(scene, effect="ssao", radius=0.5,
+                        overrides=[Override.parse("ssao.radius=0.35")])  # the effect's own wins
     assert reference_radius(offscreen) == 0.35

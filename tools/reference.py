@@ -3,32 +3,28 @@
 Shared by `kurv compare` and `kurv render --aov reference=PATH.npy`. The reference is traced from
 exactly what an `OffscreenRenderer` is configured to draw (its model, camera and size).
 
-Radius rule, when none is given: the `radius` parameter of the selected AO effect (after the
-scene file's table and ``--set``), or, when no AO effect is selected, `FALLBACK_RADIUS` times the
-radius of the model's bounding sphere.
+Radius rule, when none is given: the radius the selected AO effect runs with (effects/frame.py
+`ao_radius`: its own ``radius`` when set, else the frame's ``radius``, whose "auto" is a fraction
+of the model's bounding-sphere radius), so the reference and the effect always agree. With no AO
+effect (``none``) the frame's ``radius`` alone decides.
 """
 
 from __future__ import annotations
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from kurv.effects import NO_AO
+from kurv.effects.frame import ao_radius
 from kurv.engine.errors import KurvError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.render.offscreen import OffscreenRenderer
 
-FALLBACK_RADIUS = 0.05
-
 
 def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -> float:
-    """The radius to trace with: `given`, else the rule in the module docstring."""
+    """The radius to trace with, world units: `given`, else the rule in the module docstring."""
     if given is not None:
         return given
-    effect = offscreen.config.settings.effect
-    if effect == NO_AO or offscreen.model is None:
-        return FALLBACK_RADIUS * (offscreen.model.radius if offscreen.model else 1.0)
-    return float(offscreen.config.of(effect).radius)  # every AO effect's (effects/base.py)
+    return ao_radius(offscreen.config, offscreen.model.radius if offscreen.model else 1.0)
 
 
 def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,
