@@ -75,7 +75,9 @@ def test_a_model_file_renders_with_a_fitted_camera(tmp_path, capsys, gl_context)
                        "--view", "depth")
     image = np.asarray(Image.open(png)).astype(int)
     grey = (image[..., 0] == image[..., 1]) & (image[..., 1] == image[..., 2])  # the background
-    assert status == 0 and 200 < grey.sum() < 40 * 40 / 2  # is bluish; the triangle's depth grey
+    # The background is bluish, the triangle's depth grey: a tight fit of a right triangle of
+    # half the frame, seen at a slant from the three-quarter view (about 1/8 of the pixels).
+    assert status == 0 and 150 < grey.sum() < 40 * 40 / 2
 
 
 def test_several_scenes_render_even_when_one_is_bad(tmp_path, capsys, gl_context):

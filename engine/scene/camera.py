@@ -5,6 +5,7 @@ World units are the model's units; +y is up unless the scene says otherwise (glT
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -12,6 +13,33 @@ import numpy as np
 from pyglm import glm
 
 from kurv.engine.params import param
+
+# The fitted camera's default view: a three-quarter view, 45 degrees round from the front (+z)
+# towards +x and 25 degrees above the horizon (docs/scene-format.md, "[camera]").
+THREE_QUARTER = (45.0, 25.0)  # azimuth, elevation in degrees
+MAX_ELEVATION = 89.0  # |elevation| of an orbit: at 90 the view runs along up (no image)
+
+
+def orbit_direction(azimuth: float, elevation: float,
+                    up: tuple = (0.0, 1.0, 0.0)) -> tuple[float, float, float]:
+    """The unit vector from a target towards an eye at `azimuth` and `elevation` (degrees).
+
+    Elevation is the angle above the plane perpendicular to `up`; azimuth turns about `up`,
+    0 being the front, 90 the right. For up = +y (glTF's), the front is +z and the right +x:
+    (cos el sin az, sin el, cos el cos az). For another up, the front is +z made perpendicular
+    to up (or -y when up is along z, as in CAD files) and the right is up x front.
+    """
+    u = np.asarray(up, dtype=np.float64)
+    u = u / np.linalg.norm(u)
+    front = np.array([0.0, 0.0, 1.0])
+    if abs(front @ u) > 0.99:
+        front = np.array([0.0, -1.0, 0.0])
+    front = front - (front @ u) * u
+    front /= np.linalg.norm(front)
+    right = np.cross(u, front)
+    az, el = math.radians(azimuth), math.radians(elevation)
+    d = math.cos(el) * (math.cos(az) * front + math.sin(az) * right) + math.sin(el) * u
+    return tuple(float(round(v, 12)) for v in d)  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
@@ -60,9 +88,10 @@ class Camera:
         points: np.ndarray,
         aspect: float,
         fov: float = 45.0,
-        direction: tuple = (0.35, 0.3, 1.0),
+        direction: tuple | None = None,
         up: tuple = (0.0, 1.0, 0.0),
         margin: float = 1.08,
+        min_distance: float = 0.0,
     ) -> Camera:
         """A camera that frames a set of points tightly (all vertices, or a box's corners).
 
@@ -70,13 +99,18 @@ class Camera:
             points: (n, 3) world-space points that must be in view, world units.
             aspect: image width / height.
             fov: vertical field of view, degrees.
-            direction: from the box centre towards the eye (need not be unit length).
+            direction: from the box centre towards the eye (need not be unit length); default
+                the three-quarter view `THREE_QUARTER` about `up`.
             up: up direction.
             margin: how much larger than tight the framing is (1 = corners touch the border).
+            min_distance: the eye is at least this far from the centre (world units; a
+                turntable keeps one distance for every view).
         """
         points = np.asarray(points, dtype=np.float64)
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2
+        if direction is None:
+            direction = orbit_direction(*THREE_QUARTER, up)
         back = np.asarray(direction, dtype=np.float64)
         back /= np.linalg.norm(back)
         right = np.cross(up, back)
@@ -90,7 +124,7 @@ class Camera:
         x, y, z = rel @ right, rel @ true_up, rel @ back
         dist = float(np.max(np.maximum(np.abs(x) / tan_h, np.abs(y) / tan_v) + z)) * margin
         radius = float(np.max(np.linalg.norm(rel, axis=1))) or 1.0
-        dist = max(dist, 1e-3 * radius)
+        dist = max(dist, 1e-3 * radius, min_distance)
         eye = centre + back * dist
         near = max(dist - radius * 1.2, dist * 1e-3, 1e-6)
         far = dist + radius * 1.5
@@ -102,3 +136,39 @@ class Camera:
             near=float(near),
             far=float(far),
         )
+
+
+def rotate_about(vector: np.ndarray, axis: np.ndarray, degrees: float) -> np.ndarray:
+    """`vector` turned by `degrees` about `axis` (right-handed, Rodrigues' formula)."""
+    v = np.asarray(vector, dtype=np.float64)
+    k = np.asarray(axis, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    a = math.radians(degrees)
+    return v * math.cos(a) + np.cross(k, v) * math.sin(a) + k * (k @ v) * (1 - math.cos(a))
+
+
+def turntable_cameras(start: Camera, views: int, points: np.ndarray | None = None,
+                      aspect: float = 1.0) -> list[Camera]:
+    """`views` cameras one turn around `start`'s target about its up axis, 360 / `views`
+    degrees apart; view 0 is `start`'s direction.
+
+    With `points` (the model's, for a fitted camera) every view is framed as `fit` frames it,
+    all at the largest of their distances, so that no view crops the model and the model does
+    not change size as it turns. Without, the eye keeps its distance, near and far.
+    """
+    target = np.asarray(start.target, dtype=np.float64)
+    offset = np.asarray(start.eye, dtype=np.float64) - target
+    directions = [rotate_about(offset, start.up, 360.0 * i / views) for i in range(views)]
+    if points is None:
+        return [dataclasses.replace(start, eye=tuple(float(v) for v in target + d))
+                for d in directions]
+    fits = [_fit_from(points, aspect, start, d) for d in directions]
+    far_out = max(f.distance for f in fits)
+    return [_fit_from(points, aspect, start, d, far_out) for d in directions]
+
+
+def _fit_from(points: np.ndarray, aspect: float, like: Camera, direction: np.ndarray,
+            min_distance: float = 0.0) -> Camera:
+    """`Camera.fit` from `direction` with `like`'s fov and up."""
+    return Camera.fit(points, aspect, fov=like.fov, direction=tuple(direction), up=like.up,
+                      min_distance=min_distance)

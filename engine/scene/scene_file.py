@@ -14,6 +14,8 @@ layer their own values onto. The format is documented in docs/scene-format.md;
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import importlib.util
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,11 +28,16 @@ from kurv.engine.errors import ParamError, SceneError
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.pipeline import Pipeline
-from kurv.engine.scene.camera import Camera
+from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
 from kurv.engine.scene.gltf import supported_suffixes
 from kurv.engine.scene.model import Scene
 
 FILE_KEYS = ("model", "output", "camera", "params")  # besides the pipeline's settings
+CAMERA_KEYS = ("orbit", "from_file")  # [camera] keys besides Camera's and Fit's fields
+# The glTF reader that gives a file's own cameras (branch gltf); until it is in, a clear line.
+FILE_CAMERAS_MODULE = "kurv.engine.scene.gltf_scene"
+FILE_CAMERAS_NOT_YET = ("a glTF file's own cameras are not yet supported by this build of kurv "
+                        "(they come with its new glTF reader)")
 
 
 @dataclass(frozen=True)
@@ -40,7 +47,9 @@ class Fit:
     fit: bool = param(False, doc="Frame the model's bounds instead of using eye and target")
     fov: float = param(45.0, 1.0, 170.0, unit="degrees", doc="Vertical field of view")
     direction: tuple = param(
-        (0.35, 0.3, 1.0), doc="From the model's centre towards the eye (need not be unit)"
+        tuple(round(v, 4) for v in orbit_direction(*THREE_QUARTER)),
+        doc="From the model's centre towards the eye (need not be unit); the default is a "
+        "three-quarter view"
     )
     up: tuple = param((0.0, 1.0, 0.0), doc="Up direction")
 
@@ -55,7 +64,8 @@ class SceneFile:
         config: the pipeline's defaults with this file's settings and parameter tables applied.
         output: the PNG to write, or None for the default (./kurv-out/<name>.png).
         camera: an explicit camera table (checked values), or None to fit.
-        fit: the fitting options when `camera` is None.
+        fit: the fitting options when `camera` and `file_camera` are None.
+        file_camera: look through the model file's camera of this index (``from_file``).
         tables: the effects whose ``[params.<effect>]`` table the file gives (written back by
             `to_toml`).
     """
@@ -67,6 +77,7 @@ class SceneFile:
     camera: dict[str, Any] | None = None
     fit: Fit = field(default_factory=Fit)
     tables: tuple[str, ...] = ()
+    file_camera: int | None = None
 
     @property
     def name(self) -> str:
@@ -131,9 +142,9 @@ class SceneFile:
             if not out.lower().endswith(".png"):
                 raise ParamError(f"output '{out}' must be a .png file")
             output = path.parent / out
-        camera, fit = None, Fit()
+        camera, fit, file_camera = None, Fit(), None
         if "camera" in data:
-            camera, fit = _camera_table(data["camera"])
+            camera, fit, file_camera = _camera_table(data["camera"])
         tables: tuple[str, ...] = ()
         if "params" in data:
             if not isinstance(data["params"], dict):
@@ -141,13 +152,15 @@ class SceneFile:
             config = config.with_tables(data["params"])
             tables = tuple(data["params"])
         return cls(path=path, model=model, config=config, output=output, camera=camera,
-                   fit=fit, tables=tables)
+                   fit=fit, tables=tables, file_camera=file_camera)
 
     # -- using -----------------------------------------------------------------------------
 
     def resolve_camera(self, model: Scene, aspect: float) -> Camera:
         """The camera for `model` at image `aspect` (width / height)."""
         bounds = model.bounds
+        if self.file_camera is not None:
+            return file_camera(model, self.file_camera, self.source)
         if self.camera is None:
             f = self.fit
             return Camera.fit(model.sample_points(), aspect, fov=f.fov, direction=f.direction,
@@ -164,6 +177,45 @@ class SceneFile:
             raise SceneError(str(err), self.source) from None
         return camera
 
+    def with_camera(self, layer: dict[str, Any]) -> SceneFile:
+        """This scene with the command line's camera on top: `layer` holds ``[camera]`` keys
+        (``--camera`` gives eye, target, up, fov, near, far; ``--orbit`` gives orbit;
+        ``--camera-from-file`` gives from_file), checked as a scene file's are.
+
+        Keys the layer does not give keep the scene's values where they still apply: ``--camera
+        fov=30`` narrows a fitted camera and an explicit one alike; ``--orbit`` fits from that
+        direction with the scene's fov and up; eye and target replace a fitted camera (both are
+        needed then). Raises ParamError.
+        """
+        if not layer:
+            return self
+        if "from_file" in layer:
+            table: dict[str, Any] = {"from_file": layer["from_file"]}
+        else:
+            now = self.camera if self.camera is not None else to_dict(self.fit)
+            kept = {k: now[k] for k in ("fov", "up") if k in now}
+            if "orbit" in layer:
+                table = {**kept, "fit": True, **layer}
+            elif "eye" in layer or "target" in layer:
+                table = {**kept, **(self.camera or {}), **layer}
+                if "eye" in layer and self.camera is not None:  # clip range from the new eye
+                    for key in ("near", "far"):
+                        if key not in layer:
+                            table.pop(key, None)
+                for key in ("eye", "target"):
+                    if key not in table:
+                        raise ParamError(f"give {key}= too (the scene's camera is fitted)")
+            elif self.camera is not None:
+                table = {**self.camera, **layer}
+            else:
+                extra = [k for k in layer if k in ("near", "far")]
+                if extra:
+                    raise ParamError(f"{extra[0]}= needs eye= and target= (the scene's camera "
+                                     "is fitted)")
+                table = {**to_dict(self.fit), "fit": True, **layer}
+        camera, fit, index = _camera_table(table)
+        return dataclasses.replace(self, camera=camera, fit=fit, file_camera=index)
+
     def with_config(self, config: FrameConfig, tables: tuple[str, ...] | None = None
                     ) -> SceneFile:
         """This scene with another configuration (and, optionally, the tables to write)."""
@@ -177,6 +229,8 @@ class SceneFile:
                                  **to_dict(self.config.settings)}
         if camera is not None:
             table["camera"] = to_dict(camera)
+        elif self.file_camera is not None:
+            table["camera"] = {"from_file": self.file_camera}
         elif self.camera is not None:
             table["camera"] = {k: list(v) if isinstance(v, tuple) else v
                                for k, v in self.camera.items()}
@@ -210,22 +264,83 @@ def _string(data: dict[str, Any], key: str) -> str:
     return value
 
 
-def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit]:
+def file_cameras_supported() -> bool:
+    """Whether this build reads a glTF file's own cameras (``from_file``)."""
+    return importlib.util.find_spec(FILE_CAMERAS_MODULE) is not None
+
+
+def file_camera(model: Scene, index: int, source: Path) -> Camera:
+    """The model file's camera number `index` (0 = the first), as a kurv camera."""
+    if not file_cameras_supported():
+        raise SceneError(FILE_CAMERAS_NOT_YET, source)
+    cameras = importlib.import_module(FILE_CAMERAS_MODULE).file_cameras(model)
+    if not 0 <= index < len(cameras):
+        have = (f"it has {len(cameras)} (0 to {len(cameras) - 1})" if cameras
+                else "it has none")
+        raise SceneError(f"camera {index} of the model file does not exist: {have}", source)
+    found = cameras[index]
+    if found.camera is None:
+        raise SceneError(f"camera {index} of the model file cannot be used: "
+                         f"{found.unsupported}", source)
+    return found.camera
+
+
+def orbit_angles(value: Any) -> tuple[float, float]:
+    """A checked orbit ``[azimuth, elevation]`` in degrees; ParamError says what is wrong."""
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        raise ParamError(f"expected [azimuth, elevation] in degrees, got {value!r}")
+    azimuth, elevation = (float(v) for v in value)
+    if not (np.isfinite(azimuth) and np.isfinite(elevation)):
+        raise ParamError("azimuth and elevation must be finite numbers")
+    if abs(elevation) > MAX_ELEVATION:
+        raise ParamError(f"elevation {elevation:g} is out of range "
+                         f"[-{MAX_ELEVATION:g}, {MAX_ELEVATION:g}] degrees")
+    return azimuth, elevation
+
+
+def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
+    """A checked ``[camera]`` table: (explicit camera values or None, fitting, file camera)."""
     if not isinstance(table, dict):
         raise ParamError("'camera' must be a table")
     camera_keys = {s.name for s in specs(Camera)}
     fit_keys = {s.name for s in specs(Fit)}
     for key in table:
-        if key not in camera_keys | fit_keys:
-            known = ", ".join(sorted(camera_keys | fit_keys))
+        if key not in camera_keys | fit_keys | set(CAMERA_KEYS):
+            known = ", ".join(sorted(camera_keys | fit_keys | set(CAMERA_KEYS)))
             raise ParamError(f"unknown key 'camera.{key}' (known: {known})")
+    if "from_file" in table:
+        index = table["from_file"]
+        if isinstance(index, bool) or not isinstance(index, int) or index < 0:
+            raise ParamError(f"camera.from_file must be a camera's index (0, 1, ...), "
+                             f"got {index!r}")
+        others = [k for k in table if k != "from_file"]
+        if others:
+            raise ParamError(f"camera.from_file cannot be combined with camera.{others[0]}")
+        if not file_cameras_supported():
+            raise ParamError(FILE_CAMERAS_NOT_YET)
+        return None, Fit(), index
+    if "orbit" in table:
+        if "direction" in table:
+            raise ParamError("camera.orbit and camera.direction both give the view's "
+                             "direction: give one")
+        try:
+            azimuth, elevation = orbit_angles(table["orbit"])
+        except ParamError as err:
+            raise ParamError(f"camera.orbit: {err.message}") from None
+        up = coerce(spec(Fit, "up"), table.get("up", Fit.up), "camera.")
+        if not (np.isfinite(up).all() and np.linalg.norm(up) > 0):
+            raise ParamError("camera.up must be a finite, non-zero vector")
+        direction = orbit_direction(azimuth, elevation, up)
+        table = {**{k: v for k, v in table.items() if k != "orbit"}, "direction": direction}
+        table.setdefault("fit", True)
     if table.get("fit") is True or ("eye" not in table and "target" not in table):
         if table and table.get("fit") is not True:
             raise ParamError("camera needs 'eye' and 'target', or 'fit = true'")
         extra = [k for k in table if k not in fit_keys]
         if extra:
             raise ParamError(f"camera.{extra[0]} cannot be combined with fit = true")
-        return None, from_dict(Fit, table, "camera.")
+        return None, from_dict(Fit, table, "camera."), None
     if "fit" in table and table["fit"] is not False:
         coerce(spec(Fit, "fit"), table["fit"], "camera.")
     for key in ("eye", "target"):
@@ -240,7 +355,7 @@ def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit]:
         candidate.validate()
     except ValueError as err:
         raise ParamError(str(err)) from None
-    return values, Fit()
+    return values, Fit(), None
 
 
 def _relative(path: Path, base: Path) -> str:
