@@ -63,3 +63,12 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     """Write a text file (JSON, CSV, TOML), atomically."""
     with atomic_path(path) as tmp:
         Path(tmp).write_text(text, encoding="utf-8")
+
+
+def write_gif(path: str | os.PathLike, frames: list[np.ndarray], frame_ms: float) -> None:
+    """Write (h, w, 3) uint8 frames as an animated GIF that loops (Pillow), atomically; each
+    frame shows for `frame_ms` milliseconds (GIF keeps hundredths of a second)."""
+    images = [Image.fromarray(f) for f in frames]
+    with atomic_path(path) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=max(20, round(frame_ms)), loop=0)

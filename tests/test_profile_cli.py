@@ -15,6 +15,7 @@ from paths import REPO, SCENES
 
 from kurv.effects import ao_effect_names
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.frame import AUTO_RADIUS
 from kurv.effects.none import NoAO
 from kurv.engine.errors import KurvError
 from kurv.engine.params import param
@@ -229,7 +230,12 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
     assert doc["reference"] == "none"
     none = doc["effects"]["none"]
     # No AO is an AO effect too: one pass clearing ao_raw (R16F), which the composite reads.
-    assert none["ao_passes"] == ["no_ao"] and none["params"] == {"radius": 0.2, "blur": False}
+    # Each effect states the radius it ran with, in world units: "auto" on the unit sphere, whose
+    # bounding box's circumscribed sphere has radius sqrt(3).
+    auto = AUTO_RADIUS * np.sqrt(3)
+    assert none["ao_passes"] == ["no_ao"] and none["params"] == {"radius": pytest.approx(auto),
+                                                                 "blur": False}
+    assert all(e["params"]["radius"] == pytest.approx(auto) for e in doc["effects"].values())
     assert none["ao_cost_ms"] == none["ao_ms"] >= 0 and none["changed_passes"] == {}
     assert list(none["consumer_passes"]) == ["composite"]
     assert none["ao_texture_bytes"] == 2 * 160 * 120

@@ -11,12 +11,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
 from kurv.engine.errors import KurvError
 from kurv.engine.reference import DEFAULT_SPP, WEIGHTINGS
-from kurv.tools.options import add_set_option, add_size_option, default_scene, parse_frame_options
+from kurv.tools.options import (
+    add_camera_options,
+    add_set_option,
+    add_size_option,
+    parse_frame_options,
+)
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
 
@@ -37,8 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "has them)")
     p.add_argument("--radius", type=float, metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
-                   "length (default: the scene's AO effect's radius, else 5%% of the model's "
-                   "bounding radius)")
+                   "length (default: the radius the scene's AO effect runs with: its own, else "
+                   "the frame's radius, whose auto is a fraction of the model's bounding radius)")
     add_size_option(p)
     p.add_argument("--spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"reference rays per pixel (default {DEFAULT_SPP})")
@@ -46,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="reference ray distribution: cosine (the ground truth, default) or "
                    "uniform (solid angle)")
     add_set_option(p)
+    add_camera_options(p)
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -58,24 +65,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compare, print the table, write what was asked for."""
     options = parse_frame_options(args)
+    if args.radius is not None and not (math.isfinite(args.radius) and args.radius > 0):
+        raise KurvError(f"{args.radius:g} is not a radius: give a positive number of world "
+                        "units", "--radius")
     if args.json and Path(args.json).suffix.lower() != ".json":
         raise KurvError(f"'{args.json}' must end with .json", "--json")
     variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                        COMPARE_EFFECTS)
     from rich.console import Console
 
-    from kurv.effects import pipeline
     from kurv.engine.output import write_text
-    from kurv.engine.render.offscreen import OffscreenRenderer
-    from kurv.engine.scene.scene_file import SceneFile
-    from kurv.tools.comparison import compare, score_tables
+    from kurv.tools.api import Session
+    from kurv.tools.comparison import score_tables
 
-    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene(), pipeline())
-    with OffscreenRenderer(pipeline()) as offscreen:
-        result = compare(offscreen, scene, variants, size=options.settings.get("size"),
-                         radius=args.radius, spp=args.spp, weighting=args.weighting,
-                         overrides=options.overrides, workers=args.workers,
-                         cache=not args.no_cache, progress=sys.stderr.isatty())
+    with Session() as session:
+        session.set(overrides=options.overrides, camera=options.camera,
+                    size=options.settings.get("size"))
+        session.open(Path(args.scene) if args.scene else None)
+        result = session.compare_variants(
+            variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
+            workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty())
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)

@@ -1,10 +1,12 @@
 """Command-line options shared by the subcommands: the scene, ``--size``, ``--effect``,
-``--view`` and ``--set``, read and checked through the same declarations as scene files.
+``--radius``, ``--view``, ``--set`` and the camera (``--camera``, ``--orbit``,
+``--camera-from-file``), read and checked through the same declarations as scene files.
 
-``--size``, ``--effect`` and ``--view`` are the frame-level settings (effects/frame.py
-`FrameSettings`); ``--set owner.param=value`` sets any effect's parameter. Both are checked
-before anything renders, against a default `FrameConfig`, so a typo fails at once with one line
-naming the option.
+``--size``, ``--effect``, ``--radius`` and ``--view`` are the frame-level settings
+(effects/frame.py `FrameSettings`); ``--set owner.param=value`` sets any effect's parameter; the
+camera options are a ``[camera]`` table on the command line (engine/scene/scene_file.py
+`SceneFile.with_camera`). All are checked before anything renders, against a default
+`FrameConfig`, so a typo fails at once with one line naming the option.
 """
 
 from __future__ import annotations
@@ -17,11 +19,13 @@ from typing import Any
 
 from kurv.effects import pipeline
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override, spec, specs
+from kurv.engine.params import Override, parse_text, spec, specs
 from kurv.engine.render.config import FrameConfig
 
 # setting -> the option that gives it on the command line
-SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "view": "--view"}
+SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
+                   "view": "--view"}
+CAMERA_OPTION_KEYS = ("eye", "target", "up", "fov", "near", "far")  # --camera KEY=VALUE
 
 
 def bundled_scenes() -> Path:
@@ -40,6 +44,7 @@ class FrameOptions:
 
     settings: dict[str, Any] = field(default_factory=dict)
     overrides: tuple[Override, ...] = ()
+    camera: dict[str, Any] = field(default_factory=dict)  # [camera] keys (SceneFile.with_camera)
 
 
 def _setting_help(name: str) -> str:
@@ -50,11 +55,37 @@ def _setting_help(name: str) -> str:
 
 
 def add_frame_options(parser: argparse.ArgumentParser) -> None:
-    """--size, --effect, --view and --set, as every rendering command takes them."""
+    """--size, --effect, --radius, --view, --set and the camera options, as every rendering
+    command takes them."""
     add_size_option(parser)
     parser.add_argument("--effect", metavar="NAME", help=_setting_help("effect"))
+    add_radius_option(parser)
     parser.add_argument("--view", metavar="NAME", help=_setting_help("view"))
     add_set_option(parser)
+    add_camera_options(parser)
+
+
+def add_radius_option(parser: argparse.ArgumentParser) -> None:
+    """--radius auto|R (the frame's AO radius)."""
+    parser.add_argument("--radius", metavar="auto|R",
+                        help="AO radius of every AO effect: auto (the default: a fraction of the "
+                        "model's bounding radius) or world units (overrides the scene file; an "
+                        "effect's own radius set with --set wins)")
+
+
+def add_camera_options(parser: argparse.ArgumentParser) -> None:
+    """--camera KEY=VALUE ..., --orbit AZIMUTH,ELEVATION and --camera-from-file N."""
+    group = parser.add_argument_group("camera (over the scene file's [camera])")
+    group.add_argument(
+        "--camera", metavar="KEY=VALUE", nargs="+", action="extend", default=[],
+        help="camera keys, e.g. --camera eye=0,1,4 target=0,0.5,0 up=0,1,0 fov=40 (also near=, "
+        "far=): eye and target give an explicit camera, fov and up alone change the scene's")
+    group.add_argument(
+        "--orbit", metavar="AZIMUTH,ELEVATION",
+        help="look at the fitted target from AZIMUTH degrees round (0 = from +z, 90 = from +x) "
+        "and ELEVATION degrees up, framing the model")
+    group.add_argument("--camera-from-file", type=int, metavar="N",
+                       help="look through the glTF file's camera N (0 = the first)")
 
 
 def add_size_option(parser: argparse.ArgumentParser) -> None:
@@ -81,12 +112,70 @@ def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
         if value is None:
             continue
         try:
+            if name != "size" and isinstance(value, str):  # text as --set reads it ("0.5" is
+                # a number); size is "WxH"
+                value = parse_text(spec(defaults.settings, name), value)
             config = defaults.with_settings({name: value})
         except ParamError as err:  # "effect: 'x' is not one of ..." -> "--effect: 'x' is ..."
             raise KurvError(err.message.removeprefix(f"{name}: "), option) from None
         settings[name] = getattr(config.settings, name)
     overrides = parse_overrides(getattr(args, "overrides", []))
-    return FrameOptions(settings, tuple(overrides))
+    return FrameOptions(settings, tuple(overrides), parse_camera_options(args))
+
+
+def parse_camera_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The camera options present on `args` as ``[camera]`` keys (values checked)."""
+    from kurv.engine.scene.camera import Camera  # numpy and pyglm: only once they are given
+
+    layer: dict[str, Any] = {}
+    for text in getattr(args, "camera", None) or []:
+        key, sep, value = text.partition("=")
+        key = key.strip()
+        if not sep or not key or not value.strip():
+            raise KurvError(f"'{text}' is not of the form KEY=VALUE (keys: "
+                            f"{', '.join(CAMERA_OPTION_KEYS)})", "--camera")
+        if key not in CAMERA_OPTION_KEYS:
+            raise KurvError(f"unknown key '{key}' (known: {', '.join(CAMERA_OPTION_KEYS)})",
+                            "--camera")
+        try:
+            layer[key] = parse_text(spec(Camera, key), value, "camera.")
+        except ParamError as err:
+            raise KurvError(err.message, "--camera") from None
+    orbit = getattr(args, "orbit", None)
+    if orbit is not None:
+        if "eye" in layer or "target" in layer:
+            raise KurvError("cannot be combined with --camera eye= or target= (the orbit "
+                            "places the eye)", "--orbit")
+        layer["orbit"] = parse_orbit(orbit)
+    index = getattr(args, "camera_from_file", None)
+    if index is not None:
+        if layer:
+            raise KurvError("cannot be combined with --camera or --orbit", "--camera-from-file")
+        from kurv.engine.scene.scene_file import FILE_CAMERAS_NOT_YET, file_cameras_supported
+
+        if index < 0:
+            raise KurvError(f"{index} is not a camera's index (0, 1, ...)", "--camera-from-file")
+        if not file_cameras_supported():
+            raise KurvError(FILE_CAMERAS_NOT_YET, "--camera-from-file")
+        layer["from_file"] = index
+    return layer
+
+
+def parse_orbit(text: str) -> tuple[float, float]:
+    """``AZIMUTH,ELEVATION`` in degrees (elevation within +-89), checked."""
+    from kurv.engine.scene.scene_file import orbit_angles
+
+    try:
+        angles = [float(v) for v in text.split(",")]
+    except ValueError:
+        angles = []
+    if len(angles) != 2:
+        raise KurvError(f"'{text}' is not of the form AZIMUTH,ELEVATION (degrees, e.g. 30,20)",
+                        "--orbit")
+    try:
+        return orbit_angles(angles)
+    except ParamError as err:
+        raise KurvError(err.message, "--orbit") from None
 
 
 def parse_overrides(texts: list[str]) -> list[Override]:

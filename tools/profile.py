@@ -22,20 +22,20 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.profiler import MODES
 from kurv.tools.options import (
+    add_camera_options,
+    add_radius_option,
     add_set_option,
     add_size_option,
-    default_scene,
-    parse_overrides,
-    parse_size_option,
+    parse_frame_options,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
 from kurv.tools.variants import PROFILE_EFFECTS, Variant, variants_or_defaults
@@ -63,6 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "frame without AO, is always timed too, as the reference of the AO costs "
                    f"(default: {','.join(PROFILE_EFFECTS)})")
     add_size_option(p)
+    add_radius_option(p)
     p.add_argument("--frames", type=int, default=100, metavar="N",
                    help="frames timed per effect, in rounds of one frame per effect (default 100)")
     p.add_argument("--warmup", type=int, default=10, metavar="N",
@@ -72,6 +73,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "flush per pass, finish-fenced wall clock, or auto: calibrate and choose "
                    "(default)")
     add_set_option(p)
+    add_camera_options(p)
     p.add_argument("--baseline", default="ssao", metavar="NAME",
                    help="the variant AO costs are divided by (default: ssao, if profiled)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
@@ -114,49 +116,66 @@ def run(args: argparse.Namespace) -> int:
     if args.warmup < 0:
         raise KurvError("must be 0 or more", "--warmup")
     _check_outputs(args)
-    variants = _with_reference(_variants(args.effects))
+    variants = _variants(args.effects)
     if args.effects is not None and args.baseline != "ssao" and not any(
-            v.name == args.baseline for v in variants):
+            v.name == args.baseline for v in _with_reference(variants)):
         raise KurvError(f"'{args.baseline}' is not among the profiled effects", "--baseline")
-    size = parse_size_option(args.size)
-    overrides = parse_overrides(args.overrides)
+    options = parse_frame_options(args)  # --size, --radius, --set and the camera
 
-    from kurv.engine.profiling.profiler import create_profiler  # GL once the arguments are fine
+    from kurv.tools.api import Session  # GL once the arguments are fine
+
+    with Session() as session:
+        session.set(overrides=options.overrides, camera=options.camera, **options.settings)
+        session.open(Path(args.scene) if args.scene else None)
+        result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
+                                     timer=args.timer, baseline=args.baseline)
+    write_outputs(result, args)
+    return 0
+
+
+def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
+                  overrides: Sequence[Override] = (), frames: int = 100, warmup: int = 10,
+                  timer: str = "auto", baseline: str = "ssao") -> ProfileRun:
+    """Profile `variants` (the frame without AO is added first) on `scene` (a SceneFile, its
+    configuration and camera as they are) with an `OffscreenRenderer`: what `kurv profile` and
+    the Python API run. The renderer's profiler is put back afterwards."""
+    from kurv.effects.frame import ao_radius
+    from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
-    from kurv.engine.render.offscreen import OffscreenRenderer
-    from kurv.engine.scene.scene_file import SceneFile
 
-    scene = SceneFile.load(Path(args.scene) if args.scene else default_scene(), pipeline())
-    with OffscreenRenderer(pipeline()) as offscreen:
-        load_before = load_average()
-        profiler = create_profiler(offscreen.ctx, args.timer, keep_frames=None)
-        offscreen.renderer.profiler = profiler
-        try:
-            base = offscreen.configure(scene, size=size, effect=NO_EFFECT, view="composite",
-                                       overrides=overrides)
-            camera = offscreen.camera
-            size = offscreen.size
-            configs = {v.name: offscreen.configure(
-                scene, config=base, effect=v.effect,
-                overrides=overrides_for(v, overrides), camera=camera) for v in variants}
-            target = offscreen.ctx.texture(size, 4)
-            fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-            runs = _measure(offscreen.renderer, variants, configs, fbo, size, camera, profiler,
-                            args.frames, args.warmup)
-            info = gl_info(offscreen.ctx)
-            fbo.release()
-            target.release()
-        finally:
-            profiler.close()
-    result = ProfileRun(
-        scene=str(scene.source), size=size, frames=args.frames, warmup=args.warmup,
+    variants = _with_reference(variants)
+    overrides = list(overrides)
+    load_before = load_average()
+    previous = offscreen.renderer.profiler
+    profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
+    offscreen.renderer.profiler = profiler
+    try:
+        base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
+                                   overrides=overrides)
+        camera = offscreen.camera
+        size = offscreen.size
+        configs = {v.name: offscreen.configure(
+            scene, config=base, effect=v.effect,
+            overrides=overrides_for(v, overrides), camera=camera) for v in variants}
+        target = offscreen.ctx.texture(size, 4)
+        fbo = offscreen.ctx.framebuffer(color_attachments=[target])
+        runs = _measure(offscreen.renderer, variants, configs, fbo, size, camera, profiler,
+                        frames, warmup)
+        info = gl_info(offscreen.ctx)
+        fbo.release()
+        target.release()
+    finally:
+        profiler.close()
+        offscreen.renderer.profiler = previous
+    for run in runs:  # the radius each effect ran with, in world units (its own or the frame's)
+        run.params["radius"] = ao_radius(configs[run.name], offscreen.model.radius, run.effect)
+    return ProfileRun(
+        scene=str(scene.source), size=size, frames=frames, warmup=warmup,
         timer=profiler.mode, timer_detail=profiler.describe(),
         calibration=profiler.calibration.as_dict() if profiler.calibration else None,
         device=info["renderer"], vendor=info["vendor"], gl_version=info["version"],
         camera=to_dict(camera), load=(load_before, load_average()),
-        baseline=args.baseline, runs=runs, reference=NO_EFFECT)
-    write_outputs(result, args)
-    return 0
+        baseline=baseline, runs=runs, reference=NO_EFFECT)
 
 
 def _with_reference(variants: list[Variant]) -> list[Variant]:

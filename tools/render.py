@@ -11,14 +11,12 @@ from typing import Any
 from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
 from kurv.engine.reference import DEFAULT_SPP
-from kurv.tools.options import FrameOptions, add_frame_options, default_scene, parse_frame_options
+from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_OUT_DIR = Path("kurv-out")
-
-
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
-
-
+MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
+TURNTABLE_SECONDS = 6  # one turn of a turntable GIF
 
 
 def exportable_buffers() -> list[str]:
@@ -44,9 +42,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="also write buffer NAME as a float32 .npy array (repeatable): "
         + ", ".join(exportable_buffers())
         + "; with several scenes PATH must contain {scene}, replaced by each scene's name")
+    p.add_argument("--turntable", type=int, metavar="N",
+                   help="render N views one turn around the model (about the camera's up axis "
+                   f"through its target) into the folder -o names (default ./{DEFAULT_OUT_DIR}/)"
+                   f" as NAME_0000.png, ..., or into -o NAME.gif (one turn in "
+                   f"{TURNTABLE_SECONDS} s)")
     p.add_argument("--reference-radius", type=float, metavar="R",
-                   help="ray length of --aov reference, world units (default: the AO effect's "
-                   "radius, else 5%% of the model's bounding radius)")
+                   help="ray length of --aov reference, world units (default: the radius the "
+                   "AO effect runs with)")
     p.add_argument("--reference-spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"rays per pixel of --aov reference (default {DEFAULT_SPP})")
 
@@ -96,21 +99,26 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError("give a folder, not a .png file, when rendering several scenes", "-o")
     options = parse_frame_options(args)
     aovs = _parse_aovs(args.aov, several)
+    turntable = _parse_turntable(args, several)
 
     from rich.progress import Progress
 
-    from kurv.engine.render.offscreen import OffscreenRenderer  # GL once the arguments are fine
+    from kurv.tools.api import Session  # GL once the arguments are fine
 
     failures = 0
-    with OffscreenRenderer(pipeline()) as renderer, \
-            Progress(transient=True, disable=not several) as progress:
+    with Session() as session, Progress(transient=True, disable=not several) as progress:
+        session.set(overrides=options.overrides, camera=options.camera, **options.settings)
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
-                written = _render_one(renderer, path, args.output, several, options, aovs,
-                                      reference_options(args, several))
-                for w in written:
-                    print(f"wrote {w}")
+                session.open(path)
+                if turntable is not None:
+                    written = _render_turntable(session, args.output, turntable)
+                else:
+                    written = _render_one(session, args.output, several, aovs,
+                                          reference_options(args, several))
+                for w, note in written:
+                    print(f"wrote {w}" + (f" ({note})" if note else ""))
             except KurvError as err:
                 failures += 1
                 print(f"kurv: {err}", file=sys.stderr)
@@ -121,34 +129,62 @@ def run(args: argparse.Namespace) -> int:
 
 
 def reference_options(args: argparse.Namespace, several: bool) -> dict:
-    """How `--aov reference` is traced: radius (None: the rule of tools/reference.py), spp and
+    """How `--aov reference` is traced: ray length (None: the effect's radius), spp and
     whether to show a progress bar (not inside the several-scenes bar)."""
-    return {"radius": args.reference_radius, "spp": args.reference_spp,
+    return {"reference_radius": args.reference_radius, "spp": args.reference_spp,
             "progress": sys.stderr.isatty() and not several}
 
 
-def _render_one(renderer, path: Path, output: str | None, several: bool, options: FrameOptions,
-                aovs: list[_Aov], reference: dict) -> list[Path]:
+def _parse_turntable(args: argparse.Namespace, several: bool) -> int | None:
+    """--turntable N: checked with the outputs it writes; None when not given."""
+    views = args.turntable
+    if views is None:
+        return None
+    if not 1 <= views <= MAX_TURNTABLE:
+        raise KurvError(f"{views} is out of range (1 to {MAX_TURNTABLE} views)", "--turntable")
+    if args.aov:
+        raise KurvError("--aov cannot be combined with --turntable", "--turntable")
+    out = Path(args.output) if args.output else None
+    if out is not None and out.suffix.lower() == ".png":
+        raise KurvError("a turntable writes several images: give -o FOLDER (NAME_0000.png, "
+                        "...) or -o NAME.gif", "--turntable")
+    if out is not None and out.suffix.lower() == ".gif" and several:
+        raise KurvError("one animated GIF holds one scene: give a folder when rendering "
+                        "several scenes", "-o")
+    return views
+
+
+def _render_turntable(session, output: str | None, views: int) -> list[tuple[Path, str]]:
+    """N views around the model: NAME_0000.png ... in a folder, or one animated GIF."""
+    from kurv.engine.output import write_gif, write_png
+
+    name = session.scene.name
+    out = Path(output) if output else DEFAULT_OUT_DIR
+    shots = session.turntable_shots(views)
+    if out.suffix.lower() == ".gif":  # every frame first: the file appears complete or not
+        frames = list(shots)
+        write_gif(out, [s.image.array for s in frames], TURNTABLE_SECONDS * 1000 / views)
+        return [(out, f"{views} views, {frames[0].describe()}")]
+    written = []
+    for i, shot in enumerate(shots):
+        target = out / f"{name}_{i:04d}.png"
+        write_png(target, shot.image.array)
+        written.append((target, shot.describe() if i == 0 else ""))
+    return written
+
+
+def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
+                reference: dict) -> list[tuple[Path, str]]:
     from kurv.engine.output import write_npy, write_png
-    from kurv.engine.reference.reference_ao import ReferenceSettings
-    from kurv.engine.scene.scene_file import SceneFile
 
-    scene = SceneFile.load(path, pipeline())
-    renderer.configure(scene, overrides=options.overrides, **options.settings)
-    result = renderer.render(exports=[a.name for a in aovs if a.name != REFERENCE])
-    if any(a.name == REFERENCE for a in aovs):
-        from kurv.tools.reference import reference_radius, trace_reference
-
-        settings = ReferenceSettings(reference_radius(renderer, reference["radius"]),
-                                     reference["spp"])
-        result.arrays[REFERENCE] = trace_reference(renderer, settings,
-                                                   progress=reference["progress"]).ao
+    scene = session.scene
+    shot = session.shot(*dict.fromkeys(a.name for a in aovs), **reference)
     png = _output_path(scene, output, several)
     written = []
     for aov in aovs:  # everything is rendered before anything is written
         target = aov.path_for(scene.name)
-        write_npy(target, result.arrays[aov.name])
-        written.append(target)
-    write_png(png, result.image)
-    written.append(png)
+        write_npy(target, shot.arrays[aov.name])
+        written.append((target, ""))
+    write_png(png, shot.image.array)
+    written.append((png, shot.describe()))
     return written

@@ -127,7 +127,7 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
         if sep:
             overrides.append(Override(name, key, value))
         elif part in cls.presets:
-            overrides += [Override(name, k, _as_text(v)) for k, v in cls.presets[part].items()]
+            overrides += [Override.of(name, k, v) for k, v in cls.presets[part].items()]
         else:
             presets = ", ".join(cls.presets) or "none"
             raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
@@ -140,11 +140,3 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
             raise KurvError(f"{item}: {err.message}", option) from None
     return Variant(item, name, tuple(overrides))
 
-
-def _as_text(value: Any) -> str:
-    """A declared value as `Override` text (what ``--set`` would say)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return ",".join(str(v) for v in value)
-    return str(value)

@@ -1,0 +1,469 @@
+"""kurv as a Python library, for notebooks and scripts: open a scene, choose the effect, its
+parameters and the camera, render images and numpy arrays, profile and compare.
+
+    import kurv
+
+    with kurv.open("scenes/bunny.toml", effect="ssao", size=(640, 480)) as scene:
+        ao = scene.render("ao")               # float32 (480, 640): occlusion A, 0 = open
+        image = scene.render()                # kurv.Image: uint8 RGB; a notebook shows it
+        scene.set(orbit=(120, 20), params={"ssao": {"samples": 32}})
+        image.save("bunny.png")
+
+A `Session` owns one `OffscreenRenderer` and with it every GL object (its own headless
+context included); ``with`` or `close()` frees them. Its layers are those of the command line,
+applied over the scene file in the same order and checked by the same code: ``--set`` texts
+(`overrides`), then parameter values (`params`), then the frame settings (`size`, `effect`,
+`radius`, `view`), with the camera (`camera`, `orbit`, `camera_from_file`) over the scene's
+``[camera]``. The layers stay when another scene is opened. Every error caused by input is a
+`KurvError` carrying the one line the ``kurv`` command prints (after ``kurv: ``); notes and
+warnings go to `report` (by default printed to stderr as the command does).
+
+It lives in tools/, the top layer, because it drives the effects (the pipeline, the frame
+settings, the radius rule) and the engine, which must not know it; `kurv/__init__.py` re-exports
+it lazily (PEP 562 ``__getattr__``), so ``import kurv`` loads no GL, numpy or model code. The
+``kurv`` command's render, profile and compare are thin layers over it (tools/render.py,
+tools/profile.py, tools/compare.py parse their options and call it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import sys
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kurv.effects import ao_effect_names, pipeline
+from kurv.effects.frame import AUTO_RADIUS, ao_radius, radius_warning
+from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.params import Override, to_dict
+from kurv.engine.render.config import FrameConfig
+from kurv.engine.scene.camera import Camera
+from kurv.tools.options import default_scene
+
+REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
+IMAGE = "image"  # the composite: what `render()` gives without an AOV
+SETTINGS = ("size", "effect", "radius", "view")
+
+
+def _stderr(line: str) -> None:
+    print(f"kurv: {line}", file=sys.stderr)
+
+
+@dataclass(frozen=True)
+class Image:
+    """A rendered image: (h, w, 3) uint8 RGB, row 0 at the top. Jupyter shows it by itself
+    (`_repr_png_`); ``numpy.asarray(image)`` is the array."""
+
+    array: np.ndarray
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in pixels."""
+        return self.array.shape[1], self.array.shape[0]
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        return self.array if dtype is None else self.array.astype(dtype)
+
+    def png(self) -> bytes:
+        """The image encoded as PNG."""
+        from PIL import Image as PILImage
+
+        out = io.BytesIO()
+        PILImage.fromarray(self.array).save(out, format="PNG")
+        return out.getvalue()
+
+    def _repr_png_(self) -> bytes:
+        return self.png()
+
+    def save(self, path: str | Path) -> Path:
+        """Write the image as PNG (atomically: complete or not at all); the path written."""
+        from kurv.engine.output import write_png
+
+        write_png(path, self.array)
+        return Path(path)
+
+
+@dataclass
+class Shot:
+    """One rendered frame: the image, the buffers asked for and what made them."""
+
+    image: Image
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    camera: Camera | None = None
+    effect: str = ""
+    radius: float = 0.0  # the AO radius used, world units
+    radius_from: str = ""  # where it came from, e.g. "auto: 0.04 x bounding radius 1.18"
+
+    def describe(self) -> str:
+        """``ssao, radius 0.0473 world units (auto: 0.04 x bounding radius 1.18)``: the effect
+        and the radius it ran with, for log lines."""
+        return f"{self.effect}, radius {self.radius:.4g} world units ({self.radius_from})"
+
+
+@dataclass
+class Profile:
+    """A `Session.profile` result: `report` is the JSON document of ``kurv profile --json``
+    (docs/performance.md), `run` the measurements it was made from."""
+
+    report: dict[str, Any]
+    run: Any  # tools/profile_report.py ProfileRun
+
+
+class Session:
+    """A scene being rendered: see the module docstring. Usually made by `kurv.open`.
+
+    Args:
+        report: called with each note or warning line (default: printed to stderr).
+    """
+
+    def __init__(self, *, report: Callable[[str], None] | None = None):
+        self.report = report or _stderr
+        self._settings: dict[str, Any] = {}
+        self._overrides: tuple[Override, ...] = ()  # --set texts
+        self._params: tuple[Override, ...] = ()  # params= values, checked when given
+        self._camera: dict[str, Any] = {}  # [camera] keys over the scene's
+        self._scene: Any = None  # the SceneFile as read
+        self._offscreen: Any = None
+
+    # -- ownership ---------------------------------------------------------------------------
+
+    def __enter__(self) -> Session:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Free every GL object of this session (and its context). Idempotent."""
+        if self._offscreen is not None:
+            self._offscreen.close()
+            self._offscreen = None
+
+    @property
+    def offscreen(self) -> Any:
+        """The `OffscreenRenderer` (made on first use: a headless EGL context)."""
+        if self._offscreen is None:
+            from kurv.engine.render.offscreen import OffscreenRenderer
+
+            self._offscreen = OffscreenRenderer(pipeline())
+        return self._offscreen
+
+    # -- what to render ----------------------------------------------------------------------
+
+    def open(self, scene: str | Path | None = None) -> Session:
+        """Show a scene file (``.toml``) or a model file (fitted camera); None: the bundled
+        default scene. The session's settings, parameters and camera stay on top."""
+        from kurv.engine.scene.scene_file import SceneFile
+
+        loaded = SceneFile.load(Path(scene) if scene is not None else default_scene(),
+                                pipeline())
+        self._configure(loaded)
+        self._scene = loaded
+        return self
+
+    def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
+            radius: float | str | None = None, view: str | None = None,
+            params: Mapping[str, Mapping[str, Any]] | None = None,
+            overrides: Iterable[str | Override] = (),
+            camera: Mapping[str, Any] | Camera | None = None,
+            orbit: tuple[float, float] | None = None,
+            camera_from_file: int | None = None) -> Session:
+        """Change what is rendered; every value is checked now (KurvError), and the session
+        keeps its previous state when one is wrong.
+
+        Args:
+            size: (width, height) or "WxH".
+            effect: the AO effect ("none", "curvature_ao", "ssao", "hbao", ...).
+            radius: the frame's AO radius: "auto" or world units.
+            view: the buffer the image shows ("composite", "ao", "depth", ...).
+            params: effect name -> {parameter: value}, e.g. ``{"ssao": {"samples": 32}}``.
+            overrides: ``"effect.param=value"`` texts, as ``--set`` takes them.
+            camera: ``[camera]`` keys (eye, target, up, fov, near, far; or fit, direction,
+                orbit, from_file), or a `Camera`; replaces the previous camera layer.
+            orbit: (azimuth, elevation) in degrees around the fitted target.
+            camera_from_file: look through the model file's camera of this index.
+        """
+        settings = dict(self._settings)
+        for key, value in (("size", size), ("effect", effect), ("radius", radius),
+                           ("view", view)):
+            if value is not None:
+                settings[key] = value
+        defaults = FrameConfig.defaults(pipeline())
+        checked = defaults.with_settings(settings)
+        settings = {k: getattr(checked.settings, k) for k in settings}
+        new_overrides = tuple(o if isinstance(o, Override) else Override.parse(o)
+                              for o in overrides)
+        defaults.with_overrides(new_overrides)  # names, types and ranges
+        new_params: list[Override] = []
+        for owner, values in (params or {}).items():
+            if not isinstance(values, Mapping):
+                raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
+            config = defaults.with_params(owner, values)  # checked like a [params.x] table
+            new_params += [Override.of(owner, k, getattr(config.of(owner), k)) for k in values]
+        layer = self._camera
+        if camera is not None or orbit is not None or camera_from_file is not None:
+            layer = _camera_layer(camera, orbit, camera_from_file)
+        before = (self._settings, self._overrides, self._params, self._camera)
+        self._settings, self._camera = settings, layer
+        self._overrides += new_overrides
+        self._params += tuple(new_params)
+        if self._scene is not None:
+            try:
+                self._configure(self._scene)
+            except KurvError:
+                self._settings, self._overrides, self._params, self._camera = before
+                raise
+        return self
+
+    # -- state -------------------------------------------------------------------------------
+
+    @property
+    def scene(self) -> Any:
+        """The scene as it is rendered: the file with the session's layers (a SceneFile)."""
+        return self._effective(self._require())
+
+    @property
+    def config(self) -> FrameConfig:
+        """The frame configuration the next frame renders with."""
+        self._require()
+        return self.offscreen.config
+
+    @property
+    def camera(self) -> Camera:
+        """The camera of the next frame."""
+        self._require()
+        return self.offscreen.camera
+
+    @property
+    def radius(self) -> float:
+        """The AO radius the next frame's effect runs with, world units."""
+        self._require()
+        return ao_radius(self.offscreen.config, self.offscreen.model.radius)
+
+    # -- rendering ---------------------------------------------------------------------------
+
+    def render(self, aov: str | None = None, **reference: Any) -> Image | np.ndarray:
+        """The image (no `aov`), or buffer `aov` as a float32 array: depth, normal, albedo,
+        curvature, ao_raw, ao (exported arrays, docs/architecture.md) or reference (the
+        ray-traced ground truth; `reference` takes spp, reference_radius, workers, progress)."""
+        if aov is None or aov == IMAGE:
+            return self.shot().image
+        return self.shot(aov, **reference).arrays[aov]
+
+    def shot(self, *aovs: str, spp: int | None = None, reference_radius: float | None = None,
+             workers: int | None = None, progress: bool = False,
+             camera: Camera | None = None) -> Shot:
+        """Render one frame: the image and the buffers `aovs` (see `render`), with what made
+        them (effect, camera, radius). `reference_radius` is the reference's ray length (world
+        units; default the effect's radius), `spp` its rays per pixel; `camera` renders from
+        another camera."""
+        from kurv.engine.reference import DEFAULT_SPP
+        from kurv.engine.reference.reference_ao import ReferenceSettings
+
+        known = [*pipeline().exports, REFERENCE]
+        for name in aovs:
+            if name not in known:
+                raise KurvError(f"unknown buffer '{name}' (known: {', '.join(known)})")
+        self._require()
+        self._check_running([self.offscreen.config.settings.effect])
+        offscreen = self.offscreen
+        if camera is not None:
+            offscreen.camera = camera
+        result = offscreen.render(exports=[a for a in aovs if a != REFERENCE])
+        if REFERENCE in aovs:
+            from kurv.tools.reference import reference_radius as reference_ray_length
+            from kurv.tools.reference import trace_reference
+
+            settings = ReferenceSettings(
+                reference_ray_length(offscreen, reference_radius), spp or DEFAULT_SPP)
+            settings.check()
+            result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
+                                                       progress=progress).ao
+        return Shot(Image(result.image), result.arrays, offscreen.camera,
+                     offscreen.config.settings.effect, self.radius, self._radius_from())
+
+    def turntable(self, views: int) -> list[Image]:
+        """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
+        return [shot.image for shot in self.turntable_shots(views)]
+
+    def turntable_shots(self, views: int) -> Iterator[Shot]:
+        """`views` frames around the model, each rendered when it is taken: the camera turns
+        about its up axis through its target in equal steps, starting where it is, at one
+        distance (a fitted camera's: the largest of every view's fit, so that no view crops
+        the model); an explicit camera's near and far widen to keep the model in range."""
+        from kurv.engine.scene.camera import turntable_cameras
+        from kurv.engine.scene.scene_file import clip_range
+
+        if isinstance(views, bool) or not isinstance(views, int) or views < 1:
+            raise KurvError(f"{views!r} is not a number of views (1 or more)")
+        self._require()
+        offscreen = self.offscreen
+        scene = self._effective(self._scene)
+        start = offscreen.camera
+        fitted = scene.camera is None and scene.file_camera is None
+        w, h = offscreen.size
+        cameras = turntable_cameras(start, views, offscreen.model.sample_points() if fitted
+                                    else None, w / h)
+        if not fitted:
+            bounds = offscreen.model.bounds
+            cameras = [dataclasses.replace(c, near=min(c.near, near), far=max(c.far, far))
+                       for c in cameras for near, far in [clip_range(np.asarray(c.eye), bounds)]]
+        try:
+            for camera in cameras:
+                yield self.shot(camera=camera)
+        finally:
+            offscreen.camera = start
+
+    # -- measuring ---------------------------------------------------------------------------
+
+    def profile(self, effects: str | Sequence[str] | None = None, **options: Any) -> Profile:
+        """Time each AO effect (or variant, e.g. ``"hbao[4x4]"``) as ``kurv profile`` does;
+        `options`: frames, warmup, timer, baseline. The report is its JSON document."""
+        from kurv.tools.profile_report import summarise
+
+        run = self.profile_run(_variants(effects, "profile"), **options)
+        return Profile(summarise(run), run)
+
+    def profile_run(self, variants: list[Any], *, frames: int = 100, warmup: int = 10,
+                    timer: str = "auto", baseline: str = "ssao") -> Any:
+        """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
+        from kurv.effects import NO_AO
+        from kurv.tools.profile import TIMER_MODES, profile_scene
+
+        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+            raise KurvError("must be at least 1", "frames")
+        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
+            raise KurvError("must be 0 or more", "warmup")
+        if timer not in TIMER_MODES:
+            raise KurvError(f"'{timer}' is not one of {', '.join(TIMER_MODES)}", "timer")
+        scene = self._effective(self._require())
+        self._check_running([NO_AO, *(v.effect for v in variants)], "profiled")
+        try:
+            return profile_scene(self.offscreen, scene, variants,
+                                 overrides=[*self._overrides, *self._params], frames=frames,
+                                 warmup=warmup, timer=timer, baseline=baseline)
+        finally:
+            self._configure(self._scene, warn=False)  # the next frames are the session's
+
+    def compare(self, effects: str | Sequence[str] | None = None, *,
+                radius: float | None = None, **options: Any) -> Any:
+        """Score AO effects against the ray-traced reference as ``kurv compare`` does; every
+        effect runs at one radius (`radius`, world units; default the session's). `options`:
+        spp, weighting, workers, cache, progress. A tools/comparison.py `Comparison`: `scores`,
+        `images`, `to_json()`."""
+        return self.compare_variants(_variants(effects, "compare"), radius=radius, **options)
+
+    def compare_variants(self, variants: list[Any], *, radius: float | None = None,
+                         **options: Any) -> Any:
+        """`compare` for parsed variants (tools/variants.py)."""
+        from kurv.tools.comparison import compare
+
+        scene = self._effective(self._require())
+        self._check_running([v.effect for v in variants], "compared")
+        options.setdefault("progress", False)
+        try:
+            return compare(self.offscreen, scene, variants, radius=radius,
+                           overrides=[*self._overrides, *self._params], **options)
+        finally:
+            self._configure(self._scene, warn=False)
+
+    # -- inside ------------------------------------------------------------------------------
+
+    def _radius_from(self) -> str:
+        """Where the radius of the next frame comes from, in words."""
+        config = self.offscreen.config
+        effect = config.settings.effect
+        if float(config.of(effect).radius) > 0:
+            return f"{effect}.radius"
+        if config.settings.radius == "auto":
+            return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.radius:.4g}"
+        return "the frame's radius"
+
+    def _require(self) -> Any:
+        if self._scene is None:
+            raise KurvError("no scene is open: call open() first")
+        return self._scene
+
+    def _effective(self, scene: Any) -> Any:
+        """`scene` with the camera layer and the settings on top (parameters stay overrides,
+        so that profile and compare can tell what was set)."""
+        try:
+            scene = scene.with_camera(self._camera)
+        except ParamError as err:
+            raise ParamError(err.message, "camera") from None
+        return scene.with_config(scene.config.with_settings(self._settings))
+
+    def _configure(self, scene: Any, warn: bool = True) -> None:
+        """Configure the renderer for `scene` with every layer (raises before changing it)."""
+        effective = self._effective(scene)
+        self.offscreen.configure(effective, overrides=[*self._overrides, *self._params])
+        radius = ao_radius(self.offscreen.config, self.offscreen.model.radius)
+        warning = radius_warning(radius, self.offscreen.model.radius)
+        if warning and warn:
+            self.report(f"warning: {effective.source}: {warning}")
+
+    def _check_running(self, running: Sequence[str], verb: str = "") -> None:
+        """A parameter set for an AO effect that does not run is an error naming the one that
+        runs, unless the scene file has that effect's table (then a note: the value is kept
+        with it). Other effects (blur, curvature, composite) are stages of every frame."""
+        ao = set(ao_effect_names())
+        tables = set(self._scene.tables) if self._scene is not None else set()
+        what = (f"the effect is {running[0]}" if not verb else
+                f"{verb}: {', '.join(dict.fromkeys(running))}")
+        for source, overrides in (("--set", self._overrides), ("params", self._params)):
+            for o in overrides:
+                if o.owner not in ao or o.owner in running:
+                    continue
+                if o.owner in tables:
+                    self.report(f"note: {source}: {o.owner}.{o.name}: {o.owner} is not running "
+                                f"({what}); the value stays with the scene's "
+                                f"[params.{o.owner}]")
+                    continue
+                how = f"--effect {o.owner}" if source == "--set" else f"effect='{o.owner}'"
+                raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
+                                f"running ({what}); run it with {how}", source)
+
+
+def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A001
+    """A `Session` showing `scene` (a scene file or model file; None: the bundled default
+    scene), with `changes` applied as `Session.set` takes them. Use it in ``with``."""
+    session = Session(report=changes.pop("report", None))
+    try:
+        session.set(**changes)
+        session.open(scene)
+    except BaseException:
+        session.close()
+        raise
+    return session
+
+
+def _camera_layer(camera: Mapping[str, Any] | Camera | None, orbit: Any,
+                  camera_from_file: int | None) -> dict[str, Any]:
+    """``[camera]`` keys from the API's camera arguments."""
+    if isinstance(camera, Camera):
+        layer: dict[str, Any] = to_dict(camera)
+    elif camera is not None:
+        if not isinstance(camera, Mapping):
+            raise ParamError("camera must be a mapping of [camera] keys or a Camera", "camera")
+        layer = dict(camera)
+    else:
+        layer = {}
+    if orbit is not None:
+        layer["orbit"] = list(orbit) if isinstance(orbit, (list, tuple)) else orbit
+    if camera_from_file is not None:
+        layer["from_file"] = camera_from_file
+    return layer
+
+
+def _variants(effects: str | Sequence[str] | None, command: str) -> list[Any]:
+    """Parsed variants (tools/variants.py); by default the command's own list."""
+    from kurv.tools.variants import COMPARE_EFFECTS, PROFILE_EFFECTS, variants_or_defaults
+
+    defaults = PROFILE_EFFECTS if command == "profile" else COMPARE_EFFECTS
+    text = effects if effects is None or isinstance(effects, str) else ",".join(effects)
+    return variants_or_defaults(text, defaults, "effects")[0]
