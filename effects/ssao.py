@@ -45,9 +45,10 @@ class SSAOParams(AOParams):
 
     samples: int = param(16, 4, 64, define="SAMPLES",
                          doc="Kernel points per pixel (the paper's baseline uses 16)")
-    bias: float = param(0.005, 0.0, 10.0, unit="world units",
+    bias: float = param(0.0025, 0.0, 1.0, unit="x radius",
                         doc="How far behind the visible surface a kernel point must lie to count "
-                        "as occluded")
+                        "as occluded, as a fraction of the radius (so that it scales with the "
+                        "scene, as the radius does)")
     power: float = power_param()
 
 
@@ -92,7 +93,8 @@ class SSAO(AOEffect):
             if program.glo not in self._has_kernel:  # one variant per sample count
                 write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
                 self._has_kernel.add(program.glo)
-            set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias, "u_power": p.power})
+            set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias * p.radius,  # world
+                                   "u_power": p.power})
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 

@@ -43,6 +43,7 @@ def ssao_reference(result, first_hit_depth, radius, bias=SSAOParams.bias, sample
         result: a render with the depth and normal arrays (and its camera).
         first_hit_depth: view-space points (..., 3) -> linear depth of the first surface on the
             ray from the eye through each point (0 where the ray hits nothing).
+        bias: a fraction of the radius, as ``ssao.bias`` is.
     """
     depth, normal = result.arrays["depth"], result.arrays["normal"]
     h, w = depth.shape
@@ -64,7 +65,7 @@ def ssao_reference(result, first_hit_depth, radius, bias=SSAOParams.bias, sample
         np.abs(points[..., 1] / z) < tan)
     scene_d = first_hit_depth(points)
     occluded = (on_screen & (scene_d > 0) & (np.abs(depth[..., None] - scene_d) < radius)
-                & (scene_d <= z - bias))
+                & (scene_d <= z - bias * radius))
     return np.where(depth > 0, occluded.mean(axis=-1), 0.0)
 
 
