@@ -119,16 +119,21 @@ class Session:
 
     Args:
         report: called with each note or warning line (default: printed to stderr).
+        ctx: a moderngl context to draw in, which the caller keeps owning (default: the
+            session makes a headless one and releases it in `close`).
     """
 
-    def __init__(self, *, report: Callable[[str], None] | None = None):
+    def __init__(self, *, report: Callable[[str], None] | None = None, ctx: Any = None):
         self.report = report or _stderr
+        self._ctx = ctx
         self._settings: dict[str, Any] = {}
         self._overrides: tuple[Override, ...] = ()  # --set texts
         self._params: tuple[Override, ...] = ()  # params= values, checked when given
         self._camera: dict[str, Any] = {}  # [camera] keys over the scene's
+        self._camera_source = "camera"
         self._scene: Any = None  # the SceneFile as read
         self._offscreen: Any = None
+        self._closed = False
 
     # -- ownership ---------------------------------------------------------------------------
 
@@ -139,18 +144,27 @@ class Session:
         self.close()
 
     def close(self) -> None:
-        """Free every GL object of this session (and its context). Idempotent."""
+        """Free every GL object of this session (and its context). Idempotent; a closed
+        session renders no more."""
         if self._offscreen is not None:
             self._offscreen.close()
             self._offscreen = None
+        self._closed = True
+
+    @property
+    def closed(self) -> bool:
+        """Whether `close` was called."""
+        return self._closed
 
     @property
     def offscreen(self) -> Any:
         """The `OffscreenRenderer` (made on first use: a headless EGL context)."""
+        if self._closed:
+            raise KurvError("this session is closed")
         if self._offscreen is None:
             from kurv.engine.render.offscreen import OffscreenRenderer
 
-            self._offscreen = OffscreenRenderer(pipeline())
+            self._offscreen = OffscreenRenderer(pipeline(), self._ctx)
         return self._offscreen
 
     # -- what to render ----------------------------------------------------------------------
@@ -172,7 +186,7 @@ class Session:
             overrides: Iterable[str | Override] = (),
             camera: Mapping[str, Any] | Camera | None = None,
             orbit: tuple[float, float] | None = None,
-            camera_from_file: int | None = None) -> Session:
+            camera_from_file: int | None = None, camera_source: str = "camera") -> Session:
         """Change what is rendered; every value is checked now (KurvError), and the session
         keeps its previous state when one is wrong.
 
@@ -187,6 +201,7 @@ class Session:
                 orbit, from_file), or a `Camera`; replaces the previous camera layer.
             orbit: (azimuth, elevation) in degrees around the fitted target.
             camera_from_file: look through the model file's camera of this index.
+            camera_source: what errors of the camera layer name (the command line: --camera).
         """
         settings = dict(self._settings)
         for key, value in (("size", size), ("effect", effect), ("radius", radius),
@@ -205,18 +220,20 @@ class Session:
                 raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
             config = defaults.with_params(owner, values)  # checked like a [params.x] table
             new_params += [Override.of(owner, k, getattr(config.of(owner), k)) for k in values]
-        layer = self._camera
+        layer, source = self._camera, self._camera_source
         if camera is not None or orbit is not None or camera_from_file is not None:
-            layer = _camera_layer(camera, orbit, camera_from_file)
-        before = (self._settings, self._overrides, self._params, self._camera)
-        self._settings, self._camera = settings, layer
+            layer, source = _camera_layer(camera, orbit, camera_from_file), camera_source
+        before = (self._settings, self._overrides, self._params, self._camera,
+                  self._camera_source)
+        self._settings, self._camera, self._camera_source = settings, layer, source
         self._overrides += new_overrides
         self._params += tuple(new_params)
         if self._scene is not None:
             try:
                 self._configure(self._scene)
             except KurvError:
-                self._settings, self._overrides, self._params, self._camera = before
+                (self._settings, self._overrides, self._params, self._camera,
+                 self._camera_source) = before
                 raise
         return self
 
@@ -395,7 +412,7 @@ class Session:
         try:
             scene = scene.with_camera(self._camera)
         except ParamError as err:
-            raise ParamError(err.message, "camera") from None
+            raise ParamError(err.message, self._camera_source) from None
         return scene.with_config(scene.config.with_settings(self._settings))
 
     def _configure(self, scene: Any, warn: bool = True) -> None:
@@ -424,15 +441,14 @@ class Session:
                                 f"({what}); the value stays with the scene's "
                                 f"[params.{o.owner}]")
                     continue
-                how = f"--effect {o.owner}" if source == "--set" else f"effect='{o.owner}'"
                 raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
-                                f"running ({what}); run it with {how}", source)
+                                f"running ({what}); make {o.owner} the effect to use it", source)
 
 
 def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A001
     """A `Session` showing `scene` (a scene file or model file; None: the bundled default
     scene), with `changes` applied as `Session.set` takes them. Use it in ``with``."""
-    session = Session(report=changes.pop("report", None))
+    session = Session(report=changes.pop("report", None), ctx=changes.pop("ctx", None))
     try:
         session.set(**changes)
         session.open(scene)

@@ -79,8 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from kurv.tools.comparison import score_tables
 
     with Session() as session:
-        session.set(overrides=options.overrides, camera=options.camera,
-                    size=options.settings.get("size"))
+        session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
             variants, radius=args.radius, spp=args.spp, weighting=args.weighting,

@@ -46,6 +46,11 @@ class FrameOptions:
     overrides: tuple[Override, ...] = ()
     camera: dict[str, Any] = field(default_factory=dict)  # [camera] keys (SceneFile.with_camera)
 
+    def session_args(self) -> dict[str, Any]:
+        """These options as `Session.set` (tools/api.py) takes them."""
+        return {**self.settings, "overrides": self.overrides, "camera": self.camera,
+                "camera_source": "--camera"}
+
 
 def _setting_help(name: str) -> str:
     s = spec(pipeline().Settings, name)

@@ -125,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     from kurv.tools.api import Session  # GL once the arguments are fine
 
     with Session() as session:
-        session.set(overrides=options.overrides, camera=options.camera, **options.settings)
+        session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
                                      timer=args.timer, baseline=args.baseline)

@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
 
     failures = 0
     with Session() as session, Progress(transient=True, disable=not several) as progress:
-        session.set(overrides=options.overrides, camera=options.camera, **options.settings)
+        session.set(**options.session_args())
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
