@@ -412,7 +412,8 @@ class Session:
         try:
             scene = scene.with_camera(self._camera)
         except ParamError as err:
-            raise ParamError(err.message, self._camera_source) from None
+            raise ParamError(err.message.removeprefix("camera: "), self._camera_source) \
+                from None
         return scene.with_config(scene.config.with_settings(self._settings))
 
     def _configure(self, scene: Any, warn: bool = True) -> None:

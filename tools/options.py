@@ -88,7 +88,7 @@ def add_camera_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--orbit", metavar="AZIMUTH,ELEVATION",
         help="look at the fitted target from AZIMUTH degrees round (0 = from +z, 90 = from +x) "
-        "and ELEVATION degrees up, framing the model")
+        "and ELEVATION degrees up, framing the model (a negative azimuth: --orbit=-30,20)")
     group.add_argument("--camera-from-file", type=int, metavar="N",
                        help="look through the glTF file's camera N (0 = the first)")
 

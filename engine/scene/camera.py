@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pyglm import glm
@@ -138,7 +139,7 @@ class Camera:
         )
 
 
-def rotate_about(vector: np.ndarray, axis: np.ndarray, degrees: float) -> np.ndarray:
+def rotate_about(vector: Any, axis: Any, degrees: float) -> np.ndarray:
     """`vector` turned by `degrees` about `axis` (right-handed, Rodrigues' formula)."""
     v = np.asarray(vector, dtype=np.float64)
     k = np.asarray(axis, dtype=np.float64)

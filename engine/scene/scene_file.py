@@ -47,7 +47,7 @@ class Fit:
     fit: bool = param(False, doc="Frame the model's bounds instead of using eye and target")
     fov: float = param(45.0, 1.0, 170.0, unit="degrees", doc="Vertical field of view")
     direction: tuple = param(
-        tuple(round(v, 4) for v in orbit_direction(*THREE_QUARTER)),
+        orbit_direction(*THREE_QUARTER),
         doc="From the model's centre towards the eye (need not be unit); the default is a "
         "three-quarter view"
     )

@@ -60,7 +60,8 @@ def options_from_args(args: argparse.Namespace) -> DemoOptions:
                         "--window")
     return DemoOptions(scene=Path(args.scene) if args.scene else default_scene(),
                        size=frame.settings.get("size"), effect=frame.settings.get("effect"),
-                       view=frame.settings.get("view"), overrides=list(frame.overrides),
+                       view=frame.settings.get("view"), radius=frame.settings.get("radius"),
+                       camera=frame.camera, overrides=list(frame.overrides),
                        frames=frames,
                        screenshot=screenshot, ui=args.ui, vsync=args.vsync, window=args.window,
                        shot_dir=Path(args.shot_dir))

@@ -20,6 +20,8 @@ class DemoOptions:
         size: window size in pixels, or None for the scene's size.
         effect: AO effect overriding the scene's, or None.
         view: view overriding the scene's, or None.
+        radius: the frame's AO radius overriding the scene's ("auto" or world units), or None.
+        camera: ``[camera]`` keys over the scene's (--camera, --orbit, --camera-from-file).
         overrides: ``--set`` values, applied over the scene's parameters (also on reload).
         frames: stop after this many frames (scripted runs), or None to run until closed.
         screenshot: write the last frame (with the panel) here before exiting.
@@ -33,6 +35,8 @@ class DemoOptions:
     size: tuple[int, int] | None = None
     effect: str | None = None
     view: str | None = None
+    radius: float | str | None = None
+    camera: dict = field(default_factory=dict)
     overrides: list[Override] = field(default_factory=list)
     frames: int | None = None
     screenshot: Path | None = None

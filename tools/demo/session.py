@@ -93,8 +93,12 @@ class DemoSession:
     def _apply(self, scene: SceneFile) -> None:
         """Show `scene` with the command line's effect, view and ``--set`` values on top."""
         opts = self.options
-        self.offscreen.configure(scene, overrides=opts.overrides, effect=opts.effect,
-                                 view=opts.view)
+        try:
+            shown = scene.with_camera(opts.camera)
+        except KurvError as err:
+            raise KurvError(err.message.removeprefix("camera: "), "--camera") from None
+        self.offscreen.configure(shown, overrides=opts.overrides, effect=opts.effect,
+                                 view=opts.view, radius=opts.radius)
         assert self.offscreen.camera is not None and self.offscreen.model is not None
         self.scene = scene
         self.model = self.offscreen.model
