@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     scene_file = SceneFile.load(args.scene, pipeline())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
-    radius = args.radius or ao_radius(scene_file.config, model.radius)
+    radius = args.radius or ao_radius(scene_file.config, model.rest_radius)
     settings = ReferenceSettings(radius, args.spp)
     sobol_net(1)  # scipy.stats loads once, outside the timings
 

@@ -10,6 +10,7 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
     blur, if the AO effect's ``blur`` is on  -> ao        (else ao is ao_raw)
     curvature, if shown or exported and not made yet
+    transparent, if the view is composite and the scene has glTF alpha BLEND surfaces
     composite(view)                          -> screen
     overlays (the demo's UI)                 -> screen
 """
@@ -25,7 +26,8 @@ from kurv.effects.base import AOEffect
 from kurv.effects.blur import Blur
 from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
 from kurv.effects.curvature import Curvature
-from kurv.effects.gbuffer import GBuffer
+from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.transparent import Transparent
 from kurv.engine.params import param
 from kurv.engine.render.config import FrameConfig, size_param
 from kurv.engine.render.frame import Frame
@@ -73,7 +75,8 @@ def ao_radius(config: FrameConfig, scene_radius: float, effect: str | None = Non
 
     The effect's own ``radius`` when it is set (> 0), else the frame's ``radius``: a length in
     world units, or "auto" = `AUTO_RADIUS` times `scene_radius` (the bounding-sphere radius of
-    the scene, world units). The ray-traced reference uses the same rule (tools/reference.py).
+    the scene in the pose it was loaded in, `Scene.rest_radius`, world units: an animation does
+    not change it). The ray-traced reference uses the same rule (tools/reference.py).
     """
     own = float(config.of(effect or config.settings.effect).radius)
     if own > 0:
@@ -98,12 +101,19 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     ao = frame.effect_named(settings.effect)
     assert isinstance(ao, AOEffect), f"'{settings.effect}' is not an AO effect"
     # The effect is handed its parameters with the radius resolved (its own, else the frame's).
-    scene_radius = frame.scene.scene.radius if frame.scene is not None else 1.0
+    scene_radius = frame.scene.scene.rest_radius if frame.scene is not None else 1.0
     ao_params = dataclasses.replace(frame.params(ao),
                                     radius=ao_radius(frame.config, scene_radius))
     view = VIEW_BY_NAME[settings.view]
 
-    buffers = frame.effect(GBuffer).add(frame, ao.gbuffer_extras(ao_params))
+    extras = list(ao.gbuffer_extras(ao_params))
+    # The glTF material's emissive colour and baked occlusion, when shown or lit with.
+    scene = frame.scene
+    composite = frame.params(frame.effect(Composite))
+    if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
+            scene.has_emissive or composite.baked_ao > 0)):
+        extras.append(surface_extra(3 + len(extras)))
+    buffers = frame.effect(GBuffer).add(frame, extras)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))
         if ao_params.blur:
@@ -113,6 +123,9 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     wanted = {*view.inputs, *frame.exports}
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
+    if view.name == "composite" and scene is not None and scene.has_blended:
+        # glTF alpha BLEND surfaces: after the opaque ones, sorted, over the lit image
+        buffers["transparent"] = frame.effect(Transparent).add(frame, buffers, composite)
     frame.effect(Composite).add(frame, view, buffers)
     frame.add_overlays()
     return buffers

@@ -1,7 +1,7 @@
 """The camera from the command line and the scene file: --camera, --orbit, --camera-from-file
 and [camera] orbit / from_file, each checked by where known points of the analytic plane (the
-square z = 0 of side 8, engine/scene/analytic.py) land in the image; and the three-quarter view
-of the fitted camera."""
+square z = 0 of side 8, engine/scene/analytic.py; for the file's camera the same square in a
+glTF with cameras) land in the image; and the three-quarter view of the fitted camera."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import math
 
 import numpy as np
 import pytest
+from gltf_builder import GltfBuilder
 from paths import SCENES
 
 from kurv.engine.scene.camera import THREE_QUARTER
-from kurv.engine.scene.scene_file import file_cameras_supported
 from kurv.tools.cli import main
 
 PLANE = SCENES / "plane.toml"
@@ -113,13 +113,61 @@ def test_the_fitted_camera_looks_from_a_three_quarter_view(tmp_path, gl_context)
     assert THREE_QUARTER == (45.0, 25.0)
 
 
-@pytest.mark.skipif(file_cameras_supported(), reason="this build reads the file's cameras")
-def test_camera_from_file_is_not_yet_supported_in_one_line(tmp_path, capsys, gl_context):
+def plane_with_cameras(path):
+    """The analytic plane (the square z = 0, side 8) as a glTF with two cameras: node 1 a
+    perspective camera at (1, 0.5, 15) turned 10 degrees about y (its -z looks at the plane),
+    node 2 an orthographic one."""
+    b = GltfBuilder()
+    mesh = b.mesh(CORNERS.astype(np.float32), [[0, 1, 2], [0, 2, 3]],
+                  NORMAL=b.accessor(np.tile([0.0, 0.0, 1.0], (4, 1))))
+    b.add("cameras", {"type": "perspective",
+                      "perspective": {"yfov": math.radians(40), "znear": 0.5, "zfar": 100}})
+    b.add("cameras", {"type": "orthographic",
+                      "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}})
+    half = math.radians(10) / 2  # a quaternion (x, y, z, w) about +y
+    b.scene(b.node(mesh=mesh),
+            b.node(camera=0, translation=[1.0, 0.5, 15.0],
+                   rotation=[0.0, math.sin(half), 0.0, math.cos(half)]),
+            b.node(camera=1, translation=[0.0, 0.0, 5.0]))
+    return b.write_gltf(path)
+
+
+def test_camera_from_file_looks_through_the_files_camera(tmp_path, gl_context):
+    model = plane_with_cameras(tmp_path / "plane.gltf")
+    depth = render_depth(tmp_path, "--camera-from-file", "0", scene=model)
+    eye = np.array([1.0, 0.5, 15.0])
+    # the node's -z turned 10 degrees about +y: towards -x
+    forward = np.array([-math.sin(math.radians(10)), 0.0, -math.cos(math.radians(10))])
+    np.testing.assert_allclose(covered_box(depth), expected_box(eye, eye + forward, fov=40),
+                               atol=1.0)
+
+
+def test_the_scene_file_names_the_files_camera(tmp_path, gl_context):
+    model = plane_with_cameras(tmp_path / "plane.gltf")
+    scene = tmp_path / "scene.toml"
+    scene.write_text('model = "plane.gltf"\neffect = "none"\n[camera]\nfrom_file = 0\n')
+    np.testing.assert_array_equal(render_depth(tmp_path, scene=scene),
+                                  render_depth(tmp_path, "--camera-from-file", "0", scene=model))
+
+
+@pytest.mark.parametrize("index, message", [
+    (2, "camera 2 of the model file does not exist: it has 2 (0 to 1)"),
+    (1, "camera 1 of the model file cannot be used: orthographic cameras are not drawn"),
+])
+def test_a_camera_the_file_lacks_or_kurv_cannot_draw_is_one_line(tmp_path, capsys, gl_context,
+                                                                 index, message):
+    model = plane_with_cameras(tmp_path / "plane.gltf")
+    png = tmp_path / "p.png"
+    assert main(["render", str(model), "--camera-from-file", str(index), "-o", str(png)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"kurv: {model}: {message}") and err.count("\n") == 1
+    assert not png.exists()
+
+
+def test_a_model_without_cameras_says_so(tmp_path, capsys, gl_context):
     png = tmp_path / "p.png"
     assert main(["render", str(PLANE), "--camera-from-file", "0", "-o", str(png)]) == 2
-    err = capsys.readouterr().err
-    assert err == ("kurv: --camera-from-file: a glTF file's own cameras are not yet supported "
-                   "by this build of kurv (they come with its new glTF reader)\n")
+    assert "camera 0 of the model file does not exist: it has none" in capsys.readouterr().err
     assert not png.exists()
 
 

@@ -175,3 +175,16 @@ def test_the_api_checks_parameters_of_effects_not_running(gl):
                                             "running (the effect is hbao)")
         session.set(effect="ssao")
         assert session.render("ao").shape == (240, 320)
+
+
+def test_auto_stays_put_while_an_animation_plays(gl):
+    # CesiumMan walks: his bounding box changes frame by frame, the radius "auto" does not.
+    with Session(ctx=gl) as session:
+        session.open(SCENES / "cesium_man.toml").set(size=(48, 36), radius="auto")
+        model = session.offscreen.model
+        radii, boxes = [], []
+        for shot in session.animation_shots(4, fps=2.0):
+            radii.append(shot.radius)
+            boxes.append(model.radius)
+        assert max(boxes) - min(boxes) > 1e-3 * max(boxes)  # the pose moves the bounds
+        assert radii == [pytest.approx(AUTO_RADIUS * model.rest_radius)] * 4

@@ -131,6 +131,7 @@ class Session:
         self._params: tuple[Override, ...] = ()  # params= values, checked when given
         self._camera: dict[str, Any] = {}  # [camera] keys over the scene's
         self._camera_source = "camera"
+        self._time: float | None = None  # the pose of an animated model, seconds
         self._scene: Any = None  # the SceneFile as read
         self._offscreen: Any = None
         self._closed = False
@@ -178,6 +179,8 @@ class Session:
                                 pipeline())
         self._configure(loaded)
         self._scene = loaded
+        for warning in self.offscreen.model.warnings:  # what the loader skipped or fixed
+            self.report(f"warning: {loaded.model}: {warning}")
         return self
 
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
@@ -186,7 +189,8 @@ class Session:
             overrides: Iterable[str | Override] = (),
             camera: Mapping[str, Any] | Camera | None = None,
             orbit: tuple[float, float] | None = None,
-            camera_from_file: int | None = None, camera_source: str = "camera") -> Session:
+            camera_from_file: int | None = None, time: float | None = None,
+            camera_source: str = "camera") -> Session:
         """Change what is rendered; every value is checked now (KurvError), and the session
         keeps its previous state when one is wrong.
 
@@ -201,6 +205,8 @@ class Session:
                 orbit, from_file), or a `Camera`; replaces the previous camera layer.
             orbit: (azimuth, elevation) in degrees around the fitted target.
             camera_from_file: look through the model file's camera of this index.
+            time: pose an animated glTF model at this time of its clip, seconds (default: the
+                scene's ``[animation]`` time, else the rest pose).
             camera_source: what errors of the camera layer name (the command line: --camera).
         """
         settings = dict(self._settings)
@@ -220,12 +226,17 @@ class Session:
                 raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
             config = defaults.with_params(owner, values)  # checked like a [params.x] table
             new_params += [Override.of(owner, k, getattr(config.of(owner), k)) for k in values]
+        if time is not None and not (isinstance(time, (int, float)) and not isinstance(time, bool)
+                                     and np.isfinite(time) and time >= 0):
+            raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "time")
         layer, source = self._camera, self._camera_source
         if camera is not None or orbit is not None or camera_from_file is not None:
             layer, source = _camera_layer(camera, orbit, camera_from_file), camera_source
         before = (self._settings, self._overrides, self._params, self._camera,
-                  self._camera_source)
+                  self._camera_source, self._time)
         self._settings, self._camera, self._camera_source = settings, layer, source
+        if time is not None:
+            self._time = float(time)
         self._overrides += new_overrides
         self._params += tuple(new_params)
         if self._scene is not None:
@@ -233,7 +244,7 @@ class Session:
                 self._configure(self._scene)
             except KurvError:
                 (self._settings, self._overrides, self._params, self._camera,
-                 self._camera_source) = before
+                 self._camera_source, self._time) = before
                 raise
         return self
 
@@ -260,7 +271,7 @@ class Session:
     def radius(self) -> float:
         """The AO radius the next frame's effect runs with, world units."""
         self._require()
-        return ao_radius(self.offscreen.config, self.offscreen.model.radius)
+        return ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
 
     # -- rendering ---------------------------------------------------------------------------
 
@@ -336,6 +347,32 @@ class Session:
         finally:
             offscreen.camera = start
 
+    def animation(self, frames: int, fps: float = 24.0) -> list[Image]:
+        """`frames` images of an animated glTF model's clip (`animation_shots`)."""
+        return [shot.image for shot in self.animation_shots(frames, fps)]
+
+    def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
+        """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed
+        x i / `fps` (the scene's ``[animation]`` clip, time and speed, or the session's time),
+        from the camera as it is; the model is posed as before afterwards."""
+        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+            raise KurvError(f"{frames!r} is not a number of frames (1 or more)")
+        if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
+            raise KurvError(f"{fps!r} is not a number of frames per second (more than 0)")
+        scene = self._effective(self._require())
+        offscreen = self.offscreen
+        model = offscreen.model
+        if model.animation is None:
+            raise KurvError("--frames needs an animated glTF model", scene.source)
+        _, start = scene.pose(model, self._time)
+        speed = scene.animation.speed if scene.animation is not None else 1.0
+        try:
+            for i in range(frames):
+                offscreen.set_time(scene, start + speed * i / fps)
+                yield self.shot()
+        finally:
+            offscreen.set_time(scene, start)
+
     # -- measuring ---------------------------------------------------------------------------
 
     def profile(self, effects: str | Sequence[str] | None = None, **options: Any) -> Profile:
@@ -398,7 +435,7 @@ class Session:
         if float(config.of(effect).radius) > 0:
             return f"{effect}.radius"
         if config.settings.radius == "auto":
-            return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.radius:.4g}"
+            return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"
         return "the frame's radius"
 
     def _require(self) -> Any:
@@ -419,9 +456,10 @@ class Session:
     def _configure(self, scene: Any, warn: bool = True) -> None:
         """Configure the renderer for `scene` with every layer (raises before changing it)."""
         effective = self._effective(scene)
-        self.offscreen.configure(effective, overrides=[*self._overrides, *self._params])
-        radius = ao_radius(self.offscreen.config, self.offscreen.model.radius)
-        warning = radius_warning(radius, self.offscreen.model.radius)
+        self.offscreen.configure(effective, overrides=[*self._overrides, *self._params],
+                                 time=self._time)
+        radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
+        warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:
             self.report(f"warning: {effective.source}: {warning}")
 

@@ -156,12 +156,8 @@ def parse_camera_options(args: argparse.Namespace) -> dict[str, Any]:
     if index is not None:
         if layer:
             raise KurvError("cannot be combined with --camera or --orbit", "--camera-from-file")
-        from kurv.engine.scene.scene_file import FILE_CAMERAS_NOT_YET, file_cameras_supported
-
         if index < 0:
             raise KurvError(f"{index} is not a camera's index (0, 1, ...)", "--camera-from-file")
-        if not file_cameras_supported():
-            raise KurvError(FILE_CAMERAS_NOT_YET, "--camera-from-file")
         layer["from_file"] = index
     return layer
 

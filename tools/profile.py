@@ -168,7 +168,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         profiler.close()
         offscreen.renderer.profiler = previous
     for run in runs:  # the radius each effect ran with, in world units (its own or the frame's)
-        run.params["radius"] = ao_radius(configs[run.name], offscreen.model.radius, run.effect)
+        run.params["radius"] = ao_radius(configs[run.name], offscreen.model.rest_radius, run.effect)
     return ProfileRun(
         scene=str(scene.source), size=size, frames=frames, warmup=warmup,
         timer=profiler.mode, timer_detail=profiler.describe(),

@@ -24,7 +24,7 @@ def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -
     """The radius to trace with, world units: `given`, else the rule in the module docstring."""
     if given is not None:
         return given
-    return ao_radius(offscreen.config, offscreen.model.radius if offscreen.model else 1.0)
+    return ao_radius(offscreen.config, offscreen.model.rest_radius if offscreen.model else 1.0)
 
 
 def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,

@@ -14,6 +14,7 @@ from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
 DEFAULT_OUT_DIR = Path("kurv-out")
+MAX_FRAMES = 10_000
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
 TURNTABLE_SECONDS = 6  # one turn of a turntable GIF
@@ -47,6 +48,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    f"through its target) into the folder -o names (default ./{DEFAULT_OUT_DIR}/)"
                    f" as NAME_0000.png, ..., or into -o NAME.gif (one turn in "
                    f"{TURNTABLE_SECONDS} s)")
+    p.add_argument("--time", type=float, metavar="T",
+                   help="pose an animated glTF model at T seconds of its clip (the scene's "
+                   "[animation] clip, else the first); default: the scene's [animation] time, "
+                   "else the rest pose")
+    p.add_argument("--frames", type=int, metavar="N",
+                   help=f"render N frames of the animation (1 to {MAX_FRAMES}) into the folder "
+                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif")
+    p.add_argument("--fps", type=float, default=24.0, metavar="F",
+                   help="frames per second of --frames (default 24): frame i is at "
+                   "time + speed * i / F")
     p.add_argument("--reference-radius", type=float, metavar="R",
                    help="ray length of --aov reference, world units (default: the radius the "
                    "AO effect runs with)")
@@ -99,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError("give a folder, not a .png file, when rendering several scenes", "-o")
     options = parse_frame_options(args)
     aovs = _parse_aovs(args.aov, several)
+    timing = _parse_timing(args)
     turntable = _parse_turntable(args, several)
 
     from rich.progress import Progress
@@ -107,13 +119,15 @@ def run(args: argparse.Namespace) -> int:
 
     failures = 0
     with Session() as session, Progress(transient=True, disable=not several) as progress:
-        session.set(**options.session_args())
+        session.set(time=timing.time, **options.session_args())
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
                 session.open(path)
                 if turntable is not None:
                     written = _render_turntable(session, args.output, turntable)
+                elif timing.frames is not None:
+                    written = _render_frames(session, args.output, timing)
                 else:
                     written = _render_one(session, args.output, several, aovs,
                                           reference_options(args, several))
@@ -135,11 +149,58 @@ def reference_options(args: argparse.Namespace, several: bool) -> dict:
             "progress": sys.stderr.isatty() and not several}
 
 
+@dataclass(frozen=True)
+class _Timing:
+    time: float | None = None
+    frames: int | None = None
+    fps: float = 24.0
+
+
+def _parse_timing(args: argparse.Namespace) -> _Timing:
+    import math
+
+    time, frames, fps = args.time, args.frames, args.fps
+    if time is not None and not (math.isfinite(time) and time >= 0):
+        raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "--time")
+    if frames is not None:
+        if not 1 <= frames <= MAX_FRAMES:
+            raise KurvError(f"{frames} is out of range (1 to {MAX_FRAMES} frames)", "--frames")
+        if not (math.isfinite(fps) and 0 < fps <= 1000):
+            raise KurvError(f"{fps!r} is out of range (more than 0, up to 1000)", "--fps")
+        if not args.output or Path(args.output).suffix.lower() == ".png":
+            raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...) "
+                            "or -o NAME.gif", "--frames")
+        if args.aov:
+            raise KurvError("--aov cannot be combined with --frames", "--frames")
+    return _Timing(time, frames, fps)
+
+
+def _render_frames(session, output: str | None, timing: _Timing) -> list[tuple[Path, str]]:
+    """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
+    from kurv.engine.output import write_gif, write_png
+
+    assert output is not None and timing.frames is not None  # _parse_timing checked both
+    out = Path(output)
+    shots = session.animation_shots(timing.frames, timing.fps)
+    if out.suffix.lower() == ".gif":  # an animated GIF (Pillow), written when complete
+        frames = list(shots)
+        write_gif(out, [s.image.array for s in frames], 1000 / timing.fps)
+        return [(out, f"{timing.frames} frames, {frames[0].describe()}")]
+    written = []
+    for i, shot in enumerate(shots):
+        target = out / f"{session.scene.name}_{i:04d}.png"
+        write_png(target, shot.image.array)
+        written.append((target, shot.describe() if i == 0 else ""))
+    return written
+
+
 def _parse_turntable(args: argparse.Namespace, several: bool) -> int | None:
     """--turntable N: checked with the outputs it writes; None when not given."""
     views = args.turntable
     if views is None:
         return None
+    if args.frames is not None:
+        raise KurvError("--frames cannot be combined with --turntable", "--turntable")
     if not 1 <= views <= MAX_TURNTABLE:
         raise KurvError(f"{views} is out of range (1 to {MAX_TURNTABLE} views)", "--turntable")
     if args.aov:

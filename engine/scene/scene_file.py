@@ -14,8 +14,6 @@ layer their own values onto. The format is documented in docs/scene-format.md;
 from __future__ import annotations
 
 import dataclasses
-import importlib
-import importlib.util
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,14 +28,12 @@ from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
 from kurv.engine.scene.gltf import supported_suffixes
+from kurv.engine.scene.gltf_scene import file_cameras
 from kurv.engine.scene.model import Scene
 
-FILE_KEYS = ("model", "output", "camera", "params")  # besides the pipeline's settings
+FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the settings
+MAX_SPEED = 100.0  # |speed| of [animation]: a playback rate, not a time
 CAMERA_KEYS = ("orbit", "from_file")  # [camera] keys besides Camera's and Fit's fields
-# The glTF reader that gives a file's own cameras (branch gltf); until it is in, a clear line.
-FILE_CAMERAS_MODULE = "kurv.engine.scene.gltf_scene"
-FILE_CAMERAS_NOT_YET = ("a glTF file's own cameras are not yet supported by this build of kurv "
-                        "(they come with its new glTF reader)")
 
 
 @dataclass(frozen=True)
@@ -55,6 +51,23 @@ class Fit:
 
 
 @dataclass(frozen=True)
+class AnimationSettings:
+    """``[animation]``: which glTF clip poses the model, at what time, played how fast.
+
+    `clip` is the animation's name or index (None: the first clip), `time` the time in it in
+    seconds, `speed` the playback rate (1 = real time) for the demo and frame sequences.
+    """
+
+    clip: int | str | None = None
+    time: float = 0.0
+    speed: float = 1.0
+
+    def at(self, seconds: float) -> float:
+        """The clip time `seconds` of playback after `time`."""
+        return self.time + self.speed * seconds
+
+
+@dataclass(frozen=True)
 class SceneFile:
     """A parsed, checked scene.
 
@@ -68,6 +81,7 @@ class SceneFile:
         file_camera: look through the model file's camera of this index (``from_file``).
         tables: the effects whose ``[params.<effect>]`` table the file gives (written back by
             `to_toml`).
+        animation: the ``[animation]`` table (clip, time, speed), or None for the rest pose.
     """
 
     path: Path | None
@@ -78,6 +92,7 @@ class SceneFile:
     fit: Fit = field(default_factory=Fit)
     tables: tuple[str, ...] = ()
     file_camera: int | None = None
+    animation: AnimationSettings | None = None
 
     @property
     def name(self) -> str:
@@ -151,8 +166,9 @@ class SceneFile:
                 raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
             config = config.with_tables(data["params"])
             tables = tuple(data["params"])
+        animation = _animation_table(data["animation"]) if "animation" in data else None
         return cls(path=path, model=model, config=config, output=output, camera=camera,
-                   fit=fit, tables=tables, file_camera=file_camera)
+                   fit=fit, tables=tables, file_camera=file_camera, animation=animation)
 
     # -- using -----------------------------------------------------------------------------
 
@@ -216,6 +232,21 @@ class SceneFile:
         camera, fit, index = _camera_table(table)
         return dataclasses.replace(self, camera=camera, fit=fit, file_camera=index)
 
+    def pose(self, model: Scene, time: float | None = None) -> tuple[int | str | None, float]:
+        """(clip, time) to pose `model` with: the file's ``[animation]``, with `time` (seconds,
+        e.g. from ``--time``) replacing its time; without either, the rest pose (None, 0)."""
+        settings = self.animation
+        if settings is None and time is None:
+            return None, 0.0
+        settings = settings or AnimationSettings()
+        if time is not None:
+            settings = AnimationSettings(settings.clip, time, settings.speed)
+        if model.animation is None:
+            return None, 0.0  # nothing moves (the loader warned if the file asked for a clip)
+        clip = 0 if settings.clip is None else settings.clip
+        model.animation.clip_index(clip)  # a SceneError naming the clips when unknown
+        return clip, settings.time
+
     def with_config(self, config: FrameConfig, tables: tuple[str, ...] | None = None
                     ) -> SceneFile:
         """This scene with another configuration (and, optionally, the tables to write)."""
@@ -239,6 +270,10 @@ class SceneFile:
                                                if k != "fit"}}
         if self.tables:
             table["params"] = {name: to_dict(self.config.of(name)) for name in self.tables}
+        if self.animation is not None:
+            a = self.animation
+            table["animation"] = {**({"clip": a.clip} if a.clip is not None else {}),
+                                  "time": a.time, "speed": a.speed}
         return tomli_w.dumps(table)
 
 
@@ -264,16 +299,10 @@ def _string(data: dict[str, Any], key: str) -> str:
     return value
 
 
-def file_cameras_supported() -> bool:
-    """Whether this build reads a glTF file's own cameras (``from_file``)."""
-    return importlib.util.find_spec(FILE_CAMERAS_MODULE) is not None
-
-
 def file_camera(model: Scene, index: int, source: Path) -> Camera:
-    """The model file's camera number `index` (0 = the first), as a kurv camera."""
-    if not file_cameras_supported():
-        raise SceneError(FILE_CAMERAS_NOT_YET, source)
-    cameras = importlib.import_module(FILE_CAMERAS_MODULE).file_cameras(model)
+    """The model file's camera number `index` (0 = the first camera node, in the order of
+    engine/scene/gltf_scene.py `file_cameras`), as a kurv camera at the model's pose."""
+    cameras = file_cameras(model)
     if not 0 <= index < len(cameras):
         have = (f"it has {len(cameras)} (0 to {len(cameras) - 1})" if cameras
                 else "it has none")
@@ -299,6 +328,29 @@ def orbit_angles(value: Any) -> tuple[float, float]:
     return azimuth, elevation
 
 
+def _animation_table(table: Any) -> AnimationSettings:
+    if not isinstance(table, dict):
+        raise ParamError("'animation' must be a table")
+    for key in table:
+        if key not in ("clip", "time", "speed"):
+            raise ParamError(f"unknown key 'animation.{key}' (known: clip, time, speed)")
+    clip = table.get("clip")
+    if clip is not None and not ((isinstance(clip, int) and not isinstance(clip, bool)
+                                  and clip >= 0) or (isinstance(clip, str) and clip)):
+        raise ParamError("animation.clip must be an animation's name or index (0, 1, ...)")
+    values = {}
+    for key, lo, hi in (("time", 0.0, None), ("speed", -MAX_SPEED, MAX_SPEED)):
+        if key not in table:
+            continue
+        value = table[key]
+        if (not isinstance(value, int | float) or isinstance(value, bool)
+                or not np.isfinite(value) or value < lo or (hi is not None and value > hi)):
+            bounds = f"at least {lo:g}" if hi is None else f"from {lo:g} to {hi:g}"
+            raise ParamError(f"animation.{key} must be a number {bounds}, got {value!r}")
+        values[key] = float(value)
+    return AnimationSettings(clip=clip, **values)
+
+
 def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
     """A checked ``[camera]`` table: (explicit camera values or None, fitting, file camera)."""
     if not isinstance(table, dict):
@@ -317,8 +369,6 @@ def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
         others = [k for k in table if k != "from_file"]
         if others:
             raise ParamError(f"camera.from_file cannot be combined with camera.{others[0]}")
-        if not file_cameras_supported():
-            raise ParamError(FILE_CAMERAS_NOT_YET)
         return None, Fit(), index
     if "orbit" in table:
         if "direction" in table:
