@@ -20,6 +20,7 @@ from typing import Any
 from kurv.effects import ao_effect_names, pipeline, registry
 from kurv.effects.base import AOEffect
 from kurv.effects.composite import view_names
+from kurv.effects.frame import ao_radius
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
 from kurv.engine.params import specs
@@ -101,6 +102,7 @@ class DemoSession:
         self.offscreen.configure(shown, overrides=opts.overrides, effect=opts.effect,
                                  view=opts.view, radius=opts.radius)
         assert self.offscreen.camera is not None and self.offscreen.model is not None
+        self._show_radius()
         self.scene = scene
         self.model = self.offscreen.model
         self.orbit = Orbit.from_camera(self.offscreen.camera)
@@ -216,6 +218,17 @@ class DemoSession:
     def set_effect(self, name: str) -> None:
         """Select an AO effect by name; the next frame uses it. Raises KurvError if unknown."""
         self.config = self.config.with_settings({"effect": name})
+        self._show_radius()
+
+    def _show_radius(self) -> None:
+        """Give the selected AO effect the radius it runs with as its own, when it has none
+        (0: the frame's, "auto" a fraction of the model's size): the panel then shows the
+        number, in world units, and its widget drags it from there in steps of its size. The
+        same radius, so the same frame (effects/frame.py `ao_radius`)."""
+        if float(self.active_params.radius) > 0 or self.offscreen.model is None:
+            return
+        radius = ao_radius(self.config, self.offscreen.model.rest_radius)
+        self.config = self.config.with_params(self.effect, {"radius": radius})
 
     @property
     def view_names(self) -> list[str]:
