@@ -480,8 +480,10 @@ class Session:
                                 f"({what}); the value stays with the scene's "
                                 f"[params.{o.owner}]")
                     continue
+                hint = (f"make {o.owner} the effect" if not verb
+                        else f"list {o.owner} among the effects")
                 raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
-                                f"running ({what}); make {o.owner} the effect to use it", source)
+                                f"running ({what}); {hint} to use it", source)
 
 
 def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A001
