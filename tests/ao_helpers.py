@@ -106,8 +106,12 @@ def check_params_reach(effect: str, tmp_path) -> None:
             changed[s.name] = not s.default
         elif s.kind is int:
             changed[s.name] = s.default + 1 if s.hi is None or s.default < s.hi else s.default - 1
-        else:
-            changed[s.name] = s.default * 0.5 if s.lo is None or s.default * 0.5 >= s.lo else s.hi
+        elif s.choices:
+            changed[s.name] = next(c for c in s.choices if c != s.default)
+        else:  # half, else the top of the range (the radius's default 0: 1 world unit)
+            half = s.default * 0.5
+            changed[s.name] = (half if half != s.default and (s.lo is None or half >= s.lo)
+                               else s.hi if s.hi is not None else s.default + 1.0)
     table = {"model": str(SCENES / "assets/analytic/plane.glb"), "params": {effect: changed}}
     if issubclass(cls, AOEffect):
         table["effect"] = effect
