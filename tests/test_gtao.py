@@ -309,8 +309,9 @@ def test_every_parameter_reaches_scene_files_and_set(tmp_path):
         elif s.kind is int:
             changed[s.name] = s.default + 1 if s.default < s.hi else s.default - 1
         else:
-            half = s.default * 0.5
-            changed[s.name] = half if half != s.default and half >= s.lo else s.hi
+            half = s.default * 0.5  # the radius's default 0 (the frame's) becomes 1 world unit
+            changed[s.name] = (half if half != s.default and half >= s.lo
+                               else s.hi if s.hi is not None else s.default + 1.0)
     table = {"model": str(SCENES / "assets/analytic/plane.glb"), "effect": "gtao",
              "params": {"gtao": changed}}
     path = tmp_path / "gtao.toml"

@@ -33,7 +33,7 @@ def test_composite_is_the_lighting_formula(render, offscreen):
     sets = ["composite.ambient=0.6", "composite.key=0.5", "composite.key_occlusion=0.7",
             "composite.light_azimuth=-30", "composite.light_elevation=20"]
     result = render("box_corner.toml", exports=("albedo", "normal", "ao", "depth"),
-                    effect="ssao", overrides=[Override.parse(s) for s in sets])
+                    effect="ssao", radius=1.0, overrides=[Override.parse(s) for s in sets])
     a = result.arrays
     az, el = np.radians(-30.0), np.radians(20.0)
     light = np.array([np.sin(az) * np.cos(el), np.sin(el), np.cos(az) * np.cos(el)])

@@ -76,6 +76,7 @@ class Scene:
     pose_clip: int | str | None = None  # the pose the batches hold
     pose_time: float = 0.0
     version: int = 0  # bumped whenever the batches' vertices change
+    rest_bounds: np.ndarray | None = None  # the bounds as loaded, once a pose changed them
 
     def set_pose(self, clip: int | str | None, time: float) -> None:
         """Re-pose an animated scene: `clip` (name or index) at `time` seconds.
@@ -90,6 +91,8 @@ class Scene:
         for batch, new in zip(self.batches, rows, strict=True):
             batch.vertices = new.astype(np.float32)
         positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
+        if self.rest_bounds is None:
+            self.rest_bounds = self.bounds
         self.bounds = np.array([positions.min(axis=0), positions.max(axis=0)], np.float64)
         self.pose_clip, self.pose_time = clip, float(time)
         self.version += 1
@@ -114,6 +117,14 @@ class Scene:
     def radius(self) -> float:
         """Radius of the bounding box's circumscribed sphere, world units."""
         return float(np.linalg.norm(self.bounds[1] - self.bounds[0]) / 2)
+
+    @property
+    def rest_radius(self) -> float:
+        """`radius` in the pose the model was loaded in, world units: the scale that settings
+        relative to the model's size (the AO radius "auto") use, so that an animation playing
+        does not change them."""
+        lo, hi = self.bounds if self.rest_bounds is None else self.rest_bounds
+        return float(np.linalg.norm(hi - lo) / 2)
 
 
 class GpuScene:
