@@ -1,16 +1,18 @@
 """The composite pass: the lit image, or a debug view of one buffer, into the output target.
 
-Lighting (view ``composite``): albedo x (ambient x (1 - A) x B + key x (1 - key_occlusion x A)
-x max(0, n.l)) + E, one key light fixed relative to the camera, then sRGB encoding, over a dark
-gradient. E is a glTF material's emissive colour and B = mix(1, baked, baked_ao) its baked
-occlusion (the occlusionTexture) when ``baked_ao`` is above 0, as engines multiply baked and
-screen-space AO; both come from the G-buffer's ``surface`` target, which the frame asks for only
-when they apply. The defaults were chosen by looking at the shipped models (docs/architecture.md,
-"Lighting and views"): ambient + key = 1, so a white surface facing the light is exactly white
-and nothing clips; the ambient carries two thirds of the light, so the AO shows at a glance; the
-key comes from the upper left at 45 degrees, so it models the shape; and half the AO also darkens
-the key light (Unity URP's "direct lighting strength"), a stand-in for the shadows a crease
-would get.
+Lighting (view ``composite``): with V = (1 - A)^ao_power, albedo x (ambient x V x B + key x
+(1 - key_occlusion x (1 - V)) x max(0, n.l)) + E, one key light fixed relative to the camera,
+then sRGB encoding, over a dark gradient. E is a glTF material's emissive colour and B =
+mix(1, baked, baked_ao) its baked occlusion (the occlusionTexture) when ``baked_ao`` is above 0,
+as engines multiply baked and screen-space AO; both come from the G-buffer's ``surface`` target,
+which the frame asks for only when they apply. The defaults were chosen by looking at the
+shipped models and the Khronos samples (docs/architecture.md, "Lighting and views"): ambient +
+key = 1, so an open white surface facing the light is exactly white and nothing clips; an even
+split, so the key models the shape; the key from the upper left at 45 degrees; and the AO
+darkening all the light (key_occlusion 1, a stand-in for the shadows a crease would get) by
+(1 - A)^2.2, which the sRGB encoding turns back into about (1 - A) in display values: a crease
+reads in the lit image as dark as in the AO-only view (with 1, an occlusion of 0.3 only took a
+white surface from 1.0 to 0.85).
 
 The debug views show one buffer each, as display values on a flat neutral grey: ``ao`` is the
 paper's "AO only" figure look, depth and curvature use the colour maps of effects/colormaps.py
@@ -82,11 +84,15 @@ def view_defines(view: View) -> dict[str, Any]:
 class CompositeParams:
     """Lighting of the composite view and scaling of the debug views."""
 
-    ambient: float = param(0.65, 0.0, 4.0, doc="Ambient light, scaled by (1 - A)")
-    key: float = param(0.35, 0.0, 4.0, doc="Key (directional) light, Lambert")
+    ambient: float = param(0.5, 0.0, 4.0, doc="Ambient light, scaled by (1 - A)^ao_power")
+    key: float = param(0.5, 0.0, 4.0, doc="Key (directional) light, Lambert")
     key_occlusion: float = param(
-        0.5, 0.0, 1.0,
-        doc="How much of the AO also darkens the key light: it becomes key x (1 - this x A)")
+        1.0, 0.0, 1.0,
+        doc="How much of the AO also darkens the key light (1: all of it, as the ambient)")
+    ao_power: float = param(
+        2.2, 0.25, 4.0,
+        doc="Contrast of the AO in the lit image: light is scaled by (1 - A) to this power (2.2: "
+        "display values darken by about 1 - A, as the AO view shows; 1: linear light)")
     light_azimuth: float = param(
         -45.0, -180.0, 180.0, unit="degrees", doc="Key light direction around the view axis"
     )
@@ -142,6 +148,7 @@ class Composite(Effect):
                                            glm.cos(az) * glm.cos(el)))
             for name, value in (("u_light_dir", light), ("u_ambient", p.ambient),
                                 ("u_key", p.key), ("u_key_occlusion", p.key_occlusion),
+                                ("u_ao_power", p.ao_power),
                                 ("u_curvature_scale", p.curvature_view_scale),
                                 ("u_baked_ao", p.baked_ao)):
                 if name in program:

@@ -27,6 +27,7 @@ uniform vec3 u_light_dir;
 uniform float u_ambient;
 uniform float u_key;
 uniform float u_key_occlusion;
+uniform float u_ao_power;
 uniform sampler2D u_colormap;
 uniform float u_curvature_scale;
 
@@ -73,7 +74,7 @@ void main() {
 #if VIEW == VIEW_COMPOSITE
     vec3 albedo = texelFetch(u_albedo, px, 0).rgb;
     vec3 n = texelFetch(u_normal, px, 0).xyz;
-    float A = occlusion(px);
+    float A = 1.0 - pow(1.0 - occlusion(px), u_ao_power);  // the contrast the image shows
     float baked = 1.0;
     vec3 emitted = vec3(0.0);
 #ifdef HAS_SURFACE

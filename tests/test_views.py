@@ -31,15 +31,16 @@ def _srgb(c: np.ndarray) -> np.ndarray:
 def test_composite_is_the_lighting_formula(render, offscreen):
     # SSAO in the inside corner of a box: A varies over the image, normals face three ways.
     sets = ["composite.ambient=0.6", "composite.key=0.5", "composite.key_occlusion=0.7",
-            "composite.light_azimuth=-30", "composite.light_elevation=20"]
+            "composite.ao_power=1.7", "composite.light_azimuth=-30",
+            "composite.light_elevation=20"]
     result = render("box_corner.toml", exports=("albedo", "normal", "ao", "depth"),
                     effect="ssao", radius=1.0, overrides=[Override.parse(s) for s in sets])
     a = result.arrays
     az, el = np.radians(-30.0), np.radians(20.0)
     light = np.array([np.sin(az) * np.cos(el), np.sin(el), np.cos(az) * np.cos(el)])
     ndl = np.maximum(a["normal"] @ light, 0.0)
-    occ = a["ao"]
-    assert occ[a["depth"] > 0].max() > 0.1  # the check sees occlusion
+    assert a["ao"][a["depth"] > 0].max() > 0.1  # the check sees occlusion
+    occ = 1 - (1 - a["ao"]) ** 1.7  # ao_power: the contrast the lit image shows
     lit = a["albedo"] * (0.6 * (1 - occ) + 0.5 * (1 - 0.7 * occ) * ndl)[..., None]
     expected = np.round(_srgb(lit) * 255)
     covered = a["depth"] > 0
@@ -50,6 +51,9 @@ def test_composite_is_the_lighting_formula(render, offscreen):
 def test_defaults_never_clip_a_white_surface_facing_the_light(offscreen):
     p = offscreen.pipeline.effects["composite"].Params()
     assert p.ambient + p.key == pytest.approx(1.0)  # open, facing the light: exactly white
+    # AO darkens all the light by (1 - A)^2.2, which the sRGB encoding turns back into about
+    # (1 - A) in display values: the lit image darkens a crease as the AO-only view shows it.
+    assert p.key_occlusion == 1.0 and p.ao_power == pytest.approx(2.2)
 
 
 def test_depth_view_is_viridis_over_the_bounding_sphere(render, offscreen):
