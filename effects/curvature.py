@@ -72,7 +72,8 @@ class Curvature(Effect):
         """Around a draw with a program including lib/curvature.glsl: upload the estimator's
         parameters and read the G-buffer through a NEAREST, clamp-to-border-0 sampler, so that
         neighbours outside the frame read as background (no bounds tests in the shader)."""
-        program["u_depth_threshold"] = params.depth_threshold
+        if "u_depth_threshold" in program:  # the radius-scale estimator has no threshold
+            program["u_depth_threshold"] = params.depth_threshold
         if self._border_sampler is None:
             self._border_sampler = self.rc.ctx.sampler(
                 repeat_x=False, repeat_y=False, filter=(moderngl.NEAREST, moderngl.NEAREST),

@@ -18,6 +18,14 @@ Three pipelines, one model:
     per 2x2 quad of one triangle instead of across neighbouring pixels (docs/curvature-ao.md).
 Each writes ``ao_raw`` (two_pass and gbuffer also hand their ``curvature`` to the frame, so the
 curvature view shows what the AO used); with ``blur`` on, the frame recipe adds the shared blur.
+
+Those pipelines measure the curvature at the scale of a pixel (``scale = pixel``, the paper's
+estimator). ``scale = radius`` and ``multi`` measure it at the scale of the occlusion instead:
+per azimuth of the tangent plane, the circle (or parabola) through the pixel's point and the
+visible surface at a fraction of the radius on either side, the occluding side only, and the
+occlusion of each side's horizon (shaders/lib/radius_curvature.glsl, one pass; the pipelines
+two_pass and gbuffer carry two curvatures through a texture and so are always the pixel scale).
+docs/curvature-ao.md has the measurements behind the defaults.
 """
 
 from __future__ import annotations
@@ -37,9 +45,18 @@ from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_node
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
-from kurv.engine.render.uniforms import write_uniform
+from kurv.engine.render.uniforms import set_uniforms, write_uniform
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
+SCALES = ("pixel", "radius", "multi")
+SURFACES = ("auto", "parabola", "circle")
+NORMALS = ("shading", "geometric")
+# Sample distances, as fractions of the radius, of the radius-scale estimator: one scale
+# (`radius`) or the mean occlusion of two (`multi`); chosen by the study in docs/curvature-ao.md.
+SCALE_FRACTIONS = {"radius": (0.75,), "multi": (0.5, 1.0)}
+AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
+MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
+CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
                                  {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
@@ -69,6 +86,52 @@ class CurvatureAOParams(AOParams):
         "curvature pass, then the occlusion pass (same result); gbuffer: the G-buffer pass "
         "writes curvature from its own derivatives, then the occlusion pass",
     )
+    scale: str = param(
+        "multi", choices=SCALES, define="SCALE",
+        doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
+        "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
+        "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
+        "The radius scales run in one pass: pipeline two_pass and gbuffer use the pixel scale",
+    )
+    surface: str = param(
+        "auto", choices=SURFACES, define="SURFACE",
+        doc="The surface along each azimuth: parabola (horizon c*(r k)), circle (sin h = "
+        "min(r k / 2, 1), exact inside spheres); auto: parabola at the pixel scale, circle at "
+        "the radius scales",
+    )
+    normal: str = param(
+        "shading", choices=NORMALS, define="NORMAL",
+        doc="Tangent plane of the radius scales: the G-buffer's shading normal, or the visible "
+        "facet's normal from the neighbours' depths (4 more samples; better on coarse, flat-"
+        "faceted models)",
+    )
+
+    def estimator_scale(self) -> str:
+        """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
+        through a texture and so are the pixel-scale estimator."""
+        return self.scale if self.pipeline == "fused" else "pixel"
+
+    def surface_model(self) -> str:
+        """The surface model in force: `surface`, with auto resolved by the scale."""
+        if self.surface != "auto":
+            return self.surface
+        return "parabola" if self.estimator_scale() == "pixel" else "circle"
+
+
+def azimuth_table(scales: int, azimuths: int = AZIMUTHS) -> np.ndarray:
+    """(cos, sin) of the sampled azimuths, (scales * azimuths, 2) float32.
+
+    Azimuths j π / azimuths over a half turn (each is sampled on both sides), the set of scale
+    i turned by i π / (azimuths · scales), so that two scales interleave rather than repeat.
+    """
+    j = np.arange(azimuths)
+    phi = np.concatenate([(j + i / scales) * np.pi / azimuths for i in range(scales)])
+    return np.stack([np.cos(phi), np.sin(phi)], axis=1).astype("f4")
+
+
+def _surface_define(p: CurvatureAOParams) -> int:
+    """The SURFACE define: the index of the surface model in force (0 parabola, 1 circle)."""
+    return SURFACES.index(p.surface_model()) - 1
 
 
 class CurvatureAO(AOEffect):
@@ -85,6 +148,8 @@ class CurvatureAO(AOEffect):
     def add(self, frame: Frame, params: CurvatureAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
+        if p.estimator_scale() != "pixel":
+            return self._add_radius_scale(frame, p, gbuffer)
         out: dict[str, str] = {}
         estimator: Curvature | None = None
         estimator_params: Any = None
@@ -92,7 +157,8 @@ class CurvatureAO(AOEffect):
             estimator = frame.effect(Curvature)
             estimator_params = frame.params(estimator)
             pass_name = "curvature_ao_fused"
-            program = self.program(f"{pass_name}.frag", p, **CURVATURE_DEFINES)
+            program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p),
+                                   **CURVATURE_DEFINES)
             reads = estimator.estimator_inputs(gbuffer)
         else:
             if p.pipeline == "two_pass":
@@ -100,7 +166,7 @@ class CurvatureAO(AOEffect):
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
                 out["curvature"] = gbuffer["curvature"]
             pass_name = "curvature_ao"
-            program = self.program(f"{pass_name}.frag", p)
+            program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p))
             reads = {"u_curvature": out["curvature"]}
         s, weights = chebyshev_nodes(p.quadrature)
         nodes = np.stack([s, weights], axis=1).astype("f4").tobytes()
@@ -117,3 +183,31 @@ class CurvatureAO(AOEffect):
                       program=program, depth_test=gbuffer["zbuffer"])
         out["ao_raw"] = "ao_raw"
         return out
+
+    def _add_radius_scale(self, frame: Frame, p: CurvatureAOParams,
+                          gbuffer: Mapping[str, str]) -> dict[str, str]:
+        """The one pass of scale = radius | multi (shaders/curvature_ao_radius.frag)."""
+        fractions = SCALE_FRACTIONS[p.estimator_scale()]
+        program = self.program("curvature_ao_radius.frag", p, SURFACE=_surface_define(p),
+                               SCALE_COUNT=len(fractions), AZIMUTHS=AZIMUTHS)
+        # The G-buffer through the curvature estimator's NEAREST, clamp-to-border-0 sampler.
+        estimator = frame.effect(Curvature)
+        estimator_params = frame.params(estimator)
+        scales = np.asarray(fractions, dtype="f4").tobytes()
+        azimuths = azimuth_table(len(fractions)).tobytes()
+
+        def run(pc: PassContext) -> None:
+            w, h = pc.size
+            set_uniforms(program, {"u_radius": p.radius,
+                                   "u_radius_scale": p.radius * p.curvature_scale,
+                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
+                                   "u_cutoff2": (CUTOFF * p.radius) ** 2})
+            write_uniform(program, "u_scales", scales)
+            write_uniform(program, "u_azimuths", azimuths)
+            with estimator.estimating(program, estimator_params):
+                self.draw_on_geometry(pc, program)
+
+        self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
+                      writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
+        return {"ao_raw": "ao_raw"}

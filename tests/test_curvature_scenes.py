@@ -1,6 +1,8 @@
-"""The curvature estimators and curvature AO on the analytic scenes (radius-1 shapes,
-benchmarks/make_analytic_scenes.py), against their closed forms, in every pipeline: the screen-space
-estimator (``fused``, ``two_pass``) and the G-buffer's own derivatives (``gbuffer``)."""
+"""The pixel-scale curvature estimators and curvature AO on the analytic scenes (radius-1
+shapes, benchmarks/make_analytic_scenes.py), against their closed forms, in every pipeline: the
+screen-space estimator (``fused``, ``two_pass``) and the G-buffer's own derivatives
+(``gbuffer``). Every render here says ``scale = pixel`` (tests/test_radius_curvature.py tests
+the radius scales)."""
 
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ ESTIMATORS = ("fused", "gbuffer")  # one pipeline per estimator (two_pass is fus
 
 
 def _render(render, scene, *settings, camera=None, size=None):
-    overrides = [Override.parse(s) for s in settings]
+    overrides = [Override.parse(s) for s in ("curvature_ao.scale=pixel", *settings)]
     kwargs = {"camera": camera} if camera else {}
     if size:
         kwargs["size"] = size
@@ -104,7 +106,8 @@ def test_plane(render, pipeline):
 def test_fused_and_two_pass_give_the_same_occlusion(render):
     fused, two_pass = (
         render("default.toml", exports=("ao_raw",), size=(160, 120), effect="curvature_ao",
-               overrides=[Override.parse(f"curvature_ao.pipeline={p}")]).arrays["ao_raw"]
+               overrides=[Override.parse("curvature_ao.scale=pixel"),
+                          Override.parse(f"curvature_ao.pipeline={p}")]).arrays["ao_raw"]
         for p in ("fused", "two_pass"))
     assert fused.max() > 0.3
     np.testing.assert_array_equal(fused, two_pass)
@@ -142,6 +145,7 @@ def test_depth_discontinuities_stay_on_their_surface(render, tmp_path, pipeline)
     result = render(tmp_path / "step.toml", exports=("curvature", "ao_raw", "depth"),
                     effect="curvature_ao",
                     overrides=[Override.parse(s) for s in ("curvature_ao.radius=1",
+                                                           "curvature_ao.scale=pixel",
                                                            f"curvature_ao.pipeline={pipeline}")])
     k, ao, depth = (result.arrays[n] for n in ("curvature", "ao_raw", "depth"))
     on_sphere = (depth > 0) & (depth < 4.5)
@@ -158,7 +162,7 @@ def test_kurv_render_exports_curvature_and_occlusion(tmp_path, capsys, gl_contex
     paths = {name: tmp_path / f"{name}.npy" for name in ("curvature", "ao_raw", "ao")}
     status = main(["render", str(SCENES / "sphere_inside.toml"), "-o", str(tmp_path / "s.png"),
                    "--size", "96x72", "--effect", "curvature_ao",
-                   "--set", "curvature_ao.radius=1",
+                   "--set", "curvature_ao.radius=1", "--set", "curvature_ao.scale=pixel",
                    *[arg for name, path in paths.items() for arg in ("--aov", f"{name}={path}")]])
     assert status == 0, capsys.readouterr().err
     k, raw, ao = (np.load(paths[name]) for name in ("curvature", "ao_raw", "ao"))

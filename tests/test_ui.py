@@ -452,15 +452,19 @@ def test_presets_apply_their_values(fresh):
 # -- the curvature AO parameters, live ------------------------------------------------------------
 
 
-def _quadric_ao(x: float) -> float:
-    """Curvature AO of the inside of a unit sphere (k = 1) at radius x: c*(x)^2, with the
-    horizon c*(x) = (sqrt(1 + x^2) - 1) / x (docs/curvature-ao.md)."""
+def _quadric_ao(x: float, surface: str = "parabola") -> float:
+    """Curvature AO of the inside of a unit sphere (k = 1) at radius x: sin²h with the horizon
+    of the parabola, c*(x) = (sqrt(1 + x^2) - 1) / x, or of the circle, min(x / 2, 1)
+    (docs/curvature-ao.md)."""
+    if surface == "circle":
+        return min(x / 2, 1.0) ** 2
     return ((math.sqrt(1 + x * x) - 1) / x) ** 2
 
 
 def _expected_ao(session) -> float:
     p = session.params("curvature_ao")
-    return _quadric_ao(p.radius * p.curvature_scale)  # the shader uses radius x scale x k
+    # the shader uses radius x scale x k
+    return _quadric_ao(p.radius * p.curvature_scale, p.surface_model())
 
 
 @needs_curvature_ao

@@ -46,6 +46,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="reference ray distribution: cosine (the ground truth, default) or "
                    "uniform (solid angle)")
     add_set_option(p)
+    p.add_argument("--orbit", type=int, default=0, metavar="N",
+                   help="also render and trace N views 1 degree apart around the scene's "
+                   "target and report each effect's temporal error (N >= 2; each view traces "
+                   "its own reference)")
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -75,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         result = compare(offscreen, scene, variants, size=options.settings.get("size"),
                          radius=args.radius, spp=args.spp, weighting=args.weighting,
                          overrides=options.overrides, workers=args.workers,
-                         cache=not args.no_cache, progress=sys.stderr.isatty())
+                         cache=not args.no_cache, progress=sys.stderr.isatty(),
+                         orbit=args.orbit)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)

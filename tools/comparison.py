@@ -3,9 +3,12 @@ run.
 
 Renders each effect (or variant, see tools/variants.py) with its `radius` parameter set to the
 same world-space radius, traces the reference at that radius (tools/reference.py; cached), and
-scores per effect MAE, RMSE, bias and SSIM over the scored pixels, and MAE, RMSE and bias per
-region (engine/reference/metrics.py, engine/reference/regions.py; docs/quality.md explains the
-method). The buffer scored is ``ao``, the effect's final output (after its blur, if on).
+scores per effect MAE, RMSE, bias, SSIM and the artefact measure over the scored pixels, and
+MAE, RMSE and bias per region (engine/reference/metrics.py, engine/reference/regions.py;
+docs/quality.md explains the method). With `orbit` views it also renders and traces the views
+1 degree apart around the scene's target and scores each effect's temporal error
+(engine/reference/temporal.py). The buffer scored is ``ao``, the effect's final output (after
+its blur, if on).
 """
 
 
@@ -25,6 +28,7 @@ from kurv.engine.params import Override
 from kurv.engine.reference.metrics import evaluate
 from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
 from kurv.engine.reference.regions import REGIONS, classify
+from kurv.engine.reference.temporal import orbit_cameras, temporal_error
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.reference import reference_radius, trace_reference
@@ -44,19 +48,21 @@ class Comparison:
     geometry: np.ndarray  # pixels covered in both the G-buffer and the reference
     images: dict[str, np.ndarray] = field(default_factory=dict)  # variant label -> A
     scores: dict[str, dict] = field(default_factory=dict)  # variant label -> metrics
+    orbit: int = 0  # views of the temporal error (0: not measured)
 
     def to_json(self) -> dict:
         """The JSON document of `--json`."""
         s = self.reference.settings
         return {"scene": self.scene, "size": list(self.size), "radius": s.radius,
-                "spp": s.spp, "weighting": s.weighting, "effects": self.scores}
+                "spp": s.spp, "weighting": s.weighting, "orbit": self.orbit,
+                "effects": self.scores}
 
 
 def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Variant], *,
             size: tuple[int, int] | None = None, radius: float | None = None,
             spp: int = DEFAULT_SPP, weighting: str = "cosine",
             overrides: Sequence[Override] = (), workers: int | None = None,
-            cache: bool = True, progress: bool = True) -> Comparison:
+            cache: bool = True, progress: bool = True, orbit: int = 0) -> Comparison:
     """Render every variant, trace the reference and score them (see the module docstring).
 
     Args:
@@ -71,6 +77,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         workers: reference threads (default one per core).
         cache: read and store the reference in the on-disk cache.
         progress: show a progress bar while tracing.
+        orbit: views of the temporal error (0: none; else at least 2, engine/reference/
+            temporal.py); the scores other than ``temporal`` are those of the first view.
 
     Raises:
         KurvError: for a variant, radius or setting that cannot run (before anything renders).
@@ -79,25 +87,44 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
     radius = reference_radius(offscreen, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
+    if orbit < 0 or orbit == 1:
+        raise KurvError(f"--orbit needs at least 2 views, not {orbit}", "--orbit")
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
     offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
-    depth = offscreen.render(exports=("depth",)).arrays["depth"]
-    reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
-                                progress=progress)
-    geometry = reference.hits.mask & (depth > 0)
-    mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
-    if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
-        print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} pixels",
-              file=sys.stderr)
     assert offscreen.camera is not None  # configured above
-    labels = classify(reference.hits, offscreen.camera, offscreen.size, radius)
-    labels[~geometry] = 0
-    result = Comparison(scene.name, offscreen.size, reference, labels, geometry)
+    cameras = orbit_cameras(offscreen.camera, max(orbit, 1))
+    views = []  # per view: (reference, labels, geometry, {variant label: A})
+    for camera in cameras:
+        offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides, camera=camera)
+        depth = offscreen.render(exports=("depth",)).arrays["depth"]
+        reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
+                                    progress=progress)
+        geometry = reference.hits.mask & (depth > 0)
+        mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
+        if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
+            print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
+                  "pixels", file=sys.stderr)
+        labels = classify(reference.hits, camera, offscreen.size, radius)
+        labels[~geometry] = 0
+        images = {}
+        for v in variants:
+            offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name],
+                                camera=camera)
+            images[v.name] = offscreen.render(exports=("ao",)).arrays["ao"]
+        views.append((reference, labels, geometry, images))
+    reference, labels, geometry, images = views[0]
+    result = Comparison(scene.name, offscreen.size, reference, labels, geometry,
+                        orbit=orbit if orbit >= 2 else 0)
     for v in variants:
-        offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name])
-        ao = offscreen.render(exports=("ao",)).arrays["ao"]
-        result.images[v.name] = ao
-        result.scores[v.name] = evaluate(ao, reference.ao, labels, geometry)
+        result.images[v.name] = images[v.name]
+        scores = evaluate(images[v.name], reference.ao, labels, geometry)
+        scores["temporal"] = None
+        if result.orbit:
+            scores["temporal"] = temporal_error(
+                [view[3][v.name] for view in views], [view[0].ao for view in views],
+                [view[0].hits for view in views], cameras, [view[1] > 0 for view in views],
+                offscreen.size)
+        result.scores[v.name] = scores
     return result
 
 
@@ -138,18 +165,25 @@ def score_tables(result: Comparison) -> list[Table]:
     regions = Table(title="per region: MAE and bias", caption=f"pixels: {counts}")
     for table in (overall, regions):
         table.add_column("effect", style="bold", no_wrap=True)
-    for column in ("MAE", "RMSE", "bias", "SSIM"):
+    columns = ["MAE", "RMSE", "bias", "SSIM", "artefact"]
+    if result.orbit:
+        columns.append("temporal")
+        overall.caption = f"{overall.caption} Temporal error over {result.orbit} views 1° apart."
+    for column in columns:
         overall.add_column(column, justify="right")
     for name in REGIONS:
         regions.add_column(f"{name} MAE", justify="right")
         regions.add_column(f"{name} bias", justify="right")
     for label, m in result.scores.items():
-        overall.add_row(escape(label), _fmt(m["mae"]), _fmt(m["rmse"]),
-                        _fmt(m["bias"], signed=True), _fmt(m["ssim"]))
+        cells = [_fmt(m["mae"]), _fmt(m["rmse"]), _fmt(m["bias"], signed=True),
+                 _fmt(m["ssim"]), _fmt(m["artefact"])]
+        if result.orbit:
+            cells.append(_fmt(m["temporal"]))
+        overall.add_row(escape(label), *cells)
         regions.add_row(escape(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
                                  for r in REGIONS for k in ("mae", "bias")))
     if not result.scores:
-        overall.add_row("(no AO effect in this build)", "-", "-", "-", "-")
+        overall.add_row("(no AO effect in this build)", *("-" for _ in columns))
         return [overall]
     return [overall, regions]
 

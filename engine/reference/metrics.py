@@ -9,6 +9,11 @@ e = estimate - reference on the scored pixels (engine/reference/regions.py):
   data_range = 1) computed on the whole image with the background set to 0 in both, then the SSIM
   map averaged over the scored pixels whose whole window lies on geometry, so that the shared
   silhouette against the background does not count as agreement.
+* artefact = the RMS over the scored pixels of e - G(e), where G is a 5x5 Gaussian filter
+  (sigma = 1 pixel, cut at 2 sigma) normalised over the geometry (the background neither adds
+  nor dilutes): the part of the error at spatial frequencies a blurred estimate would not have.
+  Per-triangle facets, one-pixel speckle and sampling noise raise it; a smooth bias does not.
+  The reference's own noise is in it too, equally for every effect.
 
 Empty selections give None (JSON null), never NaN.
 """
@@ -23,6 +28,8 @@ from scipy import ndimage
 from kurv.engine.reference.regions import REGIONS
 
 SSIM_WINDOW = 7
+ARTEFACT_SIGMA = 1.0  # pixels; with ARTEFACT_TRUNCATE = 2 the filter is 5x5
+ARTEFACT_TRUNCATE = 2.0
 
 
 def error_stats(estimate: np.ndarray, reference: np.ndarray,
@@ -50,9 +57,29 @@ def masked_ssim(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarra
     return float(np.mean(ssim_map[inside]))
 
 
+def high_pass_error(estimate: np.ndarray, reference: np.ndarray,
+                    geometry: np.ndarray) -> np.ndarray:
+    """e - G(e) on the geometry (0 elsewhere), with G the normalised 5x5 Gaussian above."""
+    e = np.where(geometry, estimate.astype(np.float64) - reference.astype(np.float64), 0.0)
+    blur = {"sigma": ARTEFACT_SIGMA, "truncate": ARTEFACT_TRUNCATE, "mode": "constant"}
+    weight = ndimage.gaussian_filter(geometry.astype(np.float64), **blur)
+    smooth = ndimage.gaussian_filter(e, **blur) / np.maximum(weight, 1e-12)
+    return np.where(geometry, e - smooth, 0.0)
+
+
+def artefact(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray,
+             mask: np.ndarray) -> float | None:
+    """The RMS of `high_pass_error` over `mask` (or None)."""
+    if not mask.any():
+        return None
+    hp = high_pass_error(estimate, reference, geometry)[mask]
+    return float(np.sqrt(np.mean(hp * hp)))
+
+
 def evaluate(estimate: np.ndarray, reference: np.ndarray, labels: np.ndarray,
              geometry: np.ndarray) -> dict:
-    """All metrics of one effect: ``{"mae", "rmse", "bias", "ssim", "regions": {...}}``.
+    """All metrics of one effect: ``{"mae", "rmse", "bias", "ssim", "artefact",
+    "regions": {...}}``.
 
     Args:
         estimate: the effect's A, (h, w).
@@ -63,6 +90,7 @@ def evaluate(estimate: np.ndarray, reference: np.ndarray, labels: np.ndarray,
     scored = labels > 0
     result: dict[str, Any] = dict(error_stats(estimate, reference, scored))
     result["ssim"] = masked_ssim(estimate, reference, geometry, scored)
+    result["artefact"] = artefact(estimate, reference, geometry, scored)
     result["regions"] = {name: error_stats(estimate, reference, labels == i + 1)
                          for i, name in enumerate(REGIONS)}
     return result

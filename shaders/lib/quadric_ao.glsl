@@ -4,19 +4,28 @@
 // curvature_ao_fused.frag.
 // Input of quadric_occlusion(): x = radius x curvature_scale x (k_max, k_min) (dimensionless).
 // Output: cosine-weighted occlusion A in [0, 1], 0 = open.
-// Defines: MODE (0 = exact, 1 = paper), QUADRATURE (nodes of the exact mode).
+// Defines: MODE (0 = exact, 1 = paper), QUADRATURE (nodes of the exact mode), SURFACE (0 =
+// parabola: the paper's quadric, horizon c*(x); 1 = circle of curvature: sin h = min(x / 2, 1)).
 // Uniform u_nodes[i] = (s_i, sqrt(s_i) / QUADRATURE): Gauss–Chebyshev nodes on [0, 1].
 
 #define MODE_EXACT 0
 #define MODE_PAPER 1
+#ifndef SURFACE
+#define SURFACE 0
+#endif
 
 uniform vec2 u_nodes[QUADRATURE];
 
 // With a = sqrt(1 + x²) the horizon is c*(x) = (a - 1) / x = x / (a + 1), and
 // c*² = (a - 1)² / (a² - 1) = (a - 1) / (a + 1): one square root and one division, none by x.
 float horizon_squared(float x) {
+#if SURFACE == 1
+    float sh = min(0.5 * x, 1.0);  // circle of curvature x / r: chord 2 sin h / κ = r
+    return sh * sh;
+#else
     float a = sqrt(1.0 + x * x);
     return (a - 1.0) / (a + 1.0);
+#endif
 }
 
 float quadric_occlusion(vec2 x) {
@@ -36,8 +45,13 @@ float quadric_occlusion(vec2 x) {
     for (int i = 0; i < QUADRATURE; ++i) {
         float t = t0 + arc * u_nodes[i].x;
         float xi = x.y + span * t;
+#if SURFACE == 1
+        float sh = min(0.5 * xi, 1.0);
+        sum += u_nodes[i].y * sh * sh / sqrt(t);
+#else
         float a = sqrt(1.0 + xi * xi);
         sum += u_nodes[i].y * (a - 1.0) / ((a + 1.0) * sqrt(t));
+#endif
     }
     return sqrt(arc) * sum;
 #endif
