@@ -21,9 +21,9 @@ curvature view shows what the AO used); with ``blur`` on, the frame recipe adds 
 
 Those pipelines measure the curvature at the scale of a pixel (``scale = pixel``, the paper's
 estimator). ``scale = radius`` and ``multi`` measure it at the scale of the occlusion instead:
-per azimuth of the tangent plane, the circle (or parabola) through the pixel's point and the
-visible surface at a fraction of the radius on either side, the occluding side only, and the
-occlusion of each side's horizon (shaders/lib/radius_curvature.glsl, one pass; the pipelines
+per azimuth, the circle (or parabola) tangent at the pixel's point through the visible surface
+at a fraction of the radius on either side, the occluding side only, and the occlusion of each
+side's horizon (shaders/lib/radius_curvature.glsl, one pass; the pipelines
 two_pass and gbuffer carry two curvatures through a texture and so are always the pixel scale).
 docs/curvature-ao.md has the measurements behind the defaults.
 """
@@ -51,8 +51,10 @@ PIPELINES = ("fused", "two_pass", "gbuffer")
 SCALES = ("pixel", "radius", "multi")
 SURFACES = ("auto", "parabola", "circle")
 NORMALS = ("shading", "geometric")
-# Sample distances, as fractions of the radius, of the radius-scale estimator: one scale
-# (`radius`) or the mean occlusion of two (`multi`); chosen by the study in docs/curvature-ao.md.
+PLACEMENTS = ("tangent", "screen")
+# Sample distances, as fractions of the radius (in the tangent plane, or as its footprint
+# r f / d pixels on the screen), of the radius-scale estimator: one scale (`radius`) or the mean
+# occlusion of two (`multi`); chosen by the study in docs/curvature-ao.md.
 SCALE_FRACTIONS = {"radius": (0.75,), "multi": (0.5, 1.0)}
 AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
@@ -99,6 +101,12 @@ class CurvatureAOParams(AOParams):
         "min(r k / 2, 1), exact inside spheres); auto: parabola at the pixel scale, circle at "
         "the radius scales",
     )
+    placement: str = param(
+        "tangent", choices=PLACEMENTS, define="PLACEMENT",
+        doc="Where the radius scales sample: at the screen positions of tangent-plane points "
+        "the distance away (tangent), or that distance's footprint r f / d pixels along fixed "
+        "screen directions (screen: cheaper and smoother, but stretched along slanted surfaces)",
+    )
     normal: str = param(
         "shading", choices=NORMALS, define="NORMAL",
         doc="Tangent plane of the radius scales: the G-buffer's shading normal, or the visible "
@@ -121,8 +129,8 @@ class CurvatureAOParams(AOParams):
 def azimuth_table(scales: int, azimuths: int = AZIMUTHS) -> np.ndarray:
     """(cos, sin) of the sampled azimuths, (scales * azimuths, 2) float32.
 
-    Azimuths j π / azimuths over a half turn (each is sampled on both sides), the set of scale
-    i turned by i π / (azimuths · scales), so that two scales interleave rather than repeat.
+    Angles j π / azimuths over a half turn (each is sampled on both sides), the set of scale i
+    turned by i π / (azimuths · scales), so that two scales interleave rather than repeat.
     """
     j = np.arange(azimuths)
     phi = np.concatenate([(j + i / scales) * np.pi / azimuths for i in range(scales)])
@@ -140,6 +148,10 @@ class CurvatureAO(AOEffect):
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
+    # fast: the cheaper radius-scale variant (8 samples on fixed screen directions); paper: the
+    # paper's estimator and model, as before issue 11 (docs/curvature-ao.md has both measured).
+    presets = {"fast": {"scale": "radius", "placement": "screen"},
+               "paper": {"scale": "pixel", "mode": "paper"}}
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

@@ -20,6 +20,7 @@ from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SCALES = ("radius", "multi")
+PLACEMENTS = ("tangent", "screen")
 
 
 def _ao(render, scene, *settings, size=(320, 240)):
@@ -69,12 +70,14 @@ def test_azimuths_interleave_between_scales():
 
 
 @pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("placement", PLACEMENTS)
 @pytest.mark.parametrize("radius", [0.5, 1.0])
-def test_inside_of_a_sphere_is_exact(render, scale, radius):
+def test_inside_of_a_sphere_is_exact(render, scale, placement, radius):
     # The circle through the point and any sample of the sphere is the sphere's great circle:
-    # sin h = r / (2ρ) in every azimuth, A = (r / 2ρ)², the true occlusion (0.25 at r = ρ).
+    # sin h = r / (2ρ) in every azimuth, A = (r / 2ρ)², the true occlusion (0.25 at r = ρ),
+    # wherever the samples land.
     ao, _ = _ao(render, "sphere_inside.toml", f"curvature_ao.scale={scale}",
-                f"curvature_ao.radius={radius}")
+                f"curvature_ao.placement={placement}", f"curvature_ao.radius={radius}")
     inner = _inner(ao)
     exact = (radius / 2) ** 2
     assert abs(inner.mean() - exact) < 0.001
@@ -82,12 +85,12 @@ def test_inside_of_a_sphere_is_exact(render, scale, radius):
 
 
 @pytest.mark.parametrize("scale", SCALES)
-@pytest.mark.parametrize("radius, tolerance", [(0.5, 0.001), (1.0, 0.007)])
+@pytest.mark.parametrize("radius, tolerance", [(0.5, 0.001), (1.0, 0.009)])
 def test_inside_of_a_cylinder(render, scale, radius, tolerance):
     # Along the axis the samples stay on a straight line (κ = 0), across it on the circle of
     # radius ρ (exact); between them the cut is an ellipse, which the circle through a sample
-    # nearer than r extrapolates a little low: 0.0005 at r = 0.5, 0.005 at r = 1
-    # (docs/curvature-ao.md).
+    # nearer than r extrapolates a little low: 0.0005 at r = 0.5, 0.008 at r = 1, where the
+    # clamp keeps the samples within a quarter of the image of the point (docs/curvature-ao.md).
     ao, _ = _ao(render, "cylinder_inside.toml", f"curvature_ao.scale={scale}",
                 f"curvature_ao.radius={radius}")
     inner = _inner(ao)
@@ -97,20 +100,24 @@ def test_inside_of_a_cylinder(render, scale, radius, tolerance):
 
 
 @pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("placement", PLACEMENTS)
 @pytest.mark.parametrize("normal", ["shading", "geometric"])
-def test_plane_is_open(render, scale, normal):
+def test_plane_is_open(render, scale, placement, normal):
     ao, _ = _ao(render, "plane.toml", f"curvature_ao.scale={scale}",
-                f"curvature_ao.normal={normal}", "curvature_ao.radius=1")
+                f"curvature_ao.placement={placement}", f"curvature_ao.normal={normal}",
+                "curvature_ao.radius=1")
     assert ao.max() < 1e-4
 
 
 @pytest.mark.parametrize("scale", SCALES)
+@pytest.mark.parametrize("placement", PLACEMENTS)
 @pytest.mark.parametrize("mode", ["exact", "paper"])
-def test_sphere_seen_from_outside_is_open(render, scale, mode):
+def test_sphere_seen_from_outside_is_open(render, scale, placement, mode):
     # Convex: every sample lies below the tangent plane (only the occluding side counts), and
     # samples beyond the silhouette read the background.
     ao, _ = _ao(render, "sphere_outside.toml", f"curvature_ao.scale={scale}",
-                f"curvature_ao.mode={mode}", "curvature_ao.radius=1")
+                f"curvature_ao.placement={placement}", f"curvature_ao.mode={mode}",
+                "curvature_ao.radius=1")
     assert ao.max() < 1e-4
 
 
@@ -134,7 +141,10 @@ def test_box_corner_floor_darkens_towards_the_wall(render, scale):
         means.append(float(ao[band].mean()))
     means = np.array(means)
     assert means[0] > 0.1  # the crease occludes (the truth is 0.5 at the wall)
-    assert np.all(np.diff(means) <= 3e-3)  # monotonic towards the crease (a plateau at the wall)
+    # Monotonic towards the crease, within 0.01: in the last eighth of the radius before the
+    # wall, samples that land high on the wall (seen at a slant) reach past the 2r cut-off.
+    assert np.all(np.diff(means) <= 0.01)
+    assert means[0] > means[2] > means[4] > means[6]
     beyond = floor & (x > radius + 0.1)
     assert ao[beyond].max() < 1e-3  # nothing within reach beyond the radius
 

@@ -4,17 +4,21 @@
 // Input: u_normal (view-space unit normal, linear depth d in w; d = 0 on the background), read
 // through a NEAREST, clamp-to-border-0 sampler, so texels outside the frame read as background.
 // Needs lib/frame.glsl. Defines: SCALE_COUNT (1 or 2), AZIMUTHS (per side, per scale), SURFACE
-// (0 parabola, 1 circle), MODE (0 exact, 1 paper), NORMAL (0 shading, 1 geometric).
+// (0 parabola, 1 circle), MODE (0 exact, 1 paper), NORMAL (0 shading, 1 geometric), PLACEMENT
+// (0 tangent, 1 screen).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_scales[SCALE_COUNT] (sample distance / radius),
-// u_azimuths[SCALE_COUNT * AZIMUTHS] (cos, sin of each azimuth in the tangent frame),
+// u_azimuths[SCALE_COUNT * AZIMUTHS] (cos, sin of each azimuth: in the tangent frame, or on the
+// screen),
 // u_max_px (the longest screen offset of a sample, pixels), u_cutoff2 (the squared distance,
 // world units², beyond which a sample does not count).
 // Output of radius_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
-// Method. For each scale s and azimuth φ, the two points P ± s r t(φ) of the tangent plane are
-// projected to the screen (the offset clamped to [1, u_max_px] pixels) and the visible surface
-// point Q there is read back. Q − P gives the normal curvature of the cut through P and Q at the
+// Method. For each scale s and azimuth φ, the visible surface points Q are read back at the
+// screen positions of the tangent-plane points P ± s r t(φ) (placement tangent), or at the
+// pixel offsets ± s r f / d along the screen direction φ (placement screen: the radius's
+// footprint at the pixel's depth d, focal length f in pixels); either offset clamped to
+// [1, u_max_px] pixels. Q − P gives the normal curvature of the cut through P and Q at the
 // scale of the radius: the circle tangent to the plane at P through Q has κ = 2h / |Q − P|²
 // (h = (Q − P)·n, its height over the tangent plane), the parabola κ = 2h / ρ² (ρ its distance
 // in the plane). Only the occluding side counts: h < 0 gives κ = 0, so each side of each azimuth
@@ -23,7 +27,8 @@
 // integral (1/2π) ∫ sin² h dφ of the exact mode, averaged over the scales. A side whose sample
 // falls off screen is left out of the mean (the background on screen is open). Paper mode takes one
 // horizon per scale from the mean of its sides' curvatures (isotropic, as the paper's Eq. 8).
-// Per sample: one projection (one division), one fetch, one division.
+// Per sample: one fetch and one division, and for placement tangent one projection (a division)
+// and a length.
 
 #ifndef MODE_EXACT
 #define MODE_EXACT 0
@@ -31,6 +36,8 @@
 #endif
 #define SURFACE_PARABOLA 0
 #define SURFACE_CIRCLE 1
+#define PLACEMENT_TANGENT 0
+#define PLACEMENT_SCREEN 1
 #define NORMAL_SHADING 0
 #define NORMAL_GEOMETRIC 1
 
@@ -83,31 +90,48 @@ float radius_occlusion(vec2 uv) {
 #if NORMAL == NORMAL_GEOMETRIC
     n = facet_normal(uv, p, n);
 #endif
+#if PLACEMENT == PLACEMENT_TANGENT
     // Tangent frame: the screen's x axis projected into the tangent plane (degenerate only
     // for a surface seen edge-on along x), and n x e1.
     vec3 e1 = vec3(1.0, 0.0, 0.0) - n.x * n;
     e1 *= 1.0 / sqrt(max(dot(e1, e1), 1e-12));
     vec3 e2 = cross(n, e1);
+#else
+    float footprint = u_radius * u_clip.z / depth;  // pixels the radius covers at this depth
+#endif
     float sum = 0.0;    // of sin² h over the sides seen (exact), of the scales' A (paper)
     float seen = 0.0;   // sides whose sample lies on screen
     for (int s = 0; s < SCALE_COUNT; ++s) {
-        float reach = u_scales[s] * u_radius;
+#if PLACEMENT == PLACEMENT_TANGENT
+        float reach = u_scales[s] * u_radius;  // world units, in the tangent plane
+#else
+        // The scale's screen distance, clamped to [1, u_max_px] pixels.
+        float reach = clamp(u_scales[s] * footprint, 1.0, u_max_px);
+#endif
 #if MODE == MODE_PAPER
         float kappa_sum = 0.0;
         float seen_here = 0.0;
 #endif
         for (int j = 0; j < AZIMUTHS; ++j) {
             vec2 cs = u_azimuths[s * AZIMUTHS + j];
+#if PLACEMENT == PLACEMENT_TANGENT
             vec3 t = reach * (cs.x * e1 + cs.y * e2);
+#else
+            vec2 step_uv = reach * cs * u_viewport.zw;
+#endif
             for (int side = 0; side < 2; ++side) {
+#if PLACEMENT == PLACEMENT_TANGENT
+                // The tangent-plane point's pixel offset, clamped to [1, u_max_px] pixels.
                 vec3 target = side == 0 ? p + t : p - t;
-                // The point's pixel offset, clamped to [1, u_max_px] pixels.
                 vec2 uv_t = (target.xy / max(-target.z, 1e-6) - u_proj_info.zw) / u_proj_info.xy;
                 vec2 offset = (uv_t - uv) * u_viewport.xy;
                 float len = length(offset);
                 offset *= clamp(len, 1.0, u_max_px) / max(len, 1e-6);
-                float d;
                 vec2 uv_s = uv + offset * u_viewport.zw;
+#else
+                vec2 uv_s = side == 0 ? uv + step_uv : uv - step_uv;
+#endif
+                float d;
                 vec3 v = texel_position(uv_s, d) - p;
                 // Off screen the surface is unknown: the side does not count at all (the
                 // background, d = 0 on screen, counts as open).
