@@ -102,10 +102,11 @@ class CurvatureAOParams(AOParams):
         "the radius scales",
     )
     placement: str = param(
-        "tangent", choices=PLACEMENTS, define="PLACEMENT",
-        doc="Where the radius scales sample: at the screen positions of tangent-plane points "
-        "the distance away (tangent), or that distance's footprint r f / d pixels along fixed "
-        "screen directions (screen: cheaper and smoother, but stretched along slanted surfaces)",
+        "screen", choices=PLACEMENTS, define="PLACEMENT",
+        doc="Where the radius scales sample: at that distance's footprint r f / d pixels along "
+        "fixed screen directions (screen: cheap and smooth, but stretched along slanted "
+        "surfaces), or at the screen positions of tangent-plane points that distance away "
+        "(tangent: one projection more per sample)",
     )
     normal: str = param(
         "shading", choices=NORMALS, define="NORMAL",
@@ -148,10 +149,9 @@ class CurvatureAO(AOEffect):
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
-    # fast: the cheaper radius-scale variant (8 samples on fixed screen directions); paper: the
-    # paper's estimator and model, as before issue 11 (docs/curvature-ao.md has both measured).
-    presets = {"fast": {"scale": "radius", "placement": "screen"},
-               "paper": {"scale": "pixel", "mode": "paper"}}
+    # fast: the cheaper radius-scale variant (8 samples instead of 16); paper: the paper's
+    # estimator and model, as before issue 11 (docs/curvature-ao.md has both measured).
+    presets = {"fast": {"scale": "radius"}, "paper": {"scale": "pixel", "mode": "paper"}}
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

@@ -122,13 +122,18 @@ def test_sphere_seen_from_outside_is_open(render, scale, placement, mode):
 
 
 @pytest.mark.parametrize("scale", SCALES)
-def test_box_corner_floor_darkens_towards_the_wall(render, scale):
+@pytest.mark.parametrize("placement", PLACEMENTS)
+def test_box_corner_floor_darkens_towards_the_wall(render, scale, placement):
     # The floor y = 0 in front of the wall x = 0: flat faces, so the pixel scale sees nothing
     # but the crease line; at the radius scale the wall rises within reach of the samples, and
-    # A grows monotonically as the distance d to the wall shrinks, 0 beyond the radius.
+    # A grows towards the crease, 0 beyond the radius. Placed in the tangent plane the samples
+    # reach exactly the radius along the floor: A is monotonic (a plateau at the wall) and 0
+    # beyond r. Placed on the screen they reach r / cos θ along the floor seen at the slant θ:
+    # A still rises towards the wall over the radius, with a dip of up to 0.01 in its last fifth
+    # (samples high on the slanted wall pass the 2r cut-off) and up to 0.01 a little beyond r.
     radius = 1.0
     ao, camera = _ao(render, "box_corner.toml", f"curvature_ao.scale={scale}",
-                     f"curvature_ao.radius={radius}")
+                     f"curvature_ao.placement={placement}", f"curvature_ao.radius={radius}")
     scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
     hits = primary_hits(RayScene.from_scene(load_model(scene.model)), camera, (320, 240))
     x, z = hits.points[..., 0], hits.points[..., 2]
@@ -141,12 +146,14 @@ def test_box_corner_floor_darkens_towards_the_wall(render, scale):
         means.append(float(ao[band].mean()))
     means = np.array(means)
     assert means[0] > 0.1  # the crease occludes (the truth is 0.5 at the wall)
-    # Monotonic towards the crease, within 0.01: in the last eighth of the radius before the
-    # wall, samples that land high on the wall (seen at a slant) reach past the 2r cut-off.
-    assert np.all(np.diff(means) <= 0.01)
-    assert means[0] > means[2] > means[4] > means[6]
     beyond = floor & (x > radius + 0.1)
-    assert ao[beyond].max() < 1e-3  # nothing within reach beyond the radius
+    if placement == "tangent":
+        assert np.all(np.diff(means) <= 3e-3)  # monotonic towards the crease
+        assert ao[beyond].max() < 1e-3  # nothing within reach beyond the radius
+    else:
+        assert np.all(np.diff(means[1:]) <= 3e-3)  # monotonic from a fifth of r outwards
+        assert means[0] > means[1] - 0.01
+        assert ao[beyond].max() < 0.01
 
 
 def test_a_floating_sphere_casts_no_halo_on_the_plane_behind(render, tmp_path):
