@@ -89,7 +89,7 @@ class CurvatureAOParams(AOParams):
         "writes curvature from its own derivatives, then the occlusion pass",
     )
     scale: str = param(
-        "multi", choices=SCALES, define="SCALE",
+        "radius", choices=SCALES, define="SCALE",
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
         "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
@@ -149,9 +149,10 @@ class CurvatureAO(AOEffect):
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
-    # fast: the cheaper radius-scale variant (8 samples instead of 16); paper: the paper's
-    # estimator and model, as before issue 11 (docs/curvature-ao.md has both measured).
-    presets = {"fast": {"scale": "radius"}, "paper": {"scale": "pixel", "mode": "paper"}}
+    # multi: the mean of two sample distances (16 samples instead of 8: more accurate on the
+    # dragon, twice the cost); paper: the paper's estimator and model, as before issue 11
+    # (docs/curvature-ao.md has both measured).
+    presets = {"multi": {"scale": "multi"}, "paper": {"scale": "pixel", "mode": "paper"}}
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

@@ -19,12 +19,12 @@ from kurv.engine.params import Override
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 
-# The paper's comparison: curvature AO (the default, its cheaper `fast` preset and the paper's
+# The paper's comparison: curvature AO (the default, its two-scale `multi` preset and the paper's
 # own estimator and model, `paper`) against SSAO-16 and HBAO at 8x4 and 4x4 (16 taps, as many
 # as SSAO-16). `kurv profile` also times curvature AO's other pipelines.
-COMPARE_EFFECTS = ("curvature_ao", "curvature_ao[fast]", "curvature_ao[paper]", "ssao", "hbao",
+COMPARE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
                    "hbao[directions=4,steps=4]")
-PROFILE_EFFECTS = ("curvature_ao", "curvature_ao[fast]", "curvature_ao[paper]",
+PROFILE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]",
                    "curvature_ao[pipeline=two_pass]", "curvature_ao[pipeline=gbuffer]", "ssao",
                    "hbao", "hbao[directions=4,steps=4]")
 
