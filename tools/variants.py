@@ -21,12 +21,13 @@ _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 
 # The paper's comparison: curvature AO (the default, its two-scale `multi` preset and the paper's
 # own estimator and model, `paper`) against SSAO-16 and HBAO at 8x4 and 4x4 (16 taps, as many
-# as SSAO-16). `kurv profile` also times curvature AO's other pipelines.
+# as SSAO-16), and today's baseline, GTAO at its default preset (XeGTAO's high, 3x3).
+# `kurv profile` also times curvature AO's other pipelines.
 COMPARE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
-                   "hbao[directions=4,steps=4]")
+                   "hbao[directions=4,steps=4]", "gtao")
 PROFILE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]",
                    "curvature_ao[pipeline=two_pass]", "curvature_ao[pipeline=gbuffer]", "ssao",
-                   "hbao", "hbao[directions=4,steps=4]")
+                   "hbao", "hbao[directions=4,steps=4]", "gtao")
 
 
 @dataclass(frozen=True)
