@@ -83,8 +83,9 @@ def test_compare_writes_the_documented_json(constant_ao, tmp_path, capsys):
                       "constant_ao[dark]", "--radius", "0.5", "--json", out)
     assert status == 0
     data = json.loads(out.read_text())
-    assert set(data) == {"scene", "size", "radius", "spp", "weighting", "orbit", "effects"}
-    assert data["orbit"] == 0
+    assert set(data) == {"scene", "size", "radius", "spp", "weighting", "temporal_views",
+                         "effects"}
+    assert data["temporal_views"] == 0
     assert (data["scene"], data["size"], data["radius"], data["spp"], data["weighting"]) == (
         "plane", [64, 48], 0.5, 8, "cosine")
     assert list(data["effects"]) == ["constant_ao", "constant_ao[level=0.5]",
@@ -93,7 +94,7 @@ def test_compare_writes_the_documented_json(constant_ao, tmp_path, capsys):
         scores = data["effects"][name]
         assert set(scores) == {"mae", "rmse", "bias", "ssim", "artefact", "temporal", "regions"}
         assert scores["artefact"] == pytest.approx(0.0, abs=1e-6)  # a constant error is smooth
-        assert scores["temporal"] is None  # no --orbit
+        assert scores["temporal"] is None  # no --temporal
         assert set(scores["regions"]) == {"smooth", "crease", "contact"}
         for key in ("mae", "rmse", "bias"):
             assert scores[key] == pytest.approx(level, abs=1e-3)  # the reference is 0
@@ -104,25 +105,25 @@ def test_compare_writes_the_documented_json(constant_ao, tmp_path, capsys):
     assert "constant_ao[dark]" in table and "0.7500" in table
 
 
-def test_compare_orbit_reports_the_temporal_error(constant_ao, tmp_path, capsys):
+def test_compare_temporal_reports_the_temporal_error(constant_ao, tmp_path, capsys):
     # A constant A on the plane (reference 0): the error is the same at every surface point in
     # every view, so it does not change along the orbit.
     out = tmp_path / "scores.json"
     status = _compare(SCENES / "plane.toml", "--effects", "constant_ao", "--radius", "0.5",
-                      "--orbit", "3", "--json", out)
+                      "--temporal", "3", "--json", out)
     assert status == 0
     data = json.loads(out.read_text())
-    assert data["orbit"] == 3
+    assert data["temporal_views"] == 3
     scores = data["effects"]["constant_ao"]
     assert scores["temporal"] == pytest.approx(0.0, abs=1e-6)
     assert scores["mae"] == pytest.approx(0.25, abs=1e-3)
     assert "temporal" in capsys.readouterr().out
 
 
-def test_compare_orbit_needs_two_views(constant_ao, capsys):
-    assert _compare(SCENES / "plane.toml", "--effects", "constant_ao", "--orbit", "1") == 2
+def test_compare_temporal_needs_two_views(constant_ao, capsys):
+    assert _compare(SCENES / "plane.toml", "--effects", "constant_ao", "--temporal", "1") == 2
     err = capsys.readouterr().err
-    assert "--orbit" in err and "Traceback" not in err
+    assert "--temporal" in err and "Traceback" not in err
 
 
 def test_compare_out_writes_the_grid_and_consistent_arrays(constant_ao, tmp_path):

@@ -53,7 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "uniform (solid angle)")
     add_set_option(p)
     add_camera_options(p)
-    p.add_argument("--orbit", type=int, default=0, metavar="N",
+    p.add_argument("--temporal", type=int, default=0, metavar="N",
                    help="also render and trace N views 1 degree apart around the scene's "
                    "target and report each effect's temporal error (N >= 2; each view traces "
                    "its own reference)")
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
         result = session.compare_variants(
             variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
             workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),
-            orbit=args.orbit)
+            orbit=args.temporal)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)

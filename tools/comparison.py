@@ -5,7 +5,8 @@ Renders each effect (or variant, see tools/variants.py) with its `radius` parame
 same world-space radius, traces the reference at that radius (tools/reference.py; cached), and
 scores per effect MAE, RMSE, bias, SSIM and the artefact measure over the scored pixels, and
 MAE, RMSE and bias per region (engine/reference/metrics.py, engine/reference/regions.py;
-docs/quality.md explains the method). With `orbit` views it also renders and traces the views
+docs/quality.md explains the method). With `orbit` views (``--temporal N``) it also renders and
+traces the views
 1 degree apart around the scene's target and scores each effect's temporal error
 (engine/reference/temporal.py). The buffer scored is ``ao``, the effect's final output (after
 its blur, if on).
@@ -54,7 +55,7 @@ class Comparison:
         """The JSON document of `--json`."""
         s = self.reference.settings
         return {"scene": self.scene, "size": list(self.size), "radius": s.radius,
-                "spp": s.spp, "weighting": s.weighting, "orbit": self.orbit,
+                "spp": s.spp, "weighting": s.weighting, "temporal_views": self.orbit,
                 "effects": self.scores}
 
 
@@ -88,7 +89,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
     if orbit < 0 or orbit == 1:
-        raise KurvError(f"--orbit needs at least 2 views, not {orbit}", "--orbit")
+        raise KurvError(f"the temporal error needs at least 2 views, not {orbit}",
+                        "--temporal")
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
     offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
     assert offscreen.camera is not None  # configured above
