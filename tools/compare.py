@@ -53,6 +53,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "uniform (solid angle)")
     add_set_option(p)
     add_camera_options(p)
+    p.add_argument("--temporal", type=int, default=0, metavar="N",
+                   help="also render and trace N views 1 degree apart around the scene's "
+                   "target and report each effect's temporal error (N >= 2; each view traces "
+                   "its own reference)")
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -83,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
             variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
-            workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty())
+            workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),
+            orbit=args.temporal)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)
