@@ -47,7 +47,9 @@ def test_auto_radius_gives_the_same_ao_at_any_scale(tmp_path, gl, effect):
             session.open(_corner_with_ball(tmp_path / f"corner_{scale:g}.glb", scale))
             assert session.radius == pytest.approx(AUTO_RADIUS * session.offscreen.model.radius)
             arrays.append(session.render("ao"))
-    assert arrays[1].max() > 0.03  # there is occlusion to compare
+    # There is occlusion to compare (SSAO's and HBAO's default blur spreads the thin creases of
+    # a 96x72 image: their maxima are 0.014 to 0.023 here, 0.06 to 0.09 raw).
+    assert arrays[1].max() > 0.01
     for scaled in (arrays[0], arrays[2]):
         assert np.abs(scaled - arrays[1]).max() < 1e-3
 

@@ -8,8 +8,8 @@ MAE, RMSE and bias per region (engine/reference/metrics.py, engine/reference/reg
 docs/quality.md explains the method). With `orbit` views (``--temporal N``) it also renders and
 traces the views
 1 degree apart around the scene's target and scores each effect's temporal error
-(engine/reference/temporal.py). The buffer scored is ``ao``, the effect's final output (after
-its blur, if on).
+(engine/reference/temporal.py). The buffer scored is ``ao``, the effect's final output: the raw
+estimator, since the blur is off unless ``--set`` or the variant turns it on.
 """
 
 
@@ -33,7 +33,7 @@ from kurv.engine.reference.temporal import orbit_cameras, temporal_error
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.reference import reference_radius, trace_reference
-from kurv.tools.variants import Variant
+from kurv.tools.variants import Variant, blur_default
 
 MASK_MISMATCH_WARNING = 0.005  # fraction of covered pixels where GL and rays disagree
 
@@ -132,14 +132,16 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
 
 def _overrides(variant: Variant, overrides: Sequence[Override],
                radius: float) -> list[Override]:
-    """What a variant renders with: --set, the variant's values, then the common radius."""
+    """What a variant renders with: blur off unless asked (tools/variants.py `blur_default`),
+    --set, the variant's values, then the common radius."""
     if variant.effect == NO_AO:
         return list(overrides)
     if variant.sets("radius"):
         raise KurvError(f"'{variant.name}' sets the radius; compare gives every effect the "
                         "same one (use --radius)", "--effects")
     cls = registry()[variant.effect]
-    own = [*overrides, *variant.overrides, Override(variant.effect, "radius", repr(radius))]
+    own = [*blur_default(variant, overrides), *overrides, *variant.overrides,
+           Override(variant.effect, "radius", repr(radius))]
     params = cls.Params()
     for o in own:
         if o.owner == variant.effect:

@@ -29,6 +29,7 @@ from typing import Any
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
+from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
 from kurv.tools.options import (
     add_camera_options,
@@ -38,7 +39,7 @@ from kurv.tools.options import (
     parse_frame_options,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
-from kurv.tools.variants import PROFILE_EFFECTS, Variant, variants_or_defaults
+from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants_or_defaults
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
@@ -103,10 +104,7 @@ def _variants(text: str | None) -> list[Variant]:
 def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
     """What a variant runs with: blur off (the paper's setup) unless --set or the variant says
     otherwise, then the --set values, then the variant's own (the most specific wins)."""
-    blur_given = variant.sets("blur") or any(
-        o.owner == variant.effect and o.name == "blur" for o in overrides)
-    defaults = [] if blur_given else [Override(variant.effect, "blur", "false")]
-    return [*defaults, *overrides, *variant.overrides]
+    return [*blur_default(variant, overrides), *overrides, *variant.overrides]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -159,8 +157,8 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
             overrides=overrides_for(v, overrides), camera=camera) for v in variants}
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-        runs = _measure(offscreen.renderer, variants, configs, fbo, size, camera, profiler,
-                        frames, warmup)
+        runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                             profiler, frames, warmup)
         info = gl_info(offscreen.ctx)
         fbo.release()
         target.release()
@@ -175,7 +173,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         calibration=profiler.calibration.as_dict() if profiler.calibration else None,
         device=info["renderer"], vendor=info["vendor"], gl_version=info["version"],
         camera=to_dict(camera), load=(load_before, load_average()),
-        baseline=baseline, runs=runs, reference=NO_EFFECT)
+        baseline=baseline, runs=runs, reference=NO_EFFECT, cpu=cpu)
 
 
 def _with_reference(variants: list[Variant]) -> list[Variant]:
@@ -187,11 +185,13 @@ def _with_reference(variants: list[Variant]) -> list[Variant]:
 
 
 def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, size, camera,
-             profiler, frames: int, warmup: int) -> list[EffectRun]:
+             profiler, frames: int, warmup: int) -> tuple[list[EffectRun], CpuShare | None]:
     """Warm each variant up alone, then time them in turn, one frame each per round.
 
     Interleaving puts every variant's i-th frame next to the reference's i-th frame in time, so
     the paired differences cancel the load changes of a shared machine (docs/performance.md).
+    Returns the runs and the CPU shares of this process and of the others during the timed
+    rounds (engine/profiling/cpu_load.py; None where /proc cannot be read).
     """
     graphs, pool_bytes = {}, {}
     for variant in variants:
@@ -211,6 +211,7 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
+    before = cpu_times()
     for _ in range(frames):
         for variant in variants:
             t0 = time.perf_counter()
@@ -218,8 +219,9 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
             profiler.resolve()  # wait for this frame's results: frames never overlap
             walls[variant.name].append((time.perf_counter() - t0) * 1e3)
             samples[variant.name].append(profiler.samples[-1])
+    share = cpu_share(before, cpu_times())
     return [_effect_run(v, configs[v.name], graphs[v.name], renderer, size, samples[v.name],
-                        walls[v.name], pool_bytes[v.name]) for v in variants]
+                        walls[v.name], pool_bytes[v.name]) for v in variants], share
 
 
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,

@@ -63,6 +63,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "AO effect runs with)")
     p.add_argument("--reference-spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"rays per pixel of --aov reference (default {DEFAULT_SPP})")
+    p.add_argument("--no-legend", dest="legend", action="store_false",
+                   help="no colour bar in the PNG of a colour-mapped view (depth, curvature)")
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
                     written = _render_frames(session, args.output, timing)
                 else:
                     written = _render_one(session, args.output, several, aovs,
-                                          reference_options(args, several))
+                                          reference_options(args, several),
+                                          legend=getattr(args, "legend", True))
                 for w, note in written:
                     print(f"wrote {w}" + (f" ({note})" if note else ""))
             except KurvError as err:
@@ -235,17 +238,22 @@ def _render_turntable(session, output: str | None, views: int) -> list[tuple[Pat
 
 
 def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
-                reference: dict) -> list[tuple[Path, str]]:
+                reference: dict, legend: bool = True) -> list[tuple[Path, str]]:
     from kurv.engine.output import write_npy, write_png
 
     scene = session.scene
     shot = session.shot(*dict.fromkeys(a.name for a in aovs), **reference)
+    image = shot.image.array
+    if legend:
+        from kurv.tools.legend import with_legend
+
+        image = with_legend(session.offscreen, image)  # the colour bar of depth or curvature
     png = _output_path(scene, output, several)
     written = []
     for aov in aovs:  # everything is rendered before anything is written
         target = aov.path_for(scene.name)
         write_npy(target, shot.arrays[aov.name])
         written.append((target, ""))
-    write_png(png, shot.image.array)
+    write_png(png, image)
     written.append((png, shot.describe()))
     return written
