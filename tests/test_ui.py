@@ -503,16 +503,8 @@ def _expected_ao(session) -> float:
     return _quadric_ao(p.radius * p.curvature_scale, p.surface_model())
 
 
-# The radius has no upper bound now, so the panel draws it as a drag field, which
-# panel.param_widget calls with min = max = 0 and AlwaysClamp: ImGui 1.92 clamps that to the
-# zero range and the drag does nothing. The fix is the panel's (no clamp for unbounded values).
-UNBOUNDED_DRAG = pytest.mark.xfail(reason="the panel's drag field for an unbounded value is "
-                                   "clamped to [0, 0] by ImGui (tools/demo/panel.py)")
-
-
 @needs_curvature_ao
-@pytest.mark.parametrize("name, end", [pytest.param("radius", 0.75, marks=UNBOUNDED_DRAG),
-                                       ("curvature_scale", 0.65)])
+@pytest.mark.parametrize("name, end", [("radius", 0.75), ("curvature_scale", 0.65)])
 def test_curvature_ao_slider_changes_the_next_ao(fresh, name, end):
     s = fresh.session
     fresh.choose("effect", "curvature_ao")

@@ -32,6 +32,8 @@ LABEL_WIDTH = 130  # room for widget labels right of the frames
 KEY_COLUMN = 80  # x of the descriptions in the key list
 ERROR_COLOR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
 LOG_RANGE = 100.0  # range ratio at and above which a slider is logarithmic
+UNBOUNDED_FLOAT = 1e30  # a drag field's "no bound" (ImGui clamps drags to min/max)
+UNBOUNDED_INT = 2**31 - 1
 
 Rect = tuple[float, float, float, float]  # x0, y0, x1, y1 in window units (y down)
 
@@ -82,6 +84,16 @@ def logarithmic(s: ParamSpec) -> bool:
     return base > 0 and s.hi / base >= LOG_RANGE
 
 
+def _drag_range(s: ParamSpec, kind: type) -> tuple[Any, Any]:
+    """A drag field's (min, max): the declared bounds, a missing one as far as the type goes.
+
+    ImGui reads min = max as "no bounds" only without AlwaysClamp; with it, an unbounded
+    parameter passed as (0, 0) would be pinned to 0.
+    """
+    far = UNBOUNDED_INT if kind is int else UNBOUNDED_FLOAT
+    return (kind(s.lo) if s.lo is not None else -far, kind(s.hi) if s.hi is not None else far)
+
+
 def param_widget(s: ParamSpec, value: Any, *, key: str = "",
                  rects: dict[str, Rect] | None = None) -> tuple[bool, Any]:
     """Draw the widget for parameter `s` showing `value`; (changed, new value)."""
@@ -102,7 +114,7 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
         if lo is not None and hi is not None:
             changed, value = imgui.slider_int(label, value, int(lo), int(hi), f"%d{unit}", clamp)
         else:
-            changed, value = imgui.drag_int(label, value, 1.0, int(s.lo or 0), int(s.hi or 0),
+            changed, value = imgui.drag_int(label, value, 1.0, *_drag_range(s, int),
                                             f"%d{unit}", clamp)
     elif s.kind is float:
         if lo is not None and hi is not None:
@@ -110,11 +122,11 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
             changed, value = imgui.slider_float(label, value, lo, hi, f"%.4g{unit}", flags)
         else:
             speed = max(abs(value), 1e-3) * 0.01
-            changed, value = imgui.drag_float(label, value, speed, s.lo or 0.0, s.hi or 0.0,
+            changed, value = imgui.drag_float(label, value, speed, *_drag_range(s, float),
                                               f"%.4g{unit}", clamp)
     elif s.kind is tuple and 2 <= len(value) <= 4:
         drag = getattr(imgui, f"drag_float{len(value)}")
-        changed, value = drag(label, list(value), 0.01, s.lo or 0.0, s.hi or 0.0, "%.3f", clamp)
+        changed, value = drag(label, list(value), 0.01, *_drag_range(s, float), "%.3f", clamp)
         value = tuple(value)
     else:
         imgui.text(f"{s.name} = {value!r}")
