@@ -29,7 +29,7 @@ from rich.table import Table
 from kurv.effects import pipeline
 from kurv.effects.frame import ao_radius
 from kurv.engine.reference.hemisphere import sobol_net
-from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offset
+from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offsets
 from kurv.engine.reference.reference_ao import (
     RAYS_PER_CHUNK,
     ReferenceSettings,
@@ -83,10 +83,12 @@ def _processes(scene, hits, settings, workers):
     points, normals = hits.points.reshape(-1, 3)[ids], hits.normals.reshape(-1, 3)[ids]
     net, per = sobol_net(settings.spp), max(1, RAYS_PER_CHUNK // settings.spp)
     parts = [slice(i, i + per) for i in range(0, len(ids), per)]
-    args = (net, settings.radius, settings.weighting, surface_offset(scene))
+    offsets = surface_offsets(scene, points, hits.triangles.ravel()[ids])
+    args = (net, settings.radius, settings.weighting)
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_worker,
                              initargs=(scene.vertices, scene.faces)) as pool:
-        counts = list(pool.map(_worker_counts, *zip(*[(points[p], normals[p], ids[p], *args)
+        counts = list(pool.map(_worker_counts, *zip(*[(points[p], normals[p], ids[p], *args,
+                                                       offsets[p])
                                                       for p in parts], strict=True)))
     ao = np.zeros(hits.mask.size, dtype=np.float32)
     ao[ids] = np.concatenate(counts) / np.float32(settings.spp)

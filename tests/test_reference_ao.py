@@ -16,8 +16,18 @@ from paths import SCENES
 
 from kurv.effects import pipeline
 from kurv.engine.reference.hemisphere import hemisphere_directions, sobol_net
-from kurv.engine.reference.raytrace import RayScene, primary_hits
-from kurv.engine.reference.reference_ao import ReferenceSettings, compute_reference
+from kurv.engine.reference.raytrace import (
+    RayScene,
+    SurfaceHits,
+    camera_rays,
+    primary_hits,
+    surface_offsets,
+)
+from kurv.engine.reference.reference_ao import (
+    ReferenceSettings,
+    compute_reference,
+    trace_occlusion,
+)
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf import load_model
@@ -74,6 +84,107 @@ def test_a_plane_at_a_grazing_angle_does_not_occlude_itself():
     camera = Camera(eye=(0.0, -3.9, 0.25), target=(0.0, 3.0, 0.0), near=0.05, far=20.0)
     ref = _reference("plane.toml", (64, 48), radius=2.0, spp=32, camera=camera)
     assert ref.hits.mask.sum() > 1000 and not ref.ao.any()
+
+
+def test_primary_rays_pass_through_pixel_centres_with_a_deep_frustum():
+    # far / near = 1e5, eye far from the origin, a tilted up vector and a wide aspect: each ray,
+    # projected with the camera's float64 projection x view, lands on its pixel centre at the
+    # near plane, half way and at the far plane, to 1e-4 px. (The float32 inverse of
+    # projection x view that the rays were unprojected with before missed by 0.009 px on
+    # Sponza's far / near of 17,000.)
+    camera = Camera(eye=(120.0, 35.0, -80.0), target=(3.0, -2.0, 7.0), up=(0.1, 1.0, 0.2),
+                    fov=60.0, near=0.01, far=1000.0)
+    w, h = size = (64, 36)
+    origins, directions, lengths = camera_rays(camera, size)
+    matrix = camera.projection64(w / h) @ camera.view_matrix64()
+    centres = np.stack(np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5), axis=-1)
+    for fraction in (0.0, 0.5, 1.0):
+        points = origins + directions * (fraction * lengths)[..., None]
+        clip = np.concatenate([points, np.ones((h, w, 1))], axis=-1) @ matrix.T
+        ndc = clip[..., :3] / clip[..., 3:]
+        pixels = np.stack([(ndc[..., 0] + 1) / 2 * w, (1 - ndc[..., 1]) / 2 * h], axis=-1)
+        assert np.abs(pixels - centres).max() < 1e-4
+    # From the near plane to the far plane: view depth near at the start, far at the end.
+    view = camera.view_matrix64()
+    ends = np.stack([origins, origins + directions * lengths[..., None]])
+    depth = -(ends @ view[:3, :3].T + view[:3, 3])[..., 2]
+    np.testing.assert_allclose(depth[0], camera.near, rtol=1e-9)
+    np.testing.assert_allclose(depth[1], camera.far, rtol=1e-9)
+    # The float64 matrices are glm's (what the rasteriser uses) to float32 precision.
+    np.testing.assert_allclose(camera.view_matrix64(), np.array(camera.view_matrix()),
+                               atol=1e-5 * 150)
+    np.testing.assert_allclose(camera.projection64(w / h), np.array(camera.projection(w / h)),
+                               rtol=1e-6, atol=1e-9)
+
+
+def _quad(centre, normal, half):
+    """Two triangles: a square of half-width `half` around `centre`, facing `normal`."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    t = np.cross(n, [0.3, 0.5, 0.8])
+    t /= np.linalg.norm(t)
+    b = np.cross(n, t)
+    c = np.asarray(centre, float)
+    corners = [c - half * t - half * b, c + half * t - half * b, c + half * t + half * b,
+               c - half * t + half * b]
+    return np.array(corners), np.array([[0, 1, 2], [0, 2, 3]]), n
+
+
+@pytest.mark.parametrize("scale", [1.0, 50.0, 5000.0])
+def test_tilted_planes_far_from_the_origin_do_not_occlude_themselves(scale):
+    # A plane in general position (no coordinate zero, so every one is rounded), 10 to 1000
+    # of its sizes away from the origin, seen at 86 degrees from its normal: no ray may re-hit
+    # the triangle it starts on.
+    rng = np.random.default_rng(int(scale))
+    for _ in range(3):
+        centre = rng.normal(size=3) * scale * 20
+        vertices, faces, n = _quad(centre, rng.normal(size=3), scale)
+        scene = RayScene(vertices, faces)
+        along = np.cross(n, [1.0, 0.0, 0.0])
+        along /= np.linalg.norm(along)
+        eye = centre + 0.6 * scale * (n * np.cos(np.radians(86)) + along * np.sin(np.radians(86)))
+        camera = Camera(eye=tuple(eye), target=tuple(centre), up=tuple(n), fov=60.0,
+                        near=scale * 1e-3, far=scale * 10)
+        hits = primary_hits(scene, camera, (64, 48))
+        ao = trace_occlusion(scene, hits, ReferenceSettings(scale / 2, 64), workers=1)
+        assert hits.mask.sum() > 1000 and not ao.any()
+
+
+def test_a_gap_narrower_than_the_old_ray_offset_is_seen():
+    # A floor y = 0 under a ceiling y = g, 10 units wide: a ray from the floor at angle theta to
+    # the normal reaches the ceiling after g / cos(theta), so within r when cos(theta) >= g / r;
+    # cosine-weighted rays have cos^2(theta) uniform: A_c = 1 - (g / r)^2. Rays start an offset
+    # e above the floor, which narrows the gap: A_c = 1 - ((g - e) / r)^2. Here g = 5e-5 is half
+    # the 1e-5 of the scene's extent that rays used to start at (the ceiling was then below the
+    # ray origins and A was 0); the offset now is a few float32 ulps of the coordinates (about
+    # 4e-6 at 5 units).
+    g, r = 5e-5, 1e-4
+    floor, floor_faces, _ = _quad((0, 0, 0), (0, 1, 0), 5.0)
+    ceiling, ceiling_faces, _ = _quad((0, g, 0), (0, -1, 0), 5.0)
+    scene = RayScene(np.concatenate([floor, ceiling]),
+                     np.concatenate([floor_faces, ceiling_faces + 4]))
+    rng = np.random.default_rng(2)
+    n = 2000
+    points = np.zeros((n, 3))
+    points[:, [0, 2]] = rng.uniform(-3, 3, size=(n, 2))
+    points[:, 1] = 0.0
+    # Which floor triangle each point is on: the one whose corners' barycentric weights are >= 0.
+    tri = np.zeros(n, dtype=np.int64)
+    v = floor[floor_faces[1]]
+    e1, e2, d = v[1] - v[0], v[2] - v[0], points - v[0]
+    m = np.array([[e1 @ e1, e1 @ e2], [e1 @ e2, e2 @ e2]])
+    uv = np.linalg.solve(m, np.stack([d @ e1, d @ e2]))
+    tri[(uv >= 0).all(axis=0) & (uv.sum(axis=0) <= 1)] = 1
+    hits = SurfaceHits(mask=np.ones((1, n), bool), points=points[None],
+                       normals=np.tile([0.0, 1.0, 0.0], (1, n, 1)),
+                       depth=np.ones((1, n)), triangles=tri[None])
+    spp = 64
+    offsets = surface_offsets(scene, points, tri)
+    assert offsets.max() < 1e-5
+    exact = 1 - ((g - offsets) / r) ** 2
+    ao = trace_occlusion(scene, hits, ReferenceSettings(r, spp), workers=1)[0]
+    se = _standard_error(exact, spp)
+    assert np.all(np.abs(ao - exact) <= 3 * se)
+    assert abs((ao - exact).mean()) <= 3 * se.mean() / np.sqrt(n)
 
 
 @pytest.mark.parametrize("weighting", ["cosine", "uniform"])

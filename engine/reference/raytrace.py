@@ -8,12 +8,14 @@ grid (row 0 at the top, the same view and projection matrices, clipped to the sa
 planes), and returns the visible point, its geometric (per-triangle) normal turned towards the
 camera, and its linear view depth.
 
-embreex's ``run`` has no ray start distance: callers offset origins themselves (see
-`surface_offset`), and its ``dists`` argument is each ray's maximum distance.
+embreex's ``run`` has no ray start distance and no intersection filter (so a ray cannot skip the
+triangle it starts on, as Cycles does): callers offset origins themselves (see
+`surface_offsets`), and its ``dists`` argument is each ray's maximum distance.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,14 +103,29 @@ def _f32(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float32)
 
 
-def surface_offset(scene: RayScene) -> float:
-    """How far secondary rays start above the surface, world units.
+OFFSET_ULPS = 8  # secondary rays start this many float32 ulps of the local coordinates up
 
-    Embree intersects in float32: a hit point is only known to a few ulps of its coordinates,
-    so rays start 1e-5 of the scene's extent along the normal, about 100 ulps, far below any
-    AO radius.
+
+def surface_offsets(scene: RayScene, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """How far each secondary ray starts above its surface point, world units, (n,) float64.
+
+    Embree intersects in float32, so what decides whether a ray re-hits the triangle it starts
+    on is float32 rounding, whose size is set by the magnitude of the coordinates involved:
+    the start point's (rounded to float32, then moved along the normal and rounded again, each
+    up to half an ulp per coordinate) and the triangle's corners (Embree subtracts the ray
+    origin from them). The offset is `OFFSET_ULPS` ulps of the largest of these magnitudes, as
+    in Waechter and Binder's "A Fast and Robust Method for Avoiding Self-Intersection" (Ray
+    Tracing Gems, 2019, ch. 6), but along the normal rather than per coordinate: a few 1e-7 of
+    the local coordinates instead of 1e-5 of the whole scene's extent, which hid the occlusion
+    of neighbouring triangles closer than that (a -0.0002 to -0.0005 bias on Sponza).
+
+    Args:
+        points: (n, 3) surface points, world units.
+        triangles: (n,) index of the triangle each point lies on.
     """
-    return 1e-5 * scene.extent()
+    corners = np.abs(scene.vertices[scene.faces[triangles]]).max(axis=(1, 2))
+    magnitude = np.maximum(np.abs(points).max(axis=1), corners).astype(np.float32)
+    return OFFSET_ULPS * np.spacing(magnitude).astype(np.float64)
 
 
 @dataclass
@@ -133,23 +150,26 @@ class SurfaceHits:
 def camera_rays(camera: Camera, size: tuple[int, int]):
     """Rays through every pixel centre, from the near plane to the far plane.
 
+    Built directly from the camera's float64 axes, without inverting projection x view: that
+    matrix is badly conditioned when far / near is large (its inverse in float32 moved rays by
+    0.009 px on Sponza). A pixel centre at normalised device coordinates (x, y) looks along
+    d = x tan_h right + y tan_v up + forward, which meets the view plane at depth z after t = z
+    (d has unit length along forward), so the ray runs from eye + near d to eye + far d.
+
     Returns:
         (origins (h, w, 3), unit directions (h, w, 3), lengths (h, w)), float64, world units.
     """
     w, h = size
-    inv = np.linalg.inv(np.array(camera.projection(w / h)) @ np.array(camera.view_matrix()))
-    x = (np.arange(w) + 0.5) / w * 2 - 1
-    y = 1 - (np.arange(h) + 0.5) / h * 2  # row 0 is the top of the image
-    ndc = np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
-
-    def unproject(z: float) -> np.ndarray:
-        clip = np.concatenate([ndc, np.full((h, w, 1), z), np.ones((h, w, 1))], axis=-1)
-        world = clip @ inv.T
-        return world[..., :3] / world[..., 3:]
-
-    near, far = unproject(-1.0), unproject(1.0)
-    length = np.linalg.norm(far - near, axis=-1)
-    return near, (far - near) / length[..., None], length
+    right, up, forward = camera.basis()
+    tan_v = math.tan(math.radians(camera.fov) / 2)
+    tan_h = tan_v * w / h
+    x = ((np.arange(w) + 0.5) / w * 2 - 1) * tan_h
+    y = (1 - (np.arange(h) + 0.5) / h * 2) * tan_v  # row 0 is the top of the image
+    d = x[None, :, None] * right + y[:, None, None] * up + forward  # (h, w, 3)
+    norm = np.linalg.norm(d, axis=-1)
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    origins = eye + float(camera.near) * d
+    return origins, d / norm[..., None], (float(camera.far) - float(camera.near)) * norm
 
 
 def primary_hits(scene: RayScene, camera: Camera, size: tuple[int, int]) -> SurfaceHits:

@@ -7,13 +7,14 @@ world units. With cosine-weighted rays (the default) this estimates the cosine o
 A_c = 1 - (1/pi) int V(w) cos(theta) dw; with uniform rays the solid-angle occlusion
 A_u = 1 - (1/2pi) int V(w) dw. V is binary visibility within the radius; there is no falloff.
 
-Rays start `surface_offset` above P, and the directions come from engine/reference/hemisphere.py (a
-digitally shifted Sobol' net per pixel). The estimate's standard error is at most about
-sqrt(A (1 - A) / spp), the value of independent samples; the net's stratification makes it
-smaller in practice. Pixels are traced in chunks of about 2^19 rays (bounded memory) on a pool of
-threads, one per core: embreex releases the GIL while Embree traces, so threads scale without the
-start-up, copies and BVH rebuilds of worker processes (benchmarks/reference_throughput.py
-measures all three). Results are cached on disk (engine/reference/reference_cache.py).
+Rays start `surface_offsets` above P (a few float32 ulps of the local coordinates), and the
+directions come from engine/reference/hemisphere.py (a digitally shifted Sobol' net per pixel).
+The estimate's standard error is at most about sqrt(A (1 - A) / spp), the value of independent
+samples; the net's stratification makes it smaller in practice. Pixels are traced in chunks of
+about 2^19 rays (bounded memory) on a pool of threads, one per core: embreex releases the GIL
+while Embree traces, so threads scale without the start-up, copies and BVH rebuilds of worker
+processes (benchmarks/reference_throughput.py measures all three). Results are cached on disk
+(engine/reference/reference_cache.py).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from kurv.engine.reference.raytrace import (
     SurfaceHits,
     Triangles,
     primary_hits,
-    surface_offset,
+    surface_offsets,
 )
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.scene.camera import Camera
@@ -105,11 +106,16 @@ class ReferenceAO:
 
 def occlusion_counts(scene: RayScene, points: np.ndarray, normals: np.ndarray,
                      pixel_ids: np.ndarray, net: np.ndarray, radius: float, weighting: str,
-                     offset: float) -> np.ndarray:
-    """How many of each pixel's hemisphere rays are blocked within `radius` (uint16, (n,))."""
+                     offset: np.ndarray | float) -> np.ndarray:
+    """How many of each pixel's hemisphere rays are blocked within `radius` (uint16, (n,)).
+
+    `offset` is how far each ray starts above its point along the normal (per point, or one
+    value for all), world units.
+    """
     spp = len(net)
     directions = hemisphere_directions(normals, pixel_ids, net, weighting, SEED)
-    origins = np.repeat((points + offset * normals).astype(np.float32), spp, axis=0)
+    start = points + np.reshape(offset, (-1, 1)) * normals
+    origins = np.repeat(start.astype(np.float32), spp, axis=0)
     blocked = scene.occluded(origins, directions.reshape(-1, 3), radius)
     return blocked.reshape(-1, spp).sum(axis=1).astype(np.uint16)
 
@@ -124,7 +130,8 @@ def default_workers() -> int:
 
 def trace_occlusion(scene: RayScene, hits: SurfaceHits, settings: ReferenceSettings,
                     workers: int | None = None,
-                    on_chunk: Callable[[int, int], None] | None = None) -> np.ndarray:
+                    on_chunk: Callable[[int, int], None] | None = None,
+                    offsets: np.ndarray | None = None) -> np.ndarray:
     """The reference image: the occluded fraction of each visible pixel's rays, (h, w) float32.
 
     Args:
@@ -133,18 +140,21 @@ def trace_occlusion(scene: RayScene, hits: SurfaceHits, settings: ReferenceSetti
         settings: radius, spp, weighting.
         workers: threads to trace with (default: one per core); 1 traces in this thread.
         on_chunk: called with (pixels done, pixels in all) after each chunk, for progress.
+        offsets: how far each covered pixel's rays start above its point (world units, in the
+            order of ``hits.mask``'s True entries); default `surface_offsets`.
     """
     ids = np.flatnonzero(hits.mask.ravel())
     points = hits.points.reshape(-1, 3)[ids]
     normals = hits.normals.reshape(-1, 3)[ids]
+    if offsets is None:
+        offsets = surface_offsets(scene, points, hits.triangles.ravel()[ids])
     net = sobol_net(settings.spp)
     per_chunk = max(1, RAYS_PER_CHUNK // settings.spp)
     chunks = [slice(i, min(i + per_chunk, len(ids))) for i in range(0, len(ids), per_chunk)]
-    offset = surface_offset(scene)
 
     def trace(part: slice) -> tuple[slice, np.ndarray]:
         return part, occlusion_counts(scene, points[part], normals[part], ids[part], net,
-                                      settings.radius, settings.weighting, offset)
+                                      settings.radius, settings.weighting, offsets[part])
 
     counts = np.zeros(len(ids), dtype=np.uint16)
     workers = max(1, min(workers or default_workers(), len(chunks)))

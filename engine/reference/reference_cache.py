@@ -26,7 +26,7 @@ from kurv.engine.output import atomic_path
 from kurv.engine.params import to_dict
 from kurv.engine.scene.camera import Camera
 
-ALGORITHM_VERSION = 1
+ALGORITHM_VERSION = 2  # 2: float64 camera rays, ray offsets of a few ulps
 CACHE_ENV = "KURV_CACHE_DIR"
 
 

@@ -78,6 +78,40 @@ class Camera:
         """View to clip transform for `aspect` = width / height."""
         return glm.perspective(glm.radians(self.fov), aspect, self.near, self.far)
 
+    # The float64 versions below are what the ray-traced reference uses: pyglm's matrices are
+    # float32, and inverting projection x view in float32 puts rays 0.009 px off the pixel
+    # centres on a camera with far / near = 17,000 (Sponza). Same conventions as glm's lookAt
+    # and perspective (right-handed, looking down -z, clip depth -1..1), row-major for numpy.
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The view's orthonormal axes in world space, float64: (right, up, forward)."""
+        forward = np.subtract(self.target, self.eye, dtype=np.float64)
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, np.asarray(self.up, dtype=np.float64))
+        right /= np.linalg.norm(right)
+        return right, np.cross(right, forward), forward
+
+    def view_matrix64(self) -> np.ndarray:
+        """`view_matrix()` in float64 as a (4, 4) numpy array (row-major: M @ column)."""
+        right, up, forward = self.basis()
+        eye = np.asarray(self.eye, dtype=np.float64)
+        out = np.eye(4)
+        out[0, :3], out[1, :3], out[2, :3] = right, up, -forward
+        out[:3, 3] = -out[:3, :3] @ eye
+        return out
+
+    def projection64(self, aspect: float) -> np.ndarray:
+        """`projection(aspect)` in float64 as a (4, 4) numpy array (row-major: M @ column)."""
+        tan_half = math.tan(math.radians(self.fov) / 2)
+        near, far = float(self.near), float(self.far)
+        out = np.zeros((4, 4))
+        out[0, 0] = 1 / (aspect * tan_half)
+        out[1, 1] = 1 / tan_half
+        out[2, 2] = -(far + near) / (far - near)
+        out[2, 3] = -2 * far * near / (far - near)
+        out[3, 2] = -1.0
+        return out
+
     @property
     def distance(self) -> float:
         """Distance from eye to target, in world units."""
