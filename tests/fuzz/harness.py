@@ -4,11 +4,11 @@ Isolation: every case runs in its own process, with its own time-out, memory wat
 folder and captured stdout and stderr, so a hang, a crash or a leak ends that case alone. Two
 ways to start that process (`MODES`):
 
-* ``fork`` (the default): each worker imports what ``kurv render`` needs once (numpy, trimesh,
-  Pillow, moderngl, scipy, matplotlib, kurv's subcommands: about 1.5 s), then forks a child per
-  case, which calls the ``kurv`` console script's entry point with the case's arguments. No GL
-  context exists before the fork (each child makes its own), and the child ends with
-  ``os._exit``: the status, stdout and stderr are those a real ``kurv`` process would give
+* ``fork`` (the default of `run_many`): each worker imports what ``kurv render`` needs once
+  (numpy, trimesh, Pillow, moderngl, scipy, matplotlib, kurv's subcommands: about 1.5 s), then
+  forks a child per case, which calls the ``kurv`` console script's entry point with the case's
+  arguments. No GL context exists before the fork (each child makes its own), and the child ends
+  with ``os._exit``: the status, stdout and stderr are those a real ``kurv`` process would give
   (Python's exit status 1 and traceback for an uncaught exception). A case costs about 0.2 to
   0.5 s instead of 2 s.
 * ``subprocess``: the installed ``kurv`` script itself, for replaying a case exactly as a user
@@ -206,7 +206,7 @@ def _watch(pid: int, timeout: float) -> tuple[int | None, int | None, float, flo
     return os.WEXITSTATUS(status), None, seconds, peak, killed
 
 
-def run_case(case: dict, root: Path, mode: str = "fork", timeout: float = TIMEOUT_S,
+def run_case(case: dict, root: Path, mode: str = "subprocess", timeout: float = TIMEOUT_S,
              keep: bool = False) -> Result:
     """Build `case` in a fresh folder under `root`, run ``kurv render`` on it, classify it."""
     folder = Path(tempfile.mkdtemp(prefix=f"case-{case['index']}-", dir=root))
@@ -222,9 +222,13 @@ def command(folder: Path, built: dict) -> list[str]:
     return ["render", str(built["input"]), "-o", str(folder / OUTPUT), *built["argv"]]
 
 
-def execute(case: dict, folder: Path, built: dict, mode: str = "fork",
+def execute(case: dict, folder: Path, built: dict, mode: str = "subprocess",
             timeout: float = TIMEOUT_S) -> Result:
-    """Run ``kurv render`` on a case already built in `folder`, and classify how it ended."""
+    """Run ``kurv render`` on a case already built in `folder`, and classify how it ended.
+
+    Fork mode only from a process that has no GL context (a `run_many` worker, the replay
+    command): a child forked from a process with llvmpipe's threads can hang in EGL.
+    """
     argv = command(folder, built)
     stdout = folder.parent / f".{folder.name}.out"
     stderr = folder.parent / f".{folder.name}.err"

@@ -21,7 +21,8 @@ Operations and the layer each works on (applied in this order per file):
 * document ("json" for glTF, "toml" for scene files): ``set`` and ``del`` at a path,
   ``chain`` (a node chain), ``many_nodes``, ``many_prims``, ``nest`` (deeply nested lists);
 * binary data of a GLB's BIN chunk or a .bin file: ``write`` (hex bytes at an offset);
-* raw bytes of the file as written: ``flip``, ``truncate``, ``splice``, ``u32``, ``append``.
+* raw bytes of the file as written: ``flip``, ``truncate``, ``splice``, ``u32``, ``append``,
+  ``flip_text`` and ``truncate_text``.
 
 Values that JSON cannot hold are spelt ``{"$float": "nan"}`` and long strings
 ``{"$str": "ab", "n": 100000}`` (expanded when the case is built).
@@ -565,11 +566,11 @@ def _draw_scene_toml(rng: np.random.Generator) -> dict:
         note = "the text truncated"
     else:
         text = _pick(rng, [
-            {"hex": "ff fe 00 41".replace(" ", "")}, {"text": "\ufeff"},
-            {"text": "x = " + "[" * 100_000 + "]" * 100_000 + "\n"},
-            {"text": "x = " + "{a = " * 5_000 + "1" + "}" * 5_000 + "\n"},
-            {"text": "# " + "c" * (17 << 20) + "\n"}, {"text": "\u0000"},
-            {"text": "[camera]\n"}, {"text": "size = [64, 48]\n"}])
+            {"hex": "fffe0041"}, {"parts": [["\ufeff", 1]]},
+            {"parts": [["x = ", 1], ["[", 100_000], ["]", 100_000], ["\n", 1]]},
+            {"parts": [["x = ", 1], ["{a = ", 5_000], ["1", 1], ["}", 5_000], ["\n", 1]]},
+            {"parts": [["# ", 1], ["c", 17 << 20], ["\n", 1]]}, {"parts": [["\u0000", 1]]},
+            {"parts": [["[camera]\n", 1]]}, {"parts": [["size = [64, 48]\n", 1]]}])
         ops = [{"op": "append", **text}]
         note = f"appended {_short(text)}"
     return {"kind": "scene", "source": name, "ops": ops, "argv": [], "note": note,
@@ -740,9 +741,9 @@ def _apply_bytes(data: bytes, ops: list[dict]) -> bytes:
             patch = bytes.fromhex(op["hex"])
             if o + len(patch) <= len(out):
                 out[o:o + len(patch)] = patch
-        elif kind == "append":
-            out += bytes.fromhex(op["hex"]) if "hex" in op else op["text"].encode(
-                "utf-8", "surrogatepass")
+        elif kind == "append":  # hex bytes, or text given as [piece, repeat] parts
+            out += bytes.fromhex(op["hex"]) if "hex" in op else "".join(
+                piece * repeat for piece, repeat in op["parts"]).encode("utf-8", "surrogatepass")
         elif kind == "flip_text":
             rng = np.random.default_rng(op["seed"])
             for _ in range(op["count"]):
