@@ -1,13 +1,57 @@
-"""User-facing errors.
+"""User-facing errors, and making untrusted text safe to print.
 
 Anything a user can cause (a bad scene file, a corrupt model, an out-of-range parameter, a
 machine without OpenGL) raises a `KurvError`. The command line prints it as one line and exits
-with status 2; anything else is a bug and keeps its traceback.
+with status 2; anything else is a bug, which the command line's last-resort catch reports as
+one line too (exit status 70, asking for a report; ``--debug`` shows the traceback).
+
+"One line" holds for whatever text a message quotes from a file: `KurvError` escapes control
+characters (a newline in a glTF URI would otherwise forge a second error line, an ANSI escape
+would reach the terminal) and cuts the line to `MAX_LINE_CHARS`. `quote` does the same for one
+value inside a message, cut shorter.
 """
 
 from __future__ import annotations
 
+import unicodedata
 from pathlib import Path
+
+MAX_LINE_CHARS = 400  # an error line is cut to this many characters (its length is said)
+MAX_QUOTED_CHARS = 80  # a quoted value inside a message is cut to this many
+
+
+def escape_controls(text: str) -> str:
+    """`text` with control, format and separator characters written as escapes (\\n, \\x1b,
+    \\u202e), so that it prints as one line and cannot drive the terminal."""
+    out = []
+    for ch in text:
+        if ch in "\\":
+            out.append(ch)
+        elif ch == "\n":
+            out.append("\\n")
+        elif ch == "\r":
+            out.append("\\r")
+        elif ch == "\t":
+            out.append("\\t")
+        elif unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Zl", "Zp", "Co", "Cn"):
+            code = ord(ch)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}" if code < 0x10000
+                       else f"\\U{code:08x}")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
+def cut(text: str, limit: int) -> str:
+    """`text` cut to about `limit` characters, saying how long it was."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:max(limit - 24, 8)]}... ({len(text)} characters)"
+
+
+def quote(value: object, limit: int = MAX_QUOTED_CHARS) -> str:
+    """A value from a file for a message: in single quotes, escaped (`escape_controls`), cut."""
+    return "'" + cut(escape_controls(str(value)), limit) + "'"
 
 
 class KurvError(Exception):
@@ -24,7 +68,8 @@ class KurvError(Exception):
         self.source = None if source is None else str(source)
 
     def __str__(self) -> str:
-        return f"{self.source}: {self.message}" if self.source else self.message
+        text = f"{self.source}: {self.message}" if self.source else self.message
+        return cut(escape_controls(text), MAX_LINE_CHARS)
 
 
 class ParamError(KurvError):
