@@ -27,11 +27,11 @@ import time
 
 import numpy as np
 
-from engine.gltf import load_model
-from engine.raytrace import RayScene, primary_hits, surface_offsets
-from engine.reference_ao import ReferenceSettings, trace_occlusion
-from engine.scene_file import SceneFile, parse_size
-from tools.options import bundled_scenes
+from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offsets
+from kurv.engine.reference.reference_ao import ReferenceSettings, trace_occlusion
+from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.tools.options import bundled_scenes
 
 
 def rows(path, size, spp):

@@ -13,7 +13,9 @@ value inside a message, cut shorter.
 
 from __future__ import annotations
 
+import contextlib
 import unicodedata
+from collections.abc import Iterator
 from pathlib import Path
 
 MAX_LINE_CHARS = 400  # an error line is cut to this many characters (its length is said)
@@ -82,3 +84,20 @@ class SceneError(KurvError):
 
 class ContextError(KurvError):
     """No OpenGL context could be created."""
+
+
+@contextlib.contextmanager
+def working_on(source: str | Path) -> Iterator[None]:
+    """Mark an exception escaping this block as having happened while `source` was worked on
+    (the command line's last-resort catch names it)."""
+    try:
+        yield
+    except Exception as err:
+        if not isinstance(err, KurvError) and source_of(err) is None:
+            err.kurv_source = str(source)
+        raise
+
+
+def source_of(err: BaseException) -> str | None:
+    """The file an unexpected exception happened on (see `working_on`), or None."""
+    return getattr(err, "kurv_source", None)

@@ -173,7 +173,11 @@ def _number(kind: type, value: Any, s: ParamSpec, fail) -> Any:
                 raise fail(f"expected an integer, got {value!r}")
             value = int(value)
     else:
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond float's range (TOML integers are unbounded)
+            raise fail(f"a {len(str(abs(value)))}-digit integer is out of range "
+                       f"{s.describe_range()}") from None
         if not math.isfinite(value):
             raise fail(f"{value} is not a finite number")
     below = s.lo is not None and (value <= s.lo if s.lo_open else value < s.lo)

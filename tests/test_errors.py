@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from engine.errors import MAX_LINE_CHARS, KurvError, SceneError, quote
+from kurv.engine.errors import MAX_LINE_CHARS, KurvError, SceneError, quote
 
 
 def test_a_newline_and_an_ansi_escape_are_escaped():

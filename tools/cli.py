@@ -3,18 +3,45 @@
 A subcommand is a module with ``add_arguments(parser)`` (its options and description) and
 ``run(args) -> exit status``, listed in `COMMANDS` with its one-line summary. `kurv --help`
 imports none of them (no GL, numpy or trimesh), and `kurv render --help` imports only
-tools/render.py. Errors caused by input (`KurvError`) are printed as one line and exit with
-status 2.
+tools/render.py.
+
+Exit status and stderr (docs/reliability.md): errors caused by input (`KurvError`, and bad
+command-line arguments) print one line and exit with status 2. Anything else is a bug: the
+last-resort catch prints one line naming the file being worked on and asking for a report, and
+exits with status `INTERNAL_ERROR` (``--debug`` shows the traceback instead). Warnings that
+libraries raise (numpy's overflow, ...) are not let through as stray lines: a command that
+succeeds anyway says so in one ``kurv: warning`` line. SIGTERM ends a command as Ctrl-C does,
+so no temporary output file is left behind.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import signal
 import sys
+import traceback
+import warnings
 from collections.abc import Sequence
 
 PROG = "kurv"
+INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE: a bug in kurv, not a problem with the input
+TERMINATED = 143  # 128 + SIGTERM, as a shell reports it
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (``kurv: --size: expected one argument``)."""
+
+    def error(self, message: str):
+        from kurv.engine.errors import escape_controls
+
+        message = message.removeprefix("argument ")
+        print(f"{PROG}: {escape_controls(message)} (see '{self.prog} --help')", file=sys.stderr)
+        sys.exit(2)
+
+
+_DEBUG_HELP = "show the full traceback of an internal error, and library warnings as they come"
 
 # name -> (module, summary for `kurv --help`)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -33,16 +60,19 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The top-level parser; only the subcommand named in `argv` gets its full options."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG,
         description="kurv: real-time ambient occlusion side by side: curvature AO "
         "(Hattori, Kubo and Morishima 2012), SSAO, HBAO and GTAO in one render graph.",
         epilog="Run 'kurv COMMAND --help' for the options of a command.",
     )
+    parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     chosen = next((a for a in argv if not a.startswith("-")), None)
     for name, (module_name, summary) in COMMANDS.items():
         p = sub.add_parser(name, help=summary, description=summary)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help=_DEBUG_HELP)
         if name == chosen:
             module = importlib.import_module(module_name)
             module.add_arguments(p)
@@ -54,17 +84,60 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `kurv` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
-    from kurv.engine.errors import KurvError  # after parsing: `--help` imports nothing
+    from kurv.engine.errors import KurvError, escape_controls, source_of  # after parsing
 
+    debug = getattr(args, "debug", False)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        status = args.func(args)
+        with _library_warnings(debug) as caught:
+            status = args.func(args)
+        if caught:
+            print(f"{PROG}: warning: {_warning_line(caught)}", file=sys.stderr)
     except KurvError as err:
         print(f"{PROG}: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # the last resort: a bug, still reported as one line
+        if debug:
+            traceback.print_exc()
+        where = source_of(err)
+        reason = escape_controls(f"{type(err).__name__}: {err}")[:200]
+        print(f"{PROG}: {where + ': ' if where else ''}internal error ({reason}); please "
+              f"report it to the kurv developers with this file and this line (run with "
+              f"--debug for the traceback)", file=sys.stderr)
+        return INTERNAL_ERROR
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return int(status or 0)
+
+
+def _terminate(signum, frame):
+    """SIGTERM: unwind like Ctrl-C (``finally`` blocks remove temporary files), then exit."""
+    raise SystemExit(TERMINATED)
+
+
+@contextlib.contextmanager
+def _library_warnings(debug: bool):
+    """Collect the warnings raised while a command runs (shown as they come with --debug)."""
+    if debug:
+        yield []
+        return
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        yield caught
+
+
+def _warning_line(caught: list) -> str:
+    from kurv.engine.errors import escape_controls
+
+    first = caught[0]
+    more = f" and {len(caught) - 1} more" if len(caught) > 1 else ""
+    module = first.filename.rsplit("site-packages/", 1)[-1]
+    return escape_controls(f"library warning ({first.category.__name__} in {module}: "
+                           f"{first.message}){more}; the result may be wrong, --debug shows "
+                           "where")[:300]
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError
+from kurv.engine.errors import KurvError, working_on
 from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
@@ -125,15 +125,17 @@ def run(args: argparse.Namespace) -> int:
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
-                session.open(path)
-                if turntable is not None:
-                    written = _render_turntable(session, args.output, turntable)
-                elif timing.frames is not None:
-                    written = _render_frames(session, args.output, timing)
-                else:
-                    written = _render_one(session, args.output, several, aovs,
-                                          reference_options(args, several),
-                                          legend=getattr(args, "legend", True))
+                with working_on(path):
+                    session.open(path)
+                    _warn_if_the_camera_sees_nothing(session)
+                    if turntable is not None:
+                        written = _render_turntable(session, args.output, turntable)
+                    elif timing.frames is not None:
+                        written = _render_frames(session, args.output, timing)
+                    else:
+                        written = _render_one(session, args.output, several, aovs,
+                                              reference_options(args, several),
+                                              legend=getattr(args, "legend", True))
                 for w, note in written:
                     print(f"wrote {w}" + (f" ({note})" if note else ""))
             except KurvError as err:
@@ -143,6 +145,16 @@ def run(args: argparse.Namespace) -> int:
     if several and failures:
         print(f"kurv: {failures} of {len(paths)} scenes failed", file=sys.stderr)
     return 2 if failures else 0
+
+
+def _warn_if_the_camera_sees_nothing(session) -> None:
+    """One warning line when the model's box lies wholly outside the view (an empty picture)."""
+    offscreen = session.offscreen
+    w, h = offscreen.size
+    if not offscreen.camera.sees_box(offscreen.model.bounds, w / h):
+        empty = KurvError("the camera sees none of the model: the picture shows only the "
+                          "background", session.scene.source)
+        print(f"kurv: warning: {empty}", file=sys.stderr)
 
 
 def reference_options(args: argparse.Namespace, several: bool) -> dict:

@@ -52,12 +52,15 @@ class Renderer:
         self.overlays: list[Callable[[Frame], None]] = []
 
     def set_scene(self, scene: Scene | None) -> None:
-        """Upload `scene` (None: draw nothing), replacing and freeing the current one."""
+        """Upload `scene` (None: draw nothing), replacing and freeing the current one.
+
+        The new scene is uploaded first: when that fails (a texture the driver refuses), the
+        current one stays.
+        """
+        uploaded = None if scene is None else GpuScene(self.rc.ctx, scene, self.rc.white_texture)
         if self.scene is not None:
             self.scene.release()
-            self.scene = None
-        if scene is not None:
-            self.scene = GpuScene(self.rc.ctx, scene, self.rc.white_texture)
+        self.scene = uploaded
 
     def declare(self, target: Any, size: tuple[int, int], camera: Camera, config: FrameConfig,
                 exports: Sequence[str] = ()) -> RenderGraph:

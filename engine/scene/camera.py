@@ -42,6 +42,9 @@ def orbit_direction(azimuth: float, elevation: float,
     d = math.cos(el) * (math.cos(az) * front + math.sin(az) * right) + math.sin(el) * u
     return tuple(float(round(v, 12)) for v in d)  # type: ignore[return-value]
 
+MIN_RELATIVE_DISTANCE = 1e-6  # eye to target, relative to their coordinates (float32: 1.2e-7)
+MIN_DEPTH_SEPARATION = 1e-6  # far - near, relative to far
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -59,16 +62,48 @@ class Camera:
     far: float = param(100.0, 1e-5, None, unit="world units", doc="Far clip distance")
 
     def validate(self, where: str = "camera") -> None:
-        """Raise ValueError for a camera that cannot make an image (described in words)."""
-        forward = np.subtract(self.target, self.eye)
-        if np.linalg.norm(forward) < 1e-12:
-            raise ValueError(f"{where}: eye and target are the same point")
-        if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward):
+        """Raise ValueError for a camera that cannot make an image (described in words).
+
+        Beyond the obvious (eye equal to target, up along the view, far not beyond near), the
+        camera must survive float32, which the GL matrices are in: its values finite, eye and
+        target apart by more than float32 can lose (`MIN_RELATIVE_DISTANCE` of their
+        magnitude), near and far apart by more than `MIN_DEPTH_SEPARATION` of far, and both
+        matrices finite in float32 (eye or target near 1e38 overflow).
+        """
+        values = np.array([*self.eye, *self.target, *self.up, self.fov, self.near, self.far],
+                          dtype=np.float64)
+        if not np.isfinite(values).all():
+            raise ValueError(f"{where}: eye, target, up, fov, near and far must be finite numbers")
+        eye, target = np.asarray(self.eye, np.float64), np.asarray(self.target, np.float64)
+        with np.errstate(over="ignore", invalid="ignore"):
+            forward = target - eye
+            distance = float(np.linalg.norm(forward))
+            magnitude = float(np.max(np.abs([eye, target])))
+        if not np.isfinite(distance):
+            raise ValueError(f"{where}: eye and target are too far apart (coordinates up to "
+                             f"{magnitude:g} world units overflow)")
+        if distance <= max(MIN_RELATIVE_DISTANCE * magnitude, 1e-30):
+            raise ValueError(f"{where}: eye and target are the same point (or too close for "
+                             "their magnitude)")
+        up = np.asarray(self.up, np.float64)
+        up_length = float(np.linalg.norm(up))
+        if up_length == 0 or not np.isfinite(up_length) or np.linalg.norm(
+                np.cross(forward / distance, up / up_length)) < 1e-6:
             raise ValueError(f"{where}: up is parallel to the viewing direction (or zero)")
         if self.far <= self.near:
             raise ValueError(
                 f"{where}: far ({self.far:g}) must be greater than near ({self.near:g})"
             )
+        if (self.far - self.near) < MIN_DEPTH_SEPARATION * self.far:
+            raise ValueError(f"{where}: near ({self.near:g}) and far ({self.far:g}) are too close "
+                             "to tell depths apart")
+        if not 0 < self.fov < 180:
+            raise ValueError(f"{where}: fov ({self.fov:g}) must be between 0 and 180 degrees")
+        with np.errstate(over="ignore", invalid="ignore"):
+            matrices = np.array([np.array(self.view_matrix()), np.array(self.projection(1.0))])
+        if not np.isfinite(matrices).all():
+            raise ValueError(f"{where}: the view does not fit in float32 (coordinates up to "
+                             f"{magnitude:g} world units)")
 
     def view_matrix(self) -> glm.mat4:
         """World to view transform (right-handed, looking down -z)."""
@@ -112,6 +147,18 @@ class Camera:
         out[3, 2] = -1.0
         return out
 
+    def sees_box(self, bounds: np.ndarray, aspect: float) -> bool:
+        """Whether any of the box `bounds` ((2, 3) min and max corner) may be in view: False
+        only when all eight corners lie beyond one plane of the view frustum."""
+        lo, hi = np.asarray(bounds, dtype=np.float64)
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        with np.errstate(all="ignore"):
+            clip = corners @ (self.projection64(aspect) @ self.view_matrix64()).T
+        w = clip[:, 3]
+        beyond = [clip[:, i] > w for i in range(3)] + [clip[:, i] < -w for i in range(3)]
+        return not any(side.all() for side in beyond)
+
     @property
     def distance(self) -> float:
         """Distance from eye to target, in world units."""
@@ -142,14 +189,17 @@ class Camera:
                 turntable keeps one distance for every view).
         """
         points = np.asarray(points, dtype=np.float64)
+        if not np.isfinite(points).all():
+            raise ValueError("the model's positions are not finite (its transforms overflow)")
+        if direction is None:
+            direction = orbit_direction(*THREE_QUARTER, _unit(up, "camera.up"))
+        back, up_unit = _unit(direction, "camera.direction"), _unit(up, "camera.up")
+        right = np.cross(up_unit, back)
+        if np.linalg.norm(right) < 1e-6:
+            raise ValueError("camera.up must not be parallel to camera.direction")
+        right /= np.linalg.norm(right)
         lo, hi = points.min(axis=0), points.max(axis=0)
         centre = (lo + hi) / 2
-        if direction is None:
-            direction = orbit_direction(*THREE_QUARTER, up)
-        back = np.asarray(direction, dtype=np.float64)
-        back /= np.linalg.norm(back)
-        right = np.cross(up, back)
-        right /= np.linalg.norm(right)
         true_up = np.cross(back, right)
         tan_v = math.tan(math.radians(fov) / 2)
         tan_h = tan_v * aspect
@@ -207,3 +257,13 @@ def _fit_from(points: np.ndarray, aspect: float, like: Camera, direction: np.nda
     """`Camera.fit` from `direction` with `like`'s fov and up."""
     return Camera.fit(points, aspect, fov=like.fov, direction=tuple(direction), up=like.up,
                       min_distance=min_distance)
+
+
+def _unit(vector, name: str) -> np.ndarray:
+    """`vector` scaled to unit length (without overflow), or ValueError naming it."""
+    v = np.asarray(vector, dtype=np.float64)
+    largest = float(np.max(np.abs(v))) if v.size and np.isfinite(v).all() else 0.0
+    if not largest > 1e-150:
+        raise ValueError(f"{name} must be a finite, non-zero vector")
+    v = v / largest
+    return v / np.linalg.norm(v)

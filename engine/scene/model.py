@@ -19,6 +19,9 @@ import moderngl
 import numpy as np
 from PIL import Image
 
+from kurv.engine.errors import SceneError
+from kurv.engine.render.limits import check_texture_size
+
 # Interleaved vertex layout: position (3), normal (3), uv (2), linear RGBA base colour (4).
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_color")
@@ -141,6 +144,25 @@ class GpuScene:
         self.scene = scene
         self._buffers = []
         self._version = scene.version
+        self._textures: list[moderngl.Texture] = []
+        self._vaos: dict[tuple[int, int], Any] = {}
+        for batch in scene.batches:  # images the driver cannot hold are refused before upload
+            for image in (batch.texture, batch.normal_texture, batch.emissive_texture,
+                          batch.occlusion_texture):
+                if image is not None:
+                    check_texture_size(ctx, image.size, scene.source)
+        ctx.error  # noqa: B018  (clears an error left by someone else)
+        try:
+            self._upload(ctx, scene, white)
+            error = ctx.error
+            if error != "GL_NO_ERROR":
+                raise SceneError(f"the OpenGL driver refused the model's data ({error})",
+                                 scene.source)
+        except BaseException:
+            self.release()  # nothing half-uploaded is left behind
+            raise
+
+    def _upload(self, ctx: moderngl.Context, scene: Scene, white: moderngl.Texture) -> None:
         textures: dict[tuple[int, Any, bool], moderngl.Texture] = {}
 
         def texture(image: Image.Image | None, sampler: Any, srgb: bool = True):
@@ -149,6 +171,7 @@ class GpuScene:
             key = (id(image), sampler, srgb)
             if key not in textures:
                 textures[key] = _upload_texture(ctx, image, sampler, srgb)
+                self._textures.append(textures[key])
             return textures[key]
 
         for batch in scene.batches:
@@ -165,8 +188,6 @@ class GpuScene:
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
                 texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
-        self._textures = list(textures.values())
-        self._vaos: dict[tuple[int, int], Any] = {}
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from kurv.engine.errors import ParamError, SceneError
+from kurv.engine.errors import ParamError, SceneError, quote
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.pipeline import Pipeline
@@ -34,6 +34,7 @@ from kurv.engine.scene.model import Scene
 FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the settings
 MAX_SPEED = 100.0  # |speed| of [animation]: a playback rate, not a time
 CAMERA_KEYS = ("orbit", "from_file")  # [camera] keys besides Camera's and Fit's fields
+MAX_SCENE_FILE_BYTES = 1 << 20  # a scene file is a few hundred bytes; refused beyond 1 MiB
 
 
 @dataclass(frozen=True)
@@ -126,11 +127,20 @@ class SceneFile:
         if not path.is_file():
             raise SceneError("scene file not found", path)
         try:
+            size = path.stat().st_size
+            if size > MAX_SCENE_FILE_BYTES:
+                raise SceneError(f"the file is {size} bytes; a scene file may have at most "
+                                 f"{MAX_SCENE_FILE_BYTES} (MAX_SCENE_FILE_BYTES)", path)
             data = tomllib.loads(path.read_text(encoding="utf-8"))
         except tomllib.TOMLDecodeError as err:
             raise SceneError(f"TOML syntax error: {err}", path) from None
+        except RecursionError:  # tomllib recurses once per nested array or inline table
+            raise SceneError("TOML syntax error: arrays or tables nested too deeply",
+                             path) from None
         except (UnicodeDecodeError, OSError) as err:
             raise SceneError(f"cannot read the file ({err})", path) from None
+        except ValueError as err:  # e.g. an integer of more than 4300 digits
+            raise SceneError(f"TOML syntax error: {err}", path) from None
         try:
             return cls._from_table(path, data, FrameConfig.defaults(pipeline))
         except ParamError as err:
@@ -142,20 +152,21 @@ class SceneFile:
         known = (*FILE_KEYS[:1], *setting_keys, *FILE_KEYS[1:])
         unknown = [k for k in data if k not in known]
         if unknown:
-            raise ParamError(f"unknown key '{unknown[0]}' (known: {', '.join(known)})")
+            raise ParamError(f"unknown key {quote(unknown[0])} (known: {', '.join(known)})")
         if "model" not in data:
             raise ParamError("missing key 'model' (the model file, relative to this file)")
         model = path.parent / _string(data, "model")
-        if not model.is_file():
-            raise ParamError(f"model '{data['model']}' not found (looked at {model})")
+        if not _is_file(model):
+            raise ParamError(f"model {quote(data['model'])} not found (looked at "
+                             f"{quote(model, 200)})")
         if model.suffix.lower() not in supported_suffixes():
-            raise ParamError(f"model '{data['model']}' is not a supported model format")
+            raise ParamError(f"model {quote(data['model'])} is not a supported model format")
         config = config.with_settings({k: data[k] for k in setting_keys if k in data})
         output = None
         if "output" in data:
             out = _string(data, "output")
             if not out.lower().endswith(".png"):
-                raise ParamError(f"output '{out}' must be a .png file")
+                raise ParamError(f"output {quote(out)} must be a .png file")
             output = path.parent / out
         camera, fit, file_camera = None, Fit(), None
         if "camera" in data:
@@ -177,17 +188,22 @@ class SceneFile:
         bounds = model.bounds
         if self.file_camera is not None:
             return file_camera(model, self.file_camera, self.source)
-        if self.camera is None:
-            f = self.fit
-            return Camera.fit(model.sample_points(), aspect, fov=f.fov, direction=f.direction,
-                              up=f.up)
-        values = dict(self.camera)
-        if "near" not in values or "far" not in values:
-            near, far = clip_range(np.asarray(values["eye"]), bounds)
-            values.setdefault("near", near)
-            values.setdefault("far", max(far, values["near"] * 2))
-        camera = Camera(**values)
         try:
+            if not np.isfinite(bounds).all():
+                raise ValueError("the model's positions are not finite (its node transforms "
+                                 "overflow)")
+            if self.camera is None:
+                f = self.fit
+                camera = Camera.fit(model.sample_points(), aspect, fov=f.fov,
+                                    direction=f.direction, up=f.up)
+            else:
+                values = dict(self.camera)
+                if "near" not in values or "far" not in values:
+                    with np.errstate(all="ignore"):  # overflow: validate() says what is wrong
+                        near, far = clip_range(np.asarray(values["eye"]), bounds)
+                    values.setdefault("near", near)
+                    values.setdefault("far", max(far, values["near"] * 2))
+                camera = Camera(**values)
             camera.validate()
         except ValueError as err:
             raise SceneError(str(err), self.source) from None
@@ -295,7 +311,7 @@ def clip_range(eye: np.ndarray, bounds: np.ndarray) -> tuple[float, float]:
 def _string(data: dict[str, Any], key: str) -> str:
     value = data[key]
     if not isinstance(value, str) or not value:
-        raise ParamError(f"'{key}' must be a non-empty string, got {value!r}")
+        raise ParamError(f"'{key}' must be a non-empty string, got {quote(repr(value))}")
     return value
 
 
@@ -351,6 +367,14 @@ def _animation_table(table: Any) -> AnimationSettings:
     return AnimationSettings(clip=clip, **values)
 
 
+def _is_file(path: Path) -> bool:
+    """Path.is_file, False too for names the system refuses (too long, a NUL byte)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
 def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
     """A checked ``[camera]`` table: (explicit camera values or None, fitting, file camera)."""
     if not isinstance(table, dict):
@@ -360,7 +384,7 @@ def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
     for key in table:
         if key not in camera_keys | fit_keys | set(CAMERA_KEYS):
             known = ", ".join(sorted(camera_keys | fit_keys | set(CAMERA_KEYS)))
-            raise ParamError(f"unknown key 'camera.{key}' (known: {known})")
+            raise ParamError(f"unknown key {quote('camera.' + str(key))} (known: {known})")
     if "from_file" in table:
         index = table["from_file"]
         if isinstance(index, bool) or not isinstance(index, int) or index < 0:
@@ -390,7 +414,13 @@ def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:
         extra = [k for k in table if k not in fit_keys]
         if extra:
             raise ParamError(f"camera.{extra[0]} cannot be combined with fit = true")
-        return None, from_dict(Fit, table, "camera."), None
+        fit = from_dict(Fit, table, "camera.")
+        try:  # framing a unit box checks direction and up now, not at render time
+            Camera.fit(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]), 1.0, fov=fit.fov,
+                       direction=fit.direction, up=fit.up)
+        except ValueError as err:
+            raise ParamError(str(err)) from None
+        return None, fit, None
     if "fit" in table and table["fit"] is not False:
         coerce(spec(Fit, "fit"), table["fit"], "camera.")
     for key in ("eye", "target"):

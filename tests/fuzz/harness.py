@@ -278,7 +278,9 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
             return "output_left", f"success left {extra[0]}", extra
         if not _valid_png(png, built):
             return "no_output", "exit 0 without a valid PNG", extra
-        noise = [line for line in lines if not line.startswith("kurv: warning")]
+        # kurv's own warnings are fine; a library's warning summed up by kurv is not.
+        noise = [line for line in lines if not line.startswith("kurv: warning")
+                 or "library warning" in line]
         if noise or len(lines) > 1:
             return "noisy_render", _normalise(noise[0] if noise else lines[1]), extra
         return "rendered", "", extra

@@ -570,7 +570,8 @@ def _draw_scene_toml(rng: np.random.Generator) -> dict:
             {"parts": [["x = ", 1], ["[", 100_000], ["]", 100_000], ["\n", 1]]},
             {"parts": [["x = ", 1], ["{a = ", 5_000], ["1", 1], ["}", 5_000], ["\n", 1]]},
             {"parts": [["# ", 1], ["c", 17 << 20], ["\n", 1]]}, {"parts": [["\u0000", 1]]},
-            {"parts": [["[camera]\n", 1]]}, {"parts": [["size = [64, 48]\n", 1]]}])
+            {"parts": [["[camera]\n", 1]]}, {"parts": [["size = [64, 48]\n", 1]]},
+            {"parts": [["extra = ", 1], ["9", 5000], ["\n", 1]]}])
         ops = [{"op": "append", **text}]
         note = f"appended {_short(text)}"
     return {"kind": "scene", "source": name, "ops": ops, "argv": [], "note": note,
