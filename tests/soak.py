@@ -1,0 +1,151 @@
+"""What the soak tests measure, and the switching they script (tests/test_soak.py).
+
+`Switcher` draws, from a seeded generator, the next frame's effect, view, parameters and size:
+every numeric or boolean parameter of the chosen effect and of the composite is drawn from its
+declared range; parameters that select a shader variant (``define=``) take one of two values,
+so the number of programs is bounded and must stop growing once every variant has been seen.
+
+`Usage` samples what must stay bounded: live GL objects (moderngl wrappers not released, and
+with the context's ``gc_mode = "context_gc"`` any wrapper dropped without a release, which
+would be a leaked GL object), the resident memory of the process and the texture pool.
+
+Run as a script under a display, it soaks the demo the way ``kurv demo --frames N`` runs it:
+``python tests/soak.py SCENE FRAMES SEED`` opens the demo's window (GLFW), renders FRAMES frames
+switching every few and prints the samples as JSON.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+SIZES = ((64, 48), (96, 72), (80, 60), (50, 38), (128, 96), (72, 72))
+SWITCH_EVERY = 4  # frames between switches
+WARM_UP = 400  # frames before the first sample that counts (every variant has been seen)
+
+
+def _moderngl_kinds():
+    import moderngl
+
+    return tuple(getattr(moderngl, name) for name in (
+        "Buffer", "Texture", "TextureArray", "Texture3D", "TextureCube", "Framebuffer",
+        "Renderbuffer", "VertexArray", "Program", "Sampler", "Query", "ComputeShader", "Scope")
+        if hasattr(moderngl, name))
+
+
+def live_gl_objects(ctx) -> int:
+    """moderngl objects of `ctx` that hold a GL object (not released), plus those dropped
+    without a release (queued in ``ctx.objects`` under ``gc_mode = "context_gc"``)."""
+    kinds = _moderngl_kinds()
+    live = sum(1 for o in gc.get_objects() if isinstance(o, kinds)
+               and getattr(o, "ctx", None) is ctx and type(o.mglo).__name__ != "InvalidObject")
+    return live + leaked_gl_objects(ctx)
+
+
+def leaked_gl_objects(ctx) -> int:
+    """GL objects whose wrapper was dropped without a release (``gc_mode = "context_gc"``
+    queues every dropped wrapper's object; released ones are queued as InvalidObject)."""
+    return sum(1 for o in ctx.objects if type(o).__name__ != "InvalidObject")
+
+
+def resident_mib() -> float:
+    """Resident memory of this process, MiB."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return 0.0
+
+
+@dataclass
+class Usage:
+    """Samples (frame, GL objects, leaked objects, resident MiB, pool textures, pool bytes)."""
+
+    samples: list[tuple[int, int, int, float, int, int]] = field(default_factory=list)
+
+    def sample(self, frame: int, ctx, pool) -> None:
+        gc.collect()
+        self.samples.append((frame, live_gl_objects(ctx), leaked_gl_objects(ctx), resident_mib(),
+                             pool.texture_count, pool.allocated_bytes))
+
+    def column(self, i: int, after: int = WARM_UP) -> np.ndarray:
+        return np.array([s[i] for s in self.samples if s[0] >= after])
+
+
+class Switcher:
+    """The scripted switching: `next(frame)` returns None or (effect, view, overrides, size)."""
+
+    def __init__(self, pipeline, seed: int):
+        from kurv.engine.params import specs
+
+        self.rng = np.random.default_rng(seed)
+        settings = {s.name: s for s in specs(pipeline.Settings)}
+        self.effects = list(settings["effect"].choices)
+        self.views = list(settings["view"].choices)
+        self.specs = {name: specs(cls.Params) for name, cls in pipeline.effects.items()}
+
+    def _value(self, s):
+        if s.kind is bool:
+            return str(bool(self.rng.integers(2))).lower()
+        if s.kind is str:
+            return None  # modes and pipelines: a variant each, left at their defaults
+        lo = s.lo if s.lo is not None else 0
+        hi = s.hi if s.hi is not None else lo + 10
+        if getattr(s, "define", None):  # a shader variant: two values only
+            return str(int(self.rng.choice([lo, min(hi, lo + 1)])))
+        if s.kind is int:
+            return str(int(self.rng.integers(lo, hi + 1)))
+        return f"{self.rng.uniform(lo, min(hi, lo + 10 * max(abs(lo), 1))):.6g}"
+
+    def next(self, frame: int):
+        if frame % SWITCH_EVERY:
+            return None
+        effect = self.effects[self.rng.integers(len(self.effects))]
+        view = self.views[self.rng.integers(len(self.views))]
+        overrides = []
+        for owner in (effect, "composite"):
+            for s in self.specs.get(owner, ()):
+                if self.rng.random() < 0.5 and (value := self._value(s)) is not None:
+                    overrides.append(f"{owner}.{s.name}={value}")
+        size = SIZES[self.rng.integers(len(SIZES))]
+        return effect, view, overrides, size
+
+
+def _soak_demo(scene: str, frames: int, seed: int) -> dict:
+    """The demo in a GLFW window (needs a display): `frames` frames with scripted switching."""
+    from kurv.effects import pipeline
+    from kurv.engine.params import Override
+    from kurv.tools.demo.app import open_demo
+    from kurv.tools.demo.session import DemoOptions
+
+    app = open_demo(DemoOptions(scene=scene, window="glfw", vsync=False))
+    wnd, ctx = app.wnd, app.ctx
+    ctx.gc_mode = "context_gc"
+    session = app.session
+    switcher, usage = Switcher(pipeline(), seed), Usage()
+    time = 0.0
+    for frame in range(frames):
+        step = switcher.next(frame)
+        if step is not None:
+            effect, view, overrides, size = step
+            session.set_effect(effect)
+            session.set_view(view)
+            session.config = session.config.with_overrides(
+                [Override.parse(text) for text in overrides])
+            if tuple(wnd.size) != size:
+                wnd.size = size  # a real window resize: GLFW reports it back as an event
+        time += 1 / 60
+        wnd.render(time, 1 / 60)
+        wnd.swap_buffers()
+        if frame % 100 == 99:
+            usage.sample(frame + 1, ctx, session.renderer.pool)
+    wnd.destroy()
+    return {"samples": usage.samples}
+
+
+if __name__ == "__main__":
+    print(json.dumps(_soak_demo(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))))
