@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from kurv.engine.errors import ParamError
+from kurv.engine.errors import ParamError, quote
 
 _TRUE = {"true", "on", "yes", "1"}
 _FALSE = {"false", "off", "no", "0"}
@@ -153,20 +153,20 @@ def coerce(s: ParamSpec, value: Any, where: str = "") -> Any:
         return _number(float, value, s, fail)  # the keyword parameter's numeric form
     if kind is str:
         if not isinstance(value, str):
-            raise fail(f"expected a string, got {value!r}")
+            raise fail(f"expected a string, got {quote(repr(value))}")
         if s.choices and value not in s.choices:
-            raise fail(f"'{value}' is not {s.describe_range()}")
+            raise fail(f"{quote(value)} is not {s.describe_range()}")
         return value
     if kind is tuple:
         if not isinstance(value, (list, tuple)) or len(value) != len(s.default):
-            raise fail(f"expected a list of {len(s.default)} numbers, got {value!r}")
+            raise fail(f"expected a list of {len(s.default)} numbers, got {quote(repr(value))}")
         return tuple(_number(s.element, v, s, fail) for v in value)
     return _number(kind, value, s, fail)
 
 
 def _number(kind: type, value: Any, s: ParamSpec, fail) -> Any:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise fail(f"expected a number, got {value!r}")
+        raise fail(f"expected a number, got {quote(repr(value))}")
     if kind is int:
         if isinstance(value, float):
             if not value.is_integer():
