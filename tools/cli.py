@@ -91,7 +91,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with _library_warnings(debug) as caught:
             status = args.func(args)
-        if caught:
+        if caught and not status:  # a failure's own error line says what went wrong
             print(f"{PROG}: warning: {_warning_line(caught)}", file=sys.stderr)
     except KurvError as err:
         print(f"{PROG}: {err}", file=sys.stderr)
