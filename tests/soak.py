@@ -5,9 +5,10 @@ every numeric or boolean parameter of the chosen effect and of the composite is 
 declared range; parameters that select a shader variant (``define=``) take one of two values,
 so the number of programs is bounded and must stop growing once every variant has been seen.
 
-`Usage` samples what must stay bounded: live GL objects (moderngl wrappers not released, and
-with the context's ``gc_mode = "context_gc"`` any wrapper dropped without a release, which
-would be a leaked GL object), the resident memory of the process and the texture pool.
+`Usage` samples what must stay bounded: the GL objects alive as the driver counts them
+(tests/gl_objects.py), wrappers dropped without a release (the context's ``gc_mode =
+"context_gc"`` queues their objects: each would be a leaked GL object), the resident memory of
+the process and the texture pool.
 
 Run as a script under a display, it soaks the demo the way ``kurv demo --frames N`` runs it:
 ``python tests/soak.py SCENE FRAMES SEED`` opens the demo's window (GLFW), renders FRAMES frames
@@ -28,22 +29,11 @@ SWITCH_EVERY = 4  # frames between switches
 WARM_UP = 400  # frames before the first sample that counts (every variant has been seen)
 
 
-def _moderngl_kinds():
-    import moderngl
-
-    return tuple(getattr(moderngl, name) for name in (
-        "Buffer", "Texture", "TextureArray", "Texture3D", "TextureCube", "Framebuffer",
-        "Renderbuffer", "VertexArray", "Program", "Sampler", "Query", "ComputeShader", "Scope")
-        if hasattr(moderngl, name))
-
-
 def live_gl_objects(ctx) -> int:
-    """moderngl objects of `ctx` that hold a GL object (not released), plus those dropped
-    without a release (queued in ``ctx.objects`` under ``gc_mode = "context_gc"``)."""
-    kinds = _moderngl_kinds()
-    live = sum(1 for o in gc.get_objects() if isinstance(o, kinds)
-               and getattr(o, "ctx", None) is ctx and type(o.mglo).__name__ != "InvalidObject")
-    return live + leaked_gl_objects(ctx)
+    """GL objects alive in `ctx` as the driver sees them (tests/gl_objects.py), all kinds."""
+    from gl_objects import count_gl_objects
+
+    return sum(count_gl_objects(ctx).values())
 
 
 def leaked_gl_objects(ctx) -> int:

@@ -13,7 +13,7 @@ import sys
 import time
 
 import pytest
-from conftest import REPO, SCENES
+from paths import REPO, SCENES
 from PIL import Image
 
 from kurv.tools.cli import INTERNAL_ERROR, main

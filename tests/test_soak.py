@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import REPO, SCENES
+from paths import REPO, SCENES
 from soak import WARM_UP, Switcher, Usage
 
 FRAMES = 2000
