@@ -207,3 +207,23 @@ def test_an_os_error_in_a_model_path_is_one_line(tmp_path, capsys, gl_context):
     line = _one_line(io.err)
     assert status == 2 and "not found" in line and "characters)" in line
 
+
+
+@pytest.mark.parametrize("output", ["/tmp/kurv-owned.png", "../outside.png", "a/../../b.png",
+                                    "link/x.png"])
+def test_a_scene_file_writes_only_inside_its_folder(tmp_path, capsys, gl_context, output):
+    folder = tmp_path / "scene"
+    folder.mkdir()
+    (folder / "link").symlink_to(tmp_path)  # a link leading out counts as outside
+    path = _scene(folder, f'output = "{output}"\n')
+    status, io = _run(capsys, "render", path, "--size", "8x8")
+    line = _one_line(io.err)
+    assert status == 2 and "leads outside the scene file's folder" in line
+    assert sorted(p.name for p in tmp_path.rglob("*.png")) == []
+    # Inside the folder is fine, and the user's own -o may write anywhere.
+    inside = _scene(folder, 'output = "sub/inside.png"\n', name="inside.toml")
+    status, io = _run(capsys, "render", inside, "--size", "8x8")
+    assert status == 0, io.err
+    assert (folder / "sub" / "inside.png").exists()
+    assert _run(capsys, "render", inside, "--size", "8x8", "-o", tmp_path / "mine.png")[0] == 0
+    assert (tmp_path / "mine.png").exists()

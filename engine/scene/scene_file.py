@@ -168,6 +168,13 @@ class SceneFile:
             if not out.lower().endswith(".png"):
                 raise ParamError(f"output {quote(out)} must be a .png file")
             output = path.parent / out
+            # A scene file writes only inside its own folder: a downloaded one must not
+            # overwrite the user's files. Writing elsewhere takes the user's own -o.
+            folder = path.parent.resolve()
+            if not (folder / out).resolve().is_relative_to(folder):
+                raise ParamError(f"output {quote(out)} leads outside the scene file's folder "
+                                 "(a scene file writes only inside it; give -o to write "
+                                 "elsewhere)")
         camera, fit, file_camera = None, Fit(), None
         if "camera" in data:
             camera, fit, file_camera = _camera_table(data["camera"])
