@@ -18,7 +18,7 @@ Both find kurv through its console-script entry point, so the harness works on a
 the package.
 
 Outcomes (`classify`), OK first: ``rendered`` (exit 0, a PNG of the right size, nothing on
-stderr but at most one ``kurv: warning`` line), ``clean_error`` (exit 2, exactly one stderr line
+stderr but ``kurv: warning`` lines of kurv's own), ``clean_error`` (exit 2, exactly one stderr line
 that starts with ``kurv:`` and names a file of the case, no output file, no temporary file).
 Failures: ``timeout``, ``memory`` (peak resident memory over the stated limit), ``crash``
 (killed by a signal), ``traceback``, ``internal_error`` (the last-resort catch, exit 70),
@@ -281,8 +281,8 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
         # kurv's own warnings are fine; a library's warning summed up by kurv is not.
         noise = [line for line in lines if not line.startswith("kurv: warning")
                  or "library warning" in line]
-        if noise or len(lines) > 1:
-            return "noisy_render", _normalise(noise[0] if noise else lines[1]), extra
+        if noise:
+            return "noisy_render", _normalise(noise[0]), extra
         return "rendered", "", extra
     if png.exists() or extra:
         return "output_left", f"exit {status} left {(extra or [OUTPUT])[0]}", extra

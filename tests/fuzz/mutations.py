@@ -824,8 +824,8 @@ def _build_scene(case: dict, folder: Path) -> dict[str, Any]:
         argv += ["--size", RENDER_SIZE]
     options = [a for a in argv if a.startswith("--")]  # a bad option's error names the option
     # What --aov NAME=PATH asks for is an output too (relative paths land in the case folder).
-    outputs = [value.partition("=")[2] for option, value in zip(argv, argv[1:], strict=False)
-               if option == "--aov"]
+    outputs = [value.partition("=")[2].replace("{scene}", path.stem)
+               for option, value in zip(argv, argv[1:], strict=False) if option == "--aov"]
     return {"input": path, "argv": argv, "names": [str(path), str(model), *options],
             "expected": ["scene.toml"], "outputs": [o for o in outputs if o]}
 
