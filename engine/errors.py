@@ -94,7 +94,7 @@ def working_on(source: str | Path) -> Iterator[None]:
         yield
     except Exception as err:
         if not isinstance(err, KurvError) and source_of(err) is None:
-            err.kurv_source = str(source)
+            err.kurv_source = str(source)  # type: ignore[attr-defined]
         raise
 
 

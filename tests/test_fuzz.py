@@ -1,10 +1,10 @@
 """The fuzzing harness (tests/fuzz/, docs/reliability.md): no input crashes `kurv render`.
 
-The two long tests are marked ``fuzz`` (the fast subset skips them with ``-m "not fuzz and not
-slow"``; CI runs them): 600 cases of a fixed seed, and every case of the regression corpus,
-each must end rendered or as one clean error line. The others check the harness itself:
-cases are rebuilt exactly from their seed and index or their written-down operations, and the
-outcomes are told apart.
+The two long tests are marked ``slow`` and ``fuzz`` (the fast subset ``-m "not slow"`` skips
+them, ``-m fuzz`` runs just them; CI runs them): 600 cases of a fixed seed, and every case of
+the regression corpus, each must end rendered or as one clean error line. The others check the
+harness itself: cases are rebuilt exactly from their seed and index or their written-down
+operations, and the outcomes are told apart.
 """
 
 from __future__ import annotations
@@ -12,15 +12,9 @@ from __future__ import annotations
 import json
 
 import pytest
-
-try:  # tests/ is a package on the old layout, a folder of modules on the new one
-    from tests.fuzz import harness
-    from tests.fuzz.__main__ import corpus_cases
-    from tests.fuzz.mutations import FAMILIES, SCHEDULE, build_case, draw_case
-except ImportError:  # pragma: no cover
-    from fuzz import harness
-    from fuzz.__main__ import corpus_cases
-    from fuzz.mutations import FAMILIES, SCHEDULE, build_case, draw_case
+from fuzz import harness
+from fuzz.__main__ import corpus_cases
+from fuzz.mutations import FAMILIES, SCHEDULE, build_case, draw_case
 
 CI_SEED = 20151215  # fixed: the CI run is the same 600 cases every time
 CI_CASES = 600
@@ -87,6 +81,7 @@ def test_a_real_case_of_each_kind_ends_as_expected(tmp_path, gl_context):
     assert not list(tmp_path.iterdir())  # case folders are removed
 
 
+@pytest.mark.slow
 @pytest.mark.fuzz
 def test_fuzz_cases_render_or_fail_with_one_line(gl_context):
     results = harness.run_many([(CI_SEED, i) for i in range(CI_CASES)], jobs=2)
@@ -94,6 +89,7 @@ def test_fuzz_cases_render_or_fail_with_one_line(gl_context):
     assert all(r.ok for r in results), _report(results)
 
 
+@pytest.mark.slow
 @pytest.mark.fuzz
 def test_regression_corpus_renders_or_fails_with_one_line(gl_context):
     cases = corpus_cases()
