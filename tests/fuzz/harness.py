@@ -20,7 +20,8 @@ the package.
 Outcomes (`classify`), OK first: ``rendered`` (exit 0, a PNG of the right size, nothing on
 stderr but ``kurv: warning`` lines of kurv's own), ``clean_error`` (exit 2, exactly one stderr line
 that starts with ``kurv:`` and names a file of the case, no output file, no temporary file).
-Failures: ``timeout``, ``memory`` (peak resident memory over the stated limit), ``crash``
+Failures: ``timeout``, ``memory`` (peak resident memory over `MEMORY_LIMIT_MIB`, or over
+`REFUSAL_MEMORY_MIB` for a refusal), ``crash``
 (killed by a signal), ``traceback``, ``internal_error`` (the last-resort catch, exit 70),
 ``exit_1``, ``bad_exit`` (any other status), ``noisy_error`` (exit 2 but not one line),
 ``unnamed_error`` (one line that names no file of the case), ``noisy_render`` (exit 0 with
@@ -53,8 +54,12 @@ from .mutations import build_case, draw_case
 
 MODES = ("fork", "subprocess")
 TIMEOUT_S = 30.0  # per case; kurv must refuse or render any case well within this
-MEMORY_LIMIT_MIB = 1024  # peak resident memory of the render process, imports included
-KILL_MIB = 2048  # the watch kills a case at this resident size (protects a shared machine)
+# Peak resident memory of the process, imports (about 200 MiB) included: a render may take
+# 2 GiB (a model of a few million vertices: the reader needs several hundred bytes a vertex
+# while it flattens the scene), a refusal a few hundred MiB.
+MEMORY_LIMIT_MIB = 2048
+REFUSAL_MEMORY_MIB = 640
+KILL_MIB = 3072  # the watch kills a case at this resident size (protects a shared machine)
 ADDRESS_SPACE_GIB = 8  # RLIMIT_AS of a case (llvmpipe reserves about 1 GiB of address space)
 INTERNAL_ERROR_STATUS = 70  # sysexits' EX_SOFTWARE: kurv's last-resort catch
 OK_OUTCOMES = ("rendered", "clean_error")
@@ -267,8 +272,9 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
     cause = _cause(lines)
     if killed == "timeout":
         return "timeout", cause or "no answer within the time-out", extra
-    if killed == "memory" or peak_mib > MEMORY_LIMIT_MIB:
-        return "memory", cause or f"peak {peak_mib:.0f} MiB", extra
+    if killed == "memory" or peak_mib > MEMORY_LIMIT_MIB or (
+            status == 2 and peak_mib > REFUSAL_MEMORY_MIB):
+        return "memory", cause or f"peak {peak_mib:.0f} MiB (exit {status})", extra
     if sig is not None:
         return "crash", f"killed by signal {signal.Signals(sig).name}", extra
     if any(line.startswith("Traceback (most recent call last)") for line in lines):
