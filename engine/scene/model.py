@@ -142,7 +142,7 @@ class GpuScene:
     def __init__(self, ctx: moderngl.Context, scene: Scene, white: moderngl.Texture):
         self.ctx = ctx
         self.scene = scene
-        self._buffers = []
+        self._buffers: list[_GpuBatch] = []
         self._version = scene.version
         self._textures: list[moderngl.Texture] = []
         self._vaos: dict[tuple[int, int], Any] = {}
