@@ -24,14 +24,17 @@ MAX_DATA_URI_BYTES = 64 * 1024 * 1024
 MAX_NODES = 100_000
 # Depth of the node hierarchy (a root is at depth 1).
 MAX_NODE_DEPTH = 256
-# Primitives drawn: every mesh primitive once per node that uses its mesh.
-MAX_PRIMITIVES = 100_000
+# Primitives drawn: every mesh primitive once per node that uses its mesh. The reader takes
+# 0.1 to 0.3 ms a primitive (100,000 tiny ones took 26 s on 2 busy cores).
+MAX_PRIMITIVES = 20_000
 # Elements of one accessor (its `count`: vertices, indices, keyframes, ...).
 MAX_ACCESSOR_ELEMENTS = 1 << 24
-# Triangles drawn over the whole scene, instances counted.
-MAX_TRIANGLES = 20_000_000
-# Vertices over the whole scene, instances counted.
-MAX_VERTICES = 40_000_000
+# Triangles drawn over the whole scene, instances counted (15 times Sponza's).
+MAX_TRIANGLES = 4_000_000
+# Vertices over the whole scene, instances counted. While it flattens the scene the reader
+# holds 350 to 800 bytes and takes 3 to 7 us a vertex: about 1.5 GiB and 10 s at this limit
+# (100 instances of the dragon, 5 million vertices from a 2 MB file, took over 2 GiB).
+MAX_VERTICES = 2_000_000
 # Morph targets of one primitive.
 MAX_MORPH_TARGETS = 256
 # Joints of one skin (skinning runs on the CPU; 256 mat4 would also fit the 16 KiB uniform
