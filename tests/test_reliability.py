@@ -84,6 +84,7 @@ def test_a_camera_that_sees_nothing_warns_in_one_line(tmp_path, capsys, gl_conte
     ("x = " + "9" * 5000 + "\n", "TOML syntax error"),
     ("[camera]\neye = [0, 0, 2]\ntarget = [0, 0, 0]\nfov = " + "9" * 400 + "\n", "out of range"),
     ("# " + "c" * (1 << 20) + "\n", "at most 1048576"),
+    ('output = "nul\\u0000.png"\n', "not a usable file name"),
     ('effect = "' + "\\u001b[31m\\n" * 3 + "x" * 100_000 + '"\n', "is not one of"),
 ])
 def test_hostile_scene_files_are_one_line(tmp_path, capsys, gl_context, text, message):

@@ -171,7 +171,11 @@ class SceneFile:
             # A scene file writes only inside its own folder: a downloaded one must not
             # overwrite the user's files. Writing elsewhere takes the user's own -o.
             folder = path.parent.resolve()
-            if not (folder / out).resolve().is_relative_to(folder):
+            try:
+                inside = (folder / out).resolve().is_relative_to(folder)
+            except (OSError, ValueError):  # a NUL byte, a name too long, a link loop
+                raise ParamError(f"output {quote(out)} is not a usable file name") from None
+            if not inside:
                 raise ParamError(f"output {quote(out)} leads outside the scene file's folder "
                                  "(a scene file writes only inside it; give -o to write "
                                  "elsewhere)")
