@@ -25,8 +25,9 @@ MAX_NODES = 100_000
 # Depth of the node hierarchy (a root is at depth 1).
 MAX_NODE_DEPTH = 256
 # Primitives drawn: every mesh primitive once per node that uses its mesh. The reader takes
-# 0.1 to 0.3 ms a primitive (100,000 tiny ones took 26 s on 2 busy cores).
-MAX_PRIMITIVES = 20_000
+# 0.25 to 1.5 ms a primitive on 2 busy cores (10,000 instances of a two-primitive textured
+# model took 30 s, 100,000 primitives of one mesh 26 s).
+MAX_PRIMITIVES = 5_000
 # Elements of one accessor (its `count`: vertices, indices, keyframes, ...).
 MAX_ACCESSOR_ELEMENTS = 1 << 24
 # Triangles drawn over the whole scene, instances counted (15 times Sponza's).
