@@ -27,19 +27,22 @@ import time
 
 import numpy as np
 
+from kurv.effects import pipeline
 from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offsets
 from kurv.engine.reference.reference_ao import ReferenceSettings, trace_occlusion
+from kurv.engine.render.config import parse_size
 from kurv.engine.scene.gltf import load_model
-from kurv.engine.scene.scene_file import SceneFile, parse_size
+from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import bundled_scenes
 
 
 def rows(path, size, spp):
     """(label, mean offset, mean AO, paired difference, its SE, changed fraction) per rule."""
-    scene_file = SceneFile.load(path)
+    scene_file = SceneFile.load(path, pipeline())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
-    radius = float(scene_file.params_for(scene_file.effect).radius)
+    config = scene_file.config
+    radius = float(config.of(config.settings.effect).radius)
     ray_scene = RayScene.from_scene(model)
     hits = primary_hits(ray_scene, camera, size)
     settings = ReferenceSettings(radius, spp)
