@@ -301,7 +301,9 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
     if len(lines) != 1:
         return "noisy_error", _normalise(lines[0] if lines else "(no message)"), extra
     line = lines[0]
-    names = [*built["names"], str(folder)]
+    # An error may name an input of the case, the option at fault, or an output it could not
+    # write (an --aov path, relative to the case folder).
+    names = [*built["names"], str(folder), *built.get("outputs", [])]
     if not line.startswith("kurv: ") or not any(name in line for name in names):
         return "unnamed_error", _normalise(line), extra
     return "clean_error", _normalise(line.split(": ", 2)[-1]), extra
