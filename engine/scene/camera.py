@@ -192,7 +192,7 @@ class Camera:
         if not np.isfinite(points).all():
             raise ValueError("the model's positions are not finite (its transforms overflow)")
         if direction is None:
-            direction = orbit_direction(*THREE_QUARTER, _unit(up, "camera.up"))
+            direction = orbit_direction(*THREE_QUARTER, tuple(_unit(up, "camera.up")))
         back, up_unit = _unit(direction, "camera.direction"), _unit(up, "camera.up")
         right = np.cross(up_unit, back)
         if np.linalg.norm(right) < 1e-6:
