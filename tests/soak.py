@@ -1,9 +1,11 @@
 """What the soak tests measure, and the switching they script (tests/test_soak.py).
 
 `Switcher` draws, from a seeded generator, the next frame's effect, view, parameters and size:
-every numeric or boolean parameter of the chosen effect and of the composite is drawn from its
-declared range; parameters that select a shader variant (``define=``) take one of two values,
-so the number of programs is bounded and must stop growing once every variant has been seen.
+every numeric parameter of the chosen effect, the blur and the composite is drawn from its
+declared range; parameters that may select a shader variant (ints with ``define=``, bools)
+take one of two values,
+so the number of programs is bounded; the first frames go through all of them, after which it
+must not grow.
 
 `Usage` samples what must stay bounded: the GL objects alive as the driver counts them
 (tests/gl_objects.py), wrappers dropped without a release (the context's ``gc_mode =
@@ -26,14 +28,16 @@ import numpy as np
 
 SIZES = ((64, 48), (96, 72), (80, 60), (50, 38), (128, 96), (72, 72))
 SWITCH_EVERY = 4  # frames between switches
-WARM_UP = 400  # frames before the first sample that counts (every variant has been seen)
+WARM_UP = 200  # random frames after the variant sweep before the samples that count
 
 
-def live_gl_objects(ctx) -> int:
-    """GL objects alive in `ctx` as the driver sees them (tests/gl_objects.py), all kinds."""
+def live_gl_objects(ctx) -> tuple[int, int]:
+    """GL objects alive in `ctx` as the driver sees them (tests/gl_objects.py): (all kinds,
+    programs)."""
     from gl_objects import count_gl_objects
 
-    return sum(count_gl_objects(ctx).values())
+    counts = count_gl_objects(ctx)
+    return sum(counts.values()), counts["program"]
 
 
 def leaked_gl_objects(ctx) -> int:
@@ -51,23 +55,44 @@ def resident_mib() -> float:
     return 0.0
 
 
+def pool_bound(offscreen, pipeline) -> int:
+    """The most textures the pool may hold while frames switch every `SWITCH_EVERY` frames:
+    the largest frame's transient textures (any effect, any view), twice (the pool keeps a
+    texture idle for 3 frames, so the previous configuration's may still be there)."""
+    most = 0
+    for effect in Switcher(pipeline, 0).effects:
+        for view in Switcher(pipeline, 0).views:
+            config = offscreen.config.with_settings({"effect": effect, "view": view})
+            graph = offscreen.renderer.declare(None, SIZES[0], offscreen.camera, config)
+            most = max(most, len(graph.compile().descs))
+    return 2 * most
+
+
 @dataclass
 class Usage:
-    """Samples (frame, GL objects, leaked objects, resident MiB, pool textures, pool bytes)."""
+    """Samples (frame, GL objects, leaked objects, resident MiB, pool textures, pool bytes,
+    programs)."""
 
-    samples: list[tuple[int, int, int, float, int, int]] = field(default_factory=list)
+    samples: list[tuple[int, int, int, float, int, int, int]] = field(default_factory=list)
 
     def sample(self, frame: int, ctx, pool) -> None:
         gc.collect()
-        self.samples.append((frame, live_gl_objects(ctx), leaked_gl_objects(ctx), resident_mib(),
-                             pool.texture_count, pool.allocated_bytes))
+        objects, programs = live_gl_objects(ctx)
+        self.samples.append((frame, objects, leaked_gl_objects(ctx), resident_mib(),
+                             pool.texture_count, pool.allocated_bytes, programs))
 
-    def column(self, i: int, after: int = WARM_UP) -> np.ndarray:
+    def column(self, i: int, after: int = 0) -> np.ndarray:
         return np.array([s[i] for s in self.samples if s[0] >= after])
 
 
 class Switcher:
-    """The scripted switching: `next(frame)` returns None or (effect, view, overrides, size)."""
+    """The scripted switching: `next(frame)` returns None or (effect, view, overrides, size).
+
+    The first frames (`warm_up` of them) go once through every shader variant the switching
+    can reach: each effect with each combination of its variant parameters' two values, the
+    blur's, in every view, one frame each. After them no new program may appear, so the GL
+    objects must stay flat while the rest switch at random every `SWITCH_EVERY` frames.
+    """
 
     def __init__(self, pipeline, seed: int):
         from kurv.engine.params import specs
@@ -77,29 +102,58 @@ class Switcher:
         self.effects = list(settings["effect"].choices)
         self.views = list(settings["view"].choices)
         self.specs = {name: specs(cls.Params) for name, cls in pipeline.effects.items()}
+        self.plan = [(effect, view, overrides, SIZES[0]) for effect in self.effects
+                     for overrides in self._variants(effect) for view in self.views]
+        self.warm_up = WARM_UP + len(self.plan)
 
-    def _value(self, s):
+    @staticmethod
+    def _two(s) -> list[str]:
+        """The two values a variant parameter takes: false and true, or its lowest two."""
         if s.kind is bool:
-            return str(bool(self.rng.integers(2))).lower()
-        if s.kind is str:
-            return None  # modes and pipelines: a variant each, left at their defaults
+            return ["false", "true"]
         lo = s.lo if s.lo is not None else 0
         hi = s.hi if s.hi is not None else lo + 10
-        if getattr(s, "define", None):  # a shader variant: two values only
-            return str(int(self.rng.choice([lo, min(hi, lo + 1)])))
+        return [str(int(lo)), str(int(min(hi, lo + 1)))]
+
+    @staticmethod
+    def _is_variant(s) -> bool:
+        """Parameters that may select a shader variant or other passes: ints with a define
+        and every bool (blur on or off, say); strings (modes) stay at their defaults."""
+        return s.kind is bool or (s.kind is int and bool(getattr(s, "define", None)))
+
+    def _variants(self, effect: str) -> list[list[str]]:
+        """Every combination of the two values of `effect`'s and the blur's variant params."""
+        combos: list[list[str]] = [[]]
+        for owner in (effect, "blur"):
+            for s in self.specs.get(owner, ()):
+                if self._is_variant(s):
+                    combos = [c + [f"{owner}.{s.name}={v}"] for c in combos for v in self._two(s)]
+        return combos
+
+    def _value(self, s):
+        if s.kind is str:
+            return None  # modes and pipelines: a variant each, left at their defaults
+        if self._is_variant(s):
+            return self._two(s)[int(self.rng.integers(2))]
+        lo = s.lo if s.lo is not None else 0
+        hi = s.hi if s.hi is not None else lo + 10
         if s.kind is int:
             return str(int(self.rng.integers(lo, hi + 1)))
         return f"{self.rng.uniform(lo, min(hi, lo + 10 * max(abs(lo), 1))):.6g}"
 
     def next(self, frame: int):
+        if frame < len(self.plan):
+            return self.plan[frame]
         if frame % SWITCH_EVERY:
             return None
         effect = self.effects[self.rng.integers(len(self.effects))]
         view = self.views[self.rng.integers(len(self.views))]
         overrides = []
-        for owner in (effect, "composite"):
+        for owner in (effect, "composite", "blur"):
             for s in self.specs.get(owner, ()):
-                if self.rng.random() < 0.5 and (value := self._value(s)) is not None:
+                # variant parameters always take one of their two values (the sweep's)
+                if (self._is_variant(s) or self.rng.random() < 0.5) and \
+                        (value := self._value(s)) is not None:
                     overrides.append(f"{owner}.{s.name}={value}")
         size = SIZES[self.rng.integers(len(SIZES))]
         return effect, view, overrides, size
@@ -133,8 +187,9 @@ def _soak_demo(scene: str, frames: int, seed: int) -> dict:
         wnd.swap_buffers()
         if frame % 100 == 99:
             usage.sample(frame + 1, ctx, session.renderer.pool)
+    bound = pool_bound(session.offscreen, pipeline())
     wnd.destroy()
-    return {"samples": usage.samples}
+    return {"samples": usage.samples, "pool_bound": bound, "warm_up": switcher.warm_up}
 
 
 if __name__ == "__main__":

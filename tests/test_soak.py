@@ -2,10 +2,12 @@
 frames leak nothing: GL objects, resident memory and the texture pool stay bounded.
 
 Headless through the OffscreenRenderer, and in the demo's own window under Xvfb (tests/soak.py
-run as a script). Bounded means: after a warm-up in which every shader variant and size has
-been seen, no GL object is ever dropped without a release, the number of live GL objects and
-the pool's textures in the second half never exceed what the first half (with the warm-up)
-reached, and resident memory grows by less than `RSS_SLACK_MIB` over the second half.
+run as a script). Bounded means: no GL object is ever dropped without a release; after the
+warm-up (a sweep through every shader variant the switching reaches, then 200 random frames)
+no new program, and the live GL objects in the second half at most the pool's bound above
+what the first half reached; the pool
+never holds more than twice the largest frame's textures (`soak.pool_bound`); resident memory
+grows by less than `RSS_SLACK_MIB` over the second half.
 Marked slow (CI runs them).
 """
 
@@ -20,26 +22,28 @@ import sys
 import numpy as np
 import pytest
 from paths import REPO, SCENES
-from soak import WARM_UP, Switcher, Usage
+from soak import Switcher, Usage, pool_bound
 
 FRAMES = 2000
 SEEDS = (11, 20260101)  # the second was not used while writing the test
 RSS_SLACK_MIB = 48  # allocator noise over 800 frames; a leak of one texture a switch is more
-VARIANT_SLACK = 8  # programs of shader variants first seen in the second half
 
 
-def _assert_bounded(usage: Usage) -> None:
-    middle = WARM_UP + (FRAMES - WARM_UP) // 2
-    frames = usage.column(0, after=0)
-    assert np.count_nonzero(frames >= WARM_UP) >= 10, usage.samples
-    before, second = frames < middle, frames >= middle  # before: the warm-up included
-    objects, leaked = usage.column(1, after=0), usage.column(2, after=0)
-    rss, textures, pool_bytes = (usage.column(i, after=0) for i in (3, 4, 5))
+def _assert_bounded(usage: Usage, pool_limit: int, warm_up: int) -> None:
+    middle = warm_up + (FRAMES - warm_up) // 2
+    frames = usage.column(0)
+    assert np.count_nonzero(frames >= warm_up) >= 8, (warm_up, usage.samples)
+    after, second = frames >= warm_up, frames >= middle
+    objects, leaked = usage.column(1), usage.column(2)
+    rss, textures, pool_bytes, programs = (usage.column(i) for i in (3, 4, 5, 6))
     assert leaked.max() == 0, usage.samples  # nothing dropped without a release
-    # A shader variant seen for the first time late adds a program or two; a leak adds one
-    # object (or more) per switch, hundreds over the second half.
-    assert objects[second].max() <= objects[before].max() + VARIANT_SLACK, usage.samples
-    assert textures[second].max() <= textures[before].max(), usage.samples
+    # Every program exists once the variant sweep is done; after it, the other GL objects
+    # move only with the pool's textures and their framebuffers, while a leak would add some
+    # with every switch (hundreds over the second half).
+    assert programs[after].max() == programs[after].min(), usage.samples
+    assert objects[after].max() - objects[after].min() <= 2 * pool_limit, usage.samples
+    assert objects[second].max() <= objects[after & ~second].max() + pool_limit, usage.samples
+    assert textures.max() <= pool_limit, (pool_limit, usage.samples)
     assert pool_bytes.max() < 64 << 20, usage.samples  # a few frames' worth at <= 128x96
     assert rss[second].max() - rss[second].min() < RSS_SLACK_MIB, usage.samples
 
@@ -67,7 +71,8 @@ def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
                 renderer.render()
                 if frame % 50 == 49:
                     usage.sample(frame + 1, gl_context, renderer.renderer.pool)
-        _assert_bounded(usage)
+            limit = pool_bound(renderer, pipeline())
+        _assert_bounded(usage, limit, switcher.warm_up)
     finally:
         gl_context.objects.clear()
         gl_context.gc_mode = mode
@@ -102,5 +107,6 @@ def test_two_thousand_demo_frames_under_xvfb_stay_bounded(xvfb):
                           str(SCENES / "box_corner.toml"), str(FRAMES), str(SEEDS[1])],
                          cwd=REPO, env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stderr[-3000:]
-    usage = Usage([tuple(s) for s in json.loads(run.stdout.strip().splitlines()[-1])["samples"]])
-    _assert_bounded(usage)
+    result = json.loads(run.stdout.strip().splitlines()[-1])
+    _assert_bounded(Usage([tuple(s) for s in result["samples"]]), result["pool_bound"],
+                    result["warm_up"])
