@@ -17,7 +17,7 @@ ways to start that process (`MODES`):
 Both find kurv through its console-script entry point, so the harness works on any layout of
 the package.
 
-Outcomes (`classify`), OK first: ``rendered`` (exit 0, a PNG of the right size, nothing on
+Outcomes (`classify`), OK first: ``rendered`` (exit 0, a valid PNG, nothing on
 stderr but ``kurv: warning`` lines of kurv's own), ``clean_error`` (exit 2, exactly one stderr line
 that starts with ``kurv:`` and names a file of the case, no output file, no temporary file).
 Failures: ``timeout``, ``memory`` (peak resident memory over `MEMORY_LIMIT_MIB`, or over
@@ -282,7 +282,7 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
     if status == 0:
         if extra:
             return "output_left", f"success left {extra[0]}", extra
-        if not _valid_png(png, built):
+        if not _valid_png(png):
             return "no_output", "exit 0 without a valid PNG", extra
         # kurv's own warnings are fine; a library's warning summed up by kurv is not.
         noise = [line for line in lines if not line.startswith("kurv: warning")
@@ -309,7 +309,7 @@ def classify(status, sig, killed, peak_mib, stderr: str, folder: Path, built: di
     return "clean_error", _normalise(line.split(": ", 2)[-1]), extra
 
 
-def _valid_png(path: Path, built: dict) -> bool:
+def _valid_png(path: Path) -> bool:
     from PIL import Image
 
     try:

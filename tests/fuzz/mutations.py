@@ -83,20 +83,17 @@ def _pick(rng: np.random.Generator, options):
     return options[rng.integers(len(options))]
 
 
-def _source_files(name: str) -> dict[str, bytes]:
-    return _cached_files(name)
-
-
 _FILES: dict[str, dict[str, bytes]] = {}
 
 
-def _cached_files(name: str) -> dict[str, bytes]:
+def _source_files(name: str) -> dict[str, bytes]:
+    """A source's files, read (or built) once per process."""
     if name not in _FILES:
         _FILES[name] = MODELS[name].read()
     return _FILES[name]
 
 
-def _model_case(rng, family: str, source: str, ops: list, note: str, argv=()) -> dict:
+def _model_case(source: str, ops: list, note: str, argv=()) -> dict:
     files = _source_files(source)
     return {"kind": "model", "source": source, "source_digest": digest(files), "ops": ops,
             "argv": list(argv), "note": note}
@@ -113,40 +110,40 @@ def _draw_glb_bytes(rng: np.random.Generator) -> dict:
     if kind == "flip":
         count = int(_pick(rng, [1, 2, 4, 16, 64]))
         at = [[int(rng.integers(size)), int(rng.integers(1, 256))] for _ in range(count)]
-        return _model_case(rng, "glb_bytes", source, [{"op": "flip", "at": at}],
+        return _model_case(source, [{"op": "flip", "at": at}],
                            f"{count} random bytes XORed")
     if kind == "flip_json":
         count = int(_pick(rng, [1, 2, 8]))
         at = [[int(rng.integers(20, bin_start)), int(rng.integers(1, 256))]
               for _ in range(count)]
-        return _model_case(rng, "glb_bytes", source, [{"op": "flip", "at": at}],
+        return _model_case(source, [{"op": "flip", "at": at}],
                            f"{count} bytes of the JSON chunk XORed")
     if kind == "flip_bin" and bin_start + 8 < size:
         count = int(_pick(rng, [1, 4, 32, 256]))
         at = [[int(rng.integers(bin_start + 8, size)), int(rng.integers(1, 256))]
               for _ in range(count)]
-        return _model_case(rng, "glb_bytes", source, [{"op": "flip", "at": at}],
+        return _model_case(source, [{"op": "flip", "at": at}],
                            f"{count} bytes of the binary chunk XORed")
     if kind in ("truncate", "flip_bin"):
         length = int(rng.integers(0, size))
-        return _model_case(rng, "glb_bytes", source, [{"op": "truncate", "length": length}],
+        return _model_case(source, [{"op": "truncate", "length": length}],
                            f"truncated to {length} of {size} bytes")
     if kind == "truncate_edge":
         edges = [0, 4, 8, 12, 16, 20, bin_start, bin_start + 4, bin_start + 8, size - 1]
         length = max(0, int(_pick(rng, edges)) + int(rng.integers(-2, 3)))
-        return _model_case(rng, "glb_bytes", source, [{"op": "truncate", "length": length}],
+        return _model_case(source, [{"op": "truncate", "length": length}],
                            f"truncated to {length} bytes, near a header or chunk edge")
     if kind == "header":
         offset = int(_pick(rng, [4, 8]))
         value = int(_pick(rng, [0, 1, 3, size - 1, size + 1, size * 2, 0xFFFFFFFF, 0x7FFFFFFF]))
-        return _model_case(rng, "glb_bytes", source,
+        return _model_case(source,
                            [{"op": "u32", "offset": offset, "value": value}],
                            f"header {'version' if offset == 4 else 'length'} set to {value}")
     if kind == "chunk_json":
         offset = int(_pick(rng, [12, 16]))
         value = int(_pick(rng, [0, 1, json_length - 1, json_length + 1, json_length + 4,
                                 size, 0xFFFFFFFF, CHUNK_BIN_VALUE]))
-        return _model_case(rng, "glb_bytes", source,
+        return _model_case(source,
                            [{"op": "u32", "offset": offset, "value": value}],
                            f"JSON chunk {'length' if offset == 12 else 'type'} set to {value}")
     if kind == "chunk_bin" and bin_start + 8 <= size:
@@ -154,27 +151,27 @@ def _draw_glb_bytes(rng: np.random.Generator) -> dict:
         bin_length = struct.unpack_from("<I", data, bin_start)[0]
         value = int(_pick(rng, [0, 4, bin_length - 4, bin_length + 4, bin_length * 2,
                                 0xFFFFFFFF, CHUNK_JSON_VALUE, 0x12345678]))
-        return _model_case(rng, "glb_bytes", source,
+        return _model_case(source,
                            [{"op": "u32", "offset": offset, "value": value}],
                            f"BIN chunk {'length' if offset == bin_start else 'type'} set to "
                            f"{value}")
     if kind == "drop_bin" or kind == "chunk_bin":
         ops = [{"op": "truncate", "length": bin_start}, {"op": "u32", "offset": 8,
                                                          "value": bin_start}]
-        return _model_case(rng, "glb_bytes", source, ops,
+        return _model_case(source, ops,
                            "the BIN chunk removed (header length fixed)")
     if kind == "extra_chunk":
         extra = struct.pack("<II", 8, int(_pick(rng, [0x4E4F534A, 0x004E4942, 0xDEADBEEF])))
         extra += bytes(rng.integers(0, 256, 8, dtype=np.uint8))
         ops = [{"op": "append", "hex": extra.hex()},
                {"op": "u32", "offset": 8, "value": size + len(extra)}]
-        return _model_case(rng, "glb_bytes", source, ops, "an extra chunk appended")
+        return _model_case(source, ops, "an extra chunk appended")
     # splice: delete and insert random bytes somewhere
     offset = int(rng.integers(size))
     delete = int(_pick(rng, [0, 1, 4, 100, 4096]))
     insert = bytes(rng.integers(0, 256, int(_pick(rng, [0, 1, 3, 64])), dtype=np.uint8))
     delete = delete or (0 if insert else 1)
-    return _model_case(rng, "glb_bytes", source, [{"op": "splice", "offset": offset,
+    return _model_case(source, [{"op": "splice", "offset": offset,
                                                    "delete": delete, "insert": insert.hex()}],
                        f"{delete} bytes at {offset} replaced by {len(insert)} random ones")
 
@@ -234,7 +231,7 @@ def _draw_gltf_json(rng: np.random.Generator) -> dict:
                        "extensions"])
 
     def case(ops, note, argv=()):
-        return _model_case(rng, "gltf_json", source, ops, f"{kind}: {note}", argv)
+        return _model_case(source, ops, f"{kind}: {note}", argv)
 
     a = int(rng.integers(len(accessors))) if accessors else 0
     if kind == "accessor_count":
