@@ -6,10 +6,11 @@ See docs/reliability.md. Each test builds the hostile file or command line itsel
 
 from __future__ import annotations
 
-import resource
+import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import pytest
@@ -21,13 +22,17 @@ from kurv.tools.cli import INTERNAL_ERROR, main
 PLANE = SCENES / "assets" / "analytic" / "plane.glb"
 
 
-def _kurv(*args, timeout=120, **kwargs):
-    """`kurv` in a fresh process: (completed process, its peak resident MiB)."""
-    start = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    proc = subprocess.run([sys.executable, "-m", "kurv.tools.cli", *map(str, args)], cwd=REPO,
-                          capture_output=True, text=True, timeout=timeout, **kwargs)
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return proc, max(peak, start) / 1024
+def _kurv(*args):
+    """`kurv` in a fresh process: (completed process, its own peak resident MiB)."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", *map(str, args)],
+                                cwd=REPO, stdout=out, stderr=err, text=True)
+        _, status, usage = os.wait4(proc.pid, 0)  # this child's own rusage, not all children's
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        done = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
+    return done, usage.ru_maxrss / 1024
 
 
 def _one_line(err: str) -> str:
