@@ -23,15 +23,18 @@ PLANE = SCENES / "assets" / "analytic" / "plane.glb"
 
 
 def _kurv(*args):
-    """`kurv` in a fresh process: (completed process, its own peak resident MiB)."""
+    """`kurv` in a fresh process: (completed process, its own peak resident MiB).
+
+    posix_spawn, not fork: a forked child's peak would count the test process it copied."""
+    argv = [sys.executable, "-m", "kurv.tools.cli", *map(str, args)]
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", *map(str, args)],
-                                cwd=REPO, stdout=out, stderr=err, text=True)
-        _, status, usage = os.wait4(proc.pid, 0)  # this child's own rusage, not all children's
-        proc.returncode = os.waitstatus_to_exitcode(status)
+        pid = os.posix_spawn(argv[0], argv, dict(os.environ), file_actions=[
+            (os.POSIX_SPAWN_DUP2, out.fileno(), 1), (os.POSIX_SPAWN_DUP2, err.fileno(), 2)])
+        _, status, usage = os.wait4(pid, 0)
         out.seek(0)
         err.seek(0)
-        done = subprocess.CompletedProcess(proc.args, proc.returncode, out.read(), err.read())
+        done = subprocess.CompletedProcess(argv, os.waitstatus_to_exitcode(status), out.read(),
+                                           err.read())
     return done, usage.ru_maxrss / 1024
 
 
