@@ -6,11 +6,9 @@ See docs/reliability.md. Each test builds the hostile file or command line itsel
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 
 import pytest
@@ -23,19 +21,23 @@ PLANE = SCENES / "assets" / "analytic" / "plane.glb"
 
 
 def _kurv(*args):
-    """`kurv` in a fresh process: (completed process, its own peak resident MiB).
+    """`kurv` in a fresh process: (completed process, its peak resident MiB).
 
-    posix_spawn, not fork: a forked child's peak would count the test process it copied."""
-    argv = [sys.executable, "-m", "kurv.tools.cli", *map(str, args)]
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        pid = os.posix_spawn(argv[0], argv, dict(os.environ), file_actions=[
-            (os.POSIX_SPAWN_DUP2, out.fileno(), 1), (os.POSIX_SPAWN_DUP2, err.fileno(), 2)])
-        _, status, usage = os.wait4(pid, 0)
-        out.seek(0)
-        err.seek(0)
-        done = subprocess.CompletedProcess(argv, os.waitstatus_to_exitcode(status), out.read(),
-                                           err.read())
-    return done, usage.ru_maxrss / 1024
+    The peak is read from /proc (VmHWM) while it runs: a child's ru_maxrss also counts the
+    memory of the test process it was started from."""
+    proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", *map(str, args)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = 0.0
+    while proc.poll() is None:
+        try:
+            with open(f"/proc/{proc.pid}/status") as f:
+                peak = max([peak] + [int(line.split()[1]) / 1024 for line in f
+                                     if line.startswith("VmHWM:")])
+        except OSError:
+            pass
+        time.sleep(0.01)
+    out, err = proc.communicate()
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err), peak
 
 
 def _one_line(err: str) -> str:
@@ -145,8 +147,8 @@ def test_sigterm_during_a_render_leaves_no_temporary_file(tmp_path):
     out = tmp_path / "out.png"
     proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", "render",
                              str(SCENES / "sphere_inside.toml"), "-o", str(out), "--size",
-                             "64x48", "--aov", f"reference={tmp_path / 'r.npy'}",
-                             "--reference-spp", "20000"], cwd=REPO, stderr=subprocess.PIPE,
+                             "256x192", "--aov", f"reference={tmp_path / 'r.npy'}",
+                             "--reference-spp", "65535"], cwd=REPO, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(8)
     proc.send_signal(signal.SIGTERM)
