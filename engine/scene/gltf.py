@@ -6,16 +6,20 @@ accessors, strips and fans, skins, morph targets, animations, cameras, the limit
 gltf_limits.py) and engine/scene/gltf_scene.py (batches, posed at a clip and time). This is the
 only module that imports trimesh: every node is placed with its world transform, every mesh
 keeps its colour and texture, and vertex normals come from the file or, when it has none, are
-computed area-weighted. Archives (.zip, .bz2, .tar.*) are refused: trimesh would decompress
-them without a bound. External files a model refers to are read only from inside the model's
-folder: a URI with a scheme (http:, file:, ...) or a path leading out of the folder is refused.
-Whatever is wrong with a file becomes one `SceneError` line naming it.
+computed area-weighted. Archives (.zip, .bz2, .tar.*, and every other format beside these) are
+refused: trimesh would decompress them without a bound. Textures of OBJ and PLY models share
+the glTF reader's image limits (checked from the header before trimesh decodes them) and are
+decoded here, so a corrupt one is refused while loading. External files a model refers to
+are read only from inside the model's folder: a URI with a scheme (http:, file:, ...) or a
+path leading out of the folder is refused. Whatever is wrong with a file becomes one
+`SceneError` line naming it.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +28,9 @@ from PIL import Image
 
 from kurv.engine.errors import SceneError
 from kurv.engine.scene.gltf_document import quote, resolve_uri
-from kurv.engine.scene.gltf_reader import read_gltf
+from kurv.engine.scene.gltf_images import header_size
+from kurv.engine.scene.gltf_limits import image_size_problem
+from kurv.engine.scene.gltf_reader import FLOAT32_MAX, read_gltf
 from kurv.engine.scene.gltf_scene import scene_from_gltf
 from kurv.engine.scene.mesh_order import morton_order
 from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
@@ -51,13 +57,30 @@ class _FolderResolver(trimesh.resolvers.FilePathResolver):
         super().__init__(str(model))
         self.root = Path(self.parent).resolve()
         self.refused: list[str] = []
+        self.image_bytes = 0  # the images handed out so far, decoded to RGBA8
 
     def get(self, name: str) -> bytes:
         path = self.check(name)
         if not path.is_file():
             self.refused.append(f"{quote(name)} does not exist next to the model")
             raise FileNotFoundError(name)
-        return path.read_bytes()
+        data = path.read_bytes()
+        self.check_image(name, data)
+        return data
+
+    def check_image(self, name: str, data: bytes) -> None:
+        """Refuse (recorded) an image past the image limits, from its header: trimesh would
+        decode it, or skip it without a word when Pillow refuses it."""
+        try:
+            size = header_size(data)
+            problem = None if size is None else image_size_problem(*size, self.image_bytes)
+        except ValueError as err:  # past Pillow's decompression-bomb limit
+            size, problem = None, str(err)
+        if problem:
+            self.refused.append(f"image {quote(name)} {problem}")
+            raise PermissionError(name)
+        if size is not None:
+            self.image_bytes += size[0] * size[1] * 4
 
     def check(self, name: str) -> Path:
         """The path `name` refers to, or an error (recorded) when it is not allowed."""
@@ -146,13 +169,28 @@ def _flatten(loaded: trimesh.Scene, path: Path, materials: bool = True) -> Scene
     batches = []
     for tex, vs, fs in groups.values():
         vertices, faces = morton_order(np.concatenate(vs), np.concatenate(fs))
-        batches.append(Batch(vertices.astype(np.float32), faces.astype(np.uint32), tex))
+        texture = None if tex is None else _decoded(tex, path)
+        batches.append(Batch(vertices.astype(np.float32), faces.astype(np.uint32), texture))
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
         raise SceneError("the model has zero size (all vertices at one point)", path)
     return Scene(source=path, batches=batches, bounds=bounds, node_count=nodes,
                  mesh_count=len(meshes))
+
+
+def _decoded(image: Image.Image, path: Path) -> Image.Image:
+    """`image` (opened by trimesh, not yet decoded) decoded to RGBA8 now, so that a corrupt or
+    truncated texture is refused while loading, before any scene is replaced (not at upload)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Pillow warns on oddities it decodes anyway
+            return image.convert("RGBA")
+    except Exception as err:  # noqa: BLE001 - Pillow raises many types for corrupt data
+        name = image.info.get("file_path", "the texture")
+        reason = quote(str(err) or "corrupt data", 120)[1:-1]
+        raise SceneError(f"image {quote(name)} cannot be decoded ({type(err).__name__}: "
+                         f"{reason})", path) from None
 
 
 def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, materials: bool,
@@ -165,7 +203,13 @@ def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, mat
     if not np.isfinite(transform).all():
         raise SceneError("a node transform has NaN or infinite entries", path)
     linear = transform[:3, :3]
-    positions = local @ linear.T + transform[:3, 3]
+    with np.errstate(all="ignore"):  # an overflow is refused below, in one line
+        positions = local @ linear.T + transform[:3, 3]
+    # The GPU draws float32: a finite float64 past its range would become inf (and their
+    # normals' cross products overflow), leaving an empty picture.
+    if not np.isfinite(positions).all() or np.abs(positions).max() > FLOAT32_MAX:
+        raise SceneError(f"mesh {quote(name)} has vertex coordinates beyond float32's range "
+                         f"(up to {np.abs(positions).max():.3g})", path)
     faces = np.asarray(geom.faces, dtype=np.int64)
     if np.linalg.det(linear) < 0:  # a mirroring transform turns the winding inside out
         faces = faces[:, [0, 2, 1]]

@@ -5,7 +5,8 @@ view with a mimeType. Only PNG and JPEG are decoded (glTF 2.0's two image format
 EXT_texture_webp is not implemented). Pillow reads the width and height from the header
 without decoding; an image wider or taller than MAX_IMAGE_SIDE, larger than MAX_IMAGE_BYTES
 as RGBA8 or past MAX_TOTAL_IMAGE_BYTES with the images before it is refused before any pixel
-is decoded (this is kurv's own decompression-bomb limit, well below Pillow's default). Corrupt
+is decoded (`gltf_limits.image_size_problem`, which the OBJ and PLY path shares, with
+`header_size` below; Pillow's own decompression-bomb limit is set to MAX_IMAGE_PIXELS). Corrupt
 or truncated image data is one SceneError, whatever Pillow raised.
 """
 
@@ -64,9 +65,8 @@ class ImageDecoder:
             raise
         except Image.UnidentifiedImageError:
             raise doc.error(f"{what} is not a PNG or JPEG image") from None
-        except Image.DecompressionBombError:
-            raise doc.error(f"{what} is too large to decode (Pillow's decompression-bomb "
-                            "limit)") from None
+        except Image.DecompressionBombError as err:
+            raise doc.error(f"{what} {limits.decompression_bomb_problem(err)}") from None
         except Exception as err:  # noqa: BLE001 - Pillow raises many types for corrupt data
             raise doc.error(f"{what} cannot be decoded ({type(err).__name__}: "
                             f"{quote(str(err) or 'corrupt data')[1:-1]})") from None
@@ -75,13 +75,24 @@ class ImageDecoder:
         return rgba
 
     def _check_size(self, width: int, height: int, what: str) -> None:
-        if max(width, height) > limits.MAX_IMAGE_SIDE or min(width, height) < 1:
-            raise self.doc.error(f"{what} is {width}x{height} pixels; kurv reads images up to "
-                                 f"{limits.MAX_IMAGE_SIDE} on a side (MAX_IMAGE_SIDE)")
-        size = width * height * 4
-        if size > limits.MAX_IMAGE_BYTES:
-            raise self.doc.error(f"{what} is {width}x{height} pixels, {size} bytes decoded, "
-                                 f"more than MAX_IMAGE_BYTES = {limits.MAX_IMAGE_BYTES}")
-        if self.decoded_bytes + size > limits.MAX_TOTAL_IMAGE_BYTES:
-            raise self.doc.error(f"{what} brings the decoded images past "
-                                 f"MAX_TOTAL_IMAGE_BYTES = {limits.MAX_TOTAL_IMAGE_BYTES}")
+        problem = limits.image_size_problem(width, height, self.decoded_bytes)
+        if problem:
+            raise self.doc.error(f"{what} {problem}")
+
+
+def header_size(data: bytes) -> tuple[int, int] | None:
+    """The (width, height) an encoded image declares in its header, read without decoding
+    it; None when Pillow does not recognise `data` as an image.
+
+    Raises:
+        ValueError: the phrase for an image past Pillow's decompression-bomb limit.
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the bomb warning: image_size_problem decides
+            with Image.open(io.BytesIO(data)) as image:
+                return image.size
+    except Image.DecompressionBombError as err:
+        raise ValueError(limits.decompression_bomb_problem(err)) from None
+    except Exception:  # noqa: BLE001 - not an image Pillow knows (a material library, say)
+        return None

@@ -1,4 +1,5 @@
-"""The limits kurv's glTF reader sets on a file, so that a hostile or broken one is refused quickly.
+"""The limits kurv's model loaders set on a file, so that a hostile or broken one is refused
+quickly: the glTF reader's, and the image limits that the OBJ and PLY path (trimesh) shares.
 
 Every limit is checked before the work it bounds (a count read from the JSON, an image's size
 read from its header, a data: URI's length before decoding it), and each one has its own
@@ -7,6 +8,10 @@ and 381 nodes, the Khronos samples have at most a few hundred nodes and 4096x409
 """
 
 from __future__ import annotations
+
+import re
+
+from PIL import Image
 
 # The JSON text (a .gltf file, or a .glb's JSON chunk), bytes. Embedded data: URIs count.
 MAX_JSON_BYTES = 256 * 1024 * 1024
@@ -47,3 +52,33 @@ MAX_IMAGE_SIDE = 16384
 MAX_IMAGE_BYTES = 256 * 1024 * 1024
 # All images decoded, bytes.
 MAX_TOTAL_IMAGE_BYTES = 1024 * 1024 * 1024
+# Pixels of one image: Pillow's decompression-bomb limit, set process-wide below, so that an
+# image any library opens (trimesh's OBJ and PLY textures too) stops there, far below what the
+# GL texture size allows (16384 x 16384 = 268,435,456 on llvmpipe). It is MAX_IMAGE_BYTES as
+# RGBA8. Pillow warns above it and refuses above twice it; kurv refuses above it.
+MAX_IMAGE_PIXELS = MAX_IMAGE_BYTES // 4
+
+Image.MAX_IMAGE_PIXELS = MAX_IMAGE_PIXELS
+
+
+def image_size_problem(width: int, height: int, decoded_before: int = 0) -> str | None:
+    """What stops a `width` x `height` image from being decoded after `decoded_before` bytes
+    of other images (a phrase: "is 20000x20000 pixels, ..."), or None when it may be."""
+    if max(width, height) > MAX_IMAGE_SIDE or min(width, height) < 1:
+        return (f"is {width}x{height} pixels; kurv reads images up to {MAX_IMAGE_SIDE} on a "
+                "side (MAX_IMAGE_SIDE)")
+    size = width * height * 4
+    if size > MAX_IMAGE_BYTES:
+        return (f"is {width}x{height} pixels, {size} bytes decoded, more than "
+                f"MAX_IMAGE_BYTES = {MAX_IMAGE_BYTES}")
+    if decoded_before + size > MAX_TOTAL_IMAGE_BYTES:
+        return f"brings the decoded images past MAX_TOTAL_IMAGE_BYTES = {MAX_TOTAL_IMAGE_BYTES}"
+    return None
+
+
+def decompression_bomb_problem(err: Exception) -> str:
+    """The phrase for an image Pillow refused to open as a decompression bomb (`err`)."""
+    pixels = re.search(r"\((\d+) pixels\)", str(err))
+    count = f"{pixels.group(1)} pixels" if pixels else "too many pixels"
+    return (f"has {count}, more than kurv decodes (MAX_IMAGE_PIXELS = {MAX_IMAGE_PIXELS}, "
+            "Pillow's decompression-bomb limit)")
