@@ -220,6 +220,7 @@ def read_document(path: Path) -> Document:
         text, bin_chunk = _glb_chunks(data, path)
     else:
         text = data
+    _refuse_large_data_uris(text, path)
     raw = _parse_json(text, path)
     gltf = _build(pygltflib.GLTF2, raw, "", path)
     doc = Document(path=path, gltf=gltf, raw=raw, bin_chunk=bin_chunk)
@@ -343,6 +344,33 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
     if chunks[1:] and chunks[1][0] != GLB_BIN and bins:
         raise SceneError("corrupt binary glTF: the BIN chunk is not the second chunk", path)
     return chunks[0][1], (bins[0] if bins else None)
+
+
+def _refuse_large_data_uris(text: bytes, path: Path, most: int = 1000) -> None:
+    """Refuse a data: URI larger than MAX_DATA_URI_BYTES before the JSON is measured or
+    parsed, both of which take seconds on the 100 MB of text such a URI is.
+
+    Each JSON string starting with ``data:`` is measured as written, between its quotes, by
+    byte search (a URI holding an escape is left to the exact check after parsing, as are the
+    URIs after the first `most`). Text too short to hold such a URI is not searched.
+    """
+    if len(text) <= limits.MAX_DATA_URI_BYTES:
+        return
+    data = bytes(text) if not isinstance(text, bytes) else text
+    start = data.find(b'"data:')
+    for _ in range(most):
+        if start < 0:
+            return
+        end = data.find(b'"', start + 1)
+        end = len(data) if end < 0 else end
+        comma = data.find(b",", start, end)
+        if comma >= 0 and data.find(b"\\", start, end) < 0:
+            payload = end - comma - 1
+            size = payload * 3 // 4 if data[comma - 7:comma] == b";base64" else payload
+            if size > limits.MAX_DATA_URI_BYTES:
+                raise SceneError(f"a data: URI of about {size} bytes, more than kurv decodes "
+                                 f"(MAX_DATA_URI_BYTES = {limits.MAX_DATA_URI_BYTES})", path)
+        start = data.find(b'"data:', end + 1)
 
 
 def json_shape(text: bytes) -> tuple[int, int]:
