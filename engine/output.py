@@ -2,6 +2,7 @@
 
 Each writer renders into a temporary file in the destination folder and renames it into place,
 so a failure (bad input found late, a full disk, Ctrl-C) never leaves a partial output file.
+A missing destination folder is made (`make_folder` tells whether it had to be).
 """
 
 from __future__ import annotations
@@ -39,6 +40,25 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+
+
+def make_folder(path: str | os.PathLike) -> bool:
+    """Create the folder `path` and its missing parents; whether it was missing (a command
+    that writes into a folder it had to create says so).
+
+    Raises:
+        KurvError: the folder cannot be made (a file in the way, no permission, ...).
+    """
+    path = Path(path)
+    try:
+        if path.is_dir():
+            return False
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise KurvError("cannot make the folder: a file is in the way", path) from None
+    except OSError as err:
+        raise KurvError(f"cannot make the folder ({err.strerror or err})", path) from None
+    return True
 
 
 def _umask() -> int:

@@ -180,7 +180,7 @@ class Session:
         self._configure(loaded)
         self._scene = loaded
         for warning in self.offscreen.model.warnings:  # what the loader skipped or fixed
-            self.report(f"warning: {loaded.model}: {warning}")
+            self.report(f"warning: {KurvError(warning, loaded.model)}")  # escaped, cut
         return self
 
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,

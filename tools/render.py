@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError, working_on
+from kurv.engine.errors import KurvError, escape_controls, working_on
 from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
@@ -127,17 +127,18 @@ def run(args: argparse.Namespace) -> int:
             try:
                 with working_on(path):
                     session.open(path)
-                    _warn_if_the_camera_sees_nothing(session)
                     if turntable is not None:
+                        _warn_if_the_camera_sees_nothing(session)
                         written = _render_turntable(session, args.output, turntable)
                     elif timing.frames is not None:
+                        _warn_if_the_camera_sees_nothing(session)
                         written = _render_frames(session, args.output, timing)
-                    else:
+                    else:  # warns from the frame's depth buffer, which knows exactly
                         written = _render_one(session, args.output, several, aovs,
                                               reference_options(args, several),
                                               legend=getattr(args, "legend", True))
-                for w, note in written:
-                    print(f"wrote {w}" + (f" ({note})" if note else ""))
+                for w, note in written:  # a scene file may name it: no terminal controls
+                    print(f"wrote {escape_controls(str(w))}" + (f" ({note})" if note else ""))
             except KurvError as err:
                 failures += 1
                 print(f"kurv: {err}", file=sys.stderr)
@@ -147,14 +148,33 @@ def run(args: argparse.Namespace) -> int:
     return 2 if failures else 0
 
 
-def _warn_if_the_camera_sees_nothing(session) -> None:
-    """One warning line when the model's box lies wholly outside the view (an empty picture)."""
+def _sees_model(session) -> bool:
+    """Whether the camera may see any of the model's bounding box (a test before rendering)."""
     offscreen = session.offscreen
     w, h = offscreen.size
-    if not offscreen.camera.sees_box(offscreen.model.bounds, w / h):
-        empty = KurvError("the camera sees none of the model: the picture shows only the "
-                          "background", session.scene.source)
-        print(f"kurv: warning: {empty}", file=sys.stderr)
+    return offscreen.camera.sees_box(offscreen.model.bounds, w / h)
+
+
+def _warn_if_the_camera_sees_nothing(session) -> None:
+    """One warning line when the model's box lies wholly outside the view (an empty picture)."""
+    if not _sees_model(session):
+        print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
+
+
+def _empty_picture(session) -> KurvError:
+    """The warning (one line) for a picture in which the model covers no pixel, with why."""
+    why = ("the camera sees none of the model" if not _sees_model(session) else
+           "the model covers no pixel (too small, too far or edge-on to be seen)")
+    return KurvError(f"{why}: the picture shows only the background", session.scene.source)
+
+
+def _make_folders(targets: list[Path]) -> None:
+    """Make the folders `targets` go into, saying which ones had to be made."""
+    from kurv.engine.output import make_folder
+
+    for folder in dict.fromkeys(Path(t).parent for t in targets):
+        if make_folder(folder):
+            print(f"made folder {escape_controls(str(folder))}")
 
 
 def reference_options(args: argparse.Namespace, several: bool) -> dict:
@@ -199,11 +219,13 @@ def _render_frames(session, output: str | None, timing: _Timing) -> list[tuple[P
     shots = session.animation_shots(timing.frames, timing.fps)
     if out.suffix.lower() == ".gif":  # an animated GIF (Pillow), written when complete
         frames = list(shots)
+        _make_folders([out])
         write_gif(out, [s.image.array for s in frames], 1000 / timing.fps)
         return [(out, f"{timing.frames} frames, {frames[0].describe()}")]
     written = []
     for i, shot in enumerate(shots):
         target = out / f"{session.scene.name}_{i:04d}.png"
+        _make_folders([target])
         write_png(target, shot.image.array)
         written.append((target, shot.describe() if i == 0 else ""))
     return written
@@ -239,11 +261,13 @@ def _render_turntable(session, output: str | None, views: int) -> list[tuple[Pat
     shots = session.turntable_shots(views)
     if out.suffix.lower() == ".gif":  # every frame first: the file appears complete or not
         frames = list(shots)
+        _make_folders([out])
         write_gif(out, [s.image.array for s in frames], TURNTABLE_SECONDS * 1000 / views)
         return [(out, f"{views} views, {frames[0].describe()}")]
     written = []
     for i, shot in enumerate(shots):
         target = out / f"{name}_{i:04d}.png"
+        _make_folders([target])
         write_png(target, shot.image.array)
         written.append((target, shot.describe() if i == 0 else ""))
     return written
@@ -254,16 +278,20 @@ def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
     from kurv.engine.output import write_npy, write_png
 
     scene = session.scene
-    shot = session.shot(*dict.fromkeys(a.name for a in aovs), **reference)
+    names = list(dict.fromkeys(a.name for a in aovs))
+    shot = session.shot(*names, *([] if "depth" in names else ["depth"]), **reference)
+    if not shot.arrays["depth"].any():  # linear depth, 0 where no surface was drawn
+        print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
     image = shot.image.array
     if legend:
         from kurv.tools.legend import with_legend
 
         image = with_legend(session.offscreen, image)  # the colour bar of depth or curvature
     png = _output_path(scene, output, several)
+    targets = [aov.path_for(scene.name) for aov in aovs]
+    _make_folders([*targets, png])
     written = []
-    for aov in aovs:  # everything is rendered before anything is written
-        target = aov.path_for(scene.name)
+    for aov, target in zip(aovs, targets, strict=True):  # all rendered before any is written
         write_npy(target, shot.arrays[aov.name])
         written.append((target, ""))
     write_png(png, image)
