@@ -115,16 +115,17 @@ class DemoSession:
                                  view=opts.view, radius=opts.radius)
         assert self.offscreen.camera is not None and self.offscreen.model is not None
         self._show_radius()
-        self.scene = scene
-        self.model = self.offscreen.model
+        model = self.offscreen.model
         w, h = self.viewport()[2:]  # a fitted camera frames the model in the viewport
-        self.orbit = Orbit.from_camera(scene.resolve_camera(self.model, w / max(h, 1)))
+        orbit = Orbit.from_camera(scene.resolve_camera(model, w / max(h, 1)))
         # An animated glTF model plays its clip (the scene's [animation], else the first),
-        # looping, from the scene's time.
-        self.clip, self.clip_time = scene.pose(self.model)
-        if self.model.animation is not None and self.clip is None:
+        # looping, from the scene's time (configure checked the clip).
+        clip, clip_time = scene.pose(model)
+        self.scene, self.model, self.orbit = scene, model, orbit
+        self.clip, self.clip_time = clip, clip_time
+        if model.animation is not None and self.clip is None:
             self.clip = 0
-        self.playing = self.model.animation is not None
+        self.playing = model.animation is not None
 
     # -- animation ---------------------------------------------------------------------------
 
@@ -173,11 +174,23 @@ class DemoSession:
         self.model.set_pose(self.clip, self.clip_time)
 
     def load(self, path: str | Path) -> bool:
-        """Load another scene file; on failure keep the current scene and set `error`."""
+        """Load another scene file; on failure keep the current scene and set `error`.
+
+        Everything that can fail happens before anything shown is replaced: the scene file is
+        read, the model decoded (textures included) and checked, the camera and the pose
+        resolved and the model uploaded (`OffscreenRenderer.configure`); only then does the
+        session switch. Whatever goes wrong, a bug included, becomes the panel's one error
+        line: the window stays up with the scene it had.
+        """
         try:
             self._apply(SceneFile.load(Path(path), pipeline()))
         except KurvError as err:
             self.error = str(err)
+            return False
+        except Exception as err:  # noqa: BLE001 - a bug must not take the window down
+            reason = f"{type(err).__name__}: {err}"
+            self.error = str(KurvError(f"internal error ({reason[:200]}); please report it to "
+                                       "the kurv developers with this file", path))
             return False
         self.error = None
         self.status = f"loaded {path}"
