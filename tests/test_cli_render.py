@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from paths import REPO, SCENES
 from PIL import Image
+from refusal import refused
 
 from kurv.tools.cli import main
 
@@ -155,10 +156,7 @@ def test_bad_input_gives_one_line_status_2_and_no_output(tmp_path, capsys, gl_co
         own = {"--size", "--aov"} & {str(a) for a in args}
         extra = [] if own else ["--aov", f"depth={out_npy}", "--size", "16x16"]
         status, _, err = run(capsys, *args, "-o", out_png, *extra)
-        lines = err.strip().splitlines()
-        assert status == 2, (args, err)
-        assert len(lines) == 1 and lines[0].startswith("kurv: "), (args, err)
-        assert message in lines[0], (args, lines[0])
+        refused(status, err, message)  # exactly one stderr line, no library warning
         assert not out_png.exists() and not out_npy.exists(), args
         assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")], args
 
@@ -168,8 +166,7 @@ def test_an_unwritable_output_is_one_line(tmp_path, capsys, gl_context):
     blocker.write_text("not a folder")
     status, _, err = run(capsys, SCENES / "plane.toml", "--size", "8x8", "-o",
                          blocker / "x.png")
-    assert status == 2 and err.strip().startswith(f"kurv: {blocker / 'x.png'}: cannot write")
-    assert len(err.strip().splitlines()) == 1
+    refused(status, err, f"kurv: {blocker}: cannot make the folder: a file is in the way")
 
 
 @pytest.mark.gl
@@ -178,9 +175,7 @@ def test_bad_input_from_a_real_process_has_no_traceback(tmp_path):
     bad.write_text('model = "x.glb"\nsize = [0, 0]\n')
     proc = subprocess.run([sys.executable, "-m", "tools", "render", str(bad)], cwd=REPO,
                           capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
-    assert str(bad) in proc.stderr
+    refused(proc.returncode, proc.stderr, bad)
 
 
 @pytest.mark.gl
@@ -192,8 +187,7 @@ def test_missing_opengl_is_one_clear_line(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(moderngl, "create_standalone_context", fail)
     status, _, err = run(capsys, SCENES / "plane.toml", "-o", tmp_path / "x.png")
-    assert status == 2 and "apt-get install" in err and "eglGetDisplay failed" in err
-    assert len(err.strip().splitlines()) == 1
+    refused(status, err, "apt-get install", "eglGetDisplay failed")
 
 
 @pytest.mark.gl

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 from paths import SCENES
+from refusal import refused
 
 from kurv.effects import pipeline, registry
 from kurv.effects.base import AOEffect, AOParams
@@ -181,9 +182,8 @@ def test_render_exports_the_same_reference(constant_ao, tmp_path):
 ])
 def test_compare_rejects_bad_input_in_one_line(constant_ao, tmp_path, capsys, args, message):
     out = tmp_path / "scores.json"
-    assert _compare(SCENES / "plane.toml", "--json", out, *args) == 2
-    err = capsys.readouterr().err.strip()
-    assert message in err and len(err.splitlines()) == 1
+    refused(_compare(SCENES / "plane.toml", "--json", out, *args), capsys.readouterr().err,
+            message)
     assert not out.exists()
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from paths import REPO, SCENES
 from PIL import Image
+from refusal import refused
 
 from kurv.tools.cli import main
 from kurv.tools.demo.panel import PANEL_WIDTH
@@ -35,19 +36,15 @@ def _no_display(monkeypatch):
 
 def test_without_a_display_it_says_what_to_do(monkeypatch, capsys):
     _no_display(monkeypatch)
-    assert main(["demo", str(SCENE)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    assert "DISPLAY" in err and "kurv render" in err and "Xvfb" in err
+    refused(main(["demo", str(SCENE)]), capsys.readouterr().err, "DISPLAY", "kurv render",
+            "Xvfb")
 
 
 def test_an_unreachable_display_is_one_line(monkeypatch, capsys):
     monkeypatch.setenv("DISPLAY", ":64999")  # no X server there
     monkeypatch.delenv("MODERNGL_WINDOW", raising=False)
-    assert main(["demo", str(SCENE), "--frames", "1"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    assert "cannot open a glfw window on display ':64999'" in err and "kurv render" in err
+    refused(main(["demo", str(SCENE), "--frames", "1"]), capsys.readouterr().err,
+            "cannot open a glfw window on display ':64999'", "kurv render")
 
 
 @pytest.mark.parametrize("args, names", [
@@ -59,9 +56,7 @@ def test_an_unreachable_display_is_one_line(monkeypatch, capsys):
 ])
 def test_bad_options_fail_before_a_window_opens(monkeypatch, capsys, args, names):
     _no_display(monkeypatch)  # a bad option must be reported first, display or not
-    assert main(["demo", str(SCENE), *args]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and names in err
+    refused(main(["demo", str(SCENE), *args]), capsys.readouterr().err, names)
 
 
 def test_headless_window_renders_scripted_runs_with_set(tmp_path, capsys):
@@ -77,16 +72,15 @@ def test_headless_window_renders_scripted_runs_with_set(tmp_path, capsys):
         assert f"wrote {path}" in capsys.readouterr().out.splitlines()  # says what it wrote
         means[ambient] = image.mean()
     assert means[1.2] > means[0.1] + 30  # --set reached the composite pass
-    assert main(["demo", str(SCENE), "--window", "headless"]) == 2  # it could never be closed
-    assert "--frames" in capsys.readouterr().err
+    status = main(["demo", str(SCENE), "--window", "headless"])  # it could never be closed
+    refused(status, capsys.readouterr().err, "--frames")
 
 
 def test_a_broken_scene_file_fails_before_a_window_opens(tmp_path, capsys):
     broken = tmp_path / "broken.toml"
     broken.write_text("model = 3\n")
-    assert main(["demo", str(broken), "--window", "headless", "--frames", "1"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert str(broken) in err and "'model' must be a non-empty string" in err
+    status = main(["demo", str(broken), "--window", "headless", "--frames", "1"])
+    refused(status, capsys.readouterr().err, broken, "'model' must be a non-empty string")
 
 
 # -- under Xvfb -------------------------------------------------------------------------------

@@ -11,6 +11,7 @@ import pytest
 from gltf_builder import GltfBuilder
 from paths import SCENES
 from PIL import Image
+from refusal import refused
 
 from kurv.effects import pipeline
 from kurv.engine.errors import SceneError
@@ -215,8 +216,7 @@ def test_kurv_render_time_and_frames(tmp_path, capsys, gl_context):
     assert status == 0 and gif.n_frames == 4 and gif.info["duration"] == 100
     capsys.readouterr()
     status = main(["render", str(path), "--frames", "3", "-o", str(tmp_path / "x.png")])
-    err = capsys.readouterr().err.strip()
-    assert status == 2 and err.count("\n") == 0 and "needs -o FOLDER" in err
+    refused(status, capsys.readouterr().err, "needs -o FOLDER")
 
 
 def test_cesium_man_walks(render):

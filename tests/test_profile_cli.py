@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 from paths import REPO, SCENES
+from refusal import refused
 
 from kurv.effects import ao_effect_names
 from kurv.effects.base import AOEffect, AOParams
@@ -172,9 +173,8 @@ def test_plot_stacks_passes_in_frame_order():
 @pytest.mark.gl
 def test_unknown_effect_fails_before_anything_renders(tmp_path, capsys):
     out = tmp_path / "p.json"
-    assert main(["profile", "--effects", "none,nope", "--json", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "--effects: unknown AO effect 'nope' (known: none" in err
+    refused(main(["profile", "--effects", "none,nope", "--json", str(out)]),
+            capsys.readouterr().err, "--effects: unknown AO effect 'nope' (known: none")
     assert not out.exists()
 
 
