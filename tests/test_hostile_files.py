@@ -1,0 +1,239 @@
+"""Hostile model and scene files (issue 16): bombs refused within a second and a few hundred MiB,
+textures decoded while loading, empty pictures not passed off as successes, output folders.
+
+Every hostile file is built here (tests/hostile_files.py). Time and memory are measured around
+the load alone, in this process: the peak resident memory is reset first (Linux's
+/proc/self/clear_refs), so the growth measured is what the refusal cost.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hostile_files import (
+    bufferless_accessor_gltf,
+    bz2_bomb,
+    data_uri_gltf,
+    glb_with_png,
+    noise_png,
+    obj_with_texture,
+    png_bomb,
+    zip_bomb,
+)
+from PIL import Image
+from refusal import one_line, refused
+
+from kurv.engine.errors import SceneError
+from kurv.engine.scene import gltf_limits
+from kurv.engine.scene.gltf import load_model
+from kurv.tools.cli import main
+
+MIB = 1 << 20
+
+
+def _status(name: str) -> int:
+    """A /proc/self/status field in bytes (VmRSS, VmHWM)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(name + ":"):
+            return int(line.split()[1]) * 1024
+    raise KeyError(name)
+
+
+def _refusal_cost(path: Path) -> tuple[str, float, int | None]:
+    """(the SceneError's line, seconds, peak memory growth in bytes or None) of loading
+    `path`, which must be refused."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")  # peak RSS := current RSS
+        before = _status("VmRSS")
+    except OSError:
+        before = None
+    start = time.perf_counter()
+    with pytest.raises(SceneError) as refusal:
+        load_model(path)
+    seconds = time.perf_counter() - start
+    growth = None if before is None else _status("VmHWM") - before
+    return str(refusal.value), seconds, growth
+
+
+def _render(capsys, *args):
+    status = main(["render", *map(str, args)])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+# -- item 3: compression and embedded data ----------------------------------------------------
+
+def _bombs(tmp_path: Path):
+    """(what, file, words its refusal must contain) for each kind of bomb."""
+    limit = gltf_limits.MAX_DATA_URI_BYTES
+    obj_folder = tmp_path / "obj"
+    obj_folder.mkdir()
+    return [
+        ("ZIP archive inflating to 256 MiB", zip_bomb(tmp_path / "model.zip"),
+         "unsupported model format '.zip'"),
+        ("bzip2 file inflating to 4 GiB", bz2_bomb(tmp_path / "model.obj.bz2"),
+         "unsupported model format '.bz2'"),
+        ("data: URI one byte past the limit", data_uri_gltf(tmp_path / "uri.gltf", limit + 1),
+         "MAX_DATA_URI_BYTES"),
+        ("bufferless accessor of 1e8 elements",
+         bufferless_accessor_gltf(tmp_path / "accessor.gltf", 10**8), "MAX_ACCESSOR_ELEMENTS"),
+        # 12000 x 12000 is past twice the limit: Pillow itself refuses it, as kurv set it to.
+        ("12000x12000 PNG in a GLB", glb_with_png(tmp_path / "bomb.glb", png_bomb(12000, 12000)),
+         "MAX_IMAGE_PIXELS"),
+        # 9000 x 9000 is below Pillow's default limit (89,478,485 pixels): kurv's own.
+        ("9000x9000 PNG in a GLB", glb_with_png(tmp_path / "9k.glb", png_bomb(9000, 9000)),
+         "MAX_IMAGE_BYTES"),
+        ("12000x12000 PNG as an OBJ's texture", obj_with_texture(obj_folder,
+                                                                  png_bomb(12000, 12000)),
+         "MAX_IMAGE_PIXELS"),
+        ("9000x9000 PNG as an OBJ's texture", obj_with_texture(obj_folder, png_bomb(9000, 9000),
+                                                               name="nine"),
+         "MAX_IMAGE_BYTES"),
+    ]
+
+
+def test_bombs_are_refused_within_a_second_and_a_few_hundred_mib(tmp_path):
+    for what, path, words in _bombs(tmp_path):
+        line, seconds, growth = _refusal_cost(path)
+        assert words in line and str(path) in line, (what, line)
+        assert seconds < 1.0, (what, seconds)
+        if growth is not None:
+            # The data: URI's file is read whole (89 MiB); nothing is decompressed or decoded.
+            assert growth < 256 * MIB, (what, growth / MIB)
+
+
+def test_bombs_from_the_command_line_are_one_line_and_leave_nothing(tmp_path, capsys,
+                                                                    gl_context):
+    out = tmp_path / "out"
+    for what, path, words in _bombs(tmp_path):
+        status, stdout, err = _render(capsys, path, "-o", out / "x.png", "--size", "16x12")
+        line = refused(status, err, path)
+        assert stdout == "" and not out.exists(), what
+        # An archive is not even taken for a model: the command line names what it reads.
+        assert words in line or "not a scene file (.toml) or a model file" in line, line
+
+
+def test_a_scene_file_cannot_smuggle_an_archive_in(tmp_path, capsys, gl_context):
+    zip_bomb(tmp_path / "model.zip")
+    scene = tmp_path / "scene.toml"
+    scene.write_text('model = "model.zip"\n')
+    status, _, err = _render(capsys, scene, "-o", tmp_path / "x.png")
+    refused(status, err, scene, "not a supported model format")
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_pillow_limit_is_set_below_what_the_gl_texture_size_allows(gl_context):
+    side = gl_context.info["GL_MAX_TEXTURE_SIZE"]
+    assert Image.MAX_IMAGE_PIXELS == gltf_limits.MAX_IMAGE_PIXELS
+    assert gltf_limits.MAX_IMAGE_PIXELS * 4 == gltf_limits.MAX_IMAGE_BYTES
+    # Pillow refuses outright above twice its limit, kurv above the limit itself.
+    assert 2 * Image.MAX_IMAGE_PIXELS < side * side
+    assert gltf_limits.MAX_IMAGE_SIDE <= side
+
+
+def test_the_limit_is_exact_on_both_paths(tmp_path, monkeypatch):
+    # At the limit an image is read, one pixel past it is refused: for the glTF reader and for
+    # an OBJ's texture alike (the limit is lowered so that the images stay small).
+    monkeypatch.setattr(gltf_limits, "MAX_IMAGE_BYTES", 64 * 64 * 4)
+    folder = tmp_path / "obj"
+    folder.mkdir()
+    for size, ok in ((64, True), (65, False)):
+        png = png_bomb(size, 64)
+        for path in (glb_with_png(tmp_path / f"{size}.glb", png),
+                     obj_with_texture(folder, png, name=f"t{size}")):
+            if ok:
+                assert load_model(path).batches[0].texture.size == (size, 64)
+            else:
+                with pytest.raises(SceneError, match=f"is {size}x64 pixels, .*MAX_IMAGE_BYTES"):
+                    load_model(path)
+
+
+# -- item 7's loader half: textures decoded while loading ------------------------------------
+
+def test_an_obj_texture_is_decoded_while_loading(tmp_path):
+    png = noise_png(16, seed=3)
+    model = load_model(obj_with_texture(tmp_path, png))
+    texture = model.batches[0].texture
+    assert texture.mode == "RGBA" and texture.size == (16, 16)
+    expected = np.asarray(Image.open(tmp_path / "model.png").convert("RGBA"))
+    assert np.array_equal(np.asarray(texture), expected)  # the pixels, not a lazy file
+
+
+def test_a_truncated_obj_texture_is_refused_while_loading(tmp_path, capsys, gl_context):
+    png = noise_png(64, seed=4)
+    path = obj_with_texture(tmp_path, png[: len(png) // 2])
+    with pytest.raises(SceneError, match="image 'model.png' cannot be decoded"):
+        load_model(path)
+    status, _, err = _render(capsys, path, "-o", tmp_path / "x.png", "--size", "16x12")
+    refused(status, err, path, "cannot be decoded")
+    assert not (tmp_path / "x.png").exists()
+
+
+# -- item 4: no empty picture passed off as a success -----------------------------------------
+
+@pytest.mark.parametrize("vertices, words", [
+    ("v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\n", "beyond float32's range"),
+    ("v 0 0 0\nv 1e39 0 0\nv 0 1 0\n", "beyond float32's range"),  # finite, inf in float32
+    ("v 0 0 0\nv inf 0 0\nv 0 1 0\n", "NaN or infinite"),
+])
+def test_coordinates_the_gpu_cannot_draw_are_refused(tmp_path, capsys, gl_context, vertices,
+                                                     words):
+    path = tmp_path / "huge.obj"
+    path.write_text(vertices + "f 1 2 3\n")
+    status, _, err = _render(capsys, path, "-o", tmp_path / "x.png", "--size", "16x12")
+    refused(status, err, path, words)
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_an_overflowing_node_transform_is_refused(tmp_path, capsys, gl_context):
+    from gltf_builder import GltfBuilder
+
+    b = GltfBuilder()
+    b.scene(b.node(mesh=b.mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]]), scale=[1e300] * 3))
+    path = b.write_gltf(tmp_path / "overflow.gltf")
+    status, _, err = _render(capsys, path, "-o", tmp_path / "x.png", "--size", "16x12")
+    refused(status, err, path, "overflow")
+
+
+@pytest.mark.parametrize("scene", [
+    # A model 1e-30 across: framed, but far below a pixel (and float32's resolution).
+    "model = 'tiny.obj'\n",
+    # A camera that looks away from the model.
+    "model = 'unit.obj'\n[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 6]\n",
+])
+def test_a_render_that_covers_no_pixel_warns_in_one_line(tmp_path, capsys, gl_context, scene):
+    (tmp_path / "tiny.obj").write_text("v 0 0 0\nv 1e-30 0 0\nv 0 1e-30 0\nf 1 2 3\n")
+    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    path = tmp_path / "scene.toml"
+    path.write_text(scene)
+    out, depth = tmp_path / "x.png", tmp_path / "d.npy"
+    status, stdout, err = _render(capsys, path, "-o", out, "--size", "32x24", "--aov",
+                                  f"depth={depth}")
+    line = one_line(err, path, "covers no pixel")
+    assert status == 0 and line.startswith("kurv: warning: ")
+    assert not np.load(depth).any() and Image.open(out).size == (32, 24)  # it is empty
+
+
+def test_a_render_that_covers_pixels_says_nothing(tmp_path, capsys, gl_context):
+    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    status, _, err = _render(capsys, tmp_path / "unit.obj", "-o", tmp_path / "x.png", "--size",
+                             "32x24")
+    assert status == 0 and err == ""
+
+
+# -- item 1: -o making a folder says so -------------------------------------------------------
+
+def test_a_missing_output_folder_is_made_and_said(tmp_path, capsys, gl_context):
+    model = tmp_path / "unit.obj"
+    model.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    png, npy = tmp_path / "new" / "deep" / "x.png", tmp_path / "arrays" / "d.npy"
+    status, out, err = _render(capsys, model, "-o", png, "--aov", f"depth={npy}", "--size",
+                               "16x12")
+    assert status == 0 and err == ""
+    assert out.splitlines() == [f"made folder {npy.parent}", f"made folder {png.parent}",
+                                f"wrote {npy}", f"wrote {png}"]
+    status, out, _ = _render(capsys, model, "-o", png, "--size", "16x12")
+    assert status == 0 and out.splitlines() == [f"wrote {png}"]  # it exists now: no word
