@@ -51,9 +51,19 @@ def cut(text: str, limit: int) -> str:
     return f"{text[:max(limit - 24, 8)]}... ({len(text)} characters)"
 
 
+def printable(text: str, limit: int) -> str:
+    """`text` escaped (`escape_controls`) and cut to about `limit` characters, saying how long
+    it was. Only the characters kept are escaped: a 20 MB value costs what a short one does
+    (escaping all of it first took seconds)."""
+    escaped = escape_controls(text[:limit])
+    if len(text) <= limit and len(escaped) <= limit:
+        return escaped
+    return f"{escaped[:max(limit - 24, 8)]}... ({len(text)} characters)"
+
+
 def quote(value: object, limit: int = MAX_QUOTED_CHARS) -> str:
     """A value from a file for a message: in single quotes, escaped (`escape_controls`), cut."""
-    return "'" + cut(escape_controls(str(value)), limit) + "'"
+    return "'" + printable(str(value), limit) + "'"
 
 
 class KurvError(Exception):
@@ -71,7 +81,7 @@ class KurvError(Exception):
 
     def __str__(self) -> str:
         text = f"{self.source}: {self.message}" if self.source else self.message
-        return cut(escape_controls(text), MAX_LINE_CHARS)
+        return printable(text, MAX_LINE_CHARS)
 
 
 class ParamError(KurvError):

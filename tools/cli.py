@@ -34,10 +34,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line (``kurv: --size: expected one argument``)."""
 
     def error(self, message: str):
-        from kurv.engine.errors import escape_controls
+        from kurv.engine.errors import printable
 
         message = message.removeprefix("argument ")
-        print(f"{PROG}: {escape_controls(message)} (see '{self.prog} --help')", file=sys.stderr)
+        print(f"{PROG}: {printable(message, 300)} (see '{self.prog} --help')", file=sys.stderr)
         sys.exit(2)
 
 
@@ -84,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `kurv` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
-    from kurv.engine.errors import KurvError, escape_controls, source_of  # after parsing
+    from kurv.engine.errors import KurvError, printable, source_of  # after parsing
 
     debug = getattr(args, "debug", False)
     previous = signal.signal(signal.SIGTERM, _terminate)
@@ -103,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             traceback.print_exc()
         where = source_of(err)
-        reason = escape_controls(f"{type(err).__name__}: {err}")[:200]
+        reason = printable(f"{type(err).__name__}: {err}", 200)
         print(f"{PROG}: {where + ': ' if where else ''}internal error ({reason}); please "
               f"report it to the kurv developers with this file and this line (run with "
               f"--debug for the traceback)", file=sys.stderr)
@@ -130,14 +130,14 @@ def _library_warnings(debug: bool):
 
 
 def _warning_line(caught: list) -> str:
-    from kurv.engine.errors import escape_controls
+    from kurv.engine.errors import printable
 
     first = caught[0]
     more = f" and {len(caught) - 1} more" if len(caught) > 1 else ""
     module = first.filename.rsplit("site-packages/", 1)[-1]
-    return escape_controls(f"library warning ({first.category.__name__} in {module}: "
-                           f"{first.message}){more}; the result may be wrong, --debug shows "
-                           "where")[:300]
+    return printable(f"library warning ({first.category.__name__} in {module}: "
+                     f"{first.message}){more}; the result may be wrong, --debug shows where",
+                     300)
 
 
 if __name__ == "__main__":
