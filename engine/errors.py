@@ -80,8 +80,11 @@ class KurvError(Exception):
         self.source = None if source is None else str(source)
 
     def __str__(self) -> str:
-        text = f"{self.source}: {self.message}" if self.source else self.message
-        return printable(text, MAX_LINE_CHARS)
+        if not self.source:
+            return printable(self.message, MAX_LINE_CHARS)
+        # A long path must not push out what is wrong: the file gets at most half the line.
+        source = printable(self.source, MAX_LINE_CHARS // 2)
+        return f"{source}: {printable(self.message, MAX_LINE_CHARS - len(source) - 2)}"
 
 
 class ParamError(KurvError):
