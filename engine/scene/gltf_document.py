@@ -27,6 +27,7 @@ from urllib.parse import unquote, unquote_to_bytes, urlparse
 import numpy as np
 import pygltflib
 
+from kurv.engine import errors
 from kurv.engine.errors import SceneError
 from kurv.engine.scene import gltf_limits as limits
 
@@ -52,19 +53,12 @@ _IDENTIFIER = re.compile(r"[A-Za-z0-9_.\-]{1,80}")
 
 
 def quote(text: Any, limit: int = 80) -> str:
-    """`text` from a file, safe to print in a one-line message: in single quotes, control
-    characters and quotes escaped, cut to `limit` characters with its full length said."""
+    """`text` from a file, safe to print in a one-line message: kurv's one `quote`
+    (engine/errors.py: in single quotes, control characters escaped, cut to `limit` characters
+    with its full length said); numbers stay bare."""
     if isinstance(text, int | float) and not isinstance(text, bool):
         return repr(text)
-    text = str(text)
-    cut = text[:limit]
-    escaped = "".join(
-        c if c.isprintable() and c not in "'\\" else
-        ("\\" + c if c in "'\\" else c.encode("unicode_escape").decode("ascii"))
-        for c in cut
-    )
-    suffix = f"... ({len(text)} characters)" if len(text) > limit else ""
-    return f"'{escaped}'{suffix}"
+    return errors.quote(text, limit)
 
 
 def name(text: Any) -> str:
@@ -170,7 +164,15 @@ class Document:
 
 
 def resolve_uri(root: Path, uri: str, source: Path) -> Path:
-    """The file a relative URI names inside `root`, or a SceneError naming `source`."""
+    """The file a relative URI names inside `root`, or a SceneError naming `source`.
+
+    A URI longer than MAX_URI_CHARS is refused before it is parsed: no file path is that
+    long, and resolving one costs time in proportion to its components (21 MB of ``../``
+    took minutes).
+    """
+    if len(uri) > limits.MAX_URI_CHARS:
+        raise SceneError(f"refusing reference {quote(uri)}: longer than any file path "
+                         f"(MAX_URI_CHARS = {limits.MAX_URI_CHARS})", source)
     stripped = uri.strip()
     parsed = urlparse(stripped)
     if parsed.scheme or parsed.netloc or stripped.startswith("//"):

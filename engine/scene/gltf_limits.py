@@ -25,6 +25,9 @@ MAX_JSON_OBJECTS = 500_000
 MAX_BUFFER_BYTES = 2 * 1024 * 1024 * 1024
 # A data: URI's decoded payload, bytes (a buffer or an image embedded in the JSON).
 MAX_DATA_URI_BYTES = 64 * 1024 * 1024
+# A URI naming a file, characters (Linux's PATH_MAX is 4096 bytes); checked before it is
+# resolved, for glTF buffers and images and for the files an OBJ or PLY refers to.
+MAX_URI_CHARS = 4096
 # Nodes in the file.
 MAX_NODES = 100_000
 # Depth of the node hierarchy (a root is at depth 1).
