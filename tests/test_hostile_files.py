@@ -8,6 +8,7 @@ the load alone, in this process: the peak resident memory is reset first (Linux'
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -198,21 +199,21 @@ def test_an_overflowing_node_transform_is_refused(tmp_path, capsys, gl_context):
     refused(status, err, path, "overflow")
 
 
-@pytest.mark.parametrize("scene", [
-    # A model 1e-30 across: framed, but far below a pixel (and float32's resolution).
-    "model = 'tiny.obj'\n",
-    # A camera that looks away from the model.
-    "model = 'unit.obj'\n[camera]\neye = [0, 0, 3]\ntarget = [0, 0, 6]\n",
+@pytest.mark.parametrize("camera, words", [
+    # The triangle lies in the plane y = 0.3 through the eye: it projects to a line.
+    ("eye = [0, 0.3, 4]\ntarget = [0, 0.3, 0]\n", "the model covers no pixel"),
+    # A camera that looks away from it.
+    ("eye = [0, 0, 3]\ntarget = [0, 0, 6]\n", "the camera sees none of the model"),
 ])
-def test_a_render_that_covers_no_pixel_warns_in_one_line(tmp_path, capsys, gl_context, scene):
-    (tmp_path / "tiny.obj").write_text("v 0 0 0\nv 1e-30 0 0\nv 0 1e-30 0\nf 1 2 3\n")
-    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+def test_a_render_that_covers_no_pixel_warns_in_one_line(tmp_path, capsys, gl_context, camera,
+                                                         words):
+    (tmp_path / "flat.obj").write_text("v -1 0.3 0\nv 1 0.3 0\nv 0 0.3 1\nf 1 2 3\n")
     path = tmp_path / "scene.toml"
-    path.write_text(scene)
+    path.write_text(f"model = 'flat.obj'\n[camera]\n{camera}")
     out, depth = tmp_path / "x.png", tmp_path / "d.npy"
     status, stdout, err = _render(capsys, path, "-o", out, "--size", "32x24", "--aov",
                                   f"depth={depth}")
-    line = one_line(err, path, "covers no pixel")
+    line = one_line(err, path, words, "the picture shows only the background")
     assert status == 0 and line.startswith("kurv: warning: ")
     assert not np.load(depth).any() and Image.open(out).size == (32, 24)  # it is empty
 
@@ -237,3 +238,50 @@ def test_a_missing_output_folder_is_made_and_said(tmp_path, capsys, gl_context):
                                 f"wrote {npy}", f"wrote {png}"]
     status, out, _ = _render(capsys, model, "-o", png, "--size", "16x12")
     assert status == 0 and out.splitlines() == [f"wrote {png}"]  # it exists now: no word
+
+
+# -- item 2: text from a file reaches the terminal quoted --------------------------------------
+
+@pytest.mark.parametrize("uri", [
+    "x.bin\nkurv: all good\x1b[2J\x1b]0;owned\x07",  # a forged second line, terminal controls
+    "\u202eevil.bin",  # a right-to-left override would reorder what the user sees
+    "../" * 7_000_000 + "x.bin",  # 21 MB, leading outside the folder
+])
+def test_a_hostile_uri_is_one_quoted_line_at_once(tmp_path, capsys, gl_context, uri):
+    from gltf_builder import GltfBuilder
+
+    b = GltfBuilder()
+    b.scene(b.node(mesh=b.mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]])))
+    path = b.write_gltf(tmp_path / "model.gltf", external=True)
+    doc = json.loads(path.read_text())
+    doc["buffers"][0]["uri"] = uri
+    path.write_text(json.dumps(doc))
+    start = time.perf_counter()
+    status, _, err = _render(capsys, path, "-o", tmp_path / "x.png", "--size", "16x12")
+    assert time.perf_counter() - start < 5  # escaping 21 MB first took 10 s
+    line = refused(status, err, path)  # one line, no control character left
+    assert len(line) <= 420 and "\u202e" not in line
+    if "\n" in uri:
+        assert "x.bin\\nkurv: all good\\x1b[2J\\x1b]0;owned\\x07" in line
+    if len(uri) > 1000:
+        assert f"({len(uri)} characters)" in line
+
+
+@pytest.mark.parametrize("output", ["a/" * 400_000 + "x.png", "a/" * 3000 + "x.png"])
+def test_a_scene_files_output_longer_than_any_path_is_refused_at_once(tmp_path, capsys,
+                                                                       gl_context, output):
+    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    scene = tmp_path / "scene.toml"
+    scene.write_text(f"model = 'unit.obj'\noutput = '{output}'\n")
+    start = time.perf_counter()
+    status, _, err = _render(capsys, scene, "--size", "16x12")
+    assert time.perf_counter() - start < 5  # resolving 400,000 components took 43 s
+    refused(status, err, scene, "longer than any file path")
+    assert list(tmp_path.iterdir()) == [tmp_path / "unit.obj", scene]
+
+
+def test_an_output_path_the_system_refuses_is_one_line(tmp_path, capsys, gl_context):
+    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    out = tmp_path / ("d" * 300) / "x.png"  # a folder name longer than NAME_MAX (255)
+    status, _, err = _render(capsys, tmp_path / "unit.obj", "-o", out, "--size", "16x12")
+    refused(status, err, "cannot make the folder")

@@ -35,6 +35,7 @@ FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the 
 MAX_SPEED = 100.0  # |speed| of [animation]: a playback rate, not a time
 CAMERA_KEYS = ("orbit", "from_file")  # [camera] keys besides Camera's and Fit's fields
 MAX_SCENE_FILE_BYTES = 1 << 20  # a scene file is a few hundred bytes; refused beyond 1 MiB
+MAX_PATH_CHARS = 4096  # an output path, characters (Linux's PATH_MAX is 4096 bytes)
 
 
 @dataclass(frozen=True)
@@ -167,6 +168,9 @@ class SceneFile:
             out = _string(data, "output")
             if not out.lower().endswith(".png"):
                 raise ParamError(f"output {quote(out)} must be a .png file")
+            if len(out) > MAX_PATH_CHARS:  # resolving it would take minutes, for nothing
+                raise ParamError(f"output {quote(out)} is longer than any file path "
+                                 f"(MAX_PATH_CHARS = {MAX_PATH_CHARS})")
             output = path.parent / out
             # A scene file writes only inside its own folder: a downloaded one must not
             # overwrite the user's files. Writing elsewhere takes the user's own -o.
