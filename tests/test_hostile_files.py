@@ -9,6 +9,9 @@ the load alone, in this process: the peak resident memory is reset first (Linux'
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -24,6 +27,7 @@ from hostile_files import (
     png_bomb,
     zip_bomb,
 )
+from paths import REPO, SCENES
 from PIL import Image
 from refusal import one_line, refused
 
@@ -285,3 +289,25 @@ def test_an_output_path_the_system_refuses_is_one_line(tmp_path, capsys, gl_cont
     out = tmp_path / ("d" * 300) / "x.png"  # a folder name longer than NAME_MAX (255)
     status, _, err = _render(capsys, tmp_path / "unit.obj", "-o", out, "--size", "16x12")
     refused(status, err, "cannot make the folder")
+
+
+# -- item 6: no hidden temporary file left by a signal ----------------------------------------
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
+def test_a_signal_while_the_png_is_written_leaves_no_temporary_file(tmp_path, signum):
+    # The signal is sent the moment the hidden temporary file appears (the PNG of a large
+    # frame takes a second or so to encode), twice: the second must not cut the clean-up short.
+    out = tmp_path / "out.png"
+    proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", "render",
+                             str(SCENES / "plane.toml"), "-o", str(out), "--size", "3000x3000",
+                             "--effect", "none"], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".out.png.*")) and proc.poll() is None:
+        assert time.monotonic() < deadline, "the temporary file never appeared"
+        time.sleep(0.002)
+    proc.send_signal(signum)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signum, err
+    assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())

@@ -10,8 +10,8 @@ command-line arguments) print one line and exit with status 2. Anything else is 
 last-resort catch prints one line naming the file being worked on and asking for a report, and
 exits with status `INTERNAL_ERROR` (``--debug`` shows the traceback instead). Warnings that
 libraries raise (numpy's overflow, ...) are not let through as stray lines: a command that
-succeeds anyway says so in one ``kurv: warning`` line. SIGTERM ends a command as Ctrl-C does,
-so no temporary output file is left behind.
+succeeds anyway says so in one ``kurv: warning`` line. SIGTERM and SIGHUP end a command as
+Ctrl-C does, so no temporary output file is left behind.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ from collections.abc import Sequence
 
 PROG = "kurv"
 INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE: a bug in kurv, not a problem with the input
-TERMINATED = 143  # 128 + SIGTERM, as a shell reports it
+TERMINATED = 143  # 128 + SIGTERM, as a shell reports it (SIGHUP: 129)
+ENDING_SIGNALS = ("SIGTERM", "SIGHUP")  # a kill, a closed terminal: both unwind as Ctrl-C does
 
 
 class _Parser(argparse.ArgumentParser):
@@ -87,7 +88,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from kurv.engine.errors import KurvError, printable, source_of  # after parsing
 
     debug = getattr(args, "debug", False)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = {name: signal.signal(getattr(signal, name), _terminate)
+                for name in ENDING_SIGNALS if hasattr(signal, name)}
     try:
         with _library_warnings(debug) as caught:
             status = args.func(args)
@@ -109,13 +111,19 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"--debug for the traceback)", file=sys.stderr)
         return INTERNAL_ERROR
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
     return int(status or 0)
 
 
 def _terminate(signum, frame):
-    """SIGTERM: unwind like Ctrl-C (``finally`` blocks remove temporary files), then exit."""
-    raise SystemExit(TERMINATED)
+    """SIGTERM or SIGHUP: unwind like Ctrl-C (``finally`` blocks remove temporary files), then
+    exit with 128 + the signal's number. Further ending signals are ignored from here on, so
+    that a second one (a supervisor's repeated kill) cannot cut the clean-up short."""
+    for name in ENDING_SIGNALS:
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    raise SystemExit(128 + signum)
 
 
 @contextlib.contextmanager
