@@ -296,10 +296,11 @@ def test_an_output_path_the_system_refuses_is_one_line(tmp_path, capsys, gl_cont
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_while_the_png_is_written_leaves_no_temporary_file(tmp_path, signum):
     # The signal is sent the moment the hidden temporary file appears (the PNG of a large
-    # frame takes a second or so to encode), twice: the second must not cut the clean-up short.
+    # frame takes a while to encode), twice: the second must not cut the clean-up short.
+    # 2000x2000 keeps the child under 400 MiB: other tests read the children's peak memory.
     out = tmp_path / "out.png"
     proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", "render",
-                             str(SCENES / "plane.toml"), "-o", str(out), "--size", "3000x3000",
+                             str(SCENES / "plane.toml"), "-o", str(out), "--size", "2000x2000",
                              "--effect", "none"], cwd=REPO, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
