@@ -211,6 +211,9 @@ def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, mat
         raise SceneError(f"mesh {quote(name)} has vertex coordinates beyond float32's range "
                          f"(up to {np.abs(positions).max():.3g})", path)
     faces = np.asarray(geom.faces, dtype=np.int64)
+    if faces.size and (faces.min() < 0 or faces.max() >= len(positions)):  # a PLY's, say
+        raise SceneError(f"mesh {quote(name)} has face indices outside its {len(positions)} "
+                         f"vertices (from {faces.min()} to {faces.max()})", path)
     if np.linalg.det(linear) < 0:  # a mirroring transform turns the winding inside out
         faces = faces[:, [0, 2, 1]]
     normals = None
