@@ -312,3 +312,24 @@ def test_a_signal_while_the_png_is_written_leaves_no_temporary_file(tmp_path, si
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signum, err
     assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())
+
+
+def test_an_output_name_with_terminal_controls_is_printed_escaped(tmp_path, capsys, gl_context):
+    (tmp_path / "unit.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    scene = tmp_path / "scene.toml"
+    scene.write_text('model = "unit.obj"\noutput = "sub/\\u001b]0;owned\\u0007.png"\n')
+    status, out, err = _render(capsys, scene, "--size", "16x12")
+    assert status == 0 and err == ""
+    assert "\x1b" not in out and "\x07" not in out
+    assert f"wrote {tmp_path}/sub/\\x1b]0;owned\\x07.png" in out.splitlines()
+    assert (tmp_path / "sub" / "\x1b]0;owned\x07.png").exists()  # the file has its name
+
+
+@pytest.mark.parametrize("index", ["7", "-1"])
+def test_a_ply_face_index_outside_its_vertices_is_refused(tmp_path, capsys, gl_context, index):
+    path = tmp_path / "model.ply"
+    path.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                    f"end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 {index}\n")
+    status, _, err = _render(capsys, path, "-o", tmp_path / "x.png", "--size", "16x12")
+    refused(status, err, path, "face indices outside its 3 vertices")  # was an IndexError
