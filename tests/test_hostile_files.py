@@ -238,10 +238,13 @@ def test_a_missing_output_folder_is_made_and_said(tmp_path, capsys, gl_context):
     status, out, err = _render(capsys, model, "-o", png, "--aov", f"depth={npy}", "--size",
                                "16x12")
     assert status == 0 and err == ""
-    assert out.splitlines() == [f"made folder {npy.parent}", f"made folder {png.parent}",
-                                f"wrote {npy}", f"wrote {png}"]
+    lines = out.splitlines()
+    assert lines[:3] == [f"made folder {npy.parent}", f"made folder {png.parent}",
+                         f"wrote {npy}"]
+    assert lines[3].startswith(f"wrote {png} (") and len(lines) == 4
     status, out, _ = _render(capsys, model, "-o", png, "--size", "16x12")
-    assert status == 0 and out.splitlines() == [f"wrote {png}"]  # it exists now: no word
+    lines = out.splitlines()
+    assert status == 0 and len(lines) == 1 and lines[0].startswith(f"wrote {png} (")  # no word
 
 
 # -- item 2: text from a file reaches the terminal quoted --------------------------------------
@@ -296,22 +299,31 @@ def test_an_output_path_the_system_refuses_is_one_line(tmp_path, capsys, gl_cont
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_while_the_png_is_written_leaves_no_temporary_file(tmp_path, signum):
     # The signal is sent the moment the hidden temporary file appears (the PNG of a large
-    # frame takes a while to encode), twice: the second must not cut the clean-up short.
-    # 2000x2000 keeps the child under 400 MiB: other tests read the children's peak memory.
+    # frame takes about 0.1 s to encode), twice: the second must not cut the clean-up short.
+    # Where the render wins the race on a busy machine (the file was complete before the
+    # signal came), it is tried again. 2000x2000 keeps the child under 400 MiB: other tests
+    # read the children's peak memory.
     out = tmp_path / "out.png"
-    proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", "render",
-                             str(SCENES / "plane.toml"), "-o", str(out), "--size", "2000x2000",
-                             "--effect", "none"], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while not list(tmp_path.glob(".out.png.*")) and proc.poll() is None:
-        assert time.monotonic() < deadline, "the temporary file never appeared"
-        time.sleep(0.002)
-    proc.send_signal(signum)
-    proc.send_signal(signum)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 128 + signum, err
-    assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())
+    for _ in range(5):
+        proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", "render",
+                                 str(SCENES / "plane.toml"), "-o", str(out), "--size",
+                                 "2000x2000", "--effect", "none"], cwd=REPO,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".out.png.*")) and proc.poll() is None:
+            assert time.monotonic() < deadline, "the temporary file never appeared"
+            time.sleep(0.001)
+        proc.send_signal(signum)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        assert not list(tmp_path.glob(".out.png.*")), err  # never a temporary file left
+        if out.exists():  # the PNG was complete before the signal came: again
+            out.unlink()
+            continue
+        assert proc.returncode == 128 + signum, err
+        assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())
+        return
+    pytest.fail("every render finished before the signal reached it")
 
 
 def test_an_output_name_with_terminal_controls_is_printed_escaped(tmp_path, capsys, gl_context):
@@ -321,7 +333,7 @@ def test_an_output_name_with_terminal_controls_is_printed_escaped(tmp_path, caps
     status, out, err = _render(capsys, scene, "--size", "16x12")
     assert status == 0 and err == ""
     assert "\x1b" not in out and "\x07" not in out
-    assert f"wrote {tmp_path}/sub/\\x1b]0;owned\\x07.png" in out.splitlines()
+    assert out.splitlines()[1].startswith(f"wrote {tmp_path}/sub/\\x1b]0;owned\\x07.png (")
     assert (tmp_path / "sub" / "\x1b]0;owned\x07.png").exists()  # the file has its name
 
 

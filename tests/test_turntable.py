@@ -48,7 +48,8 @@ def test_turntable_writes_n_views_and_the_first_is_the_scenes_view(tmp_path, cap
     printed = capsys.readouterr().out.splitlines()
     names = [f"box_corner_{i:04d}.png" for i in range(4)]
     assert sorted(p.name for p in out.iterdir()) == names
-    assert printed[0].startswith(f"wrote {out / names[0]} (none, radius ") and len(printed) == 4
+    assert printed[0] == f"made folder {out}"  # -o named a folder that was not there
+    assert printed[1].startswith(f"wrote {out / names[0]} (none, radius ") and len(printed) == 5
     single = tmp_path / "single.png"
     assert main(["render", str(CORNER), "--size", "64x48", "-o", str(single)]) == 0
     np.testing.assert_array_equal(np.asarray(Image.open(out / names[0])),
