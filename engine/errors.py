@@ -82,8 +82,10 @@ class KurvError(Exception):
     def __str__(self) -> str:
         if not self.source:
             return printable(self.message, MAX_LINE_CHARS)
-        # A long path must not push out what is wrong: the file gets at most half the line.
-        source = printable(self.source, MAX_LINE_CHARS // 2)
+        # A long path must not push out what is wrong: the message keeps up to half the line,
+        # the file gets the rest.
+        needs = min(len(printable(self.message, MAX_LINE_CHARS)), MAX_LINE_CHARS // 2)
+        source = printable(self.source, MAX_LINE_CHARS - 2 - needs)
         return f"{source}: {printable(self.message, MAX_LINE_CHARS - len(source) - 2)}"
 
 
