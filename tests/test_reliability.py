@@ -9,7 +9,9 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import pytest
 from paths import REPO, SCENES
@@ -20,24 +22,32 @@ from kurv.tools.cli import INTERNAL_ERROR, main
 PLANE = SCENES / "assets" / "analytic" / "plane.glb"
 
 
-def _kurv(*args):
-    """`kurv` in a fresh process: (completed process, its peak resident MiB).
+# Runs `kurv` and, at its exit, writes its own peak resident memory (VmHWM, KiB) to argv[1].
+_LAUNCHER = """
+import atexit, runpy, sys
+report = sys.argv.pop(1)
+def peak():
+    with open('/proc/self/status') as status, open(report, 'w') as out:
+        out.write(next(line.split()[1] for line in status if line.startswith('VmHWM:')))
+atexit.register(peak)
+runpy.run_module('kurv.tools.cli', run_name='__main__')
+"""
 
-    The peak is read from /proc (VmHWM) while it runs: a child's ru_maxrss also counts the
-    memory of the test process it was started from."""
-    proc = subprocess.Popen([sys.executable, "-m", "kurv.tools.cli", *map(str, args)],
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    peak = 0.0
-    while proc.poll() is None:
-        try:
-            with open(f"/proc/{proc.pid}/status") as f:
-                peak = max([peak] + [int(line.split()[1]) / 1024 for line in f
-                                     if line.startswith("VmHWM:")])
-        except OSError:
-            pass
-        time.sleep(0.01)
-    out, err = proc.communicate()
-    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err), peak
+
+def _kurv(*args, timeout=120, **kwargs):
+    """`kurv` in a fresh process: (completed process, its own peak resident MiB).
+
+    The peak is the child's VmHWM, read as it exits: RUSAGE_CHILDREN's ru_maxrss would count
+    the memory of the pytest process it was forked from (Linux carries the parent's peak
+    over the exec), so it grew with whatever tests ran before.
+    """
+    with tempfile.TemporaryDirectory() as folder:
+        report = Path(folder) / "peak"
+        proc = subprocess.run([sys.executable, "-c", _LAUNCHER, str(report), *map(str, args)],
+                              cwd=REPO, capture_output=True, text=True, timeout=timeout,
+                              **kwargs)
+        peak = int(report.read_text()) / 1024
+    return proc, peak
 
 
 def _one_line(err: str) -> str:

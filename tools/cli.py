@@ -10,8 +10,8 @@ command-line arguments) print one line and exit with status 2. Anything else is 
 last-resort catch prints one line naming the file being worked on and asking for a report, and
 exits with status `INTERNAL_ERROR` (``--debug`` shows the traceback instead). Warnings that
 libraries raise (numpy's overflow, ...) are not let through as stray lines: a command that
-succeeds anyway says so in one ``kurv: warning`` line. SIGTERM ends a command as Ctrl-C does,
-so no temporary output file is left behind.
+succeeds anyway says so in one ``kurv: warning`` line. SIGTERM and SIGHUP end a command as
+Ctrl-C does, so no temporary output file is left behind.
 """
 
 from __future__ import annotations
@@ -27,17 +27,18 @@ from collections.abc import Sequence
 
 PROG = "kurv"
 INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE: a bug in kurv, not a problem with the input
-TERMINATED = 143  # 128 + SIGTERM, as a shell reports it
+TERMINATED = 143  # 128 + SIGTERM, as a shell reports it (SIGHUP: 129)
+ENDING_SIGNALS = ("SIGTERM", "SIGHUP")  # a kill, a closed terminal: both unwind as Ctrl-C does
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line (``kurv: --size: expected one argument``)."""
 
     def error(self, message: str):
-        from kurv.engine.errors import escape_controls
+        from kurv.engine.errors import printable
 
         message = message.removeprefix("argument ")
-        print(f"{PROG}: {escape_controls(message)} (see '{self.prog} --help')", file=sys.stderr)
+        print(f"{PROG}: {printable(message, 300)} (see '{self.prog} --help')", file=sys.stderr)
         sys.exit(2)
 
 
@@ -84,10 +85,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `kurv` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
-    from kurv.engine.errors import KurvError, escape_controls, source_of  # after parsing
+    from kurv.engine.errors import KurvError, printable, source_of  # after parsing
 
     debug = getattr(args, "debug", False)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = {name: signal.signal(getattr(signal, name), _terminate)
+                for name in ENDING_SIGNALS if hasattr(signal, name)}
     try:
         with _library_warnings(debug) as caught:
             status = args.func(args)
@@ -103,19 +105,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         if debug:
             traceback.print_exc()
         where = source_of(err)
-        reason = escape_controls(f"{type(err).__name__}: {err}")[:200]
+        reason = printable(f"{type(err).__name__}: {err}", 200)
         print(f"{PROG}: {where + ': ' if where else ''}internal error ({reason}); please "
               f"report it to the kurv developers with this file and this line (run with "
               f"--debug for the traceback)", file=sys.stderr)
         return INTERNAL_ERROR
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
     return int(status or 0)
 
 
 def _terminate(signum, frame):
-    """SIGTERM: unwind like Ctrl-C (``finally`` blocks remove temporary files), then exit."""
-    raise SystemExit(TERMINATED)
+    """SIGTERM or SIGHUP: unwind like Ctrl-C (``finally`` blocks remove temporary files), then
+    exit with 128 + the signal's number. Further ending signals are ignored from here on, so
+    that a second one (a supervisor's repeated kill) cannot cut the clean-up short."""
+    for name in ENDING_SIGNALS:
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    raise SystemExit(128 + signum)
 
 
 @contextlib.contextmanager
@@ -130,14 +138,14 @@ def _library_warnings(debug: bool):
 
 
 def _warning_line(caught: list) -> str:
-    from kurv.engine.errors import escape_controls
+    from kurv.engine.errors import printable
 
     first = caught[0]
     more = f" and {len(caught) - 1} more" if len(caught) > 1 else ""
     module = first.filename.rsplit("site-packages/", 1)[-1]
-    return escape_controls(f"library warning ({first.category.__name__} in {module}: "
-                           f"{first.message}){more}; the result may be wrong, --debug shows "
-                           "where")[:300]
+    return printable(f"library warning ({first.category.__name__} in {module}: "
+                     f"{first.message}){more}; the result may be wrong, --debug shows where",
+                     300)
 
 
 if __name__ == "__main__":

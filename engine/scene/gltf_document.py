@@ -27,6 +27,7 @@ from urllib.parse import unquote, unquote_to_bytes, urlparse
 import numpy as np
 import pygltflib
 
+from kurv.engine import errors
 from kurv.engine.errors import SceneError
 from kurv.engine.scene import gltf_limits as limits
 
@@ -52,19 +53,12 @@ _IDENTIFIER = re.compile(r"[A-Za-z0-9_.\-]{1,80}")
 
 
 def quote(text: Any, limit: int = 80) -> str:
-    """`text` from a file, safe to print in a one-line message: in single quotes, control
-    characters and quotes escaped, cut to `limit` characters with its full length said."""
+    """`text` from a file, safe to print in a one-line message: kurv's one `quote`
+    (engine/errors.py: in single quotes, control characters escaped, cut to `limit` characters
+    with its full length said); numbers stay bare."""
     if isinstance(text, int | float) and not isinstance(text, bool):
         return repr(text)
-    text = str(text)
-    cut = text[:limit]
-    escaped = "".join(
-        c if c.isprintable() and c not in "'\\" else
-        ("\\" + c if c in "'\\" else c.encode("unicode_escape").decode("ascii"))
-        for c in cut
-    )
-    suffix = f"... ({len(text)} characters)" if len(text) > limit else ""
-    return f"'{escaped}'{suffix}"
+    return errors.quote(text, limit)
 
 
 def name(text: Any) -> str:
@@ -170,7 +164,15 @@ class Document:
 
 
 def resolve_uri(root: Path, uri: str, source: Path) -> Path:
-    """The file a relative URI names inside `root`, or a SceneError naming `source`."""
+    """The file a relative URI names inside `root`, or a SceneError naming `source`.
+
+    A URI longer than MAX_URI_CHARS is refused before it is parsed: no file path is that
+    long, and resolving one costs time in proportion to its components (21 MB of ``../``
+    took minutes).
+    """
+    if len(uri) > limits.MAX_URI_CHARS:
+        raise SceneError(f"refusing reference {quote(uri)}: longer than any file path "
+                         f"(MAX_URI_CHARS = {limits.MAX_URI_CHARS})", source)
     stripped = uri.strip()
     parsed = urlparse(stripped)
     if parsed.scheme or parsed.netloc or stripped.startswith("//"):
@@ -220,6 +222,7 @@ def read_document(path: Path) -> Document:
         text, bin_chunk = _glb_chunks(data, path)
     else:
         text = data
+    _refuse_large_data_uris(text, path)
     raw = _parse_json(text, path)
     gltf = _build(pygltflib.GLTF2, raw, "", path)
     doc = Document(path=path, gltf=gltf, raw=raw, bin_chunk=bin_chunk)
@@ -343,6 +346,33 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
     if chunks[1:] and chunks[1][0] != GLB_BIN and bins:
         raise SceneError("corrupt binary glTF: the BIN chunk is not the second chunk", path)
     return chunks[0][1], (bins[0] if bins else None)
+
+
+def _refuse_large_data_uris(text: bytes, path: Path, most: int = 1000) -> None:
+    """Refuse a data: URI larger than MAX_DATA_URI_BYTES before the JSON is measured or
+    parsed, both of which take seconds on the 100 MB of text such a URI is.
+
+    Each JSON string starting with ``data:`` is measured as written, between its quotes, by
+    byte search (a URI holding an escape is left to the exact check after parsing, as are the
+    URIs after the first `most`). Text too short to hold such a URI is not searched.
+    """
+    if len(text) <= limits.MAX_DATA_URI_BYTES:
+        return
+    data = bytes(text) if not isinstance(text, bytes) else text
+    start = data.find(b'"data:')
+    for _ in range(most):
+        if start < 0:
+            return
+        end = data.find(b'"', start + 1)
+        end = len(data) if end < 0 else end
+        comma = data.find(b",", start, end)
+        if comma >= 0 and data.find(b"\\", start, end) < 0:
+            payload = end - comma - 1
+            size = payload * 3 // 4 if data[comma - 7:comma] == b";base64" else payload
+            if size > limits.MAX_DATA_URI_BYTES:
+                raise SceneError(f"a data: URI of about {size} bytes, more than kurv decodes "
+                                 f"(MAX_DATA_URI_BYTES = {limits.MAX_DATA_URI_BYTES})", path)
+        start = data.find(b'"data:', end + 1)
 
 
 def json_shape(text: bytes) -> tuple[int, int]:
