@@ -22,11 +22,13 @@ def table(doc: dict) -> str:
     base = {t: effects[t]["ao_cost_ms"] for t in TARGETS if t in effects}
     w, h = doc["size"]
     load = doc.get("load_average")
+    cpu = doc.get("cpu")
     lines = [
         f"**{Path(doc['scene']).stem}, {w}x{h}** on `{doc['device']}` ({doc['gl_version']}), "
         f"timer `{doc['timer']}`, {doc['frames']} frames"
         + (f", load average {load['before'][0]:.2f} before and {load['after'][0]:.2f} after"
-           if load else ""),
+           if load else "")
+        + (f", other processes {cpu['other_share']:.0%} of the CPU" if cpu else ""),
         "",
         "| effect | AO cost ms (95% CI) | SSAO-16 / it | HBAO 4x4 / it | frame ms | fps "
         "| textures MiB |",
@@ -35,7 +37,9 @@ def table(doc: dict) -> str:
     for name, e in effects.items():
         cost = e["ao_cost_ms"]
         lo, hi = e.get("ao_cost_ci_ms") or (cost, cost)
-        ratios = [f"{base[t] / cost:.2f}x" if t in base and cost > 0 else "-" for t in TARGETS]
+        reference = name == doc.get("reference")  # the frame without AO: no ratio to make
+        ratios = [f"{base[t] / cost:.2f}x" if t in base and cost > 0 and not reference else "-"
+                  for t in TARGETS]
         lines.append(
             f"| `{name}` | {cost:.2f} [{lo:.2f}, {hi:.2f}] | {ratios[0]} | {ratios[1]} "
             f"| {e['frame_ms']:.1f} | {1000 / e['frame_ms']:.1f} "
