@@ -32,12 +32,14 @@ from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
+from kurv.engine.scene.model import MaterialVariant
 
 DEPTH = TextureDesc(1, "f4")
 SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
 NORMAL = TextureDesc(4, "f4")
 ALBEDO = TextureDesc(4, "f1")
 ZBUFFER = TextureDesc(depth=True)
+PLAIN = MaterialVariant()
 
 
 @dataclass(frozen=True)
@@ -72,18 +74,20 @@ class GBuffer(Effect):
         writes["zbuffer"] = ZBUFFER
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
-        # Batches with a glTF normal texture are drawn by the NORMAL_MAP variant (compiled only
-        # for scenes that have one, so other scenes' pass is unchanged).
-        mapped = None
-        if scene is not None and scene.has_normal_maps:
-            mapped = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines,
-                                  NORMAL_MAP=1)
+
+        def program_for(variant: MaterialVariant) -> Any:
+            """The variant for a batch's material (normal map, alpha mask, mirrored repeat):
+            plain materials get the plain program, cached by the shader library."""
+            if variant == PLAIN:
+                return program
+            return self.program("gbuffer.frag", vertex="gbuffer.vert", **defines,
+                                **variant.defines())
 
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             pc.ctx.enable_only(pc.ctx.DEPTH_TEST)
             if scene is not None:
-                scene.draw(program, "u_base_color", normal_mapped=mapped)
+                scene.draw(program_for, "u_base_color")
 
         self.add_pass(frame, "gbuffer", writes=writes, run=run, program=program)
         return {name: name for name in writes}

@@ -29,12 +29,16 @@ uniform float u_normal_scale;
 #endif
 
 uniform sampler2D u_base_color;
+#ifdef ALPHA_MASK
 // glTF alpha MASK: a fragment whose base-colour alpha is below the cutoff is discarded, so every
-// AO effect sees the cut-out (0 keeps everything).
+// AO effect sees the cut-out.
 uniform float u_alpha_cutoff;
-// MIRRORED_REPEAT per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
+#endif
+#ifdef MIRRORED_REPEAT
+// Mirrored repeat per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
 // [0, 1] here and the texture clamps.
 uniform ivec2 u_mirror;
+#endif
 
 layout(location = 0) out float out_depth;
 layout(location = 1) out vec4 out_normal;
@@ -80,20 +84,23 @@ void main() {
     }
     out_depth = -v_view_position.z;
     out_normal = vec4(n, -v_view_position.z);  // w: the linear depth again (one fetch for both)
-    vec4 texel;
-    if (u_mirror == ivec2(0)) {
-        texel = texture(u_base_color, v_uv);
-    } else {
-        vec2 uv = v_uv;
-        if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
-        if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
-        // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
-        texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
-    }
+#ifdef MIRRORED_REPEAT
+    vec2 uv = v_uv;
+    if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
+    if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
+    // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
+    vec4 texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+#else
+    vec4 texel = texture(u_base_color, v_uv);
+#endif
     vec4 albedo = v_color * texel;
+#ifdef ALPHA_MASK
+    // A discard turns off the early depth test for the whole draw: only alpha-MASK materials
+    // get this variant (engine/scene/model.py, MaterialVariant).
     if (albedo.a < u_alpha_cutoff) {
         discard;
     }
+#endif
     out_albedo = albedo;
 #ifdef WRITE_SURFACE
     vec2 uv_emissive = v_uv, uv_occlusion = v_uv;

@@ -11,6 +11,7 @@ change, so every pass and the ray-traced reference see the same deformed surface
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -208,16 +209,15 @@ class GpuScene:
                                                     b.ibo, skip_errors=True)
         return self._vaos[key]
 
-    def draw(self, program: moderngl.Program, texture_uniform: str, unit: int = 0,
-             normal_mapped: moderngl.Program | None = None) -> None:
-        """Draw every batch with `program`, binding each batch's texture to `unit`.
+    def draw(self, program_for: Callable[[MaterialVariant], moderngl.Program],
+             texture_uniform: str, unit: int = 0) -> None:
+        """Draw every opaque batch with the program `program_for` gives for its material's
+        variant, binding each batch's texture to `unit`.
 
-        Batches with a normal texture are drawn with `normal_mapped` (the NORMAL_MAP variant
-        of the same shaders), their normal map bound to `unit` + 1; without it they are drawn
-        with their vertex normals. Per batch it sets `u_alpha_cutoff` (0: keep every fragment)
-        and `u_mirror` (mirrored repeat per axis, done in the shader) when the program has
-        them, and culls back faces of single-sided batches. A program that writes the
-        ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
+        A batch with a normal texture has it bound to `unit` + 1. Per batch it sets
+        `u_alpha_cutoff` and `u_mirror` (mirrored repeat per axis, done in the shader) when the
+        program has them, and culls back faces of single-sided batches. A program that writes
+        the ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
         """
         if self._version != self.scene.version:
             self._update()
@@ -225,8 +225,9 @@ class GpuScene:
         for index, b in enumerate(self._buffers):
             if b.batch.blend:
                 continue  # drawn after the opaque surfaces (draw_blended)
-            mapped = b.normal_map is not None and normal_mapped is not None
-            prog = normal_mapped if mapped and normal_mapped is not None else program
+            variant = b.variant
+            prog = program_for(variant)
+            mapped = variant.normal_map
             if texture_uniform in prog:
                 prog[texture_uniform] = unit
             b.texture.use(unit)
@@ -299,10 +300,6 @@ class GpuScene:
         """Whether any batch emits light (the frame then has the G-buffer write ``surface``)."""
         return any(any(b.batch.emissive) for b in self._buffers)
 
-    @property
-    def has_normal_maps(self) -> bool:
-        """Whether any batch has a normal texture (the G-buffer then compiles its variant)."""
-        return any(b.normal_map is not None for b in self._buffers)
 
     @property
     def draw_calls(self) -> int:
@@ -334,6 +331,31 @@ class _GpuBatch:
     normal_map: Any = None
     emissive_map: Any = None
     occlusion_map: Any = None
+
+    @property
+    def variant(self) -> MaterialVariant:
+        """The shader features this batch's material needs."""
+        return MaterialVariant(normal_map=self.normal_map is not None,
+                               alpha_mask=bool(self.batch.alpha_cutoff),
+                               mirror=any(self.mirror))
+
+
+@dataclass(frozen=True)
+class MaterialVariant:
+    """The features of the scene's shaders a material needs, each a ``#define`` of the shader
+    variant that draws it, so a plain material's draw carries none of their cost: a
+    ``discard`` (alpha MASK) alone turns off a rasteriser's early depth test for every fragment
+    of the draw."""
+
+    normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
+    alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
+    mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
+
+    def defines(self) -> dict[str, int]:
+        r"""The ``#define``\ s that select this variant."""
+        names = {"normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
+                 "mirror": "MIRRORED_REPEAT"}
+        return {define: 1 for field, define in names.items() if getattr(self, field)}
 
 
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
