@@ -1,6 +1,6 @@
 // Curvature AO at the scale of the radius (curvature_ao with scale = radius or multi;
-// docs/curvature-ao.md, "The radius-scale estimator"; numpy twin: engine/quadric_ao.py
-// `radius_scale_occlusion`).
+// docs/curvature-ao.md, "The radius-scale estimator"; tests/test_radius_curvature.py checks it
+// against closed forms).
 // Input: u_normal (view-space unit normal, linear depth d in w; d = 0 on the background), read
 // through a NEAREST, clamp-to-border-0 sampler, so texels outside the frame read as background.
 // Needs lib/frame.glsl. Defines: SCALE_COUNT (1 or 2), AZIMUTHS (per side, per scale), SURFACE
