@@ -73,25 +73,26 @@ def rotation_tile(seed: int, size: int = NOISE_TILE) -> np.ndarray:
 
 
 class NoiseTexture:
-    """An effect-owned REPEAT, NEAREST texture holding one `rotation_tile`.
+    """An effect-owned REPEAT, NEAREST float texture holding one noise tile (a `rotation_tile`,
+    GTAO's Hilbert-R2 tile).
 
     Created on first use, in the context it is bound in; its effect frees it (`release`).
 
     Args:
-        seed: the tile's random seed.
+        values: float32 (height, width, channels) with 1 to 4 channels, row 0 = the tile's
+            first texture row.
     """
 
-    def __init__(self, seed: int):
-        self.seed = seed
-        self.values = rotation_tile(seed)
+    def __init__(self, values: np.ndarray):
+        self.values = np.ascontiguousarray(values, dtype=np.float32)
         self._texture: moderngl.Texture | None = None
 
     def bind(self, ctx: moderngl.Context, program: moderngl.Program, uniform: str,
              unit: int) -> None:
         """Bind the tile to texture `unit` and point sampler `uniform` of `program` at it."""
         if self._texture is None:
-            size = self.values.shape[1], self.values.shape[0]
-            tex = ctx.texture(size, 4, self.values.tobytes(), dtype="f4")
+            height, width, channels = self.values.shape
+            tex = ctx.texture((width, height), channels, self.values.tobytes(), dtype="f4")
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = True
             self._texture = tex

@@ -36,12 +36,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
-import moderngl
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, bind_texture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -135,28 +133,6 @@ def noise_tile(level: int = HILBERT_LEVEL) -> np.ndarray:
     return np.mod(0.5 + i * np.array(R2), 1.0).astype(np.float32)
 
 
-class _NoiseTile:
-    """The effect-owned REPEAT, NEAREST texture of `noise_tile`, made on first use."""
-
-    def __init__(self) -> None:
-        self.values = noise_tile()
-        self._texture: moderngl.Texture | None = None
-
-    def bind(self, ctx: moderngl.Context, program: Any, uniform: str, unit: int) -> None:
-        if self._texture is None:
-            side = self.values.shape[0]
-            tex = ctx.texture((side, side), 3, self.values.tobytes(), dtype="f4")
-            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-            tex.repeat_x = tex.repeat_y = True
-            self._texture = tex
-        bind_texture(program, uniform, self._texture, unit)
-
-    def release(self) -> None:
-        if self._texture is not None:
-            self._texture.release()
-            self._texture = None
-
-
 class GTAO(AOEffect):
     """Ground-truth-based AO (XeGTAO) or its visibility bitmask: writes ``ao_raw``; with blur
     on, its own denoiser writes ``ao``."""
@@ -172,7 +148,7 @@ class GTAO(AOEffect):
 
     def __init__(self, rc):
         super().__init__(rc)
-        self.noise = _NoiseTile()
+        self.noise = NoiseTexture(noise_tile())
 
     def add(self, frame: Frame, params: GTAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:

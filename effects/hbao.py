@@ -25,7 +25,13 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, blur_param, power_param
+from kurv.effects.ao_common import (
+    AO_TEXTURE,
+    NoiseTexture,
+    blur_param,
+    power_param,
+    rotation_tile,
+)
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -65,7 +71,7 @@ class HBAO(AOEffect):
 
     def __init__(self, rc):
         super().__init__(rc)
-        self.noise = NoiseTexture(NOISE_SEED)
+        self.noise = NoiseTexture(rotation_tile(NOISE_SEED))
 
     def add(self, frame: Frame, params: HBAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:

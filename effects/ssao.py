@@ -28,7 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, blur_param, power_param
+from kurv.effects.ao_common import (
+    AO_TEXTURE,
+    NoiseTexture,
+    blur_param,
+    power_param,
+    rotation_tile,
+)
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -84,7 +90,7 @@ class SSAO(AOEffect):
 
     def __init__(self, rc):
         super().__init__(rc)
-        self.noise = NoiseTexture(NOISE_SEED)
+        self.noise = NoiseTexture(rotation_tile(NOISE_SEED))
         self._has_kernel: set[int] = set()  # programs (by GL name) whose kernel is uploaded
 
     def add(self, frame: Frame, params: SSAOParams,
