@@ -124,3 +124,22 @@ def check_params_reach(effect: str, tmp_path) -> None:
     for name, value in changed.items():
         assert getattr(from_file, name) == value, name
         assert getattr(from_cli, name) == value, name
+
+
+def floating_sphere_scene(folder) -> None:
+    """Write step.glb and step.toml into `folder`: a unit sphere at the origin 2 units in front of
+    the plane z = -2 (analytic.plane), seen from z = 4 at 320x240: a depth step at the sphere's
+    silhouette."""
+    import trimesh
+
+    from kurv.engine.scene import analytic
+
+    back = analytic.plane()
+    back.apply_translation((0.0, 0.0, -2.0))
+    scene = trimesh.Scene()
+    scene.add_geometry(analytic.sphere(inside=False), geom_name="sphere")
+    scene.add_geometry(back, geom_name="plane")
+    (folder / "step.glb").write_bytes(scene.export(file_type="glb", include_normals=True))
+    (folder / "step.toml").write_text(
+        'model = "step.glb"\nsize = [320, 240]\n\n[camera]\n'
+        "eye = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 40.0\nnear = 0.5\nfar = 20.0\n")

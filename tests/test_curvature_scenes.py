@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from ao_helpers import floating_sphere_scene
 from paths import SCENES
 
 from kurv.effects import pipeline
 from kurv.effects.quadric_model import NO_CURVATURE, exact_occlusion, horizon
 from kurv.engine.params import Override
-from kurv.engine.scene import analytic
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.cli import main
@@ -133,15 +133,7 @@ def test_depth_discontinuities_stay_on_their_surface(render, tmp_path, pipeline)
     """A unit sphere floating in front of a plane: next to the silhouette the screen-space
     estimator takes the one-sided difference on the pixel's own surface, and the G-buffer's
     derivatives never leave the pixel's triangle, so neither side sees a false crease."""
-    back = analytic.plane()
-    back.apply_translation((0.0, 0.0, -2.0))
-    scene = trimesh.Scene()
-    scene.add_geometry(analytic.sphere(inside=False), geom_name="sphere")
-    scene.add_geometry(back, geom_name="plane")
-    (tmp_path / "step.glb").write_bytes(scene.export(file_type="glb", include_normals=True))
-    (tmp_path / "step.toml").write_text(
-        'model = "step.glb"\nsize = [320, 240]\n\n[camera]\n'
-        "eye = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 40.0\nnear = 0.5\nfar = 20.0\n")
+    floating_sphere_scene(tmp_path)
     result = render(tmp_path / "step.toml", exports=("curvature", "ao_raw", "depth"),
                     effect="curvature_ao",
                     overrides=[Override.parse(s) for s in ("curvature_ao.radius=1",

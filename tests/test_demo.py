@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
@@ -84,27 +83,6 @@ def test_a_broken_scene_file_fails_before_a_window_opens(tmp_path, capsys):
 
 
 # -- under Xvfb -------------------------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def xvfb():
-    """A private X server; yields its DISPLAY value."""
-    exe = shutil.which("Xvfb")
-    if exe is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
-    read, write = os.pipe()
-    proc = subprocess.Popen([exe, "-displayfd", str(write), "-screen", "0", "1024x768x24",
-                             "-nolisten", "tcp"], pass_fds=(write,),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(write)
-    with os.fdopen(read) as f:
-        number = f.readline().strip()  # written once the server accepts connections
-    if not number:
-        proc.kill()
-        pytest.skip("Xvfb did not start")
-    yield f":{number}"
-    proc.terminate()
-    proc.wait(timeout=10)
 
 
 def _kurv(display: str, *args: str, timeout: float = 120) -> subprocess.CompletedProcess:

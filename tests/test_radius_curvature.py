@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from ao_helpers import floating_sphere_scene
 from paths import SCENES
 from scipy import integrate
 
@@ -15,7 +16,6 @@ from kurv.effects import pipeline
 from kurv.effects.curvature_ao import MAX_OFFSET, azimuth_table
 from kurv.engine.params import Override
 from kurv.engine.reference.raytrace import RayScene, primary_hits
-from kurv.engine.scene import analytic
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
@@ -161,17 +161,7 @@ def test_a_floating_sphere_casts_no_halo_on_the_plane_behind(render, tmp_path):
     # radius of the sphere but the one point under its pole (the reference is 0 there too).
     # Samples from plane pixels next to the silhouette land on the sphere 2 or more units away,
     # beyond the cut-off, so they do not count.
-    import trimesh
-
-    back = analytic.plane()
-    back.apply_translation((0.0, 0.0, -2.0))
-    scene = trimesh.Scene()
-    scene.add_geometry(analytic.sphere(inside=False), geom_name="sphere")
-    scene.add_geometry(back, geom_name="plane")
-    (tmp_path / "step.glb").write_bytes(scene.export(file_type="glb", include_normals=True))
-    (tmp_path / "step.toml").write_text(
-        'model = "step.glb"\nsize = [320, 240]\n\n[camera]\n'
-        "eye = [0.0, 0.0, 4.0]\ntarget = [0.0, 0.0, 0.0]\nfov = 40.0\nnear = 0.5\nfar = 20.0\n")
+    floating_sphere_scene(tmp_path)
     for scale in SCALES:
         result = render(tmp_path / "step.toml", exports=("ao_raw",), effect="curvature_ao",
                         overrides=[Override.parse("curvature_ao.radius=1"),

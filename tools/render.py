@@ -212,19 +212,25 @@ def _parse_timing(args: argparse.Namespace) -> _Timing:
 
 def _render_frames(session, output: str | None, timing: _Timing) -> list[tuple[Path, str]]:
     """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
+    assert output is not None and timing.frames is not None  # _parse_timing checked both
+    return _write_shots(session.animation_shots(timing.frames, timing.fps), Path(output),
+                        session.scene.name, f"{timing.frames} frames", 1000 / timing.fps)
+
+
+def _write_shots(shots, out: Path, name: str, count: str,
+                 frame_ms: float) -> list[tuple[Path, str]]:
+    """Shots as one animated GIF at `out` (every frame first: the file appears complete or not
+    at all), or as NAME_0000.png, ... in the folder `out`; what was written, with a note."""
     from kurv.engine.output import write_gif, write_png
 
-    assert output is not None and timing.frames is not None  # _parse_timing checked both
-    out = Path(output)
-    shots = session.animation_shots(timing.frames, timing.fps)
-    if out.suffix.lower() == ".gif":  # an animated GIF (Pillow), written when complete
+    if out.suffix.lower() == ".gif":
         frames = list(shots)
         _make_folders([out])
-        write_gif(out, [s.image.array for s in frames], 1000 / timing.fps)
-        return [(out, f"{timing.frames} frames, {frames[0].describe()}")]
+        write_gif(out, [s.image.array for s in frames], frame_ms)
+        return [(out, f"{count}, {frames[0].describe()}")]
     written = []
     for i, shot in enumerate(shots):
-        target = out / f"{session.scene.name}_{i:04d}.png"
+        target = out / f"{name}_{i:04d}.png"
         _make_folders([target])
         write_png(target, shot.image.array)
         written.append((target, shot.describe() if i == 0 else ""))
@@ -254,23 +260,9 @@ def _parse_turntable(args: argparse.Namespace, several: bool) -> int | None:
 
 def _render_turntable(session, output: str | None, views: int) -> list[tuple[Path, str]]:
     """N views around the model: NAME_0000.png ... in a folder, or one animated GIF."""
-    from kurv.engine.output import write_gif, write_png
-
-    name = session.scene.name
     out = Path(output) if output else DEFAULT_OUT_DIR
-    shots = session.turntable_shots(views)
-    if out.suffix.lower() == ".gif":  # every frame first: the file appears complete or not
-        frames = list(shots)
-        _make_folders([out])
-        write_gif(out, [s.image.array for s in frames], TURNTABLE_SECONDS * 1000 / views)
-        return [(out, f"{views} views, {frames[0].describe()}")]
-    written = []
-    for i, shot in enumerate(shots):
-        target = out / f"{name}_{i:04d}.png"
-        _make_folders([target])
-        write_png(target, shot.image.array)
-        written.append((target, shot.describe() if i == 0 else ""))
-    return written
+    return _write_shots(session.turntable_shots(views), out, session.scene.name,
+                        f"{views} views", TURNTABLE_SECONDS * 1000 / views)
 
 
 def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
