@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -130,7 +130,8 @@ def _json_keys() -> dict[str, list[str]]:
     """The key paths of `kurv compare --json` and `kurv profile --json` on a small scene."""
     scene = str(REPO / "scenes" / "sphere_inside.toml")
     out = {}
-    for name, extra in (("compare", ["--spp", "4"]), ("profile", ["--frames", "2", "--warmup", "0"])):
+    runs = (("compare", ["--spp", "4"]), ("profile", ["--frames", "2", "--warmup", "0"]))
+    for name, extra in runs:
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{name}.json"
             run = subprocess.run([str(Path(sys.executable).with_name("kurv")), name, scene,

@@ -24,10 +24,10 @@ import time
 from rich.console import Console
 from rich.table import Table
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import parse_size
 from kurv.engine.profiling.profiler import create_profiler
 from kurv.engine.profiling.workload import add_workload_pass
-from kurv.engine.render.config import parse_size
 from kurv.engine.render.context import RenderContext, create_headless_context, gl_info
 from kurv.engine.render.graph import NullProfiler, RenderGraph
 from kurv.engine.render.resources import GLAllocator, TextureDesc, TexturePool
@@ -142,7 +142,7 @@ def main() -> None:
     from kurv.engine.render.offscreen import OffscreenRenderer
 
     offscreen = OffscreenRenderer(pipeline(), ctx)
-    config = offscreen.configure(SceneFile.load(default_scene(), pipeline()), size=size,
+    config = offscreen.configure(SceneFile.load(default_scene(), default_config()), size=size,
                                  effect=args.effect, view="composite")
     target = ctx.framebuffer(color_attachments=[ctx.texture(size, 4)])
     renderer = offscreen.renderer

@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import parse_size
 from kurv.engine.output import write_text
 from kurv.engine.reference.regions import REGIONS
-from kurv.engine.render.config import parse_size
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.comparison import compare
@@ -68,11 +68,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", help="write the Markdown here instead of printing it")
     args = parser.parse_args(argv)
     size = parse_size(args.size)
-    variants, _ = variants_or_defaults(None, COMPARE_EFFECTS)
+    variants = variants_or_defaults(None, COMPARE_EFFECTS)
     parts = []
     with OffscreenRenderer(pipeline()) as offscreen:
         for name, radii in CASES.items():
-            scene = SceneFile.load(bundled_scenes() / name, pipeline())
+            scene = SceneFile.load(bundled_scenes() / name, default_config())
             for radius in radii:
                 start = time.perf_counter()
                 result = compare(offscreen, scene, variants, size=size, radius=radius,

@@ -27,18 +27,18 @@ import time
 
 import numpy as np
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
+from kurv.engine.config import parse_size
 from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offsets
 from kurv.engine.reference.reference_ao import ReferenceSettings, trace_occlusion
-from kurv.engine.render.config import parse_size
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import bundled_scenes
 
 
 def rows(path, size, spp):
     """(label, mean offset, mean AO, paired difference, its SE, changed fraction) per rule."""
-    scene_file = SceneFile.load(path, pipeline())
+    scene_file = SceneFile.load(path, default_config())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
     config = scene_file.config

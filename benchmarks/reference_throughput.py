@@ -26,8 +26,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from kurv.effects import pipeline
-from kurv.effects.frame import ao_radius
+from kurv.effects import default_config
+from kurv.effects.frame_settings import ao_radius
+from kurv.engine.config import parse_size
 from kurv.engine.reference.hemisphere import sobol_net
 from kurv.engine.reference.raytrace import RayScene, primary_hits, surface_offsets
 from kurv.engine.reference.reference_ao import (
@@ -37,8 +38,7 @@ from kurv.engine.reference.reference_ao import (
     occlusion_counts,
     trace_occlusion,
 )
-from kurv.engine.render.config import parse_size
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.options import default_scene
 
@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args(argv)
     size = parse_size(args.size)
-    scene_file = SceneFile.load(args.scene, pipeline())
+    scene_file = SceneFile.load(args.scene, default_config())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
     radius = args.radius or ao_radius(scene_file.config, model.rest_radius)

@@ -5,7 +5,7 @@ module of the package and collects the `Effect` subclasses, so scene files, ``--
 ``--effect``, the profiler, the comparisons and the demo's panel see it without any other edit.
 An `AOEffect` (effects/base.py) is selectable as the frame's ``effect``. `pipeline()` is what the
 engine's renderers are handed: these effects, the frame settings and the frame recipe
-(effects/frame.py).
+(effects/recipe.py).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from functools import cache
 
 from kurv.effects.base import AOEffect
+from kurv.engine.config import FrameConfig
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.pipeline import Pipeline
 
@@ -53,9 +54,15 @@ def pipeline() -> Pipeline:
     return make_pipeline(registry())
 
 
+def default_config() -> FrameConfig:
+    """Every declared default of kurv's pipeline: the configuration scene files start from."""
+    return FrameConfig.defaults(pipeline())
+
+
 def make_pipeline(effects: Mapping[str, type[Effect]]) -> Pipeline:
     """A pipeline of kurv's frame over these effects (e.g. the registry plus one of a test's)."""
-    from kurv.effects.frame import EXPORTS, declare_frame, frame_settings
+    from kurv.effects.frame_settings import frame_settings
+    from kurv.effects.recipe import EXPORTS, declare_frame
 
     ao = tuple(name for name, cls in effects.items() if issubclass(cls, AOEffect))
     return Pipeline(effects=dict(effects), Settings=frame_settings(ao), declare=declare_frame,

@@ -26,8 +26,8 @@ FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius
 
 def radius_param() -> Any:
     """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
-    (effects/frame.py) applies; a positive value, in world units, wins over it. One meaning for
-    every effect and for the ray-traced reference."""
+    (effects/frame_settings.py) applies; a positive value, in world units, wins over it. One
+    meaning for every effect and for the ray-traced reference."""
     return param(FRAME_RADIUS, 0.0, None, unit="world units",
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
                  "do not occlude; 0 (the default) uses the frame's radius")
@@ -40,7 +40,7 @@ def power_param() -> Any:
 
 
 def blur_param(default: bool = False) -> Any:
-    """Every AO effect's ``blur`` switch (the frame recipe, effects/frame.py, adds the blur)."""
+    """Every AO effect's ``blur`` switch (the frame recipe, effects/recipe.py, adds the blur)."""
     return param(
         default,
         doc="Follow with the shared depth-aware blur (blur_h, blur_v); off gives the raw "

@@ -2,11 +2,11 @@
 
 An AO effect is one module in effects/ with a subclass of `AOEffect` (plus its shaders in
 shaders/); the registry (effects/__init__.py) finds it by itself and the frame recipe
-(effects/frame.py) runs whichever one the frame's ``effect`` setting names:
+(effects/recipe.py) runs whichever one the frame's ``effect`` setting names:
 
   * its parameters subclass `AOParams`, so every AO effect has the same ``radius`` (world units,
     the same meaning as the ray-traced reference's; unset by default, when the frame-level
-    ``radius`` of effects/frame.py applies) and ``blur`` (the shared depth-aware blur after
+    ``radius`` of effects/frame_settings.py applies) and ``blur`` (the shared depth-aware blur after
     it), declared once here. The recipe resolves the radius before it calls `add`: there,
     ``params.radius`` is always the radius this frame runs with, in world units;
   * `gbuffer_extras(params)` names extra targets it wants the G-buffer pass to write while it
@@ -32,7 +32,7 @@ from kurv.engine.render.effect import Effect
 
 if TYPE_CHECKING:
     from kurv.effects.gbuffer import GBufferExtra
-    from kurv.engine.render.frame import Frame
+    from kurv.engine.render.frame_declaration import Frame
 
 
 @dataclass(frozen=True)

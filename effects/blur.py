@@ -7,7 +7,7 @@ divided by the centre depth, so one sharpness keeps edges at every scene scale a
 Background pixels (depth 0) take no part and stay 0.
 
 Any AO effect uses it through its ``blur`` parameter (effects/base.AOParams): when on, the frame
-recipe (effects/frame.py) adds this effect, which reads ``ao_raw`` and ``depth`` and writes
+recipe (effects/recipe.py) adds this effect, which reads ``ao_raw`` and ``depth`` and writes
 ``ao``.
 """
 
@@ -19,7 +19,7 @@ from typing import Any
 from kurv.effects.ao_common import AO_TEXTURE
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.uniforms import set_uniforms
 

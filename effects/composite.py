@@ -36,7 +36,7 @@ from kurv.effects.ao_common import bind_texture
 from kurv.effects.colormaps import CURVATURE_COLORMAP, DEPTH_COLORMAP, LUT_SIZE, lut
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 
 

@@ -29,7 +29,7 @@ import moderngl
 from kurv.effects.quadric_model import NO_CURVATURE
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 

@@ -43,7 +43,7 @@ from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.uniforms import set_uniforms, write_uniform
 

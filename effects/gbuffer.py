@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
+from kurv.engine.render.gpu_scene import MaterialVariant
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
-from kurv.engine.scene.model import MaterialVariant
 
 DEPTH = TextureDesc(1, "f4")
 SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion

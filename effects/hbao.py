@@ -34,7 +34,7 @@ from kurv.effects.ao_common import (
 )
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.uniforms import set_uniforms
 

@@ -8,7 +8,7 @@ from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE
 from kurv.effects.base import AOEffect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 
 

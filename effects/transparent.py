@@ -3,7 +3,7 @@
 The G-buffer holds one surface per pixel, so blended surfaces are not in it: they neither cast
 nor receive AO, and the debug views do not show them. This pass draws them after the G-buffer,
 depth-tested (not written) against its ``zbuffer``, their triangles sorted back to front every
-frame (engine/scene/model.py, `GpuScene.draw_blended`), lit like the composite's surfaces
+frame (engine/render/gpu_scene.py, `GpuScene.draw_blended`), lit like the composite's surfaces
 without the AO term: albedo x (ambient + key x max(0, n.l)). It writes premultiplied colour
 and coverage, combined with the "over" operator (src 1, dst 1 - alpha); the composite then puts
 them over the lit opaque image: c = c x (1 - a) + rgb.
@@ -17,7 +17,7 @@ import moderngl
 from pyglm import glm
 
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 

@@ -9,7 +9,7 @@ Supported value types, decided by the type of the default: bool, int, float, str
 ``choices``), fixed-length tuples of numbers (vectors of floats, or of ints such as a size), and
 "a keyword or a number": a str default with ``choices`` and ``number=True`` also takes any number
 in the range (the frame's ``radius``: ``"auto"`` or world units).
-Parameter sets are frozen dataclasses: a change makes a new set (`replace`, `Override.apply`),
+Parameter sets are frozen dataclasses: a change makes a new set (`Override.apply`),
 so a configuration can be shared without anyone changing it behind another's back.
 """
 
@@ -234,12 +234,6 @@ def to_dict(params: Any) -> dict[str, Any]:
     return out
 
 
-def replace(params: Any, where: str = "", **changes: Any) -> Any:
-    """A copy of `params` with `changes` applied, each checked against its declaration."""
-    checked = {k: coerce(spec(params, k, where), v, where) for k, v in changes.items()}
-    return dataclasses.replace(params, **checked)
-
-
 def shader_defines(params: Any) -> dict[str, str]:
     """The ``#define`` values this parameter set selects (for the shader-variant cache key)."""
     out = {}
@@ -293,18 +287,3 @@ def value_text(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return ",".join(value_text(v) for v in value)
     return repr(value) if isinstance(value, float) else str(value)
-
-
-def apply_overrides(params: dict[str, Any], overrides: list[Override]) -> dict[str, Any]:
-    """Apply ``--set`` overrides to params instances keyed by owner (effect) name.
-
-    Returns a new dict; raises ParamError (source ``--set``) for an unknown owner or parameter,
-    a value of the wrong type or out of range.
-    """
-    out = dict(params)
-    for o in overrides:
-        if o.owner not in out:
-            raise ParamError(f"unknown effect '{o.owner}' (known: {', '.join(out)})", "--set")
-        out[o.owner] = o.apply(out[o.owner])
-    return out
-

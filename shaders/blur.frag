@@ -6,7 +6,7 @@
 //   (0, 1)), u_sharpness.
 // Output: the weighted mean of A over the taps on the same surface; 0 on the background.
 // Defines: BLUR_RADIUS (taps on each side).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_depth;

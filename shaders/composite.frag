@@ -8,7 +8,7 @@
 // Pixels are addressed from v_uv, not gl_FragCoord: the output target may be drawn into a
 // sub-rectangle of a window (the demo's viewport beside its panel), where gl_FragCoord counts
 // from the window's corner while the buffers are the viewport's size.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 in vec2 v_uv;
 out vec4 out_color;

@@ -3,7 +3,7 @@
 // Output: RG32F (k_max, k_min) in 1/world units, positive = concave; (0, 0) on the background;
 // NO_CURVATURE in both channels where a pixel has no neighbour on its surface along some axis.
 // Follows the first pass of Hattori, Kubo and Morishima (GRAPP 2012), estimated in screen space.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #include "lib/curvature.glsl"
 
 out vec2 out_curvature;

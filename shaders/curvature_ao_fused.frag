@@ -3,7 +3,7 @@
 // curvature.frag + curvature_ao.frag (lib/curvature.glsl, lib/quadric_ao.glsl), same result.
 // Inputs: u_depth, u_normal (G-buffer), u_radius_scale = radius x curvature_scale.
 // Output: R16F occlusion A in [0, 1], 0 = open.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #include "lib/curvature.glsl"
 #include "lib/quadric_ao.glsl"
 

@@ -3,7 +3,7 @@
 // horizons (lib/radius_curvature.glsl; docs/curvature-ao.md, "The radius-scale estimator").
 // Inputs: u_normal (G-buffer: view-space normal, linear depth in w). Output: R16F occlusion A in
 // [0, 1], 0 = open.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #include "lib/radius_curvature.glsl"
 
 out float out_ao;

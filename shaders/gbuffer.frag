@@ -12,7 +12,7 @@
 // With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
 // (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
 // 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif

@@ -2,7 +2,7 @@
 // is pre-transformed to world space, so there is no model matrix); with NORMAL_MAP also the
 // world-space tangent (xyz, bitangent sign in w) and the normal map's uv. Outputs: view-space
 // position and normal (and tangent) for gbuffer.frag.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 in vec3 in_position;
 in vec3 in_normal;

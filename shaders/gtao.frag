@@ -21,7 +21,7 @@
 //   away).
 // Defines: MODE (0 horizon, 1 bitmask), NORMALS (0 G-buffer, 1 from depth), SLICES, STEPS
 //   (samples per side), WRITE_EDGES (1 when the denoiser runs).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;

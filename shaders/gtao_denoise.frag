@@ -6,7 +6,7 @@
 // to it. The centre weighs u_beta (β = 1.2 in the last pass, β / 5 before it).
 // Inputs: u_ao (occlusion A), u_edges (RGBA8 edge weights), u_beta.
 // Output: the weighted mean of A; 0 on the background (depth-tested away).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_edges;

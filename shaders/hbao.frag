@@ -8,7 +8,7 @@
 //   u_attenuation (1: W(r) = 1 - r²/R², 0: W = 1), u_power.
 // Output: occlusion A (then A = 1 - (1 - A)^power); 0 on the background.
 // Defines: DIRECTIONS, STEPS.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;

@@ -7,7 +7,7 @@
 // Output: occlusion A = the fraction of kernel points inside the depth-buffer solid (within the
 //   range check), then A = 1 - (1 - A)^power; 0 on the background.
 // Defines: SAMPLES.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;

@@ -1,7 +1,7 @@
 // glTF alpha BLEND surfaces (effects/transparent.py): lit without AO, premultiplied.
 // Inputs from gbuffer.vert: view-space position and normal, uv, linear RGBA colour.
 // Output: premultiplied linear colour and coverage alpha (blended "over" by the pass).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 in vec3 v_view_position;
 in vec3 v_view_normal;

@@ -6,7 +6,7 @@ import numpy as np
 import tomli_w
 from paths import SCENES
 
-from kurv.effects import pipeline, registry
+from kurv.effects import default_config, registry
 from kurv.effects.base import AOEffect
 from kurv.engine.params import Override, specs
 from kurv.engine.scene.camera import Camera
@@ -117,7 +117,7 @@ def check_params_reach(effect: str, tmp_path) -> None:
         table["effect"] = effect
     path = tmp_path / f"{effect}.toml"
     path.write_text(tomli_w.dumps(table))
-    from_file = SceneFile.load(path, pipeline()).config.of(effect)
+    from_file = SceneFile.load(path, default_config()).config.of(effect)
     from_cli = cls.Params()
     for name, value in changed.items():
         from_cli = Override.parse(f"{effect}.{name}={_text(value)}").apply(from_cli)

@@ -72,13 +72,13 @@ def gl(gl_context):
 @pytest.fixture
 def render(offscreen, gl):
     """render(scene, exports=(), **configure) -> RenderResult, on the shared renderer."""
-    from kurv.effects import pipeline
+    from kurv.effects import default_config
     from kurv.engine.scene.scene_file import SceneFile
 
     def _render(scene, exports=(), **kwargs):
         if not isinstance(scene, SceneFile):
             path = Path(scene)
-            scene = SceneFile.load(path if path.is_absolute() else SCENES / path, pipeline())
+            scene = SceneFile.load(path if path.is_absolute() else SCENES / path, default_config())
         offscreen.configure(scene, **kwargs)
         return offscreen.render(exports)
 

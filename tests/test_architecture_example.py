@@ -14,6 +14,7 @@ import pytest
 from paths import REPO, SCENES
 
 from kurv.effects import make_pipeline, registry
+from kurv.engine.config import FrameConfig
 from kurv.engine.params import Override
 from kurv.engine.render import shaders
 from kurv.engine.render.offscreen import OffscreenRenderer
@@ -46,12 +47,12 @@ def example(tmp_path, monkeypatch):
 
 def test_the_documented_effect_renders_as_ao(example):
     renderer, ours = example
-    plane = SceneFile.load(SCENES / "plane.toml", ours)
+    plane = SceneFile.load(SCENES / "plane.toml", FrameConfig.defaults(ours))
     renderer.configure(plane, effect="neighbour_ao", size=(96, 72))
     ao = renderer.render(exports=("ao",)).arrays["ao"]
     assert (renderer.render(exports=("depth",)).arrays["depth"] > 0).mean() > 0.5
     assert np.abs(ao).max() < 1e-3  # neighbours lie in the tangent plane: open
-    corner = SceneFile.load(SCENES / "box_corner.toml", ours)
+    corner = SceneFile.load(SCENES / "box_corner.toml", FrameConfig.defaults(ours))
     radius = Override.parse("neighbour_ao.radius=1")
     renderer.configure(corner, effect="neighbour_ao", size=(96, 72), overrides=[radius])
     ao = renderer.render(exports=("ao",)).arrays["ao"]

@@ -15,8 +15,8 @@ from kurv.effects import pipeline
 from kurv.effects.ao_common import AO_TEXTURE
 from kurv.effects.blur import Blur, BlurParams
 from kurv.effects.gbuffer import DEPTH
-from kurv.engine.render.config import FrameConfig
-from kurv.engine.render.frame import Frame
+from kurv.engine.config import FrameConfig
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
 from kurv.engine.scene.camera import Camera
@@ -62,7 +62,7 @@ def run_blur(offscreen, depth, ao, **params):
     camera = Camera()
     frame = Frame(graph, rc, renderer.effects, config, camera, None)
     graph.export(frame.effect(Blur).add(frame, "ao_raw", "depth"))
-    rc.set_frame(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
+    rc.set_frame_uniforms(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
                  camera.near, camera.far, 1.0, (camera.near, camera.far))
     textures = graph.execute(rc.ctx, renderer.pool)
     assert [p.name for p in graph.compile().live] == ["upload", "blur_h", "blur_v"]

@@ -213,28 +213,28 @@ def test_eye_alone_on_a_fitted_scene_asks_for_the_target(tmp_path, capsys, gl_co
     ("from_file = 0\nfov = 30", "camera.from_file cannot be combined with camera.fov"),
 ])
 def test_bad_orbit_and_file_camera_tables_name_the_key(tmp_path, table, message):
-    from kurv.effects import pipeline
+    from kurv.effects import default_config
     from kurv.engine.errors import SceneError
     from kurv.engine.scene.scene_file import SceneFile
 
     path = tmp_path / "scene.toml"
     path.write_text(f'model = "{SCENES / "assets/analytic/plane.glb"}"\n[camera]\n{table}\n')
     with pytest.raises(SceneError) as err:
-        SceneFile.load(path, pipeline())
+        SceneFile.load(path, default_config())
     assert message in str(err.value) and str(err.value).startswith(str(path))
 
 
 def test_a_scene_with_an_orbit_writes_back_the_same_camera(tmp_path, gl):
-    from kurv.effects import pipeline
-    from kurv.engine.scene.gltf import load_model
+    from kurv.effects import default_config
+    from kurv.engine.scene.loader import load_model
     from kurv.engine.scene.scene_file import SceneFile
 
     path = tmp_path / "scene.toml"
     path.write_text(f'model = "{SCENES / "assets/analytic/plane.glb"}"\n'
                     "[camera]\norbit = [-60.0, 10.0]\nfov = 30.0\n")
-    scene = SceneFile.load(path, pipeline())
+    scene = SceneFile.load(path, default_config())
     again = tmp_path / "again.toml"
     again.write_text(scene.to_toml())
     model = load_model(scene.model)
-    assert SceneFile.load(again, pipeline()).resolve_camera(model, 1.5) == \
+    assert SceneFile.load(again, default_config()).resolve_camera(model, 1.5) == \
         scene.resolve_camera(model, 1.5)

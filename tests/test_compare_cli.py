@@ -15,7 +15,7 @@ import pytest
 from paths import SCENES
 from refusal import refused
 
-from kurv.effects import pipeline, registry
+from kurv.effects import default_config, registry
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import Override, param
 from kurv.engine.render.resources import TextureDesc
@@ -210,11 +210,11 @@ def test_no_ao_scores_the_reference_itself(constant_ao, tmp_path):
 
 
 def test_reference_radius_follows_the_selected_effect(offscreen, gl):
-    from kurv.effects.frame import AUTO_RADIUS
+    from kurv.effects.frame_settings import AUTO_RADIUS
     from kurv.engine.scene.scene_file import SceneFile
     from kurv.tools.reference import reference_radius
 
-    scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
+    scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
     offscreen.configure(scene, effect="none")  # radius "auto": a fraction of the bounds
     assert reference_radius(offscreen) == pytest.approx(AUTO_RADIUS * offscreen.model.radius)
     assert reference_radius(offscreen, 0.7) == 0.7

@@ -14,8 +14,8 @@ from kurv.effects import pipeline
 from kurv.effects.curvature import CURVATURE
 from kurv.effects.gbuffer import ZBUFFER
 from kurv.effects.quadric_model import NO_CURVATURE, occlusion, raycast_occlusion
-from kurv.engine.render.config import FrameConfig
-from kurv.engine.render.frame import Frame
+from kurv.engine.config import FrameConfig
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
 from kurv.engine.scene.camera import Camera

@@ -12,7 +12,7 @@ import trimesh
 from ao_helpers import floating_sphere_scene
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.effects.quadric_model import NO_CURVATURE, exact_occlusion, horizon
 from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
@@ -30,7 +30,7 @@ def _render(render, scene, *settings, camera=None, size=None):
     kwargs = {"camera": camera} if camera else {}
     if size:
         kwargs["size"] = size
-    result = render(SceneFile.load(SCENES / scene, pipeline()),
+    result = render(SceneFile.load(SCENES / scene, default_config()),
                     exports=("curvature", "ao_raw", "depth"), effect="curvature_ao",
                     overrides=overrides, **kwargs)
     inner = (slice(BORDER, -BORDER), slice(BORDER, -BORDER))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.effects.curvature import CURVATURE
 from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
@@ -23,7 +23,7 @@ def test_plane_depth_is_its_distance(render):
 
 def test_plane_depth_follows_the_camera(render):
     camera = Camera(eye=(0.3, -0.2, 3.5), target=(0.3, -0.2, 0.0), near=0.1, far=10.0)
-    result = render(SceneFile.load(SCENES / "plane.toml", pipeline()), exports=("depth",),
+    result = render(SceneFile.load(SCENES / "plane.toml", default_config()), exports=("depth",),
                     camera=camera)
     np.testing.assert_allclose(result.arrays["depth"], 3.5, rtol=1e-3)
 
@@ -93,7 +93,7 @@ def test_changing_scene_and_size_between_frames_leaves_no_gl_error(render):
 
 def _gbuffer_frame(offscreen, effect, *settings):
     """The live passes of a frame (by name) with this AO effect and these --set values."""
-    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", pipeline()),
+    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
                                  effect=effect, size=(64, 48),
                                  overrides=[Override.parse(s) for s in settings])
     graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config)

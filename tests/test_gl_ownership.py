@@ -9,7 +9,7 @@ import pytest
 from gl_objects import count_gl_objects
 from paths import SCENES
 
-from kurv.effects import ao_effect_names, pipeline
+from kurv.effects import ao_effect_names, default_config, pipeline
 from kurv.effects.composite import view_names
 from kurv.engine.params import Override
 from kurv.engine.render.context import create_headless_context
@@ -38,7 +38,7 @@ def _render(renderer, scene, frame):
 def test_two_hundred_frames_switching_everything_accumulate_no_gl_objects():
     ctx = create_headless_context()
     try:
-        scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
+        scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
         period = _frames()
         with OffscreenRenderer(pipeline(), ctx) as renderer:
             for frame in period * 2:  # compile every variant, fill the pool

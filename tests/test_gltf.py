@@ -13,7 +13,7 @@ from PIL import Image
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 

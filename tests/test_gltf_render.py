@@ -13,10 +13,10 @@ from paths import SCENES
 from PIL import Image
 from refusal import refused
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import SceneError
-from kurv.engine.render.config import FrameConfig
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import AnimationSettings, SceneFile
 from kurv.tools.cli import main
 
@@ -170,7 +170,7 @@ def test_single_sided_back_faces_are_culled(render, tmp_path, double):
 # --- animation --------------------------------------------------------------------------------
 
 def _strip_scene(tmp_path):
-    from test_gltf_reader import _two_bone_strip
+    from test_gltf_model import _two_bone_strip
 
     b, verts, weights = _two_bone_strip(tmp_path)
     path = b.write_gltf(tmp_path / "strip.gltf")
@@ -220,7 +220,7 @@ def test_kurv_render_time_and_frames(tmp_path, capsys, gl_context):
 
 
 def test_cesium_man_walks(render):
-    scene = SceneFile.load(SCENES / "cesium_man.toml", pipeline())
+    scene = SceneFile.load(SCENES / "cesium_man.toml", default_config())
     assert scene.animation == AnimationSettings(None, 0.5, 1.0)
     model = load_model(scene.model)
     assert model.animation.clips[0][1] == pytest.approx(2.0, abs=0.05)
@@ -243,7 +243,7 @@ def test_bad_animation_tables_are_one_line(tmp_path, table, message, offscreen, 
     scene_path = tmp_path / "a.toml"
     scene_path.write_text(f'model = "{path.name}"\n{table}')
     with pytest.raises(SceneError, match=message):
-        offscreen.configure(SceneFile.load(scene_path, pipeline()))
+        offscreen.configure(SceneFile.load(scene_path, default_config()))
 
 
 @pytest.mark.parametrize("tangents", [None, [1, 0, 0, 1], [0, 1, 0, -1]])

@@ -10,8 +10,8 @@ from gltf_builder import GltfBuilder
 from paths import REPO
 
 from kurv.engine.errors import SceneError
-from kurv.engine.scene.gltf_document import IMPLEMENTED_EXTENSIONS
-from kurv.engine.scene.gltf_reader import read_gltf
+from kurv.engine.scene.gltf_container import IMPLEMENTED_EXTENSIONS
+from kurv.engine.scene.gltf_model import read_gltf
 
 DOC = REPO / "docs" / "gltf-support.md"
 STATUSES = {"supported", "partial", "read", "ignored", "refused"}

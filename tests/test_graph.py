@@ -63,7 +63,7 @@ def _frame(size=(64, 48), log=None):
     g.import_target("screen", FakeFramebuffer([], None), size)
 
     def rec(name):
-        return lambda pc: log.append((name, pc.size, sorted(pc.textures)))
+        return lambda pc: log.append((name, pc.size))
 
     g.add_pass("gbuffer", writes={"depth": R16F, "normal": RGBA8}, run=rec("gbuffer"))
     g.add_pass("ssao", reads={"u_depth": "depth", "u_normal": "normal"},
@@ -120,7 +120,7 @@ def test_export_keeps_a_pass_alive_and_its_texture_readable():
 def test_descriptors_resolve_against_the_frame_size():
     g, log = _frame(size=(64, 48))
     g.execute(None, TexturePool(FakeAllocator()))
-    sizes = {name: size for name, size, _ in log}
+    sizes = dict(log)
     assert sizes["gbuffer"] == (64, 48)
     assert sizes["ssao"] == (32, 24)  # scale 0.5
     assert HALF.resolve((3, 1)) == (2, 1)  # never below one pixel
@@ -164,14 +164,6 @@ def test_framebuffers_are_cached_per_attachment_set():
     a, b = alloc.create_texture(RGBA8, (4, 4)), alloc.create_texture(RGBA8, (4, 4))
     assert pool.framebuffer([a]) is pool.framebuffer([a])
     assert pool.framebuffer([a]) is not pool.framebuffer([a, b])
-
-
-def test_aliases_resolve_to_their_target():
-    g, _ = _frame()
-    g.alias("occlusion", "ao")
-    assert g.resolve("occlusion") == "ao"
-    with pytest.raises(GraphError, match="cannot alias"):
-        g.alias("ao", "ao_raw")
 
 
 def test_texture_memory_is_counted():

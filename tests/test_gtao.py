@@ -27,7 +27,7 @@ from ao_helpers import (
 )
 from paths import SCENES
 
-from kurv.effects import pipeline, registry
+from kurv.effects import default_config, registry
 from kurv.effects.gtao import R2, hilbert_index, noise_tile
 from kurv.engine.params import Override, from_dict, specs
 from kurv.engine.scene.camera import Camera
@@ -174,7 +174,7 @@ def occlusion_behind(z, radius, low, high, n=40_000):
 
 def test_bitmask_lets_the_light_under_a_thin_plate_through(render, tmp_path):
     gap, height, radius = 0.3, 0.5, 1.0
-    scene = SceneFile.load(write_plate_scene(tmp_path, gap, height), pipeline())
+    scene = SceneFile.load(write_plate_scene(tmp_path, gap, height), default_config())
     params = dict(radius=radius, slices=9, steps=32, **EXACT)
     plain = render_ao(render, scene, "gtao", EXPORTS, **params)
     thin = render_ao(render, scene, "gtao", EXPORTS, mode="bitmask", thickness=0.05, **params)
@@ -316,7 +316,7 @@ def test_every_parameter_reaches_scene_files_and_set(tmp_path):
              "params": {"gtao": changed}}
     path = tmp_path / "gtao.toml"
     path.write_text(tomli_w.dumps(table))
-    from_file = SceneFile.load(path, pipeline()).config.of("gtao")
+    from_file = SceneFile.load(path, default_config()).config.of("gtao")
     from_cli = cls.Params()
     for name, value in changed.items():
         text = str(value).lower() if isinstance(value, bool) else str(value)

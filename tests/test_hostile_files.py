@@ -33,7 +33,7 @@ from refusal import one_line, refused
 
 from kurv.engine.errors import SceneError
 from kurv.engine.scene import gltf_limits
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.tools.cli import main
 
 MIB = 1 << 20

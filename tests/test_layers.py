@@ -1,5 +1,7 @@
-"""The architecture, checked: layers point one way (tools -> effects -> engine), no import cycles,
-the engine names no effect, and `kurv --help` loads no GL, numpy or model-loading code."""
+"""The architecture, checked: layers point one way (tools -> effects -> engine), so do engine/'s
+sub-packages (reference -> profiling -> render -> scene -> its top-level modules), there are no
+import cycles (function-level imports included), the engine names no effect, and `kurv --help`
+loads no GL, numpy or model-loading code."""
 
 from __future__ import annotations
 
@@ -14,6 +16,11 @@ from paths import REPO
 from kurv.effects import registry
 
 LAYERS = ("engine", "effects", "tools")  # each may import only those before it
+# engine/'s parts, each importing only those before it: its top-level modules (errors, params,
+# config, output: no GL), the scene (models, loading, cameras, scene files: no GL), rendering
+# (GL, the graph, the scene's upload), GPU profiling (timers, their calibration), the
+# ray-traced reference.
+ENGINE_PARTS = ("", "scene", "render", "profiling", "reference")
 
 
 def _modules() -> dict[str, Path]:
@@ -28,14 +35,20 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _imports(path: Path, top_level_only: bool) -> set[str]:
-    """The kurv modules a file imports (all of them, or only those run at import time)."""
+def _imports(path: Path, top_level_only: bool, type_checking: bool = False) -> set[str]:
+    """The kurv modules a file imports: all of them, or only those run at import time; those
+    under ``if TYPE_CHECKING`` (annotations only) when `type_checking`."""
     tree = ast.parse(path.read_text())
     found = set()
+    skipped = set()
+    if not type_checking:
+        for node in ast.walk(tree):
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+                skipped.update(id(n) for stmt in node.body for n in ast.walk(stmt))
     nodes = tree.body if top_level_only else ast.walk(tree)
     for node in nodes:
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            continue  # annotations only
+        if id(node) in skipped:
+            continue
         if isinstance(node, ast.Import):
             found.update(a.name for a in node.names if a.name.startswith("kurv"))
         elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("kurv"):
@@ -46,15 +59,32 @@ def _imports(path: Path, top_level_only: bool) -> set[str]:
 def test_layers_point_one_way():
     for module, path in _modules().items():
         layer = LAYERS.index(module.split(".")[1])
-        for imported in _imports(path, top_level_only=False):
+        for imported in _imports(path, top_level_only=False, type_checking=True):
             parts = imported.split(".")
             if len(parts) > 1 and parts[1] in LAYERS:
                 assert LAYERS.index(parts[1]) <= layer, f"{module} imports {imported}"
 
 
+def _engine_part(module: str) -> int:
+    """The index in `ENGINE_PARTS` of an engine module (kurv.engine.render.graph -> render)."""
+    parts = module.split(".")
+    return ENGINE_PARTS.index(parts[2] if len(parts) > 3 else "")
+
+
+def test_engine_parts_point_one_way():
+    for module, path in _modules().items():
+        if not module.startswith("kurv.engine."):
+            continue
+        for imported in _imports(path, top_level_only=False, type_checking=True):
+            if imported.startswith("kurv.engine.") or imported == "kurv.engine":
+                assert _engine_part(imported) <= _engine_part(module), \
+                    f"{module} imports {imported}"
+
+
 def test_no_import_cycles():
+    # Function-level imports count too: a cycle through them works only by the order of calls.
     modules = _modules()
-    graph = {m: {i for i in _imports(p, top_level_only=True) if i in modules}
+    graph = {m: {i for i in _imports(p, top_level_only=False) if i in modules}
              for m, p in modules.items()}
     state: dict[str, int] = {}  # 1: on the stack, 2: done
 

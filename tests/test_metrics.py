@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.reference.metrics import error_stats, evaluate, masked_ssim
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.regions import BORDER_CAP, REGIONS, classify, focal_pixels, scored_pixels
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SMOOTH, CREASE, CONTACT = (1 + REGIONS.index(r) for r in ("smooth", "crease", "contact"))
@@ -21,7 +21,7 @@ SMOOTH, CREASE, CONTACT = (1 + REGIONS.index(r) for r in ("smooth", "crease", "c
 
 @cache
 def _hits(name: str, size: tuple[int, int]):
-    scene_file = SceneFile.load(SCENES / name, pipeline())
+    scene_file = SceneFile.load(SCENES / name, default_config())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
     return primary_hits(RayScene.from_scene(model), camera, size), camera

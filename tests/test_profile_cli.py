@@ -16,14 +16,13 @@ from refusal import refused
 
 from kurv.effects import ao_effect_names
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.frame import AUTO_RADIUS
+from kurv.effects.frame_settings import AUTO_RADIUS
 from kurv.effects.none import NoAO
 from kurv.engine.errors import KurvError
 from kurv.engine.params import param
 from kurv.engine.profiling.profiler import FrameSample, PassSample
 from kurv.engine.render.effect import Effect
 from kurv.tools.cli import main
-from kurv.tools.profile import _with_reference, overrides_for
 from kurv.tools.profile_report import (
     EffectRun,
     ProfileRun,
@@ -31,6 +30,7 @@ from kurv.tools.profile_report import (
     median_interval,
     summarise,
 )
+from kurv.tools.profile_run import overrides_for, with_reference
 from kurv.tools.variants import PROFILE_EFFECTS, parse_variants
 
 
@@ -83,8 +83,7 @@ def test_the_default_comparison_matches_the_declared_params():
 
     effects = registry()
     for item in PROFILE_EFFECTS:
-        if item.split("[")[0] in effects:  # effects not in this build are skipped at run time
-            parse_variants(item, effects)  # raises for a misspelled or out-of-range parameter
+        parse_variants(item, effects)  # raises for a misspelled or out-of-range parameter
 
 
 def test_blur_is_off_unless_asked_for():
@@ -159,9 +158,9 @@ def test_median_interval_is_the_binomial_order_statistic():
 
 def test_the_frame_without_ao_is_always_profiled():
     variants = parse_variants("fake,fake[quick]", REGISTRY)
-    assert [v.name for v in _with_reference(variants)] == ["none", "fake", "fake[quick]"]
+    assert [v.name for v in with_reference(variants)] == ["none", "fake", "fake[quick]"]
     listed = parse_variants("fake,none", REGISTRY)
-    assert _with_reference(listed) == listed
+    assert with_reference(listed) == listed
 
 
 def test_plot_stacks_passes_in_frame_order():

@@ -11,9 +11,9 @@ import trimesh
 from paths import SCENES
 
 from kurv.effects import ao_effect_names, pipeline
-from kurv.effects.frame import AUTO_RADIUS, TINY_RADIUS, ao_radius
+from kurv.effects.frame_settings import AUTO_RADIUS, TINY_RADIUS, ao_radius
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.analytic import box_corner
 from kurv.tools.api import Session
 from kurv.tools.cli import main

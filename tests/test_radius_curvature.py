@@ -12,11 +12,11 @@ from ao_helpers import floating_sphere_scene
 from paths import SCENES
 from scipy import integrate
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.effects.curvature_ao import MAX_OFFSET, azimuth_table
 from kurv.engine.params import Override
 from kurv.engine.reference.raytrace import RayScene, primary_hits
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SCALES = ("radius", "multi")
@@ -25,8 +25,8 @@ PLACEMENTS = ("tangent", "screen")
 
 def _ao(render, scene, *settings, size=(320, 240)):
     overrides = [Override.parse(s) for s in settings]
-    result = render(SceneFile.load(SCENES / scene, pipeline()), exports=("ao_raw",), size=size,
-                    effect="curvature_ao", overrides=overrides)
+    result = render(SceneFile.load(SCENES / scene, default_config()), exports=("ao_raw",),
+                    size=size, effect="curvature_ao", overrides=overrides)
     return result.arrays["ao_raw"].astype(np.float64), result.camera
 
 
@@ -134,7 +134,7 @@ def test_box_corner_floor_darkens_towards_the_wall(render, scale, placement):
     radius = 1.0
     ao, camera = _ao(render, "box_corner.toml", f"curvature_ao.scale={scale}",
                      f"curvature_ao.placement={placement}", f"curvature_ao.radius={radius}")
-    scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
+    scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
     hits = primary_hits(RayScene.from_scene(load_model(scene.model)), camera, (320, 240))
     x, z = hits.points[..., 0], hits.points[..., 2]
     floor = hits.mask & (hits.normals[..., 1] > 0.999) & (z > radius + 0.1) & (z < 4 - radius)

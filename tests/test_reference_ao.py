@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.reference.hemisphere import hemisphere_directions, sobol_net
 from kurv.engine.reference.raytrace import (
     RayScene,
@@ -30,13 +30,13 @@ from kurv.engine.reference.reference_ao import (
 )
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.scene.camera import Camera
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 
 @cache
 def _scene(name: str):
-    scene_file = SceneFile.load(SCENES / name, pipeline())
+    scene_file = SceneFile.load(SCENES / name, default_config())
     return scene_file, load_model(scene_file.model)
 
 

@@ -205,13 +205,13 @@ def test_library_warnings_become_one_line(tmp_path, capsys, monkeypatch, gl_cont
 
 
 def test_the_frame_memory_estimate_counts_the_frame(gl_context):
-    from kurv.effects import pipeline
+    from kurv.effects import default_config, pipeline
     from kurv.engine.render.limits import TARGET_BYTES_PER_PIXEL, frame_bytes
     from kurv.engine.render.offscreen import OffscreenRenderer
     from kurv.engine.scene.scene_file import SceneFile
 
     with OffscreenRenderer(pipeline(), gl_context) as renderer:
-        scene = SceneFile.load(SCENES / "plane.toml", pipeline())
+        scene = SceneFile.load(SCENES / "plane.toml", default_config())
         renderer.configure(scene, size=(64, 48))
         graph = renderer.renderer.declare(None, (64, 48), renderer.camera, renderer.config)
         renderer.render()

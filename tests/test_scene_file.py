@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.errors import SceneError
 from kurv.engine.scene.camera import Camera
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 
@@ -37,7 +37,7 @@ far = 50.0
 [params.composite]
 ambient = 0.3
 """)
-    s = SceneFile.load(path, pipeline())
+    s = SceneFile.load(path, default_config())
     assert s.model == tmp_path / "m.obj" and s.size == (320, 200)
     assert s.config.settings.view == "normal"
     assert s.output == tmp_path / "out" / "pic.png"
@@ -50,7 +50,7 @@ ambient = 0.3
 
 def test_near_and_far_default_to_the_model_bounds(tmp_path):
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\n[camera]\neye = [0, 0, 5]\n'
-                             'target = [0, 0, 0]\n'), pipeline())
+                             'target = [0, 0, 0]\n'), default_config())
     cam = s.resolve_camera(load_model(s.model), 1.0)
     assert 0 < cam.near < 5 - 1e-3 and cam.far > np.hypot(5, 1.0)
 
@@ -58,7 +58,7 @@ def test_near_and_far_default_to_the_model_bounds(tmp_path):
 def test_fit_frames_every_vertex(tmp_path):
     model = load_model(SCENES / "assets" / "dragon" / "dragon.glb")
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\n[camera]\nfit = true\nfov = 35\n'
-                             'direction = [1, 0.3, 0.5]\n'), pipeline())
+                             'direction = [1, 0.3, 0.5]\n'), default_config())
     cam = s.resolve_camera(model, 4 / 3)
     pts = np.concatenate([b.vertices[:, :3] for b in model.batches])
     view, proj = np.array(cam.view_matrix()), np.array(cam.projection(4 / 3))  # row-major
@@ -91,17 +91,17 @@ def test_fit_frames_every_vertex(tmp_path):
 def test_bad_scene_files_name_the_file_and_the_problem(tmp_path, text, message):
     path = write(tmp_path, text)
     with pytest.raises(SceneError, match=message) as err:
-        SceneFile.load(path, pipeline())
+        SceneFile.load(path, default_config())
     assert str(err.value).startswith(str(path))
     assert "\n" not in str(err.value)
 
 
 def test_written_scene_reads_back_the_same(tmp_path):
     s = SceneFile.load(write(tmp_path, 'model = "m.obj"\nview = "depth"\n'
-                             '[params.composite]\nkey = 0.25\n'), pipeline())
+                             '[params.composite]\nkey = 0.25\n'), default_config())
     cam = Camera(eye=(1.0, 2.0, 3.0), target=(0.0, 0.0, 0.0), fov=50.0, near=0.1, far=9.0)
     again = write(tmp_path, s.to_toml(camera=cam), "again.toml")
-    t = SceneFile.load(again, pipeline())
+    t = SceneFile.load(again, default_config())
     assert t.config.settings.view == "depth" and t.config.of("composite").key == 0.25
     assert t.resolve_camera(load_model(t.model), 1.0) == cam
 
@@ -110,4 +110,4 @@ def test_every_shipped_scene_file_loads():
     files = sorted(SCENES.glob("*.toml"))
     assert len(files) >= 12
     for path in files:
-        SceneFile.load(path, pipeline())
+        SceneFile.load(path, default_config())

@@ -50,7 +50,7 @@ def _assert_bounded(usage: Usage, pool_limit: int, warm_up: int) -> None:
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", SEEDS)
 def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
-    from kurv.effects import pipeline
+    from kurv.effects import default_config, pipeline
     from kurv.engine.params import Override
     from kurv.engine.render.offscreen import OffscreenRenderer
     from kurv.engine.scene.scene_file import SceneFile
@@ -59,7 +59,7 @@ def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
     gl_context.gc_mode = "context_gc"  # a wrapper dropped unreleased is queued, not leaked
     try:
         with OffscreenRenderer(pipeline(), gl_context) as renderer:
-            scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
+            scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
             switcher, usage = Switcher(pipeline(), seed), Usage()
             for frame in range(FRAMES):
                 step = switcher.next(frame)

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.reference.metrics import ARTEFACT_SIGMA, ARTEFACT_TRUNCATE, artefact
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.regions import scored_pixels
 from kurv.engine.reference.temporal import bilinear, orbit_cameras, temporal_error
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SIZE = (96, 72)
@@ -22,7 +22,7 @@ SIZE = (96, 72)
 
 @cache
 def _orbit(name: str, views: int, step: float = 1.0):
-    scene_file = SceneFile.load(SCENES / name, pipeline())
+    scene_file = SceneFile.load(SCENES / name, default_config())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, SIZE[0] / SIZE[1])
     cameras = orbit_cameras(camera, views, step)

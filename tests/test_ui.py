@@ -18,7 +18,7 @@ from imgui_bundle import imgui
 from paths import SCENES
 from PIL import Image
 
-from kurv.effects import ao_effect_names, pipeline
+from kurv.effects import ao_effect_names, default_config
 from kurv.engine.params import param, specs
 from kurv.engine.render.graph import NullProfiler
 from kurv.engine.scene.camera import Camera
@@ -391,7 +391,7 @@ def test_screenshot_button_writes_a_scene_file_that_renders_the_same(fresh, offs
     png = sorted(s.options.shot_dir.glob("*.png"))[-1]
     shot = np.asarray(Image.open(png).convert("RGB"))
     assert shot.shape == (VIEWPORT[1], VIEWPORT[0], 3)  # the viewport, without the panel
-    scene = SceneFile.load(png.with_suffix(".toml"), pipeline())
+    scene = SceneFile.load(png.with_suffix(".toml"), default_config())
     settings = scene.config.settings
     assert scene.size == VIEWPORT and settings.view == s.view and settings.effect == s.effect
     offscreen.configure(scene)

@@ -21,8 +21,8 @@ warnings go to `report` (by default printed to stderr as the command does).
 It lives in tools/, the top layer, because it drives the effects (the pipeline, the frame
 settings, the radius rule) and the engine, which must not know it; `kurv/__init__.py` re-exports
 it lazily (PEP 562 ``__getattr__``), so ``import kurv`` loads no GL, numpy or model code. The
-``kurv`` command's render, profile and compare are thin layers over it (tools/render.py,
-tools/profile.py, tools/compare.py parse their options and call it).
+``kurv`` command's render, profile and compare are thin layers over it (tools/commands/render.py,
+tools/commands/profile.py, tools/commands/compare.py parse their options and call it).
 """
 
 from __future__ import annotations
@@ -37,11 +37,11 @@ from typing import Any
 
 import numpy as np
 
-from kurv.effects import ao_effect_names, pipeline
-from kurv.effects.frame import AUTO_RADIUS, ao_radius, radius_warning
+from kurv.effects import ao_effect_names, default_config, pipeline
+from kurv.effects.frame_settings import AUTO_RADIUS, ao_radius, radius_warning
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, to_dict
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.camera import Camera
 from kurv.tools.options import default_scene
 
@@ -176,7 +176,7 @@ class Session:
         from kurv.engine.scene.scene_file import SceneFile
 
         loaded = SceneFile.load(Path(scene) if scene is not None else default_scene(),
-                                pipeline())
+                                default_config())
         self._configure(loaded)
         self._scene = loaded
         for warning in self.offscreen.model.warnings:  # what the loader skipped or fixed
@@ -387,7 +387,7 @@ class Session:
                     timer: str = "auto", baseline: str = "ssao") -> Any:
         """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
         from kurv.effects import NO_AO
-        from kurv.tools.profile import TIMER_MODES, profile_scene
+        from kurv.tools.profile_run import TIMER_MODES, profile_scene
 
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise KurvError("must be at least 1", "frames")
@@ -523,4 +523,4 @@ def _variants(effects: str | Sequence[str] | None, command: str) -> list[Any]:
 
     defaults = PROFILE_EFFECTS if command == "profile" else COMPARE_EFFECTS
     text = effects if effects is None or isinstance(effects, str) else ",".join(effects)
-    return variants_or_defaults(text, defaults, "effects")[0]
+    return variants_or_defaults(text, defaults, "effects")

@@ -3,7 +3,7 @@
 A subcommand is a module with ``add_arguments(parser)`` (its options and description) and
 ``run(args) -> exit status``, listed in `COMMANDS` with its one-line summary. `kurv --help`
 imports none of them (no GL, numpy or trimesh), and `kurv render --help` imports only
-tools/render.py.
+tools/commands/render.py.
 
 Exit status and stderr (docs/reliability.md): errors caused by input (`KurvError`, and bad
 command-line arguments) print one line and exit with status 2. Anything else is a bug: the
@@ -46,13 +46,13 @@ _DEBUG_HELP = "show the full traceback of an internal error, and library warning
 
 # name -> (module, summary for `kurv --help`)
 COMMANDS: dict[str, tuple[str, str]] = {
-    "render": ("kurv.tools.render",
+    "render": ("kurv.tools.commands.render",
                "render scene files or models headless to PNG (and buffers to .npy)"),
-    "profile": ("kurv.tools.profile",
+    "profile": ("kurv.tools.commands.profile",
                 "time every pass of each AO effect on a scene (headless): tables, JSON, plots"),
-    "compare": ("kurv.tools.compare",
+    "compare": ("kurv.tools.commands.compare",
                 "score AO effects against a ray-traced reference (MAE, RMSE, bias, SSIM)"),
-    "params": ("kurv.tools.params",
+    "params": ("kurv.tools.commands.params",
                "list the parameters of every effect (for --set and scene files)"),
     "demo": ("kurv.tools.demo",
              "interactive window: orbit camera, ImGui panel, live per-pass profiler"),

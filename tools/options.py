@@ -3,10 +3,10 @@
 ``--camera-from-file``), read and checked through the same declarations as scene files.
 
 ``--size``, ``--effect``, ``--radius`` and ``--view`` are the frame-level settings
-(effects/frame.py `FrameSettings`); ``--set owner.param=value`` sets any effect's parameter; the
-camera options are a ``[camera]`` table on the command line (engine/scene/scene_file.py
-`SceneFile.with_camera`). All are checked before anything renders, against a default
-`FrameConfig`, so a typo fails at once with one line naming the option.
+(effects/frame_settings.py `FrameSettings`); ``--set owner.param=value`` sets any effect's
+parameter; the camera options are a ``[camera]`` table on the command line
+(engine/scene/scene_file.py `SceneFile.with_camera`). All are checked before anything renders,
+against a default `FrameConfig`, so a typo fails at once with one line naming the option.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, parse_text, spec, specs
-from kurv.engine.render.config import FrameConfig
 
 # setting -> the option that gives it on the command line
 SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
@@ -184,11 +184,3 @@ def parse_overrides(texts: list[str]) -> list[Override]:
     overrides = [Override.parse(text) for text in texts]
     FrameConfig.defaults(pipeline()).with_overrides(overrides)
     return overrides
-
-
-def parse_size_option(text: str | None) -> tuple[int, int] | None:
-    """Check --size WxH; None when it is not given."""
-    if text is None:
-        return None
-    options = parse_frame_options(argparse.Namespace(size=text))
-    return options.settings["size"]

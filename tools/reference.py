@@ -3,17 +3,17 @@
 Shared by `kurv compare` and `kurv render --aov reference=PATH.npy`. The reference is traced from
 exactly what an `OffscreenRenderer` is configured to draw (its model, camera and size).
 
-Radius rule, when none is given: the radius the selected AO effect runs with (effects/frame.py
-`ao_radius`: its own ``radius`` when set, else the frame's ``radius``, whose "auto" is a fraction
-of the model's bounding-sphere radius), so the reference and the effect always agree. With no AO
-effect (``none``) the frame's ``radius`` alone decides.
+Radius rule, when none is given: the radius the selected AO effect runs with
+(effects/frame_settings.py `ao_radius`: its own ``radius`` when set, else the frame's
+``radius``, whose "auto" is a fraction of the model's bounding-sphere radius), so the reference
+and the effect always agree. With no AO effect (``none``) the frame's ``radius`` alone decides.
 """
 
 from __future__ import annotations
 
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from kurv.effects.frame import ao_radius
+from kurv.effects.frame_settings import ao_radius
 from kurv.engine.errors import KurvError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache

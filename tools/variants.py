@@ -83,24 +83,19 @@ def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects"
 
 
 def variants_or_defaults(text: str | None, defaults: tuple[str, ...],
-                         option: str = "--effects") -> tuple[list[Variant], list[str]]:
-    """The variants `text` lists or, when it is None, those of `defaults` this build has.
-
-    Returns:
-        (variants, the default entries skipped because this build lacks their effect).
-    """
+                         option: str = "--effects") -> list[Variant]:
+    """The variants `text` lists or, when it is None, `defaults` followed by every other
+    registered AO effect at its defaults (so a new effect is profiled and compared with no edit
+    here); a default that does not parse is an error like any other list's."""
     from kurv.effects import registry
 
     effects = registry()
-    if text is not None:
-        return parse_variants(text, effects, option), []
-    variants, skipped = [], []
-    for item in defaults:
-        try:
-            variants += parse_variants(item, effects, option)
-        except KurvError:  # an effect (or parameter) this build does not have
-            skipped.append(item)
-    return variants, skipped
+    if text is None:
+        listed = {item.partition("[")[0] for item in defaults}
+        others = [name for name, cls in effects.items() if issubclass(cls, AOEffect)
+                  and name != NO_EFFECT and name not in listed]
+        text = ",".join([*defaults, *others])
+    return parse_variants(text, effects, option)
 
 
 def _split(text: str, option: str) -> list[str]:

@@ -33,6 +33,7 @@ from kurv.engine.profiling.gl_queries import TimerQueries
 from kurv.engine.profiling.gpu_timers import ElapsedTimer, FencedTimer, TimestampTimer
 from kurv.engine.profiling.samples import FrameSample, PassSample, PassTiming, summarise_timings
 from kurv.engine.profiling.timer_calibration import Calibration, calibrate
+from kurv.engine.render.graph import NullProfiler
 
 MODES = ("auto", "elapsed", "timestamp", "fenced", "off")
 
@@ -44,50 +45,6 @@ class _OpenFrame:
     timed: bool
     records: list[tuple[str, float, float, Any]] = field(default_factory=list)
     cpu_ms: float = 0.0
-
-
-class NullProfiler:
-    """A profiler that measures nothing: the executor's hook when profiling is off."""
-
-    mode = "off"
-    calibration = None
-    samples: tuple[FrameSample, ...] = ()
-    dropped_frames = 0
-
-    def begin_frame(self) -> None:
-        """Start a frame (nothing to do)."""
-
-    def scope(self, name: str) -> contextlib.AbstractContextManager:
-        """A scope that does nothing."""
-        return contextlib.nullcontext()
-
-    def end_frame(self) -> None:
-        """End a frame (nothing to do)."""
-
-    def rolling(self) -> dict[str, PassTiming]:
-        """No statistics."""
-        return {}
-
-    def history(self) -> dict[str, list[float]]:
-        """No history."""
-        return {}
-
-    def frame_timing(self) -> None:
-        """No statistics."""
-        return None
-
-    def resolve(self, max_pending: int = 0) -> None:
-        """Nothing pending."""
-
-    def clear(self) -> None:
-        """Nothing to clear."""
-
-    def close(self) -> None:
-        """Nothing to release."""
-
-    def describe(self) -> str:
-        """The mode in words."""
-        return "off"
 
 
 class Profiler:

@@ -51,7 +51,7 @@ def gl_info(ctx: moderngl.Context) -> dict[str, str]:
     }
 
 
-# std140 layout of lib/frame.glsl's `Frame` block: 4 mat4 then 4 vec4.
+# std140 layout of lib/frame_uniforms.glsl's `Frame` block: 4 mat4 then 4 vec4.
 FRAME_UBO_SIZE = 4 * 64 + 4 * 16
 
 
@@ -72,7 +72,7 @@ class RenderContext:
         self._white: moderngl.Texture | None = None
         self._released = False
 
-    def set_frame(
+    def set_frame_uniforms(
         self,
         view: glm.mat4,
         proj: glm.mat4,
@@ -83,7 +83,7 @@ class RenderContext:
         scene_radius: float,
         depth_range: tuple[float, float],
     ) -> None:
-        """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field)."""
+        """Upload the frame's uniform block (see shaders/lib/frame_uniforms.glsl for each field)."""
         w, h = size
         p00, p11 = proj[0][0], proj[1][1]
         p20, p21 = proj[2][0], proj[2][1]

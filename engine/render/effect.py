@@ -6,7 +6,7 @@ noise textures and samplers are its own and go in `release`), declares its param
 frozen dataclass (`Params`, see engine/params.py) and, every frame, adds its passes to the
 frame's graph with the parameters of that frame handed in. It holds no parameter state of its
 own: the frame's `FrameConfig` does. What an effect's `add` method takes and returns is between
-the effects and the recipe that calls them (kurv.effects.frame); the engine calls only
+the effects and the recipe that calls them (kurv.effects.recipe); the engine calls only
 `__init__` and `release`.
 """
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     import moderngl
 
     from kurv.engine.render.context import RenderContext
-    from kurv.engine.render.frame import Frame
+    from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import Pass, PassContext
 
 

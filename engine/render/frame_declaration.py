@@ -1,7 +1,7 @@
 """The frame a recipe declares: the graph plus everything its effects need to add their passes.
 
 A `Frame` is made by the renderer for one frame and handed to the pipeline's recipe
-(kurv.effects.frame), which calls the effects in order, each adding passes to `graph` and
+(kurv.effects.recipe), which calls the effects in order, each adding passes to `graph` and
 returning the names of the resources it wrote. The frame carries the configuration of this
 frame (`config`: settings and every effect's parameters), the camera, the scene, which buffers
 the caller wants to read back (`exports`) and the overlays to draw last (the demo's UI).
@@ -13,7 +13,7 @@ import contextlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
 
-from kurv.engine.render.config import FrameConfig
+from kurv.engine.config import FrameConfig
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.scene.camera import Camera

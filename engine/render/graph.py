@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol
 
-from kurv.engine.profiling.profiler import NullProfiler  # also imported from here by the renderer
 from kurv.engine.render.resources import TextureDesc, TexturePool
 
 
@@ -35,6 +34,51 @@ class Profiler(Protocol):
     """What the executor needs of a profiler (see engine/profiling/profiler.py)."""
 
     def scope(self, name: str) -> contextlib.AbstractContextManager: ...
+
+
+class NullProfiler:
+    """A profiler that measures nothing: the executor's hook when profiling is off, with the
+    interface of engine/profiling/profiler.py's `Profiler` that the tools and the demo read."""
+
+    mode = "off"
+    calibration = None
+    samples: tuple[Any, ...] = ()
+    dropped_frames = 0
+
+    def begin_frame(self) -> None:
+        """Start a frame (nothing to do)."""
+
+    def scope(self, name: str) -> contextlib.AbstractContextManager:
+        """A scope that does nothing."""
+        return contextlib.nullcontext()
+
+    def end_frame(self) -> None:
+        """End a frame (nothing to do)."""
+
+    def rolling(self) -> dict[str, Any]:
+        """No statistics."""
+        return {}
+
+    def history(self) -> dict[str, list[float]]:
+        """No history."""
+        return {}
+
+    def frame_timing(self) -> None:
+        """No statistics."""
+        return None
+
+    def resolve(self, max_pending: int = 0) -> None:
+        """Nothing pending."""
+
+    def clear(self) -> None:
+        """Nothing to clear."""
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    def describe(self) -> str:
+        """The mode in words."""
+        return "off"
 
 
 @dataclass
@@ -66,15 +110,12 @@ class Pass:
 
 @dataclass
 class PassContext:
-    """What a pass's `run` gets: the bound framebuffer, its inputs and the frame's size."""
+    """What a pass's `run` gets: the context, the bound framebuffer and its size in pixels (the
+    pass's inputs are bound to its program already)."""
 
     ctx: Any
     framebuffer: Any
     size: tuple[int, int]
-    textures: dict[str, Any]
-    program: Any
-    pass_name: str = ""
-    extras: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -99,7 +140,6 @@ class RenderGraph:
         self.size = (int(size[0]), int(size[1]))
         self._passes: list[Pass] = []
         self._imports: dict[str, ImportedTarget] = {}
-        self._aliases: dict[str, str] = {}
         self._exports: set[str] = set()
         self._writer: dict[str, Pass] = {}
         self._compiled: CompiledGraph | None = None
@@ -147,14 +187,13 @@ class RenderGraph:
             raise GraphError(f"pass '{name}' is declared twice")
         if not writes:
             raise GraphError(f"pass '{name}' writes nothing")
-        reads = {u: self.resolve(r) for u, r in (reads or {}).items()}
+        reads = dict(reads or {})
         if reads and program is None:
             raise GraphError(f"pass '{name}' reads textures but has no program to bind them to")
         for res in reads.values():
             if res not in self._writer:
                 raise GraphError(f"pass '{name}' reads '{res}', which no earlier pass writes")
         if depth_test is not None:
-            depth_test = self.resolve(depth_test)
             writer = self._writer.get(depth_test)
             desc = writer.writes[depth_test] if writer is not None else None
             if desc is None or not desc.depth:
@@ -172,8 +211,6 @@ class RenderGraph:
                 raise GraphError(
                     f"'{res}' is written by both '{self._writer[res].name}' and '{name}'"
                 )
-            if res in self._aliases:
-                raise GraphError(f"pass '{name}' writes alias '{res}'")
         p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner)
         self._passes.append(p)
         for res in writes:
@@ -181,26 +218,11 @@ class RenderGraph:
         self._compiled = None
         return p
 
-    def alias(self, name: str, target: str) -> None:
-        """Let `name` stand for `target` (e.g. ``ao`` for ``ao_raw`` when blur is off)."""
-        if name in self._writer or name in self._imports:
-            raise GraphError(f"cannot alias '{name}': it is a resource")
-        self._aliases[name] = self.resolve(target)
-
-    def resolve(self, name: str) -> str:
-        """The resource a name (possibly an alias) stands for."""
-        return self._aliases.get(name, name)
-
-    def has(self, name: str) -> bool:
-        """Whether some declared pass writes `name` (or an alias of it)."""
-        return self.resolve(name) in self._writer
-
     def export(self, name: str) -> None:
         """Keep `name` alive to the end of the frame so it can be read back; its writers run."""
-        res = self.resolve(name)
-        if res not in self._writer:
+        if name not in self._writer:
             raise GraphError(f"cannot export '{name}': no pass writes it")
-        self._exports.add(res)
+        self._exports.add(name)
         self._compiled = None
 
     @property
@@ -243,7 +265,6 @@ class RenderGraph:
         ctx: Any,
         pool: TexturePool,
         profiler: Any = None,
-        extras: dict[str, Any] | None = None,
     ) -> dict[str, Any]:
         """Run the live passes in order.
 
@@ -251,7 +272,6 @@ class RenderGraph:
             ctx: the moderngl context (None is allowed for tests with fake resources).
             pool: where transient textures and framebuffers come from.
             profiler: wraps each pass in ``profiler.scope(name)``; None means no profiling.
-            extras: handed to every pass in ``PassContext.extras``.
 
         Returns:
             The exported textures by name. They stay valid until the next frame is executed.
@@ -264,7 +284,6 @@ class RenderGraph:
                 if desc is not None:
                     textures[res] = pool.acquire(desc, desc.resolve(self.size))
             framebuffer, size = self._framebuffer_for(p, textures, pool)
-            inputs = {res: textures[res] for res in p.reads.values()}
             with _debug_scope(ctx, p.name), profiler.scope(p.name):
                 if ctx is not None:
                     ctx.enable_only(ctx.DEPTH_TEST if p.depth_test else 0)
@@ -278,7 +297,7 @@ class RenderGraph:
                     textures[res].use(unit)
                     if uniform in p.program:
                         p.program[uniform] = unit
-                p.run(PassContext(ctx, framebuffer, size, inputs, p.program, p.name, extras or {}))
+                p.run(PassContext(ctx, framebuffer, size))
                 if ctx is not None and p.depth_test:
                     ctx.depth_func = "<"  # the GL default, which depth-writing passes expect
             for res, last in compiled.last_use.items():
@@ -322,8 +341,6 @@ class RenderGraph:
             lines.append(f"  {i}. {p.name}: reads {reads}; writes {writes}")
         for p in compiled.culled:
             lines.append(f"  culled: {p.name}")
-        for name, target in sorted(self._aliases.items()):
-            lines.append(f"  alias: {name} -> {target}")
         return "\n".join(lines)
 
     def to_dot(self) -> str:

@@ -20,16 +20,16 @@ from typing import Any
 import moderngl
 import numpy as np
 
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError, SceneError
 from kurv.engine.params import Override
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.context import RenderContext, create_headless_context
 from kurv.engine.render.limits import check_frame_memory, check_frame_size
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.renderer import Renderer
 from kurv.engine.render.resources import release_framebuffer
 from kurv.engine.scene.camera import Camera
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.model import Scene
 from kurv.engine.scene.scene_file import SceneFile
 

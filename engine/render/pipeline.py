@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from kurv.engine.render.effect import Effect
-    from kurv.engine.render.frame import Frame
+    from kurv.engine.render.frame_declaration import Frame
 
 
 @dataclass(frozen=True)

@@ -15,15 +15,15 @@ from typing import Any, cast
 import numpy as np
 from pyglm import glm
 
-from kurv.engine.profiling.profiler import NullProfiler
-from kurv.engine.render.config import FrameConfig
+from kurv.engine.config import FrameConfig
 from kurv.engine.render.context import RenderContext
-from kurv.engine.render.frame import Frame
-from kurv.engine.render.graph import GraphError, RenderGraph
+from kurv.engine.render.frame_declaration import Frame
+from kurv.engine.render.gpu_scene import GpuScene
+from kurv.engine.render.graph import GraphError, NullProfiler, RenderGraph
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.resources import GLAllocator, TexturePool
 from kurv.engine.scene.camera import Camera
-from kurv.engine.scene.model import GpuScene, Scene
+from kurv.engine.scene.model import Scene
 
 # Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
 EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
@@ -96,10 +96,10 @@ class Renderer:
         view = camera.view_matrix()
         proj = camera.projection(size[0] / size[1])
         radius, depth_range = self.scene_extent(camera)
-        self.rc.set_frame(view, proj, size, camera.fov, camera.near, camera.far, radius,
+        self.rc.set_frame_uniforms(view, proj, size, camera.fov, camera.near, camera.far, radius,
                           depth_range)
         self.profiler.begin_frame()
-        textures = graph.execute(self.rc.ctx, self.pool, self.profiler, {"camera": camera})
+        textures = graph.execute(self.rc.ctx, self.pool, self.profiler)
         self.profiler.end_frame()
         self.pool.end_frame()
         self.last_graph = graph
@@ -112,7 +112,7 @@ class Renderer:
         view = camera.view_matrix()
         if self.scene is None:
             return 1.0, (camera.near, camera.far)
-        s = self.scene.scene
+        s = self.scene.model
         x, y, z = (float(c) for c in s.centre)
         centre = cast(glm.vec4, view * glm.vec4(x, y, z, 1.0))  # pyglm's stub: a union
         d = -centre.z

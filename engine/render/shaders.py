@@ -1,8 +1,9 @@
 """GLSL programs from shaders/, with #include, #define variants and a cache.
 
 Each pass has one file in shaders/ (``ssao.frag``); post passes share ``fullscreen.vert``. A
-line ``#include "lib/frame.glsl"`` pastes that file in once. The loader writes the ``#version``
-line and the variant's ``#define`` lines itself, so shader files start with a header comment.
+line ``#include "lib/frame_uniforms.glsl"`` pastes that file in once. The loader writes the
+``#version`` line and the variant's ``#define`` lines itself, so shader files start with a
+header comment.
 Programs are cached by (vertex file, fragment file, defines): switching a shader-variant
 parameter back and forth compiles each variant once.
 """
@@ -16,7 +17,7 @@ from pathlib import Path
 import moderngl
 
 GLSL_VERSION = "#version 330 core"
-FRAME_BLOCK = "Frame"  # the std140 uniform block of lib/frame.glsl
+FRAME_BLOCK = "Frame"  # the std140 uniform block of lib/frame_uniforms.glsl
 FRAME_BINDING = 0
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)

@@ -18,7 +18,7 @@ import numpy as np
 import pygltflib
 
 from kurv.engine.scene import gltf_limits as limits
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 COMPONENT_TYPES: dict[int, np.dtype] = {
     5120: np.dtype("i1"), 5121: np.dtype("u1"), 5122: np.dtype("<i2"), 5123: np.dtype("<u2"),

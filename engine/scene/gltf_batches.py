@@ -27,11 +27,11 @@ import numpy as np
 
 from kurv.engine.errors import SceneError
 from kurv.engine.scene.camera import Camera
-from kurv.engine.scene.gltf_document import quote, resolve_uri
+from kurv.engine.scene.gltf_container import quote, resolve_uri
 from kurv.engine.scene.gltf_images import ImageDecoder
 from kurv.engine.scene.gltf_materials import Material, read_materials
+from kurv.engine.scene.gltf_model import GltfModel, WorldPrimitive
 from kurv.engine.scene.gltf_nodes import CameraModel
-from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
 from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import (
     FLOATS_PER_NORMAL_MAPPED_VERTEX,

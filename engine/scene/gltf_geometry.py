@@ -22,7 +22,7 @@ import numpy as np
 
 from kurv.engine.scene import gltf_limits as limits
 from kurv.engine.scene.gltf_accessors import Accessors
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",

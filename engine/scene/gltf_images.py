@@ -19,7 +19,7 @@ from PIL import Image
 
 from kurv.engine.errors import SceneError
 from kurv.engine.scene import gltf_limits as limits
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 FORMATS = ("PNG", "JPEG")
 

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from kurv.engine.scene.gltf_accessors import Accessors
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 PATHS = {"translation": 3, "rotation": 4, "scale": 3, "weights": 1}
 INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")

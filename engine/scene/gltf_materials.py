@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
 WRAPS = (REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT)

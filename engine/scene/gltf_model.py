@@ -6,9 +6,9 @@
         ...
     model.camera_views(pose)                   # the file's cameras with their world matrices
 
-The pieces, all in engine/scene/: gltf_document.py (container, URIs, extensions),
+The pieces, all in engine/scene/: gltf_container.py (container, URIs, extensions),
 gltf_accessors.py (numpy decoding), gltf_nodes.py (hierarchy, cameras), gltf_geometry.py
-(primitives, morphing, skinning), gltf_animation.py (channels), gltf_images.py. The limits in
+(primitives, morphing, skinning), gltf_keyframes.py (channels), gltf_images.py. The limits in
 gltf_limits.py are checked here on counts read from the JSON before any geometry is
 decoded. No GL and no effects: the renderer uploads what this returns.
 """
@@ -26,8 +26,7 @@ import numpy as np
 from kurv.engine.errors import SceneError
 from kurv.engine.scene import gltf_limits as limits
 from kurv.engine.scene.gltf_accessors import Accessors
-from kurv.engine.scene.gltf_animation import Animation, read_animations
-from kurv.engine.scene.gltf_document import Document, quote, read_document
+from kurv.engine.scene.gltf_container import Document, quote, read_document
 from kurv.engine.scene.gltf_geometry import (
     Primitive,
     read_mesh,
@@ -36,6 +35,7 @@ from kurv.engine.scene.gltf_geometry import (
     transform_points,
     triangle_count,
 )
+from kurv.engine.scene.gltf_keyframes import Animation, read_animations
 from kurv.engine.scene.gltf_nodes import (
     CameraModel,
     Hierarchy,

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from kurv.engine.scene import gltf_limits as limits
-from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.gltf_container import Document, quote
 
 
 def _is_int(value: Any) -> bool:

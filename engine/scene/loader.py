@@ -1,9 +1,9 @@
 """Loading models into a world-space `Scene`: glTF 2.0 (.gltf with its buffers and images,
 .glb) through kurv's own reader, and OBJ, PLY, STL and OFF through trimesh.
 
-glTF files go to engine/scene/gltf_reader.py (the format as a game engine reads it: sparse
+glTF files go to engine/scene/gltf_model.py (the format as a game engine reads it: sparse
 accessors, strips and fans, skins, morph targets, animations, cameras, the limits of
-gltf_limits.py) and engine/scene/gltf_scene.py (batches, posed at a clip and time). This is the
+gltf_limits.py) and engine/scene/gltf_batches.py (batches, posed at a clip and time). This is the
 only module that imports trimesh: every node is placed with its world transform, every mesh
 keeps its colour and texture, and vertex normals come from the file or, when it has none, are
 computed area-weighted. Archives (.zip, .bz2, .tar.*, and every other format beside these) are
@@ -27,11 +27,11 @@ import trimesh
 from PIL import Image
 
 from kurv.engine.errors import SceneError
-from kurv.engine.scene.gltf_document import quote, resolve_uri
+from kurv.engine.scene.gltf_batches import scene_from_gltf
+from kurv.engine.scene.gltf_container import quote, resolve_uri
 from kurv.engine.scene.gltf_images import header_size
 from kurv.engine.scene.gltf_limits import image_size_problem
-from kurv.engine.scene.gltf_reader import FLOAT32_MAX, read_gltf
-from kurv.engine.scene.gltf_scene import scene_from_gltf
+from kurv.engine.scene.gltf_model import FLOAT32_MAX, read_gltf
 from kurv.engine.scene.mesh_order import morton_order
 from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 

@@ -1,27 +1,23 @@
-"""Scenes ready to draw: world-space vertex batches on the CPU, and their GPU upload.
+"""Scenes ready to draw: world-space vertex batches on the CPU (engine/render/gpu_scene.py
+uploads them).
 
-A model's node hierarchy is flattened at load time (engine/scene/gltf.py): every instance of a
+A model's node hierarchy is flattened at load time (engine/scene/loader.py): every instance of a
 mesh is transformed to world space and all primitives that share a base-colour texture, sampler,
 alpha mode and sidedness are merged into one `Batch`, so a model with hundreds of nodes draws in
 a handful of calls. An animated glTF scene keeps its `animation`: `Scene.set_pose` recomputes
 the batches' positions and normals on the CPU for a time (skinning, morph targets, node
-animation), and `GpuScene` rewrites its vertex buffers when it sees the scene's `version`
-change, so every pass and the ray-traced reference see the same deformed surface.
+animation), and the renderer's `GpuScene` rewrites its vertex buffers when it sees the scene's
+`version` change, so every pass and the ray-traced reference see the same deformed surface.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import moderngl
 import numpy as np
 from PIL import Image
-
-from kurv.engine.errors import SceneError
-from kurv.engine.render.limits import check_texture_size
 
 # Interleaved vertex layout: position (3), normal (3), uv (2), linear RGBA base colour (4).
 VERTEX_FORMAT = "3f 3f 2f 4f"
@@ -31,8 +27,6 @@ FLOATS_PER_VERTEX = 12
 NORMAL_MAPPED_FORMAT = VERTEX_FORMAT + " 4f 2f"
 NORMAL_MAPPED_ATTRIBUTES = (*VERTEX_ATTRIBUTES, "in_tangent", "in_uv1")
 FLOATS_PER_NORMAL_MAPPED_VERTEX = 18
-SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
-REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
 
 @dataclass
@@ -129,255 +123,3 @@ class Scene:
         does not change them."""
         lo, hi = self.bounds if self.rest_bounds is None else self.rest_bounds
         return float(np.linalg.norm(hi - lo) / 2)
-
-
-class GpuScene:
-    """A scene's batches uploaded to one context, drawn by the G-buffer pass.
-
-    Args:
-        ctx: the moderngl context.
-        scene: the CPU scene.
-        white: a 1x1 white texture bound for batches without a texture.
-    """
-
-    def __init__(self, ctx: moderngl.Context, scene: Scene, white: moderngl.Texture):
-        self.ctx = ctx
-        self.scene = scene
-        self._buffers: list[_GpuBatch] = []
-        self._version = scene.version
-        self._textures: list[moderngl.Texture] = []
-        self._vaos: dict[tuple[int, int], Any] = {}
-        for batch in scene.batches:  # images the driver cannot hold are refused before upload
-            for image in (batch.texture, batch.normal_texture, batch.emissive_texture,
-                          batch.occlusion_texture):
-                if image is not None:
-                    check_texture_size(ctx, image.size, scene.source)
-        ctx.error  # noqa: B018  (clears an error left by someone else)
-        try:
-            self._upload(ctx, scene, white)
-            error = ctx.error
-            if error != "GL_NO_ERROR":
-                raise SceneError(f"the OpenGL driver refused the model's data ({error})",
-                                 scene.source)
-        except BaseException:
-            self.release()  # nothing half-uploaded is left behind
-            raise
-
-    def _upload(self, ctx: moderngl.Context, scene: Scene, white: moderngl.Texture) -> None:
-        textures: dict[tuple[int, Any, bool], moderngl.Texture] = {}
-
-        def texture(image: Image.Image | None, sampler: Any, srgb: bool = True):
-            if image is None:
-                return white
-            key = (id(image), sampler, srgb)
-            if key not in textures:
-                textures[key] = _upload_texture(ctx, image, sampler, srgb)
-                self._textures.append(textures[key])
-            return textures[key]
-
-        for batch in scene.batches:
-            vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
-            ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
-            mirror = (False, False)
-            if batch.texture is not None and batch.sampler is not None:
-                mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
-                          batch.sampler.wrap_t == MIRRORED_REPEAT)
-            normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
-                          if batch.normal_texture is not None else None)
-            self._buffers.append(_GpuBatch(
-                vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
-                mirror, batch, normal_map,
-                texture(batch.emissive_texture, batch.emissive_sampler),
-                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
-
-    def _update(self) -> None:
-        """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
-        for b in self._buffers:
-            b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
-        self._version = self.scene.version
-
-    def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
-        key = (program.glo, index)
-        if key not in self._vaos:
-            if b.batch.vertices.shape[1] == FLOATS_PER_NORMAL_MAPPED_VERTEX:
-                fmt = NORMAL_MAPPED_FORMAT if mapped else VERTEX_FORMAT + " 24x"
-                attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
-            else:
-                fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
-            # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
-                                                    b.ibo, skip_errors=True)
-        return self._vaos[key]
-
-    def draw(self, program_for: Callable[[MaterialVariant], moderngl.Program],
-             texture_uniform: str, unit: int = 0) -> None:
-        """Draw every opaque batch with the program `program_for` gives for its material's
-        variant, binding each batch's texture to `unit`.
-
-        A batch with a normal texture has it bound to `unit` + 1. Per batch it sets
-        `u_alpha_cutoff` and `u_mirror` (mirrored repeat per axis, done in the shader) when the
-        program has them, and culls back faces of single-sided batches. A program that writes
-        the ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
-        """
-        if self._version != self.scene.version:
-            self._update()
-        culling = False
-        for index, b in enumerate(self._buffers):
-            if b.batch.blend:
-                continue  # drawn after the opaque surfaces (draw_blended)
-            variant = b.variant
-            prog = program_for(variant)
-            mapped = variant.normal_map
-            if texture_uniform in prog:
-                prog[texture_uniform] = unit
-            b.texture.use(unit)
-            if mapped:
-                b.normal_map.use(unit + 1)
-                prog["u_normal_map"] = unit + 1
-                prog["u_normal_scale"] = b.batch.normal_scale
-            if "u_emissive" in prog:
-                b.emissive_map.use(unit + 2)
-                b.occlusion_map.use(unit + 3)
-                prog["u_emissive"] = b.batch.emissive
-                prog["u_emissive_map"] = unit + 2
-                prog["u_occlusion_map"] = unit + 3
-                prog["u_occlusion_strength"] = b.batch.occlusion_strength
-                if "u_surface_uv" in prog:
-                    prog["u_surface_uv"] = b.batch.surface_uv
-            if "u_alpha_cutoff" in prog:
-                prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
-            if "u_mirror" in prog:
-                prog["u_mirror"] = tuple(int(m) for m in b.mirror)
-            if b.batch.double_sided == culling:  # single-sided batches cull back faces
-                culling = not b.batch.double_sided
-                if culling:
-                    self.ctx.enable(moderngl.CULL_FACE)
-                else:
-                    self.ctx.disable(moderngl.CULL_FACE)
-            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
-        if culling:
-            self.ctx.disable(moderngl.CULL_FACE)
-
-    def draw_blended(self, program: moderngl.Program, texture_uniform: str,
-                     eye: tuple[float, float, float], unit: int = 0) -> None:
-        """Draw the alpha BLEND batches with `program`, farthest batch first and each one's
-        triangles sorted back to front from `eye` (world units; the index buffer is rewritten
-        when the order changes)."""
-        blended = [(i, b) for i, b in enumerate(self._buffers) if b.batch.blend]
-        if not blended:
-            return
-        if self._version != self.scene.version:
-            self._update()
-        eye_at = np.asarray(eye, dtype=np.float64)
-        order = []
-        for index, b in blended:
-            v = b.batch.vertices[:, :3]
-            centroids = v[b.batch.indices].mean(axis=1)
-            distance = np.linalg.norm(centroids - eye_at, axis=1)
-            order.append((float(distance.max()) if len(distance) else 0.0, index, b, distance))
-        if texture_uniform in program:
-            program[texture_uniform] = unit
-        for _, index, b, distance in sorted(order, key=lambda o: -o[0]):
-            sorted_indices = b.batch.indices[np.argsort(-distance, kind="stable")]
-            b.ibo.write(np.ascontiguousarray(sorted_indices, dtype="u4"))
-            b.texture.use(unit)
-            if "u_mirror" in program:
-                program["u_mirror"] = tuple(int(m) for m in b.mirror)
-            if b.batch.double_sided:
-                self.ctx.disable(moderngl.CULL_FACE)
-            else:
-                self.ctx.enable(moderngl.CULL_FACE)
-            self._vao(program, index, b, False).render(moderngl.TRIANGLES, vertices=b.count)
-        self.ctx.disable(moderngl.CULL_FACE)
-
-    @property
-    def has_blended(self) -> bool:
-        """Whether any batch is alpha BLEND (the frame then adds the transparent pass)."""
-        return any(b.batch.blend for b in self._buffers)
-
-    @property
-    def has_emissive(self) -> bool:
-        """Whether any batch emits light (the frame then has the G-buffer write ``surface``)."""
-        return any(any(b.batch.emissive) for b in self._buffers)
-
-
-    @property
-    def draw_calls(self) -> int:
-        """Draw calls per frame."""
-        return len(self._buffers)
-
-    def release(self) -> None:
-        """Free the GPU buffers and textures."""
-        for vao in self._vaos.values():
-            vao.release()
-        for b in self._buffers:
-            b.vbo.release()
-            b.ibo.release()
-        for tex in self._textures:
-            tex.release()
-        self._buffers.clear()
-        self._textures.clear()
-        self._vaos.clear()
-
-
-@dataclass
-class _GpuBatch:
-    vbo: Any
-    ibo: Any
-    texture: Any
-    count: int  # indices drawn
-    mirror: tuple[bool, bool]
-    batch: Batch
-    normal_map: Any = None
-    emissive_map: Any = None
-    occlusion_map: Any = None
-
-    @property
-    def variant(self) -> MaterialVariant:
-        """The shader features this batch's material needs."""
-        return MaterialVariant(normal_map=self.normal_map is not None,
-                               alpha_mask=bool(self.batch.alpha_cutoff),
-                               mirror=any(self.mirror))
-
-
-@dataclass(frozen=True)
-class MaterialVariant:
-    """The features of the scene's shaders a material needs, each a ``#define`` of the shader
-    variant that draws it, so a plain material's draw carries none of their cost: a
-    ``discard`` (alpha MASK) alone turns off a rasteriser's early depth test for every fragment
-    of the draw."""
-
-    normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
-    alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
-    mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
-
-    def defines(self) -> dict[str, int]:
-        r"""The ``#define``\ s that select this variant."""
-        names = {"normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
-                 "mirror": "MIRRORED_REPEAT"}
-        return {define: 1 for field, define in names.items() if getattr(self, field)}
-
-
-def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
-                    srgb: bool = True) -> moderngl.Texture:
-    # The loaders flip v so that v = 0 is the image's bottom row (OpenGL convention), and
-    # GL's first uploaded row is t = 0: upload bottom row first. Colour textures are sRGB
-    # (sampling linearises); normal maps hold linear values.
-    rgba = image.convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
-    tex = ctx.texture(rgba.size, 4, rgba.tobytes(),
-                      internal_format=SRGB8_ALPHA8 if srgb else None)
-    if sampler is None:
-        tex.build_mipmaps()
-        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        tex.anisotropy = 8.0
-        return tex
-    # moderngl's filter constants are GL's enums, which glTF samplers use.
-    if sampler.min_filter not in (moderngl.NEAREST, moderngl.LINEAR):
-        tex.build_mipmaps()
-        tex.anisotropy = 8.0
-    tex.filter = (sampler.min_filter, sampler.mag_filter)
-    # REPEAT or CLAMP_TO_EDGE in GL; a mirrored axis is folded into [0, 1] by the shader and
-    # then clamped.
-    tex.repeat_x = sampler.wrap_s == REPEAT
-    tex.repeat_y = sampler.wrap_t == REPEAT
-    return tex

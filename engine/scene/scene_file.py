@@ -22,13 +22,12 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import ParamError, SceneError, quote
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
-from kurv.engine.render.config import FrameConfig
-from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
-from kurv.engine.scene.gltf import supported_suffixes
-from kurv.engine.scene.gltf_scene import file_cameras
+from kurv.engine.scene.gltf_batches import file_cameras
+from kurv.engine.scene.loader import supported_suffixes
 from kurv.engine.scene.model import Scene
 
 FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the settings
@@ -114,13 +113,14 @@ class SceneFile:
     # -- reading ---------------------------------------------------------------------------
 
     @classmethod
-    def load(cls, path: str | Path, pipeline: Pipeline) -> SceneFile:
-        """Read and check a scene file, or a model file (rendered with a fitted camera)."""
+    def load(cls, path: str | Path, defaults: FrameConfig) -> SceneFile:
+        """Read and check a scene file, or a model file (rendered with a fitted camera), over
+        `defaults` (a pipeline's: `kurv.effects.default_config()`)."""
         path = Path(path)
         if path.suffix.lower() in supported_suffixes():
             if not path.is_file():
                 raise SceneError("model file not found", path)
-            return cls(path=None, model=path, config=FrameConfig.defaults(pipeline))
+            return cls(path=None, model=path, config=defaults)
         if path.suffix.lower() != ".toml":
             raise SceneError(
                 "not a scene file (.toml) or a model file ("
@@ -143,7 +143,7 @@ class SceneFile:
         except ValueError as err:  # e.g. an integer of more than 4300 digits
             raise SceneError(f"TOML syntax error: {err}", path) from None
         try:
-            return cls._from_table(path, data, FrameConfig.defaults(pipeline))
+            return cls._from_table(path, data, defaults)
         except ParamError as err:
             raise SceneError(err.message, path) from None
 
@@ -332,7 +332,7 @@ def _string(data: dict[str, Any], key: str) -> str:
 
 def file_camera(model: Scene, index: int, source: Path) -> Camera:
     """The model file's camera number `index` (0 = the first camera node, in the order of
-    engine/scene/gltf_scene.py `file_cameras`), as a kurv camera at the model's pose."""
+    engine/scene/gltf_batches.py `file_cameras`), as a kurv camera at the model's pose."""
     cameras = file_cameras(model)
     if not 0 <= index < len(cameras):
         have = (f"it has {len(cameras)} (0 to {len(cameras) - 1})" if cameras

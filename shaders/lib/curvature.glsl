@@ -3,7 +3,7 @@
 // Input: u_normal, the G-buffer's (view-space unit normal, linear depth d) with d = 0 on the
 // background (one fetch gives both), read through a NEAREST, clamp-to-border-0 sampler (effects/curvature.py binds it), so texels
 // outside the frame read as background; u_depth_threshold in pixel footprints (d / focal px).
-// Needs lib/frame.glsl and the define NO_CURVATURE.
+// Needs lib/frame_uniforms.glsl and the define NO_CURVATURE.
 // Output of principal_curvatures(): (k_max, k_min) in 1/world units, positive = concave (the
 // surface bends towards its normal), k_max >= k_min; (0, 0) on the background; NO_CURVATURE in
 // both channels where some screen axis has no neighbour on the pixel's surface.

@@ -1,5 +1,5 @@
-// The per-frame uniform block (written by engine/context.py: RenderContext.set_frame) and the
-// helpers every pass uses to go between pixels, uv and view space.
+// The per-frame uniform block (written by RenderContext.set_frame_uniforms, engine/render/
+// context.py) and the helpers every pass uses to go between pixels, uv and view space.
 // View space: camera at the origin looking down -z, y up, world units.
 // Linear depth d = -z_view > 0 (0 marks "no geometry" in the depth texture).
 layout(std140) uniform Frame {

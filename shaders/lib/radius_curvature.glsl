@@ -3,7 +3,7 @@
 // against closed forms).
 // Input: u_normal (view-space unit normal, linear depth d in w; d = 0 on the background), read
 // through a NEAREST, clamp-to-border-0 sampler, so texels outside the frame read as background.
-// Needs lib/frame.glsl. Defines: SCALE_COUNT (1 or 2), AZIMUTHS (per side, per scale), SURFACE
+// Needs lib/frame_uniforms.glsl. Defines: SCALE_COUNT (1 or 2), AZIMUTHS (per side, per scale), SURFACE
 // (0 parabola, 1 circle), MODE (0 exact, 1 paper), NORMAL (0 shading, 1 geometric), PLACEMENT
 // (0 tangent, 1 screen).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x

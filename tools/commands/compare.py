@@ -40,8 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects", nargs="+", metavar="EFFECT",
                    help="effects or variants, separated by spaces or commas, e.g. ssao "
                    "'hbao[directions=4,steps=4]' 'curvature_ao[mode=paper]'; 'none' scores "
-                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, as far as this build "
-                   "has them)")
+                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, then every other AO "
+                   "effect at its defaults)")
     p.add_argument("--radius", type=float, metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
                    "length (default: the radius the scene's AO effect runs with: its own, else "
@@ -75,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
                         "units", "--radius")
     if args.json and Path(args.json).suffix.lower() != ".json":
         raise KurvError(f"'{args.json}' must end with .json", "--json")
-    variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
-                                       COMPARE_EFFECTS)
+    variants = variants_or_defaults(",".join(args.effects) if args.effects else None,
+                                    COMPARE_EFFECTS)
     from rich.console import Console
 
     from kurv.engine.output import write_text

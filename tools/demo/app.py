@@ -28,7 +28,7 @@ import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png
 from kurv.engine.profiling.profiler import create_profiler
@@ -281,7 +281,8 @@ def open_demo(options: DemoOptions) -> DemoApp:
     if options.window not in WINDOW_BACKENDS:
         raise KurvError(f"unknown window backend '{options.window}' "
                         f"(known: {', '.join(WINDOW_BACKENDS)})", "--window")
-    size = options.size or SceneFile.load(options.scene, pipeline()).size  # fails before a window
+    # a broken scene fails before a window opens
+    size = options.size or SceneFile.load(options.scene, default_config()).size
     window = _create_window(options, size)
     try:
         app = DemoApp(options, ctx=window.ctx, wnd=window, timer=mglw.Timer())

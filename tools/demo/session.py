@@ -23,14 +23,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from kurv.effects import ao_effect_names, pipeline, registry
+from kurv.effects import ao_effect_names, default_config, pipeline, registry
 from kurv.effects.base import AOEffect
 from kurv.effects.composite import view_names
-from kurv.effects.frame import ao_radius
+from kurv.effects.frame_settings import ao_radius
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
 from kurv.engine.params import specs
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
@@ -88,7 +88,7 @@ class DemoSession:
         self.options = options
         self.offscreen = OffscreenRenderer(pipeline(), ctx)  # model cache, configuration
         self.renderer = self.offscreen.renderer
-        scene = SceneFile.load(options.scene, pipeline())
+        scene = SceneFile.load(options.scene, default_config())
         self.window_size: tuple[int, int] = options.size or scene.size  # the app keeps it
         self.panel_width = panel_width
         self.vsync: bool = options.vsync
@@ -154,7 +154,7 @@ class DemoSession:
 
     def file_cameras(self) -> list[Any]:
         """The model file's cameras that kurv can look through (gltf_scene.FileCamera)."""
-        from kurv.engine.scene.gltf_scene import file_cameras
+        from kurv.engine.scene.gltf_batches import file_cameras
 
         return [c for c in file_cameras(self.model) if c.camera is not None]
 
@@ -183,7 +183,7 @@ class DemoSession:
         line: the window stays up with the scene it had.
         """
         try:
-            self._apply(SceneFile.load(Path(path), pipeline()))
+            self._apply(SceneFile.load(Path(path), default_config()))
         except KurvError as err:
             self.error = str(err)
             return False
@@ -250,7 +250,7 @@ class DemoSession:
         """Give the selected AO effect the radius it runs with as its own, when it has none
         (0: the frame's, "auto" a fraction of the model's size): the panel then shows the
         number, in world units, and its widget drags it from there in steps of its size. The
-        same radius, so the same frame (effects/frame.py `ao_radius`)."""
+        same radius, so the same frame (effects/frame_settings.py `ao_radius`)."""
         if float(self.active_params.radius) > 0 or self.offscreen.model is None:
             return
         radius = ao_radius(self.config, self.offscreen.model.rest_radius)

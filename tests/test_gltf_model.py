@@ -14,8 +14,8 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from kurv.engine.errors import SceneError
 from kurv.engine.scene.gltf_accessors import Accessors
-from kurv.engine.scene.gltf_document import read_document
-from kurv.engine.scene.gltf_reader import read_gltf
+from kurv.engine.scene.gltf_container import read_document
+from kurv.engine.scene.gltf_model import read_gltf
 
 TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
 
@@ -144,7 +144,7 @@ def test_strips_and_fans_make_the_spec_triangles_and_lines_are_skipped(tmp_path)
 
 
 def test_a_model_whose_primitives_make_no_triangle_is_refused(tmp_path):
-    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.loader import load_model
 
     b = GltfBuilder()
     b.scene(b.node(mesh=b.mesh(TRIANGLE, indices=[0, 1])), b.node(mesh=b.mesh(TRIANGLE,
@@ -459,7 +459,7 @@ def test_required_extensions_are_refused_and_used_ones_warned_once(tmp_path):
 
 
 def test_json_depth_is_measured_outside_strings():
-    from kurv.engine.scene.gltf_document import json_depth
+    from kurv.engine.scene.gltf_container import json_depth
 
     assert json_depth(b'{"a": "[[[{{\\"]]]\\\\", "b": [[1], {"c": [2]}]}') == 4
     assert json_depth(b"[]") == 1 and json_depth(b"3") == 0
@@ -538,8 +538,8 @@ def test_a_16_mib_file_of_nodes_is_refused_in_seconds(tmp_path):
 
 
 def test_the_files_cameras_as_kurv_cameras(tmp_path):
-    from kurv.engine.scene.gltf import load_model
-    from kurv.engine.scene.gltf_scene import file_cameras
+    from kurv.engine.scene.gltf_batches import file_cameras
+    from kurv.engine.scene.loader import load_model
 
     b = one_triangle()
     b.add("cameras", {"type": "perspective", "name": "side",
@@ -619,7 +619,7 @@ def test_images_are_checked_before_they_are_decoded(tmp_path, monkeypatch):
 
 
 def test_a_missing_image_kurv_never_reads_is_a_warning(tmp_path):
-    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.loader import load_model
 
     b = GltfBuilder()
     b.add("images", {"uri": "missing_orm.png"})
@@ -634,7 +634,7 @@ def test_a_missing_image_kurv_never_reads_is_a_warning(tmp_path):
 
 
 def test_an_obj_with_uvs_and_no_material_library_is_default_grey(tmp_path):
-    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.loader import load_model
 
     obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
     (tmp_path / "plain.obj").write_text(obj)
