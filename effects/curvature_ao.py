@@ -89,14 +89,16 @@ class CurvatureAOParams(AOParams):
         "writes curvature from its own derivatives, then the occlusion pass",
     )
     scale: str = param(
-        "radius", choices=SCALES, define="SCALE",
+        "radius", choices=SCALES,
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
         "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
         "The radius scales run in one pass: pipeline two_pass and gbuffer use the pixel scale",
     )
+    # Not a define of its own: "auto" is resolved by the scale first (`surface_model`), and the
+    # shaders' SURFACE is the model in force, 0 parabola, 1 circle (`_surface_define`).
     surface: str = param(
-        "auto", choices=SURFACES, define="SURFACE",
+        "auto", choices=SURFACES,
         doc="The surface along each azimuth: parabola (horizon c*(r k)), circle (sin h = "
         "min(r k / 2, 1), exact inside spheres); auto: parabola at the pixel scale, circle at "
         "the radius scales",

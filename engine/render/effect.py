@@ -51,8 +51,13 @@ class Effect:
     def program(self, fragment: str, params: Any = None, *, vertex: str = "fullscreen.vert",
                 **defines: Any) -> moderngl.Program:
         """The program for `fragment` in the variant that `params`' define-parameters select,
-        plus `defines` (from the shared shader library, which owns and caches it)."""
+        plus `defines` (from the shared shader library, which owns and caches it). A define
+        that a parameter declares is not given again here (it would silently win): ValueError."""
         all_defines = shader_defines(params) if params is not None else {}
+        shadowed = sorted(all_defines.keys() & defines.keys())
+        if shadowed:
+            raise ValueError(f"{type(self).__name__}: {', '.join(shadowed)} is declared by a "
+                             "parameter and given again")
         all_defines.update({k: str(v) for k, v in defines.items()})
         return self.rc.shaders.program(fragment, vertex, all_defines)
 
