@@ -189,7 +189,7 @@ def test_library_warnings_become_one_line(tmp_path, capsys, monkeypatch, gl_cont
     # A numpy RuntimeWarning raised while rendering reaches stderr as one kurv line.
     import numpy as np
 
-    from kurv.tools import render
+    from kurv.tools.commands import render
 
     original = render._render_one
 
