@@ -1,24 +1,27 @@
 """One immutable frame configuration: the frame-level settings and every effect's parameters.
 
-A `FrameConfig` starts from a pipeline's defaults and is layered, each layer checked against
-the declarations (engine/params.py) as it is applied: the scene file's top-level settings and
-``[params.<effect>]`` tables, then ``--set`` overrides and command-line settings, then the demo
-panel's edits. Every layer returns a new configuration; a renderer is handed one per frame, so
-no effect holds parameter state and nothing can change a configuration another part is using.
+A `FrameConfig` starts from a pipeline's defaults and is layered one way, `with_layer`, each
+layer a sequence of typed `Override` values (owner, name, value) checked against the
+declarations (engine/params.py) as it is applied: the scene file's top-level settings and
+``[params.<effect>]`` tables, then the command line's ``--set`` and settings, then the demo
+panel's edits. Text is parsed into values before, at the edge that reads it (tools/options.py,
+tools/variants.py; a scene file's TOML is typed already). Every layer returns a new
+configuration; a renderer is handed one per frame, so no effect holds parameter state and
+nothing can change a configuration another part is using.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 from kurv.engine.errors import ParamError
-from kurv.engine.params import Override, coerce, param, spec, specs, to_dict
+from kurv.engine.params import Override, param, specs, to_dict
 
 MAX_SIZE = 16384  # pixels per side; the driver's own limits are checked before allocating
+SETTINGS = "frame"  # the owner of the frame-level settings in an Override ("frame.size")
 
 
 def size_param(default: tuple[int, int]) -> Any:
@@ -68,49 +71,33 @@ class FrameConfig:
             raise ParamError(f"unknown effect '{owner}' (known: {', '.join(self.params)})") \
                 from None
 
-    def with_settings(self, values: Mapping[str, Any], where: str = "") -> FrameConfig:
-        """These frame-level settings changed (each checked; `where` prefixes messages)."""
-        if not values:
-            return self
-        # A size may come as the command line writes it ("1280x960").
-        given = {k: parse_size(v) if k == "size" and isinstance(v, str) else v
-                 for k, v in values.items()}
-        checked = {k: coerce(spec(self.settings, k, where), v, where) for k, v in given.items()}
-        return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **checked))
+    def with_layer(self, overrides: Iterable[Override], where: str = "",
+                   source: str | None = None) -> FrameConfig:
+        """These values over this configuration, in order (a later one wins), each checked
+        against its declaration: frame-level settings (owner ``"frame"``) and effect
+        parameters alike. The one way a configuration changes.
 
-    def with_params(self, owner: str, values: Mapping[str, Any], where: str = "") -> FrameConfig:
-        """Effect `owner`'s parameters changed (each checked against its declaration)."""
-        current = self.of(owner)
-        if not values:
-            return self
-        prefix = where or f"{owner}."
-        checked = {k: coerce(spec(current, k, prefix), v, prefix) for k, v in values.items()}
-        return self._with(owner, dataclasses.replace(current, **checked))
-
-    def with_tables(self, tables: Mapping[str, Any], where: str = "params.") -> FrameConfig:
-        """A scene file's ``[params.<effect>]`` tables applied (unknown names are errors)."""
-        config = self
-        for owner, table in tables.items():
-            if owner not in self.params:
-                raise ParamError(f"unknown effect '{where}{owner}' "
-                                 f"(known: {', '.join(self.params)})")
-            if not isinstance(table, Mapping):
-                raise ParamError(f"'{where}{owner}' must be a table")
-            config = config.with_params(owner, table, f"{where}{owner}.")
-        return config
-
-    def with_overrides(self, overrides: Iterable[Override]) -> FrameConfig:
-        """``--set owner.param=value`` overrides applied in order (text parsed and checked)."""
-        config = self
-        for o in overrides:
-            if o.owner not in config.params:
-                raise ParamError(f"unknown effect '{o.owner}' (known: "
-                                 f"{', '.join(config.params)})", "--set")
-            config = config._with(o.owner, o.apply(config.params[o.owner]))
-        return config
-
-    def _with(self, owner: str, params: Any) -> FrameConfig:
-        return dataclasses.replace(self, params=MappingProxyType({**self.params, owner: params}))
+        Args:
+            overrides: typed values (`Override`): a scene file's keys and tables, the command
+                line's, the panel's edits, a variant's.
+            where: prefixes effect names in messages (a scene file's ``"params."``).
+            source: what a ParamError names (e.g. ``"--set"``); None keeps the error's own.
+        """
+        settings, params = self.settings, dict(self.params)
+        try:
+            for o in overrides:
+                if o.owner == SETTINGS:
+                    settings = o.apply(settings)
+                elif o.owner in params:
+                    params[o.owner] = o.apply(params[o.owner], f"{where}{o.owner}.")
+                else:
+                    raise ParamError(f"unknown effect '{where}{o.owner}' "
+                                     f"(known: {', '.join(params)})")
+        except ParamError as err:
+            if source is None:
+                raise
+            raise ParamError(err.message, source) from None
+        return FrameConfig(settings, MappingProxyType(params))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain TOML/JSON values: ``{"settings": {...}, "params": {effect: {...}}}``."""

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -250,40 +251,20 @@ def shader_defines(params: Any) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class Override:
-    """One ``--set owner.param=value`` from the command line, not yet applied."""
+    """One parameter value, typed: effect `owner`'s parameter `name` (or, with owner
+    ``"frame"``, a frame-level setting) set to `value`, checked against its declaration when
+    applied. Text (``--set``, a variant's brackets) is parsed into one at the edge."""
 
     owner: str
     name: str
-    text: str
+    value: Any
 
     @classmethod
-    def of(cls, owner: str, name: str, value: Any) -> Override:
-        """The override that sets `value` (a declared value, e.g. from the Python API)."""
-        return cls(owner, name, value_text(value))
+    def each(cls, owner: str, values: Mapping[str, Any]) -> tuple[Override, ...]:
+        """One override per item of `values` (a ``[params.x]`` table, a preset)."""
+        return tuple(cls(owner, name, value) for name, value in values.items())
 
-    @classmethod
-    def parse(cls, text: str) -> Override:
-        """Split ``owner.param=value``; raises ParamError when the form is wrong."""
-        key, sep, value = text.partition("=")
-        owner, dot, name = key.strip().partition(".")
-        if not sep or not dot or not owner or not name or not value.strip():
-            raise ParamError(f"'{text}' is not of the form effect.param=value", "--set")
-        return cls(owner, name.strip(), value)
-
-    def apply(self, params: Any) -> Any:
-        """A copy of `params` with this override applied (checked)."""
-        where = f"{self.owner}."
-        try:
-            value = parse_text(spec(params, self.name, where), self.text, where)
-        except ParamError as err:
-            raise ParamError(err.message, "--set") from None
+    def apply(self, params: Any, where: str = "") -> Any:
+        """A copy of `params` with this value, checked (`coerce`; `where` prefixes messages)."""
+        value = coerce(spec(params, self.name, where), self.value, where)
         return dataclasses.replace(params, **{self.name: value})
-
-
-def value_text(value: Any) -> str:
-    """A declared value as ``--set`` would write it (`parse_text` reads it back exactly)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return ",".join(value_text(v) for v in value)
-    return repr(value) if isinstance(value, float) else str(value)

@@ -8,9 +8,10 @@ from paths import SCENES
 
 from kurv.effects import default_config, registry
 from kurv.effects.base import AOEffect
-from kurv.engine.params import Override, specs
+from kurv.engine.params import specs
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 
 # The inside of the unit sphere seen from its centre, wide enough that large kernels and balls of
 # influence stay in view around the axis.
@@ -24,7 +25,7 @@ GRAZING_PLANE = Camera(eye=(0.0, -4.0, 1.46), target=(0.0, 0.0, 0.0), up=(0.0, 0
 
 def render_ao(render, scene, effect, exports=("ao_raw",), camera=None, size=None, **params):
     """Render `scene` with AO `effect` and its parameters set through ``--set`` overrides."""
-    overrides = [Override.parse(f"{effect}.{name}={_text(value)}")
+    overrides = [parse_override(f"{effect}.{name}={_text(value)}")
                  for name, value in params.items()]
     return render(scene, exports=exports, effect=effect, overrides=overrides, camera=camera,
                   size=size)
@@ -120,7 +121,7 @@ def check_params_reach(effect: str, tmp_path) -> None:
     from_file = SceneFile.load(path, default_config()).config.of(effect)
     from_cli = cls.Params()
     for name, value in changed.items():
-        from_cli = Override.parse(f"{effect}.{name}={_text(value)}").apply(from_cli)
+        from_cli = parse_override(f"{effect}.{name}={_text(value)}").apply(from_cli)
     for name, value in changed.items():
         assert getattr(from_file, name) == value, name
         assert getattr(from_cli, name) == value, name

@@ -59,10 +59,14 @@ def pool_bound(offscreen, pipeline) -> int:
     """The most textures the pool may hold while frames switch every `SWITCH_EVERY` frames:
     the largest frame's transient textures (any effect, any view), twice (the pool keeps a
     texture idle for 3 frames, so the previous configuration's may still be there)."""
+    from kurv.engine.config import SETTINGS
+    from kurv.engine.params import Override
+
     most = 0
     for effect in Switcher(pipeline, 0).effects:
         for view in Switcher(pipeline, 0).views:
-            config = offscreen.config.with_settings({"effect": effect, "view": view})
+            config = offscreen.config.with_layer(
+                Override.each(SETTINGS, {"effect": effect, "view": view}))
             graph = offscreen.renderer.declare(None, SIZES[0], offscreen.camera, config)
             most = max(most, len(graph.compile().descs))
     return 2 * most
@@ -162,9 +166,9 @@ class Switcher:
 def _soak_demo(scene: str, frames: int, seed: int) -> dict:
     """The demo in a GLFW window (needs a display): `frames` frames with scripted switching."""
     from kurv.effects import pipeline
-    from kurv.engine.params import Override
     from kurv.tools.demo.app import open_demo
     from kurv.tools.demo.session import DemoOptions
+    from kurv.tools.options import parse_override
 
     app = open_demo(DemoOptions(scene=scene, window="glfw", vsync=False))
     wnd, ctx = app.wnd, app.ctx
@@ -178,8 +182,8 @@ def _soak_demo(scene: str, frames: int, seed: int) -> dict:
             effect, view, overrides, size = step
             session.set_effect(effect)
             session.set_view(view)
-            session.config = session.config.with_overrides(
-                [Override.parse(text) for text in overrides])
+            session.config = session.config.with_layer(
+                [parse_override(text) for text in overrides])
             if tuple(wnd.size) != size:
                 wnd.size = size  # a real window resize: GLFW reports it back as an event
         time += 1 / 60

@@ -53,11 +53,23 @@ def test_the_documented_effect_renders_as_ao(example):
     assert (renderer.render(exports=("depth",)).arrays["depth"] > 0).mean() > 0.5
     assert np.abs(ao).max() < 1e-3  # neighbours lie in the tangent plane: open
     corner = SceneFile.load(SCENES / "box_corner.toml", FrameConfig.defaults(ours))
-    radius = Override.parse("neighbour_ao.radius=1")
+    radius = Override("neighbour_ao", "radius", 1.0)
     renderer.configure(corner, effect="neighbour_ao", size=(96, 72), overrides=[radius])
     ao = renderer.render(exports=("ao",)).arrays["ao"]
     assert ao.max() > 0.1  # the walls occlude the floor near the creases
     renderer.configure(corner, effect="neighbour_ao", size=(96, 72),
-                       overrides=[radius, Override.parse("neighbour_ao.taps=4")])
+                       overrides=[radius, Override("neighbour_ao", "taps", 4)])
     fewer = renderer.render(exports=("ao",)).arrays["ao"]
     assert not np.array_equal(fewer, ao)  # the define parameter picked another variant
+
+
+def test_the_documented_effect_is_in_the_default_lists(example, monkeypatch):
+    # `kurv profile` and `kurv compare` with no --effects list it too: no other edit.
+    import kurv.effects
+    from kurv.tools.variants import COMPARE_EFFECTS, PROFILE_EFFECTS, variants_or_defaults
+
+    _, ours = example
+    monkeypatch.setattr(kurv.effects, "registry", lambda: dict(ours.effects))
+    for defaults in (COMPARE_EFFECTS, PROFILE_EFFECTS):
+        names = [v.name for v in variants_or_defaults(None, defaults)]
+        assert names == [*defaults, "neighbour_ao"]

@@ -16,6 +16,7 @@ from kurv.effects.ao_common import AO_TEXTURE
 from kurv.effects.blur import Blur, BlurParams
 from kurv.effects.gbuffer import DEPTH
 from kurv.engine.config import FrameConfig
+from kurv.engine.params import Override
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
@@ -58,7 +59,7 @@ def run_blur(offscreen, depth, ao, **params):
         ao_texture.write(np.ascontiguousarray(ao[::-1], dtype=np.float16).tobytes())
 
     graph.add_pass("upload", writes={"depth": DEPTH, "ao_raw": AO_TEXTURE}, run=upload)
-    config = FrameConfig.defaults(pipeline()).with_params("blur", params)
+    config = FrameConfig.defaults(pipeline()).with_layer(Override.each("blur", params))
     camera = Camera()
     frame = Frame(graph, rc, renderer.effects, config, camera, None)
     graph.export(frame.effect(Blur).add(frame, "ao_raw", "depth"))

@@ -17,9 +17,10 @@ from refusal import refused
 
 from kurv.effects import default_config, registry
 from kurv.effects.base import AOEffect, AOParams
-from kurv.engine.params import Override, param
+from kurv.engine.params import param
 from kurv.engine.render.resources import TextureDesc
 from kurv.tools.cli import main
+from kurv.tools.options import parse_override
 from kurv.tools.variants import parse_variants
 
 FRAGMENT = """#version 330 core
@@ -221,7 +222,7 @@ def test_reference_radius_follows_the_selected_effect(offscreen, gl):
     offscreen.configure(scene, effect="ssao", radius=0.5)  # the frame's radius
     assert reference_radius(offscreen) == 0.5
     offscreen.configure(scene, effect="ssao", radius=0.5,
-                        overrides=[Override.parse("ssao.radius=0.35")])  # the effect's own wins
+                        overrides=[parse_override("ssao.radius=0.35")])  # the effect's own wins
     assert reference_radius(offscreen) == 0.35
 
 

@@ -15,6 +15,7 @@ from kurv.effects.curvature import CURVATURE
 from kurv.effects.gbuffer import ZBUFFER
 from kurv.effects.quadric_model import NO_CURVATURE, occlusion, raycast_occlusion
 from kurv.engine.config import FrameConfig
+from kurv.engine.params import Override
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.render.renderer import texture_to_array
@@ -34,8 +35,8 @@ def _shade(offscreen, curvature: np.ndarray, **params) -> np.ndarray:
     """ao_raw of curvature_ao's occlusion pass for these curvatures, row 0 at the top (the
     ``gbuffer`` pipeline reads curvature from whatever wrote it: here a pass of known values)."""
     rc, effects = offscreen.rc, offscreen.renderer.effects
-    config = FrameConfig.defaults(pipeline()).with_params(
-        "curvature_ao", {"pipeline": "gbuffer", **params})
+    config = FrameConfig.defaults(pipeline()).with_layer(
+        Override.each("curvature_ao", {"pipeline": "gbuffer", **params}))
     h, w = curvature.shape[:2]
     graph = RenderGraph((w, h))
     frame = Frame(graph, rc, effects, config, Camera(), None)

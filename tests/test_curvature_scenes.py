@@ -14,10 +14,10 @@ from paths import SCENES
 
 from kurv.effects import default_config
 from kurv.effects.quadric_model import NO_CURVATURE, exact_occlusion, horizon
-from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.cli import main
+from kurv.tools.options import parse_override
 
 BORDER = 8  # pixels left out at the frame border
 RHO = 1.0  # radius of the analytic shapes, world units
@@ -26,7 +26,7 @@ ESTIMATORS = ("fused", "gbuffer")  # one pipeline per estimator (two_pass is fus
 
 
 def _render(render, scene, *settings, camera=None, size=None):
-    overrides = [Override.parse(s) for s in ("curvature_ao.scale=pixel", *settings)]
+    overrides = [parse_override(s) for s in ("curvature_ao.scale=pixel", *settings)]
     kwargs = {"camera": camera} if camera else {}
     if size:
         kwargs["size"] = size
@@ -106,8 +106,8 @@ def test_plane(render, pipeline):
 def test_fused_and_two_pass_give_the_same_occlusion(render):
     fused, two_pass = (
         render("default.toml", exports=("ao_raw",), size=(160, 120), effect="curvature_ao",
-               overrides=[Override.parse("curvature_ao.scale=pixel"),
-                          Override.parse(f"curvature_ao.pipeline={p}")]).arrays["ao_raw"]
+               overrides=[parse_override("curvature_ao.scale=pixel"),
+                          parse_override(f"curvature_ao.pipeline={p}")]).arrays["ao_raw"]
         for p in ("fused", "two_pass"))
     assert fused.max() > 0.3
     np.testing.assert_array_equal(fused, two_pass)
@@ -136,7 +136,7 @@ def test_depth_discontinuities_stay_on_their_surface(render, tmp_path, pipeline)
     floating_sphere_scene(tmp_path)
     result = render(tmp_path / "step.toml", exports=("curvature", "ao_raw", "depth"),
                     effect="curvature_ao",
-                    overrides=[Override.parse(s) for s in ("curvature_ao.radius=1",
+                    overrides=[parse_override(s) for s in ("curvature_ao.radius=1",
                                                            "curvature_ao.scale=pixel",
                                                            f"curvature_ao.pipeline={pipeline}")])
     k, ao, depth = (result.arrays[n] for n in ("curvature", "ao_raw", "depth"))

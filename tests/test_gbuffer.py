@@ -8,9 +8,9 @@ from paths import SCENES
 
 from kurv.effects import default_config
 from kurv.effects.curvature import CURVATURE
-from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 
 
 def test_plane_depth_is_its_distance(render):
@@ -77,8 +77,8 @@ def test_no_effect_means_no_occlusion(render):
 
 
 def test_composite_parameters_change_the_image(render):
-    dim = render("sphere_outside.toml", overrides=[Override.parse("composite.ambient=0.1")])
-    bright = render("sphere_outside.toml", overrides=[Override.parse("composite.ambient=1.0")])
+    dim = render("sphere_outside.toml", overrides=[parse_override("composite.ambient=0.1")])
+    bright = render("sphere_outside.toml", overrides=[parse_override("composite.ambient=1.0")])
     centre = (slice(100, 140), slice(140, 180))
     assert bright.image[centre].mean() > dim.image[centre].mean() + 40
 
@@ -95,7 +95,7 @@ def _gbuffer_frame(offscreen, effect, *settings):
     """The live passes of a frame (by name) with this AO effect and these --set values."""
     config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
                                  effect=effect, size=(64, 48),
-                                 overrides=[Override.parse(s) for s in settings])
+                                 overrides=[parse_override(s) for s in settings])
     graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config)
     return {p.name: p for p in graph.compile().live}
 

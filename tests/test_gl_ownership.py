@@ -30,7 +30,7 @@ def _frames():
 
 def _render(renderer, scene, frame):
     effect, view, size, blur = frame
-    overrides = [Override(effect, "blur", str(blur).lower())]
+    overrides = [Override(effect, "blur", blur)]
     renderer.configure(scene, effect=effect, view=view, size=size, overrides=overrides)
     renderer.render(exports=("ao", "depth"))
 

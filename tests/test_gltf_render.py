@@ -14,8 +14,9 @@ from PIL import Image
 from refusal import refused
 
 from kurv.effects import default_config, pipeline
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import SceneError
+from kurv.engine.params import Override
 from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import AnimationSettings, SceneFile
 from kurv.tools.cli import main
@@ -55,7 +56,7 @@ def quad(b: GltfBuilder, material: dict | None = None, uv=QUAD_UV, image=None, s
 
 def scene_file(path, camera, size, animation=None) -> SceneFile:
     """A scene of the model at `path` with an explicit camera."""
-    config = FrameConfig.defaults(pipeline()).with_settings({"size": list(size)})
+    config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", size)])
     return SceneFile(path=None, model=path, config=config, camera=dict(camera),
                      animation=animation)
 
@@ -284,7 +285,7 @@ def test_emissive_adds_to_the_lit_image_and_baked_occlusion_has_its_view(render,
              "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1.5}}},
          image=image)
     path = b.write_gltf(tmp_path / "e.gltf")
-    dark = [Override("composite", "ambient", "0"), Override("composite", "key", "0")]
+    dark = [Override("composite", "ambient", 0.0), Override("composite", "key", 0.0)]
     lit = render(scene_file(path, CAMERA, SIZE), overrides=dark, effect="none")
     centre = lit.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
     linear = np.array([0.3, 0.6, 0.9])  # emissive x strength 1.5
@@ -293,8 +294,8 @@ def test_emissive_adds_to_the_lit_image_and_baked_occlusion_has_its_view(render,
     baked = render(scene_file(path, CAMERA, SIZE), view="baked", effect="none")
     assert baked.image[SIZE[1] // 2, SIZE[0] // 2, 0] == pytest.approx(0.7 * 255, abs=1.5)
     # With baked_ao = 1 the ambient term is multiplied by 0.7 (albedo 1, no AO, no key).
-    ambient = [Override("composite", "ambient", "0.5"), Override("composite", "key", "0"),
-               Override("composite", "baked_ao", "1")]
+    ambient = [Override("composite", "ambient", 0.5), Override("composite", "key", 0.0),
+               Override("composite", "baked_ao", 1.0)]
     b = GltfBuilder()
     quad(b, {"occlusionTexture": {"index": 0, "strength": 0.5}}, image=image)
     path = b.write_gltf(tmp_path / "o.gltf")
@@ -362,7 +363,7 @@ def test_alpha_blend_is_drawn_over_the_opaque_image_and_occludes_nothing(render,
         b.add("meshes", {"primitives": [prim]})
     b.scene(b.node(mesh=0), b.node(mesh=1))
     path = b.write_gltf(tmp_path / "blend.gltf")
-    flat = [Override("composite", "ambient", "1"), Override("composite", "key", "0")]
+    flat = [Override("composite", "ambient", 1.0), Override("composite", "key", 0.0)]
     result = render(scene_file(path, CAMERA, SIZE), exports=("depth",), overrides=flat,
                     effect="none")
     centre = result.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
@@ -392,7 +393,7 @@ def test_blended_triangles_are_sorted_back_to_front(render, tmp_path):
     quad(b, {"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 1, 1]}}, uv=None)  # mesh 1
     b.scene(b.node(mesh=1), b.node(mesh=0))  # the blue backdrop at z = 0 and the blend
     path = b.write_gltf(tmp_path / "sorted.gltf")
-    flat = [Override("composite", "ambient", "1"), Override("composite", "key", "0")]
+    flat = [Override("composite", "ambient", 1.0), Override("composite", "key", 0.0)]
     result = render(scene_file(path, CAMERA, SIZE), overrides=flat, effect="none")
     centre = result.image[SIZE[1] // 2, SIZE[0] // 2].astype(float) / 255
     linear = np.array([0.25, 0.5, 0.25])  # green over (red over blue)

@@ -29,9 +29,10 @@ from paths import SCENES
 
 from kurv.effects import default_config, registry
 from kurv.effects.gtao import R2, hilbert_index, noise_tile
-from kurv.engine.params import Override, from_dict, specs
+from kurv.engine.params import from_dict, specs
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 
 EXPORTS = ("ao_raw", "ao", "depth", "normal")
 EXACT = {"falloff": 0.0, "radius_multiplier": 1.0, "power": 1.0}
@@ -320,7 +321,7 @@ def test_every_parameter_reaches_scene_files_and_set(tmp_path):
     from_cli = cls.Params()
     for name, value in changed.items():
         text = str(value).lower() if isinstance(value, bool) else str(value)
-        from_cli = Override.parse(f"gtao.{name}={text}").apply(from_cli)
+        from_cli = parse_override(f"gtao.{name}={text}").apply(from_cli)
     for name, value in changed.items():
         assert getattr(from_file, name) == value, name
         assert getattr(from_cli, name) == value, name

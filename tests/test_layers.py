@@ -130,8 +130,11 @@ def test_help_loads_no_heavy_module():
 def test_the_readme_lists_every_module():
     readme = (REPO / "README.md").read_text()
     table = readme[readme.index("| module | job |"):readme.index("| folder | contents |")]
+    effect_modules = {cls.__module__ for cls in registry().values()}
     for module, path in _modules().items():
         if path.name == "__init__.py" and path.parent.name in LAYERS:
             continue  # the layers' own docstrings
+        if module in effect_modules:
+            continue  # an effect is one module and its shaders (docs/architecture.md): no row
         # A cell names a module as `render/context.py` or, after the first, `shaders.py`.
         assert re.search(rf"[`/]{re.escape(path.name)}`", table), f"README misses {module}"

@@ -64,12 +64,23 @@ def test_command_line_text_is_parsed_with_the_declared_type():
 
 def test_override_applies_to_a_copy():
     p = Demo()
-    q = Override.parse("ssao.radius = 1.5").apply(p)
+    q = Override("ssao", "radius", 1.5).apply(p)
     assert (p.radius, q.radius) == (0.5, 1.5)
     with pytest.raises(ParamError, match="unknown parameter 'ssao.radious'"):
-        Override.parse("ssao.radious=1").apply(p)
+        Override("ssao", "radious", 1).apply(p, "ssao.")
+    with pytest.raises(ParamError, match="ssao.radius: 9 is out of range"):
+        Override("ssao", "radius", 9).apply(p, "ssao.")
+
+
+def test_set_text_is_parsed_once_into_a_typed_override():
+    from kurv.tools.options import parse_override
+
+    assert parse_override("ssao.radius = 1.5") == Override("ssao", "radius", 1.5)
+    assert parse_override("hbao.attenuation=off") == Override("hbao", "attenuation", False)
     with pytest.raises(ParamError, match="not of the form"):
-        Override.parse("radius=1")
+        parse_override("radius=1")
+    with pytest.raises(ParamError, match="ssao.samples: expected"):
+        parse_override("ssao.samples=many")
 
 
 def test_dict_round_trip_and_unknown_keys():

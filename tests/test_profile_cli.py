@@ -88,11 +88,11 @@ def test_the_default_comparison_matches_the_declared_params():
 
 def test_blur_is_off_unless_asked_for():
     plain, own = parse_variants("fake,fake[blur=true]", REGISTRY)
-    assert [(o.name, o.text) for o in overrides_for(plain, [])] == [("blur", "false")]
-    assert all(o.text != "false" for o in overrides_for(own, []))
+    assert [(o.name, o.value) for o in overrides_for(plain, [])] == [("blur", False)]
+    assert all(o.value is not False for o in overrides_for(own, []))
     from kurv.engine.params import Override
 
-    given = [Override.parse("fake.blur=true")]
+    given = [Override("fake", "blur", True)]
     assert overrides_for(plain, given) == given
 
 

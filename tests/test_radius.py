@@ -12,8 +12,9 @@ from paths import SCENES
 
 from kurv.effects import ao_effect_names, pipeline
 from kurv.effects.frame_settings import AUTO_RADIUS, TINY_RADIUS, ao_radius
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError
+from kurv.engine.params import Override
 from kurv.engine.scene.analytic import box_corner
 from kurv.tools.api import Session
 from kurv.tools.cli import main
@@ -75,20 +76,20 @@ def test_an_effects_radius_in_a_scene_file_still_means_world_units(tmp_path, gl)
 
 
 def test_the_effects_own_radius_wins_over_the_frames():
-    config = FrameConfig.defaults(pipeline()).with_settings({"radius": 0.1}).with_params(
-        "ssao", {"radius": 0.3})
+    config = FrameConfig.defaults(pipeline()).with_layer(
+        [Override(SETTINGS, "radius", 0.1), Override("ssao", "radius", 0.3)])
     assert ao_radius(config, 7.0, "ssao") == 0.3
     assert ao_radius(config, 7.0, "hbao") == 0.1
-    auto = config.with_settings({"radius": "auto"})
+    auto = config.with_layer([Override(SETTINGS, "radius", "auto")])
     assert ao_radius(auto, 7.0, "hbao") == pytest.approx(AUTO_RADIUS * 7.0)
     assert ao_radius(auto, 7.0, "ssao") == 0.3
 
 
 @pytest.mark.parametrize("value", [1e6, 1e-9, "auto", 42])
 def test_any_positive_finite_radius_is_accepted(value):
-    config = FrameConfig.defaults(pipeline()).with_settings({"radius": value})
+    config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "radius", value)])
     assert config.settings.radius == value
-    assert FrameConfig.defaults(pipeline()).with_params("hbao", {"radius": 5e4}).of(
+    assert FrameConfig.defaults(pipeline()).with_layer([Override("hbao", "radius", 5e4)]).of(
         "hbao").radius == 5e4
 
 

@@ -14,17 +14,17 @@ from scipy import integrate
 
 from kurv.effects import default_config
 from kurv.effects.curvature_ao import MAX_OFFSET, azimuth_table
-from kurv.engine.params import Override
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 
 SCALES = ("radius", "multi")
 PLACEMENTS = ("tangent", "screen")
 
 
 def _ao(render, scene, *settings, size=(320, 240)):
-    overrides = [Override.parse(s) for s in settings]
+    overrides = [parse_override(s) for s in settings]
     result = render(SceneFile.load(SCENES / scene, default_config()), exports=("ao_raw",),
                     size=size, effect="curvature_ao", overrides=overrides)
     return result.arrays["ao_raw"].astype(np.float64), result.camera
@@ -164,6 +164,6 @@ def test_a_floating_sphere_casts_no_halo_on_the_plane_behind(render, tmp_path):
     floating_sphere_scene(tmp_path)
     for scale in SCALES:
         result = render(tmp_path / "step.toml", exports=("ao_raw",), effect="curvature_ao",
-                        overrides=[Override.parse("curvature_ao.radius=1"),
-                                   Override.parse(f"curvature_ao.scale={scale}")])
+                        overrides=[parse_override("curvature_ao.radius=1"),
+                                   parse_override(f"curvature_ao.scale={scale}")])
         assert result.arrays["ao_raw"].max() < 1e-3

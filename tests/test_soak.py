@@ -51,9 +51,9 @@ def _assert_bounded(usage: Usage, pool_limit: int, warm_up: int) -> None:
 @pytest.mark.parametrize("seed", SEEDS)
 def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
     from kurv.effects import default_config, pipeline
-    from kurv.engine.params import Override
     from kurv.engine.render.offscreen import OffscreenRenderer
     from kurv.engine.scene.scene_file import SceneFile
+    from kurv.tools.options import parse_override
 
     mode = gl_context.gc_mode
     gl_context.gc_mode = "context_gc"  # a wrapper dropped unreleased is queued, not leaked
@@ -65,7 +65,7 @@ def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
                 step = switcher.next(frame)
                 if step is not None:
                     effect, view, overrides, size = step
-                    renderer.configure(scene, overrides=[Override.parse(t) for t in overrides],
+                    renderer.configure(scene, overrides=[parse_override(t) for t in overrides],
                                        effect=effect, view=view, size=size)
                 renderer.render()
                 if frame % 50 == 49:

@@ -18,9 +18,9 @@ from kurv.effects.colormaps import (
     legend_ticks,
     lookup,
 )
-from kurv.engine.params import Override
 from kurv.tools.cli import main
 from kurv.tools.legend import MIN_SIZE, draw_legend
+from kurv.tools.options import parse_override
 
 
 def _srgb(c: np.ndarray) -> np.ndarray:
@@ -34,7 +34,7 @@ def test_composite_is_the_lighting_formula(render, offscreen):
             "composite.ao_power=1.7", "composite.light_azimuth=-30",
             "composite.light_elevation=20"]
     result = render("box_corner.toml", exports=("albedo", "normal", "ao", "depth"),
-                    effect="ssao", radius=1.0, overrides=[Override.parse(s) for s in sets])
+                    effect="ssao", radius=1.0, overrides=[parse_override(s) for s in sets])
     a = result.arrays
     az, el = np.radians(-30.0), np.radians(20.0)
     light = np.array([np.sin(az) * np.cos(el), np.sin(el), np.cos(az) * np.cos(el)])
@@ -75,7 +75,7 @@ def test_depth_view_is_viridis_over_the_bounding_sphere(render, offscreen):
 def test_curvature_view_is_the_diverging_map_of_the_mean_curvature(render, offscreen):
     # The unit sphere from outside: k_max = k_min = -1 (convex); scale 1 puts it well into blue.
     result = render("sphere_outside.toml", exports=("curvature", "depth"), view="curvature",
-                    overrides=[Override.parse("composite.curvature_view_scale=1")])
+                    overrides=[parse_override("composite.curvature_view_scale=1")])
     radius, _ = offscreen.renderer.scene_extent(offscreen.camera)
     k = result.arrays["curvature"]
     h, w = k.shape[:2]

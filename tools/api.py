@@ -39,15 +39,14 @@ import numpy as np
 
 from kurv.effects import ao_effect_names, default_config, pipeline
 from kurv.effects.frame_settings import AUTO_RADIUS, ao_radius, radius_warning
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig, parse_size
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.scene.camera import Camera
-from kurv.tools.options import default_scene
+from kurv.tools.options import default_scene, parse_override
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
-SETTINGS = ("size", "effect", "radius", "view")
 
 
 def _stderr(line: str) -> None:
@@ -126,9 +125,9 @@ class Session:
     def __init__(self, *, report: Callable[[str], None] | None = None, ctx: Any = None):
         self.report = report or _stderr
         self._ctx = ctx
-        self._settings: dict[str, Any] = {}
-        self._overrides: tuple[Override, ...] = ()  # --set texts
-        self._params: tuple[Override, ...] = ()  # params= values, checked when given
+        # The session's one layer of typed values over the scene file, in the order given (a
+        # later value wins), each with where it came from ("settings", "--set", "params").
+        self._layer: tuple[tuple[str, Override], ...] = ()
         self._camera: dict[str, Any] = {}  # [camera] keys over the scene's
         self._camera_source = "camera"
         self._time: float | None = None  # the pose of an animated model, seconds
@@ -209,42 +208,23 @@ class Session:
                 scene's ``[animation]`` time, else the rest pose).
             camera_source: what errors of the camera layer name (the command line: --camera).
         """
-        settings = dict(self._settings)
-        for key, value in (("size", size), ("effect", effect), ("radius", radius),
-                           ("view", view)):
-            if value is not None:
-                settings[key] = value
-        defaults = FrameConfig.defaults(pipeline())
-        checked = defaults.with_settings(settings)
-        settings = {k: getattr(checked.settings, k) for k in settings}
-        new_overrides = tuple(o if isinstance(o, Override) else Override.parse(o)
-                              for o in overrides)
-        defaults.with_overrides(new_overrides)  # names, types and ranges
-        new_params: list[Override] = []
-        for owner, values in (params or {}).items():
-            if not isinstance(values, Mapping):
-                raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
-            config = defaults.with_params(owner, values)  # checked like a [params.x] table
-            new_params += [Override.of(owner, k, getattr(config.of(owner), k)) for k in values]
+        layer = _layer(size=size, effect=effect, radius=radius, view=view, params=params,
+                       overrides=overrides)
         if time is not None and not (isinstance(time, (int, float)) and not isinstance(time, bool)
                                      and np.isfinite(time) and time >= 0):
             raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "time")
-        layer, source = self._camera, self._camera_source
+        cameras, source = self._camera, self._camera_source
         if camera is not None or orbit is not None or camera_from_file is not None:
-            layer, source = _camera_layer(camera, orbit, camera_from_file), camera_source
-        before = (self._settings, self._overrides, self._params, self._camera,
-                  self._camera_source, self._time)
-        self._settings, self._camera, self._camera_source = settings, layer, source
-        if time is not None:
-            self._time = float(time)
-        self._overrides += new_overrides
-        self._params += tuple(new_params)
+            cameras, source = _camera_layer(camera, orbit, camera_from_file), camera_source
+        before = (self._layer, self._camera, self._camera_source, self._time)
+        self._layer += layer
+        self._camera, self._camera_source = cameras, source
+        self._time = self._time if time is None else float(time)
         if self._scene is not None:
             try:
                 self._configure(self._scene)
             except KurvError:
-                (self._settings, self._overrides, self._params, self._camera,
-                 self._camera_source, self._time) = before
+                self._layer, self._camera, self._camera_source, self._time = before
                 raise
         return self
 
@@ -399,7 +379,7 @@ class Session:
         self._check_running([NO_AO, *(v.effect for v in variants)], "profiled")
         try:
             return profile_scene(self.offscreen, scene, variants,
-                                 overrides=[*self._overrides, *self._params], frames=frames,
+                                 overrides=self._values(), frames=frames,
                                  warmup=warmup, timer=timer, baseline=baseline)
         finally:
             self._configure(self._scene, warn=False)  # the next frames are the session's
@@ -422,7 +402,7 @@ class Session:
         options.setdefault("progress", False)
         try:
             return compare(self.offscreen, scene, variants, radius=radius,
-                           overrides=[*self._overrides, *self._params], **options)
+                           overrides=self._values(), **options)
         finally:
             self._configure(self._scene, warn=False)
 
@@ -438,6 +418,10 @@ class Session:
             return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"
         return "the frame's radius"
 
+    def _values(self) -> list[Override]:
+        """The layer's effect parameters (the settings are the scene's, `_effective`)."""
+        return [o for _, o in self._layer if o.owner != SETTINGS]
+
     def _require(self) -> Any:
         if self._scene is None:
             raise KurvError("no scene is open: call open() first")
@@ -451,12 +435,13 @@ class Session:
         except ParamError as err:
             raise ParamError(err.message.removeprefix("camera: "), self._camera_source) \
                 from None
-        return scene.with_config(scene.config.with_settings(self._settings))
+        settings = [o for _, o in self._layer if o.owner == SETTINGS]
+        return scene.with_config(scene.config.with_layer(settings))
 
     def _configure(self, scene: Any, warn: bool = True) -> None:
         """Configure the renderer for `scene` with every layer (raises before changing it)."""
         effective = self._effective(scene)
-        self.offscreen.configure(effective, overrides=[*self._overrides, *self._params],
+        self.offscreen.configure(effective, overrides=self._values(),
                                  time=self._time)
         radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
@@ -471,19 +456,18 @@ class Session:
         tables = set(self._scene.tables) if self._scene is not None else set()
         what = (f"the effect is {running[0]}" if not verb else
                 f"{verb}: {', '.join(dict.fromkeys(running))}")
-        for source, overrides in (("--set", self._overrides), ("params", self._params)):
-            for o in overrides:
-                if o.owner not in ao or o.owner in running:
-                    continue
-                if o.owner in tables:
-                    self.report(f"note: {source}: {o.owner}.{o.name}: {o.owner} is not running "
-                                f"({what}); the value stays with the scene's "
-                                f"[params.{o.owner}]")
-                    continue
-                hint = (f"make {o.owner} the effect" if not verb
-                        else f"list {o.owner} among the effects")
-                raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
-                                f"running ({what}); {hint} to use it", source)
+        for source, o in self._layer:  # the settings' owner, "frame", is no AO effect
+            if o.owner not in ao or o.owner in running:
+                continue
+            if o.owner in tables:
+                self.report(f"note: {source}: {o.owner}.{o.name}: {o.owner} is not running "
+                            f"({what}); the value stays with the scene's "
+                            f"[params.{o.owner}]")
+                continue
+            hint = (f"make {o.owner} the effect" if not verb
+                    else f"list {o.owner} among the effects")
+            raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
+                            f"running ({what}); {hint} to use it", source)
 
 
 def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A001
@@ -497,6 +481,28 @@ def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A
         session.close()
         raise
     return session
+
+
+def _layer(*, params: Mapping[str, Mapping[str, Any]] | None,
+           overrides: Iterable[str | Override], **settings: Any
+           ) -> tuple[tuple[str, Override], ...]:
+    """One `Session.set` call's values, typed and checked against kurv's declarations (a
+    KurvError naming the first wrong one): the settings given, ``--set`` texts (parsed here,
+    the API's edge) or Overrides, then parameter values; each with where it came from."""
+    defaults = default_config()
+    given = [Override(SETTINGS, k, parse_size(v) if k == "size" and isinstance(v, str) else v)
+             for k, v in settings.items() if v is not None]
+    sets = [o if isinstance(o, Override) else parse_override(o, defaults) for o in overrides]
+    values: list[Override] = []
+    for owner, table in (params or {}).items():
+        if not isinstance(table, Mapping):
+            raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
+        values += Override.each(owner, table)
+    checked = defaults.with_layer(given).with_layer(sets, source="--set").with_layer(values)
+    return tuple((source, Override(o.owner, o.name, getattr(
+        checked.settings if o.owner == SETTINGS else checked.of(o.owner), o.name)))
+        for source, group in (("settings", given), ("--set", sets), ("params", values))
+        for o in group)
 
 
 def _camera_layer(camera: Mapping[str, Any] | Camera | None, orbit: Any,

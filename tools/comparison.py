@@ -141,12 +141,12 @@ def _overrides(variant: Variant, overrides: Sequence[Override],
                         "same one (use --radius)", "--effects")
     cls = registry()[variant.effect]
     own = [*blur_default(variant, overrides), *overrides, *variant.overrides,
-           Override(variant.effect, "radius", repr(radius))]
+           Override(variant.effect, "radius", radius)]
     params = cls.Params()
     for o in own:
         if o.owner == variant.effect:
             try:
-                params = o.apply(params)
+                params = o.apply(params, f"{o.owner}.")
             except ParamError as err:
                 raise KurvError(err.message, "--radius" if o.name == "radius" else "--set") \
                     from None

@@ -17,10 +17,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from kurv.effects import pipeline
-from kurv.engine.config import FrameConfig
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import FrameConfig, parse_size
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override, parse_text, spec, specs
+from kurv.engine.params import Override, coerce, parse_text, spec, specs
 
 # setting -> the option that gives it on the command line
 SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
@@ -109,21 +109,25 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
 
 
 def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
-    """Check the frame options present on `args` (--size, --effect, --view, --set)."""
+    """Parse and check the frame options present on `args` (--size, --effect, --radius,
+    --view, --set and the camera): the one place their text becomes typed values."""
     settings: dict[str, Any] = {}
-    defaults = FrameConfig.defaults(pipeline())
+    defaults = default_config()
     for name, option in SETTING_OPTIONS.items():
-        value = getattr(args, name, None)
-        if value is None:
+        given = getattr(args, name, None)
+        if given is None:
             continue
+        declared = spec(defaults.settings, name)
         try:
-            if name != "size" and isinstance(value, str):  # text as --set reads it ("0.5" is
-                # a number); size is "WxH"
-                value = parse_text(spec(defaults.settings, name), value)
-            config = defaults.with_settings({name: value})
+            if not isinstance(given, str):  # typed by argparse already (compare's --radius)
+                value = coerce(declared, given)
+            elif name == "size":
+                value = parse_size(given)  # "WxH"
+            else:
+                value = parse_text(declared, given)  # as --set reads it ("0.5" is a number)
         except ParamError as err:  # "effect: 'x' is not one of ..." -> "--effect: 'x' is ..."
             raise KurvError(err.message.removeprefix(f"{name}: "), option) from None
-        settings[name] = getattr(config.settings, name)
+        settings[name] = value
     overrides = parse_overrides(getattr(args, "overrides", []))
     return FrameOptions(settings, tuple(overrides), parse_camera_options(args))
 
@@ -179,8 +183,25 @@ def parse_orbit(text: str) -> tuple[float, float]:
         raise KurvError(err.message, "--orbit") from None
 
 
-def parse_overrides(texts: list[str]) -> list[Override]:
-    """Check every --set against the effect's declared parameters (name, type and range)."""
-    overrides = [Override.parse(text) for text in texts]
-    FrameConfig.defaults(pipeline()).with_overrides(overrides)
-    return overrides
+def parse_override(text: str, defaults: FrameConfig | None = None,
+                   source: str = "--set") -> Override:
+    """``owner.param=value`` as a typed `Override`, its value parsed and checked against the
+    declaration of `defaults` (kurv's pipeline's by default); ParamError naming `source`."""
+    config = defaults if defaults is not None else default_config()
+    key, sep, value = text.partition("=")
+    owner, dot, name = key.strip().partition(".")
+    name = name.strip()
+    if not sep or not dot or not owner or not name or not value.strip():
+        raise ParamError(f"'{text}' is not of the form effect.param=value", source)
+    try:
+        where = f"{owner}."
+        declared = spec(config.of(owner), name, where)
+        return Override(owner, name, parse_text(declared, value, where))
+    except ParamError as err:
+        raise ParamError(err.message, source) from None
+
+
+def parse_overrides(texts: list[str], defaults: FrameConfig | None = None) -> list[Override]:
+    """Every ``--set`` text as a typed `Override`, checked (name, type and range)."""
+    config = defaults if defaults is not None else default_config()
+    return [parse_override(text, config) for text in texts]

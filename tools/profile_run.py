@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
+from kurv.engine.config import SETTINGS
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
@@ -50,9 +51,9 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
                                    overrides=overrides)
         camera = offscreen.camera
         size = offscreen.size
-        configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect,
-            overrides=overrides_for(v, overrides), camera=camera) for v in variants}
+        configs = {v.name: offscreen.check(base.with_layer(
+            [*overrides_for(v, overrides), Override(SETTINGS, "effect", v.effect)]),
+            camera, scene.source) for v in variants}  # values: nothing is reconfigured
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])
         runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,

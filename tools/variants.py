@@ -16,7 +16,7 @@ from typing import Any
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects.base import AOEffect
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override
+from kurv.engine.params import Override, parse_text, spec
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 
@@ -38,7 +38,7 @@ class Variant:
     Attributes:
         name: the label, e.g. ``hbao[directions=4,steps=4]``.
         effect: the registry name of the AO effect, or "none".
-        overrides: the variant's parameter values, as `Override` objects for the renderer.
+        overrides: the variant's parameter values, typed (`Override`), checked when parsed.
     """
 
     name: str
@@ -57,7 +57,7 @@ def blur_default(variant: Variant, overrides: Sequence[Override]) -> list[Overri
     if variant.sets("blur") or any(o.owner == variant.effect and o.name == "blur"
                                    for o in overrides):
         return []
-    return [Override(variant.effect, "blur", "false")]
+    return [Override(variant.effect, "blur", False)]
 
 
 def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects") -> list[Variant]:
@@ -129,23 +129,25 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
         raise KurvError(f"unknown AO effect '{name}' (known: {known})", option)
     cls = effects[name]
     overrides: list[Override] = []
-    for part in (inside or "").split(","):
-        if not part:
-            continue
-        key, sep, value = part.partition("=")
-        if sep:
-            overrides.append(Override(name, key, value))
-        elif part in cls.presets:
-            overrides += [Override.of(name, k, v) for k, v in cls.presets[part].items()]
-        else:
-            presets = ", ".join(cls.presets) or "none"
-            raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
-                            f"{name} (presets: {presets})", option)
-    params = cls.Params()
-    for o in overrides:
-        try:
-            params = o.apply(params)  # checks the name, type and range
-        except ParamError as err:
-            raise KurvError(f"{item}: {err.message}", option) from None
+    try:
+        for part in (inside or "").split(","):
+            if not part:
+                continue
+            key, sep, value = part.partition("=")
+            if sep:  # text, parsed here once by its declaration (name, type and range)
+                where = f"{name}."
+                overrides.append(Override(name, key, parse_text(spec(cls.Params, key, where),
+                                                                value, where)))
+            elif part in cls.presets:  # typed values, checked below
+                overrides += Override.each(name, cls.presets[part])
+            else:
+                presets = ", ".join(cls.presets) or "none"
+                raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
+                                f"{name} (presets: {presets})", option)
+        params = cls.Params()
+        for o in overrides:
+            params = o.apply(params, f"{name}.")
+    except ParamError as err:
+        raise KurvError(f"{item}: {err.message}", option) from None
     return Variant(item, name, tuple(overrides))
 

@@ -20,7 +20,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError, ParamError, SceneError
 from kurv.engine.params import Override
 from kurv.engine.render.context import RenderContext, create_headless_context
@@ -121,21 +121,29 @@ class OffscreenRenderer:
         """
         base = config if config is not None else scene.config
         given = {k: v for k, v in settings.items() if v is not None}
-        config = base.with_overrides(overrides).with_settings(given)
+        config = base.with_layer(overrides, source="--set").with_layer(
+            Override.each(SETTINGS, given))
         model = self.load_model(scene.model)
         model.set_pose(*scene.pose(model, time))
         w, h = config.settings.size
         camera = camera or scene.resolve_camera(model, w / h)
-        self.activate()
-        try:  # before anything of this size is allocated
-            check_frame_size(self.ctx, (w, h))
-            check_frame_memory(self.renderer.declare(None, (w, h), camera, config))
-        except ParamError as err:
-            raise SceneError(err.message, scene.source) from None
+        self.check(config, camera, scene.source)
         if model is not self.model:
             self.renderer.set_scene(model)
             self.model = model
         self.config, self.camera = config, camera
+        return config
+
+    def check(self, config: FrameConfig, camera: Camera, source: Any = None) -> FrameConfig:
+        """`config`, once a frame of it from `camera` is known to fit the driver's limits and
+        the memory (before anything of its size is allocated); SceneError naming `source`."""
+        self.activate()
+        size = tuple(config.settings.size)
+        try:
+            check_frame_size(self.ctx, size)
+            check_frame_memory(self.renderer.declare(None, size, camera, config))
+        except ParamError as err:
+            raise SceneError(err.message, source) from None
         return config
 
     # -- frames ------------------------------------------------------------------------------

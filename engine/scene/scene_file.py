@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig, parse_size
 from kurv.engine.errors import ParamError, SceneError, quote
-from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
+from kurv.engine.params import Override, coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
 from kurv.engine.scene.gltf_batches import file_cameras
 from kurv.engine.scene.loader import supported_suffixes
@@ -162,7 +162,10 @@ class SceneFile:
                              f"{quote(model, 200)})")
         if model.suffix.lower() not in supported_suffixes():
             raise ParamError(f"model {quote(data['model'])} is not a supported model format")
-        config = config.with_settings({k: data[k] for k in setting_keys if k in data})
+        settings = {k: data[k] for k in setting_keys if k in data}
+        if isinstance(settings.get("size"), str):  # as the command line writes it, "1280x960"
+            settings["size"] = parse_size(settings["size"])
+        config = config.with_layer(Override.each(SETTINGS, settings))
         output = None
         if "output" in data:
             out = _string(data, "output")
@@ -190,7 +193,13 @@ class SceneFile:
         if "params" in data:
             if not isinstance(data["params"], dict):
                 raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
-            config = config.with_tables(data["params"])
+            for owner, table in data["params"].items():
+                if owner not in config.params:
+                    raise ParamError(f"unknown effect 'params.{owner}' "
+                                     f"(known: {', '.join(config.params)})")
+                if not isinstance(table, dict):
+                    raise ParamError(f"'params.{owner}' must be a table")
+                config = config.with_layer(Override.each(owner, table), where="params.")
             tables = tuple(data["params"])
         animation = _animation_table(data["animation"]) if "animation" in data else None
         return cls(path=path, model=model, config=config, output=output, camera=camera,

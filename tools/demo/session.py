@@ -27,10 +27,10 @@ from kurv.effects import ao_effect_names, default_config, pipeline, registry
 from kurv.effects.base import AOEffect
 from kurv.effects.composite import view_names
 from kurv.effects.frame_settings import ao_radius
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
-from kurv.engine.params import specs
+from kurv.engine.params import Override, specs
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
@@ -243,7 +243,7 @@ class DemoSession:
 
     def set_effect(self, name: str) -> None:
         """Select an AO effect by name; the next frame uses it. Raises KurvError if unknown."""
-        self.config = self.config.with_settings({"effect": name})
+        self.config = self.config.with_layer([Override(SETTINGS, "effect", name)])
         self._show_radius()
 
     def _show_radius(self) -> None:
@@ -254,7 +254,7 @@ class DemoSession:
         if float(self.active_params.radius) > 0 or self.offscreen.model is None:
             return
         radius = ao_radius(self.config, self.offscreen.model.rest_radius)
-        self.config = self.config.with_params(self.effect, {"radius": radius})
+        self.config = self.config.with_layer([Override(self.effect, "radius", radius)])
 
     @property
     def view_names(self) -> list[str]:
@@ -263,7 +263,7 @@ class DemoSession:
 
     def set_view(self, name: str) -> None:
         """Select a view by name; the next frame shows it. Raises KurvError if unknown."""
-        self.config = self.config.with_settings({"view": name})
+        self.config = self.config.with_layer([Override(SETTINGS, "view", name)])
 
     def cycle_effect(self, step: int) -> None:
         """Select the next (step 1) or previous (-1) AO effect."""
@@ -279,7 +279,7 @@ class DemoSession:
 
     def set_params(self, effect: str, **changes: Any) -> None:
         """Change parameters of `effect` (checked against their declarations)."""
-        self.config = self.config.with_params(effect, changes)
+        self.config = self.config.with_layer(Override.each(effect, changes))
 
     def toggle_blur(self) -> None:
         """Switch the selected effect's blur on or off."""
@@ -325,7 +325,7 @@ class DemoSession:
 
     def scene_file(self) -> SceneFile:
         """The current settings as a scene file: size, effect, view and every parameter."""
-        config = self.config.with_settings({"size": tuple(self.size)})
+        config = self.config.with_layer([Override(SETTINGS, "size", tuple(self.size))])
         tables = tuple(name for name, cls in registry().items() if specs(cls.Params))
         return dataclasses.replace(self.scene.with_config(config, tables), output=None)
 
