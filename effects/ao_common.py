@@ -1,6 +1,5 @@
 """What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
-frame's), ``power`` and ``blur`` declarations, the 4x4 rotation-noise tile and the binding of
-effect-owned textures.
+frame's), ``power`` and ``blur`` declarations, and the 4x4 rotation-noise tile.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
 gl_ssao, with two fixes of common copies: the rotations are unit vectors spread evenly over the
@@ -87,16 +86,16 @@ class NoiseTexture:
         self.values = np.ascontiguousarray(values, dtype=np.float32)
         self._texture: moderngl.Texture | None = None
 
-    def bind(self, ctx: moderngl.Context, program: moderngl.Program, uniform: str,
-             unit: int) -> None:
-        """Bind the tile to texture `unit` and point sampler `uniform` of `program` at it."""
+    def texture(self, ctx: moderngl.Context) -> moderngl.Texture:
+        """The tile's texture in `ctx` (made on first use); a pass's own texture, which the
+        graph binds (``add_pass(textures={"u_noise": noise.texture})``)."""
         if self._texture is None:
             height, width, channels = self.values.shape
             tex = ctx.texture((width, height), channels, self.values.tobytes(), dtype="f4")
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = True
             self._texture = tex
-        bind_texture(program, uniform, self._texture, unit)
+        return self._texture
 
     def release(self) -> None:
         """Free the texture (it is made again on the next `bind`)."""
@@ -104,13 +103,3 @@ class NoiseTexture:
             self._texture.release()
             self._texture = None
 
-
-def bind_texture(program: moderngl.Program, uniform: str, texture: Any, unit: int) -> None:
-    """Bind an effect-owned `texture` to `unit` for sampler `uniform`.
-
-    The graph binds a pass's resources to units 0 .. len(reads) - 1, so effect-owned textures
-    take the units after those.
-    """
-    texture.use(unit)
-    if uniform in program:
-        program[uniform] = unit

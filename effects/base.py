@@ -13,7 +13,8 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     rasterises (per-fragment derivatives no later pass can see); default none;
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and
     returns the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any
-    other it computed on the way that the frame can show (``curvature``);
+    other it computed on the way that the frame can show (``curvature``); a one-pass estimator
+    is `add_ao_pass` (its program, its uniforms and its own textures);
   * `add_blur(frame, params, buffers)` makes ``ao`` when its ``blur`` is on: the shared blur,
     unless the effect has a denoiser of its own (GTAO's).
 
@@ -22,17 +23,22 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+from collections.abc import Callable, Mapping
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from kurv.effects.ao_common import blur_param, radius_param
+from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
 from kurv.effects.blur import Blur
 from kurv.engine.render.effect import Effect
+from kurv.engine.render.uniforms import set_uniforms
 
 if TYPE_CHECKING:
     from kurv.effects.gbuffer import GBufferExtra
     from kurv.engine.render.frame_declaration import Frame
+    from kurv.engine.render.graph import PassContext
+    from kurv.engine.render.resources import TextureDesc
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,47 @@ class AOEffect(Effect):
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         """Add this effect's passes; the buffers made, by name (``ao_raw`` at least)."""
         raise NotImplementedError
+
+    def add_ao_pass(self, frame: Frame, program: Any, gbuffer: Mapping[str, str], *,
+                    uniforms: Callable[[PassContext], Mapping[str, Any]],
+                    reads: Mapping[str, str] | None = None,
+                    textures: Mapping[str, Callable[[Any], Any]] | None = None,
+                    writes: Mapping[str, TextureDesc] | None = None, name: str = "",
+                    around: Callable[[], AbstractContextManager[Any]] | None = None,
+                    ) -> dict[str, str]:
+        """The pass an AO estimator is: full-screen `program` on the covered pixels only
+        (depth-tested against the G-buffer's ``zbuffer``; A = 0 elsewhere), writing ``ao_raw``
+        (and `writes`).
+
+        Args:
+            frame: the frame being declared.
+            program: the estimator's program (`self.program(...)`, the variant of its params).
+            gbuffer: the G-buffer's resources by name.
+            uniforms: this frame's uniform values, given the pass's context (its size); set
+                before the draw, skipping any the variant compiled out.
+            reads: sampler -> resource, bound by the graph; default the G-buffer's depth and
+                normal as ``u_depth`` and ``u_normal``.
+            textures: sampler -> the effect's own texture (its noise tile's `texture`), bound
+                by the graph after `reads`: no texture-unit arithmetic here.
+            writes: more targets beside ``ao_raw`` (GTAO's edges).
+            name: the pass's name (default the effect's).
+            around: a context manager the draw runs in (the curvature estimator's samplers).
+
+        Returns:
+            ``{"ao_raw": "ao_raw"}``, what `add` returns for a one-pass estimator.
+        """
+        def run(pc: PassContext) -> None:
+            set_uniforms(program, dict(uniforms(pc)))
+            with around() if around is not None else contextlib.nullcontext():
+                self.draw_on_geometry(pc, program)
+
+        if reads is None:
+            reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
+        self.add_pass(frame, name or self.name, reads=dict(reads),
+                      writes={"ao_raw": AO_TEXTURE, **(writes or {})}, run=run,
+                      program=program, depth_test=gbuffer["zbuffer"],
+                      textures=dict(textures or {}))
+        return {"ao_raw": "ao_raw"}
 
     def add_blur(self, frame: Frame, params: Any, buffers: Mapping[str, str]) -> str:
         """Add the passes that make ``ao`` from this effect's ``ao_raw`` when its ``blur`` is on

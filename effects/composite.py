@@ -32,7 +32,6 @@ import moderngl
 import numpy as np
 from pyglm import glm
 
-from kurv.effects.ao_common import bind_texture
 from kurv.effects.colormaps import CURVATURE_COLORMAP, DEPTH_COLORMAP, LUT_SIZE, lut
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
@@ -140,7 +139,6 @@ class Composite(Effect):
         if transparent:
             defines["HAS_TRANSPARENT"] = 1
         program = self.program("composite.frag", p, **defines)
-        lut_unit = len(reads)  # effect-owned textures take the units after the pass's reads
 
         def run(pc: PassContext) -> None:
             az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)
@@ -153,12 +151,12 @@ class Composite(Effect):
                                 ("u_baked_ao", p.baked_ao)):
                 if name in program:
                     program[name] = value
-            if view.colormap:
-                bind_texture(program, "u_colormap", self._lut(view.colormap), lut_unit)
             self.rc.draw_fullscreen(program)
 
+        colormap = view.colormap
+        textures = {"u_colormap": lambda ctx: self._lut(colormap)} if colormap else {}
         self.add_pass(frame, "composite", reads=reads, writes={target: None}, run=run,
-                      program=program)
+                      program=program, textures=textures)
         return target
 
     def _lut(self, name: str) -> Any:

@@ -30,14 +30,12 @@ docs/curvature-ao.md has the measurements behind the defaults.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
@@ -45,7 +43,6 @@ from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_node
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
-from kurv.engine.render.uniforms import set_uniforms, write_uniform
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
 SCALES = ("pixel", "radius", "multi")
@@ -61,7 +58,7 @@ MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image s
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
-                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
+                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}, "CURVATURE_LOCATION")
 
 
 @dataclass(frozen=True)
@@ -184,19 +181,13 @@ class CurvatureAO(AOEffect):
             program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p))
             reads = {"u_curvature": out["curvature"]}
         s, weights = chebyshev_nodes(p.quadrature)
-        nodes = np.stack([s, weights], axis=1).astype("f4").tobytes()
-
-        def run(pc: PassContext) -> None:
-            program["u_radius_scale"] = p.radius * p.curvature_scale
-            write_uniform(program, "u_nodes", nodes)  # optimised out in paper mode
-            estimating = (estimator.estimating(program, estimator_params) if estimator
-                          else contextlib.nullcontext())
-            with estimating:
-                self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
-        out["ao_raw"] = "ao_raw"
+        uniforms = {"u_radius_scale": p.radius * p.curvature_scale,
+                    "u_nodes": np.stack([s, weights], axis=1).astype("f4").tobytes()}
+        # (u_nodes is optimised out in paper mode)
+        around = ((lambda: estimator.estimating(program, estimator_params)) if estimator
+                  else None)
+        out.update(self.add_ao_pass(frame, program, gbuffer, reads=reads, name=pass_name,
+                                    uniforms=lambda pc: uniforms, around=around))
         return out
 
     def _add_radius_scale(self, frame: Frame, p: CurvatureAOParams,
@@ -208,21 +199,16 @@ class CurvatureAO(AOEffect):
         # The G-buffer through the curvature estimator's NEAREST, clamp-to-border-0 sampler.
         estimator = frame.effect(Curvature)
         estimator_params = frame.params(estimator)
-        scales = np.asarray(fractions, dtype="f4").tobytes()
-        azimuths = azimuth_table(len(fractions)).tobytes()
+        uniforms = {"u_radius": p.radius, "u_radius_scale": p.radius * p.curvature_scale,
+                    "u_cutoff2": (CUTOFF * p.radius) ** 2,
+                    "u_scales": np.asarray(fractions, dtype="f4").tobytes(),
+                    "u_azimuths": azimuth_table(len(fractions)).tobytes()}
 
-        def run(pc: PassContext) -> None:
+        def frame_uniforms(pc: PassContext) -> dict[str, Any]:
             w, h = pc.size
-            set_uniforms(program, {"u_radius": p.radius,
-                                   "u_radius_scale": p.radius * p.curvature_scale,
-                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
-                                   "u_cutoff2": (CUTOFF * p.radius) ** 2})
-            write_uniform(program, "u_scales", scales)
-            write_uniform(program, "u_azimuths", azimuths)
-            with estimator.estimating(program, estimator_params):
-                self.draw_on_geometry(pc, program)
+            return {**uniforms, "u_max_px": max(1.0, MAX_OFFSET * min(w, h))}
 
-        self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
-                      writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        return self.add_ao_pass(frame, program, gbuffer, name="curvature_ao_radius",
+                                reads=estimator.estimator_inputs(gbuffer),
+                                uniforms=frame_uniforms,
+                                around=lambda: estimator.estimating(program, estimator_params))

@@ -13,13 +13,14 @@ Outputs (docs/architecture.md conventions):
     NORMAL_MAP variant, for the batches that have one).
   * ``zbuffer``: the hardware depth attachment.
 
-The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
+The ``surface`` extra (`SURFACE_EXTRA`): the glTF material's emissive colour and baked
 occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
 (`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
-defines of the shaders/gbuffer.frag variant that writes it (fragment outputs after the three
-colour targets, in the order asked). Without extras the pass is the plain variant.
+defines of the shaders/gbuffer.frag variant that writes it and the define that takes its
+fragment output location, which the pass gives (after the three colour targets, in the order
+asked). Without extras the pass is the plain variant.
 """
 
 from __future__ import annotations
@@ -42,19 +43,23 @@ ZBUFFER = TextureDesc(depth=True)
 PLAIN = MaterialVariant()
 
 
+COLOUR_TARGETS = 3  # depth, normal, albedo: fragment outputs 0-2; the extras follow
+
+
 @dataclass(frozen=True)
 class GBufferExtra:
-    """An extra target of the G-buffer pass: what it is called and looks like, and the
-    defines of the gbuffer.frag variant that writes it."""
+    """An extra target of the G-buffer pass: what it is called and looks like, the defines of
+    the gbuffer.frag variant that writes it, and the define its output location goes in (the
+    pass gives each extra the next location, in the order asked)."""
 
     name: str
     desc: TextureDesc
     defines: dict[str, Any] = field(default_factory=dict)
+    location: str = ""  # e.g. "SURFACE_LOCATION": layout(location = SURFACE_LOCATION)
 
 
-def surface_extra(location: int) -> GBufferExtra:
-    """The ``surface`` target at fragment output `location` (after the other extras)."""
-    return GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1, "SURFACE_LOCATION": location})
+# The glTF material's emissive colour and baked occlusion, when the frame shows or lights with them.
+SURFACE_EXTRA = GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1}, "SURFACE_LOCATION")
 
 
 class GBuffer(Effect):
@@ -68,9 +73,11 @@ class GBuffer(Effect):
         the extras)."""
         writes = {"depth": DEPTH, "normal": NORMAL, "albedo": ALBEDO}
         defines: dict[str, Any] = {}
-        for extra in extras:
-            writes[extra.name] = extra.desc
+        for location, extra in enumerate(extras, COLOUR_TARGETS):
+            writes[extra.name] = extra.desc  # the colour attachments' order is the locations'
             defines.update(extra.defines)
+            if extra.location:
+                defines[extra.location] = location
         writes["zbuffer"] = ZBUFFER
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene

@@ -154,30 +154,23 @@ class GTAO(AOEffect):
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
         program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
-        writes = {"ao_raw": AO_TEXTURE}
-        if p.blur:  # the denoiser's edges, from the depths of the four neighbours
-            writes["gtao_edges"] = EDGES
+        # the denoiser's edges, from the depths of the four neighbours
+        writes = {"gtao_edges": EDGES} if p.blur else {}
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
-
-        def run(pc: PassContext) -> None:
-            set_uniforms(program, {
-                "u_reach": reach,
-                "u_inv_falloff": inv_falloff,
-                # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
-                "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
-                "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
-                "u_thickness": p.thickness,
-                "u_power": p.power,
-            })
-            self.noise.bind(pc.ctx, program, "u_noise", len(reads))
-            self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, "gtao", reads=reads, writes=writes, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        uniforms = {
+            "u_reach": reach,
+            "u_inv_falloff": inv_falloff,
+            # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
+            "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
+            "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
+            "u_thickness": p.thickness,
+            "u_power": p.power,
+        }
+        return self.add_ao_pass(frame, program, gbuffer, writes=writes,
+                                textures={"u_noise": self.noise.texture},
+                                uniforms=lambda pc: uniforms)
 
     def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;

@@ -26,7 +26,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
     blur_param,
     power_param,
@@ -35,8 +34,6 @@ from kurv.effects.ao_common import (
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
-from kurv.engine.render.graph import PassContext
-from kurv.engine.render.uniforms import set_uniforms
 
 NOISE_SEED = 8  # fixed: images are reproducible
 
@@ -76,23 +73,12 @@ class HBAO(AOEffect):
     def add(self, frame: Frame, params: HBAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("hbao.frag", p)
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
-
-        def run(pc: PassContext) -> None:
-            set_uniforms(program, {
-                "u_radius": p.radius,
-                "u_bias": (math.cos(bias), math.sin(bias)),
-                "u_attenuation": float(p.attenuation),
-                "u_power": p.power,
-            })
-            self.noise.bind(pc.ctx, program, "u_noise", len(reads))
-            self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, "hbao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        uniforms = {"u_radius": p.radius, "u_bias": (math.cos(bias), math.sin(bias)),
+                    "u_attenuation": float(p.attenuation), "u_power": p.power}
+        return self.add_ao_pass(frame, self.program("hbao.frag", p), gbuffer,
+                                textures={"u_noise": self.noise.texture},
+                                uniforms=lambda pc: uniforms)
 
     def release(self) -> None:
         self.noise.release()

@@ -26,7 +26,7 @@ from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite
 from kurv.effects.curvature import Curvature
 from kurv.effects.frame_settings import ao_radius
-from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.gbuffer import SURFACE_EXTRA, GBuffer
 from kurv.effects.transparent import Transparent
 from kurv.engine.render.frame_declaration import Frame
 
@@ -51,7 +51,7 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     composite = frame.params(frame.effect(Composite))
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
-        extras.append(surface_extra(3 + len(extras)))
+        extras.append(SURFACE_EXTRA)
     buffers = frame.effect(GBuffer).add(frame, extras)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))

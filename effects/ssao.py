@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
     blur_param,
     power_param,
@@ -38,8 +37,7 @@ from kurv.effects.ao_common import (
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
-from kurv.engine.render.graph import PassContext
-from kurv.engine.render.uniforms import set_uniforms, write_uniform
+from kurv.engine.render.uniforms import write_uniform
 
 KERNEL_SEED = 16  # fixed: images are reproducible
 NOISE_SEED = 4
@@ -97,20 +95,13 @@ class SSAO(AOEffect):
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
         program = self.program("ssao.frag", p)
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
-
-        def run(pc: PassContext) -> None:
-            if program.glo not in self._has_kernel:  # one variant per sample count
-                write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
-                self._has_kernel.add(program.glo)
-            set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias * p.radius,  # world
-                                   "u_power": p.power})
-            self.noise.bind(pc.ctx, program, "u_noise", len(reads))
-            self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        if program.glo not in self._has_kernel:  # one variant per sample count, written once
+            write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
+            self._has_kernel.add(program.glo)
+        return self.add_ao_pass(frame, program, gbuffer, textures={"u_noise": self.noise.texture},
+                                uniforms=lambda pc: {"u_radius": p.radius,
+                                                     "u_bias": p.bias * p.radius,  # world units
+                                                     "u_power": p.power})
 
     def release(self) -> None:
         self.noise.release()

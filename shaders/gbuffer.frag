@@ -1,8 +1,9 @@
 // G-buffer fragment stage.
 // Outputs: 0 = linear depth (R32F, world units), 1 = view-space normal (RGBA32F), 2 = albedo;
-// with the define WRITE_CURVATURE also 3 = principal curvatures (RG32F k_max, k_min, 1/world
-// units, positive = concave) from the screen-space derivatives of this fragment's own view
-// position and normal (lib/shape_operator.glsl; docs/curvature-ao.md, "The G-buffer pipeline").
+// with the define WRITE_CURVATURE also, at location CURVATURE_LOCATION, the principal
+// curvatures (RG32F k_max, k_min, 1/world units, positive = concave) from the screen-space
+// derivatives of this fragment's own view position and normal (lib/shape_operator.glsl;
+// docs/curvature-ao.md, "The G-buffer pipeline").
 // A 2x2 quad's derivatives come from one primitive, so they never cross a silhouette; within a
 // triangle they see its plane and its interpolated vertex normals.
 // Surfaces are two-sided: a back face gets the flipped normal, as glTF's doubleSided does.
@@ -11,7 +12,8 @@
 // vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
 // With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
 // (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
-// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
+// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F. The extras' locations
+// follow the three colour targets in the order the frame asks for them (effects/gbuffer.py).
 #include "lib/frame_uniforms.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -44,7 +46,7 @@ layout(location = 0) out float out_depth;
 layout(location = 1) out vec4 out_normal;
 layout(location = 2) out vec4 out_albedo;
 #ifdef WRITE_CURVATURE
-layout(location = 3) out vec2 out_curvature;
+layout(location = CURVATURE_LOCATION) out vec2 out_curvature;
 #endif
 #ifdef WRITE_SURFACE
 layout(location = SURFACE_LOCATION) out vec4 out_surface;

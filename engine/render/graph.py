@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from kurv.engine.render.resources import TextureDesc, TexturePool
@@ -101,6 +101,9 @@ class Pass:
     program: Any = None
     depth_test: str | None = None
     owner: str = ""
+    # sampler uniform -> the pass's own texture (not a resource of the graph): a callable
+    # given the context, bound on the units after `reads`
+    textures: dict[str, Callable[[Any], Any]] = field(default_factory=dict)
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -165,6 +168,7 @@ class RenderGraph:
         program: Any = None,
         depth_test: str | None = None,
         owner: str = "",
+        textures: dict[str, Callable[[Any], Any]] | None = None,
     ) -> Pass:
         """Declare a pass.
 
@@ -182,13 +186,16 @@ class RenderGraph:
                 still owns its colour targets: pixels it does not shade keep what was there.
             owner: the effect that declared the pass (`Effect.add_pass` fills it in); the
                 profiler groups passes by it.
+            textures: sampler uniform -> a texture the effect owns (a noise tile, a colour
+                map), as a callable given the context; bound to `program` after `reads`, so no
+                pass counts texture units.
         """
         if any(p.name == name for p in self._passes):
             raise GraphError(f"pass '{name}' is declared twice")
         if not writes:
             raise GraphError(f"pass '{name}' writes nothing")
         reads = dict(reads or {})
-        if reads and program is None:
+        if (reads or textures) and program is None:
             raise GraphError(f"pass '{name}' reads textures but has no program to bind them to")
         for res in reads.values():
             if res not in self._writer:
@@ -211,7 +218,8 @@ class RenderGraph:
                 raise GraphError(
                     f"'{res}' is written by both '{self._writer[res].name}' and '{name}'"
                 )
-        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner)
+        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner,
+                 textures=dict(textures or {}))
         self._passes.append(p)
         for res in writes:
             self._writer.setdefault(res, p)
@@ -295,6 +303,10 @@ class RenderGraph:
                     framebuffer.use()
                 for unit, (uniform, res) in enumerate(p.reads.items()):
                     textures[res].use(unit)
+                    if uniform in p.program:
+                        p.program[uniform] = unit
+                for unit, (uniform, own) in enumerate(p.textures.items(), len(p.reads)):
+                    own(ctx).use(unit)
                     if uniform in p.program:
                         p.program[uniform] = unit
                 p.run(PassContext(ctx, framebuffer, size))

@@ -20,7 +20,10 @@ def write_uniform(program: moderngl.Program, name: str, data: bytes) -> None:
 
 
 def set_uniforms(program: moderngl.Program, values: dict[str, Any]) -> None:
-    """Set uniforms by name, skipping any the compiler removed."""
+    """Set uniforms by name, skipping any the compiler removed; a `bytes` value is written raw
+    (a uniform array, `write_uniform`)."""
     for name, value in values.items():
-        if name in program:
+        if isinstance(value, bytes):
+            write_uniform(program, name, value)
+        elif name in program:
             program[name] = value
