@@ -62,8 +62,8 @@ def default_config() -> FrameConfig:
 def make_pipeline(effects: Mapping[str, type[Effect]]) -> Pipeline:
     """A pipeline of kurv's frame over these effects (e.g. the registry plus one of a test's)."""
     from kurv.effects.frame_settings import frame_settings
-    from kurv.effects.recipe import EXPORTS, declare_frame
+    from kurv.effects.recipe import EXPORT_CHANNELS, EXPORTS, declare_frame
 
     ao = tuple(name for name, cls in effects.items() if issubclass(cls, AOEffect))
     return Pipeline(effects=dict(effects), Settings=frame_settings(ao), declare=declare_frame,
-                    exports=EXPORTS)
+                    exports=EXPORTS, export_channels=EXPORT_CHANNELS)

@@ -32,6 +32,9 @@ from kurv.engine.render.frame_declaration import Frame
 
 # What a frame can hand back for reading (``kurv render --aov NAME=...``, the Python API).
 EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
+# Exported arrays keep these many channels: normal's w holds the depth, albedo's alpha is the
+# G-buffer's own (effects/gbuffer.py).
+EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
 
 
 def declare_frame(frame: Frame) -> dict[str, str]:

@@ -9,7 +9,7 @@ kurv's own pipeline is `kurv.effects.pipeline()`; tests and other programs can m
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -27,9 +27,12 @@ class Pipeline:
         declare: the recipe: adds one frame's passes to ``frame.graph`` and returns the
             resource name of every buffer it made, by export name (``depth``, ``ao``, ...).
         exports: the export names `declare` can return (what ``--aov`` accepts).
+        export_channels: the channels an exported array keeps, by export name, where a texture
+            has more than it shows (default: all of them).
     """
 
     effects: Mapping[str, type[Effect]]
     Settings: type
     declare: Callable[[Frame], Mapping[str, str]]
     exports: tuple[str, ...]
+    export_channels: Mapping[str, int] = field(default_factory=dict)

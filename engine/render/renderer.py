@@ -25,8 +25,6 @@ from kurv.engine.render.resources import GLAllocator, TexturePool
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
 
-# Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
-EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
 _DTYPES = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}
 TARGET = "screen"  # the imported output target every recipe draws its final image into
 
@@ -118,12 +116,12 @@ class Renderer:
         d = -centre.z
         return s.radius, (max(d - s.radius, camera.near), max(d + s.radius, camera.near * 2))
 
-    @staticmethod
-    def read(name: str, textures: dict[str, Any]) -> np.ndarray:
-        """An exported buffer as a float32 array (row 0 at the top of the image)."""
+    def read(self, name: str, textures: dict[str, Any]) -> np.ndarray:
+        """An exported buffer as a float32 array (row 0 at the top of the image), with the
+        channels the pipeline says it exports (`Pipeline.export_channels`)."""
         if name not in textures:
             raise KeyError(f"'{name}' was not exported in this frame")
-        return texture_to_array(textures[name], EXPORT_CHANNELS.get(name))
+        return texture_to_array(textures[name], self.pipeline.export_channels.get(name))
 
     def release(self) -> None:
         """Free the effects' GL objects, the texture pool and the scene. Idempotent."""
