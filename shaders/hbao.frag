@@ -17,6 +17,7 @@ uniform float u_radius;
 uniform vec2 u_bias;
 uniform float u_attenuation;
 uniform float u_power;
+#include "lib/ao_estimator.glsl"
 
 out float out_ao;
 
@@ -43,14 +44,12 @@ float tangent_sin(vec3 h, float h_dot_v, float h2, vec3 n, float inv_n_dot_v) {
 }
 
 void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
-    if (d <= 0.0) {
+    float d;
+    vec3 p, n;
+    if (!ao_pixel(d, p, n)) {
         out_ao = 0.0;
         return;
     }
-    vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, d);
-    vec3 n = normalize(texelFetch(u_normal, px, 0).xyz);
     float inv_len_p = inversesqrt(dot(p, p));
     vec3 v = -p * inv_len_p;  // the view vector: zenith of every elevation angle
     float inv_n_dot_v = 1.0 / max(dot(n, v), 1e-3);  // normals may face away at silhouettes
@@ -106,5 +105,5 @@ void main() {
         dir = vec2(dir.x * turn.x - dir.y * turn.y, dir.x * turn.y + dir.y * turn.x);
     }
     float visibility = clamp(1.0 - occlusion / float(DIRECTIONS), 0.0, 1.0);
-    out_ao = 1.0 - pow(visibility, u_power);
+    out_ao = ao_with_power(visibility);
 }

@@ -16,6 +16,7 @@ uniform vec3 u_kernel[SAMPLES];
 uniform float u_radius;
 uniform float u_bias;
 uniform float u_power;
+#include "lib/ao_estimator.glsl"
 
 out float out_ao;
 
@@ -32,14 +33,12 @@ void orthonormal_basis(vec3 n, out vec3 t, out vec3 b) {
 }
 
 void main() {
-    ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
-    if (d <= 0.0) {
+    float d;
+    vec3 p, n;
+    if (!ao_pixel(d, p, n)) {
         out_ao = 0.0;
         return;
     }
-    vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, d);
-    vec3 n = normalize(texelFetch(u_normal, px, 0).xyz);
 
     // The kernel's frame: the tangents turned about n by this pixel's tile angle, all scaled
     // by the radius, so a kernel point k lands at p + fx k.x + fy k.y + fz k.z.
@@ -75,5 +74,5 @@ void main() {
         occlusion += (scene_d > 0.0 && in_range && scene_d <= sample_d - u_bias) ? 1.0 : 0.0;
     }
     float visibility = 1.0 - occlusion / float(SAMPLES);
-    out_ao = 1.0 - pow(visibility, u_power);
+    out_ao = ao_with_power(visibility);
 }
