@@ -24,6 +24,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from kurv.effects import NO_AO, registry
+from kurv.engine.config import SETTINGS
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 from kurv.engine.reference.metrics import evaluate
@@ -92,15 +93,19 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         raise KurvError(f"the temporal error needs at least 2 views, not {orbit}",
                         "--temporal")
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
-    offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
+    base = offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
     assert offscreen.camera is not None  # configured above
+    # Every variant's configuration, as a value: the frames below render them, nothing is
+    # reconfigured.
+    configs = {v.name: offscreen.check(base.with_layer(
+        [*runs[v.name], Override(SETTINGS, "effect", v.effect)]), offscreen.camera, scene.source)
+        for v in variants}
     cameras = orbit_cameras(offscreen.camera, max(orbit, 1))
     views = []  # per view: (reference, labels, geometry, {variant label: A})
     for camera in cameras:
-        offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides, camera=camera)
-        depth = offscreen.render(exports=("depth",)).arrays["depth"]
+        depth = offscreen.render(("depth",), camera=camera).arrays["depth"]
         reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
-                                    progress=progress)
+                                    progress=progress, camera=camera)
         geometry = reference.hits.mask & (depth > 0)
         mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
         if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
@@ -110,9 +115,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         labels[~geometry] = 0
         images = {}
         for v in variants:
-            offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name],
-                                camera=camera)
-            images[v.name] = offscreen.render(exports=("ao",)).arrays["ao"]
+            images[v.name] = offscreen.render(("ao",), config=configs[v.name],
+                                              camera=camera).arrays["ao"]
         views.append((reference, labels, geometry, images))
     reference, labels, geometry, images = views[0]
     result = Comparison(scene.name, offscreen.size, reference, labels, geometry,

@@ -18,6 +18,7 @@ from kurv.engine.errors import KurvError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.scene.camera import Camera
 
 
 def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -> float:
@@ -29,19 +30,21 @@ def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -
 
 def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,
                     workers: int | None = None, cache: bool = True,
-                    progress: bool = True) -> ReferenceAO:
-    """The reference for the renderer's current model, camera and size (cached on disk).
+                    progress: bool = True, camera: Camera | None = None) -> ReferenceAO:
+    """The reference for the renderer's current model and size, from its camera or `camera`
+    (cached on disk).
 
     Raises:
         ParamError: for bad settings. KurvError: for an unconfigured renderer.
     """
-    if offscreen.model is None or offscreen.camera is None:
+    camera = camera or offscreen.camera
+    if offscreen.model is None or camera is None:
         raise KurvError("nothing to trace: the renderer has no scene yet")
     columns = (TextColumn("[progress.description]{task.description}"), BarColumn(),
                TextColumn("{task.percentage:>3.0f}%"), TimeRemainingColumn())
     with Progress(*columns, transient=True, disable=not progress) as bar:
         task = bar.add_task(f"tracing the reference ({settings.spp} rays per pixel)", total=None)
         return compute_reference(
-            offscreen.model, offscreen.camera, offscreen.size, settings,
+            offscreen.model, camera, offscreen.size, settings,
             workers=workers, cache=ReferenceCache() if cache else None,
             on_chunk=lambda done, total: bar.update(task, completed=done, total=total))

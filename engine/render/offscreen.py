@@ -154,19 +154,24 @@ class OffscreenRenderer:
         if self.model is not None:
             self.model.set_pose(*scene.pose(self.model, time))
 
-    def render(self, exports: Iterable[str] = ()) -> RenderResult:
-        """Render one frame as configured; `exports` are buffer names to return as arrays."""
-        if self.camera is None:
+    def render(self, exports: Iterable[str] = (), *, config: FrameConfig | None = None,
+               camera: Camera | None = None) -> RenderResult:
+        """Render one frame of the configured model; `exports` are buffer names to return as
+        arrays. `config` and `camera` (default: the configured ones) are this frame's values:
+        a variant's configuration (`check`ed first) renders without reconfiguring."""
+        camera = camera or self.camera
+        config = config or self.config
+        if camera is None:
             raise KurvError("nothing to render: configure() a scene first")
         self.activate()
         exports = tuple(dict.fromkeys(exports))
-        texture, fbo = self._target_for(self.size)
-        textures = self.renderer.render(fbo, self.size, self.camera, self.config, exports)
+        size = tuple(config.settings.size)
+        texture, fbo = self._target_for(size)
+        textures = self.renderer.render(fbo, size, camera, config, exports)
         arrays = {name: self.renderer.read(name, textures) for name in exports}
-        w, h = self.size
+        w, h = size
         raw = np.frombuffer(texture.read(), dtype=np.uint8).reshape(h, w, 4)
-        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, self.camera,
-                            self.config)
+        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, camera, config)
 
     def _target_for(self, size: tuple[int, int]) -> tuple[Any, Any]:
         if self._target is None or self._target[0].size != size:
