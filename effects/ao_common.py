@@ -20,16 +20,13 @@ from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
-FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
-
-
 def radius_param() -> Any:
-    """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
-    (effects/frame_settings.py) applies; a positive value, in world units, wins over it. One
-    meaning for every effect and for the ray-traced reference."""
-    return param(FRAME_RADIUS, 0.0, None, unit="world units",
+    """An AO effect's own ``radius``: unset (absent, None) by default, so the frame-level
+    ``radius`` (effects/frame_settings.py) applies; a positive value, in world units, wins over
+    it. One meaning for every effect and for the ray-traced reference."""
+    return param(None, 0.0, None, lo_open=True, kind=float, unit="world units",
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
-                 "do not occlude; 0 (the default) uses the frame's radius")
+                 "do not occlude; unset (the default): the frame's radius")
 
 
 def power_param() -> Any:

@@ -45,8 +45,16 @@ if TYPE_CHECKING:
 class AOParams:
     """The parameters every AO effect has (its own dataclass adds the rest)."""
 
-    radius: float = radius_param()
+    radius: float | None = radius_param()  # None: the frame's (resolved before `add`)
     blur: bool = blur_param()
+
+    @property
+    def world_radius(self) -> float:
+        """The radius this frame runs with, world units: inside `AOEffect.add` always set (the
+        recipe resolves an unset one to the frame's before it calls the effect)."""
+        if self.radius is None:
+            raise ValueError("the radius is resolved by the frame recipe before add()")
+        return self.radius
 
 
 class AOEffect(Effect):

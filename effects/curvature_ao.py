@@ -181,7 +181,7 @@ class CurvatureAO(AOEffect):
             program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p))
             reads = {"u_curvature": out["curvature"]}
         s, weights = chebyshev_nodes(p.quadrature)
-        uniforms = {"u_radius_scale": p.radius * p.curvature_scale,
+        uniforms = {"u_radius_scale": p.world_radius * p.curvature_scale,
                     "u_nodes": np.stack([s, weights], axis=1).astype("f4").tobytes()}
         # (u_nodes is optimised out in paper mode)
         around = ((lambda: estimator.estimating(program, estimator_params)) if estimator
@@ -199,8 +199,9 @@ class CurvatureAO(AOEffect):
         # The G-buffer through the curvature estimator's NEAREST, clamp-to-border-0 sampler.
         estimator = frame.effect(Curvature)
         estimator_params = frame.params(estimator)
-        uniforms = {"u_radius": p.radius, "u_radius_scale": p.radius * p.curvature_scale,
-                    "u_cutoff2": (CUTOFF * p.radius) ** 2,
+        r = p.world_radius
+        uniforms = {"u_radius": r, "u_radius_scale": r * p.curvature_scale,
+                    "u_cutoff2": (CUTOFF * r) ** 2,
                     "u_scales": np.asarray(fractions, dtype="f4").tobytes(),
                     "u_azimuths": azimuth_table(len(fractions)).tobytes()}
 

@@ -54,14 +54,14 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
 def ao_radius(config: FrameConfig, scene_radius: float, effect: str | None = None) -> float:
     """The AO radius, in world units, that `effect` (default: the frame's AO effect) runs with.
 
-    The effect's own ``radius`` when it is set (> 0), else the frame's ``radius``: a length in
+    The effect's own ``radius`` when it is set, else the frame's ``radius``: a length in
     world units, or "auto" = `AUTO_RADIUS` times `scene_radius` (the bounding-sphere radius of
     the scene in the pose it was loaded in, `Scene.rest_radius`, world units: an animation does
     not change it). The ray-traced reference uses the same rule (tools/reference.py).
     """
-    own = float(config.of(effect or config.settings.effect).radius)
-    if own > 0:
-        return own
+    own = config.of(effect or config.settings.effect).radius
+    if own is not None:
+        return float(own)
     frame = config.settings.radius
     return AUTO_RADIUS * scene_radius if frame == "auto" else float(frame)
 

@@ -156,7 +156,7 @@ class GTAO(AOEffect):
         program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
         # the denoiser's edges, from the depths of the four neighbours
         writes = {"gtao_edges": EDGES} if p.blur else {}
-        reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
+        reach = p.world_radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
         uniforms = {

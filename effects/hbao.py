@@ -74,7 +74,7 @@ class HBAO(AOEffect):
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
         bias = math.radians(p.bias)
-        uniforms = {"u_radius": p.radius, "u_bias": (math.cos(bias), math.sin(bias)),
+        uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
                     "u_attenuation": float(p.attenuation), "u_power": p.power}
         return self.add_ao_pass(frame, self.program("hbao.frag", p), gbuffer,
                                 textures={"u_noise": self.noise.texture},

@@ -98,9 +98,10 @@ class SSAO(AOEffect):
         if program.glo not in self._has_kernel:  # one variant per sample count, written once
             write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
             self._has_kernel.add(program.glo)
+        r = p.world_radius
         return self.add_ao_pass(frame, program, gbuffer, textures={"u_noise": self.noise.texture},
-                                uniforms=lambda pc: {"u_radius": p.radius,
-                                                     "u_bias": p.bias * p.radius,  # world units
+                                uniforms=lambda pc: {"u_radius": r,
+                                                     "u_bias": p.bias * r,  # world units
                                                      "u_power": p.power})
 
     def release(self) -> None:

@@ -38,6 +38,7 @@ def param(
     define: str | None = None,
     number: bool = False,
     lo_open: bool = False,
+    kind: type | None = None,
 ) -> Any:
     """Declare one parameter as a dataclass field.
 
@@ -53,9 +54,11 @@ def param(
         number: for a str parameter with `choices`: a number within [lo, hi] is accepted too
             (as a float), besides the keywords.
         lo_open: `lo` itself is excluded (a value must be greater than it: "any positive").
+        kind: the value type of an optional parameter, whose default is None (unset: absent,
+            not a special value; an AO effect's own ``radius``).
     """
     meta = {"lo": lo, "hi": hi, "unit": unit, "doc": doc, "choices": choices, "define": define,
-            "number": number, "lo_open": lo_open}
+            "number": number, "lo_open": lo_open, "kind": kind}
     return field(default=default, metadata=meta)
 
 
@@ -73,11 +76,17 @@ class ParamSpec:
     define: str | None
     number: bool = False  # a keyword parameter that takes numbers too
     lo_open: bool = False  # lo is excluded
+    value_type: type | None = None  # an optional parameter's type (its default is None)
+
+    @property
+    def optional(self) -> bool:
+        """Whether the parameter may be unset (None, its default)."""
+        return self.default is None
 
     @property
     def kind(self) -> type:
         """The value type: bool, int, float, str or tuple."""
-        return type(self.default)
+        return self.value_type if self.default is None and self.value_type else type(self.default)
 
     @property
     def element(self) -> type:
@@ -87,6 +96,8 @@ class ParamSpec:
 
     def describe_range(self) -> str:
         """The allowed values as text, e.g. ``[0.05, 4] world units`` or ``one of exact, paper``."""
+        if self.optional:
+            return f"unset or {self.numeric_range()}"
         if self.choices and not self.number:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
@@ -121,6 +132,7 @@ def specs(params: Any) -> list[ParamSpec]:
                 define=meta.get("define"),
                 number=meta.get("number", False),
                 lo_open=meta.get("lo_open", False),
+                value_type=meta.get("kind"),
             )
         )
     return out
@@ -145,6 +157,8 @@ def coerce(s: ParamSpec, value: Any, where: str = "") -> Any:
     def fail(problem: str) -> ParamError:
         return ParamError(f"{label}: {problem}")
 
+    if value is None and s.optional:
+        return None  # unset
     kind = s.kind
     if kind is bool:
         if not isinstance(value, bool):
@@ -227,10 +241,12 @@ def from_dict(cls: type, table: dict[str, Any], where: str = "") -> Any:
 
 
 def to_dict(params: Any) -> dict[str, Any]:
-    """The parameters as plain TOML/JSON values (tuples become lists)."""
+    """The parameters as plain TOML/JSON values (tuples become lists; an unset one is absent)."""
     out = {}
     for s in specs(params):
         value = getattr(params, s.name)
+        if value is None:
+            continue
         out[s.name] = list(value) if isinstance(value, tuple) else value
     return out
 

@@ -109,7 +109,9 @@ def check_params_reach(effect: str, tmp_path) -> None:
             changed[s.name] = s.default + 1 if s.hi is None or s.default < s.hi else s.default - 1
         elif s.choices:
             changed[s.name] = next(c for c in s.choices if c != s.default)
-        else:  # half, else the top of the range (the radius's default 0: 1 world unit)
+        elif s.optional:
+            changed[s.name] = 1.0  # the radius, unset by default (the frame's): 1 world unit
+        else:  # half, else the top of the range
             half = s.default * 0.5
             changed[s.name] = (half if half != s.default and (s.lo is None or half >= s.lo)
                                else s.hi if s.hi is not None else s.default + 1.0)

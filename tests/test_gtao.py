@@ -309,8 +309,10 @@ def test_every_parameter_reaches_scene_files_and_set(tmp_path):
             changed[s.name] = not s.default
         elif s.kind is int:
             changed[s.name] = s.default + 1 if s.default < s.hi else s.default - 1
+        elif s.optional:
+            changed[s.name] = 1.0  # the radius, unset by default (the frame's): 1 world unit
         else:
-            half = s.default * 0.5  # the radius's default 0 (the frame's) becomes 1 world unit
+            half = s.default * 0.5
             changed[s.name] = (half if half != s.default and half >= s.lo
                                else s.hi if s.hi is not None else s.default + 1.0)
     table = {"model": str(SCENES / "assets/analytic/plane.glb"), "effect": "gtao",

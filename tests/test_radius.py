@@ -68,7 +68,7 @@ def test_an_effects_radius_in_a_scene_file_still_means_world_units(tmp_path, gl)
         session.open(scene)
         assert session.radius == 0.5
         own = session.render("ao")
-        session.set(params={"curvature_ao": {"radius": 0.0}}, radius=0.5)  # the frame's 0.5
+        session.set(params={"curvature_ao": {"radius": None}}, radius=0.5)  # unset: the frame's
         assert session.radius == 0.5
         np.testing.assert_array_equal(session.render("ao"), own)
         session.set(radius=0.9)
@@ -109,7 +109,7 @@ def test_a_tiny_radius_renders_with_a_warning(tmp_path, capsys, gl_context):
     (["--radius", "-2"], "--radius: -2 is out of range (0, inf] world units"),
     (["--radius", "inf"], "--radius: inf is not a finite number"),
     (["--radius", "big"], "--radius: 'big' is not auto or a number in (0, inf] world units"),
-    (["--set", "ssao.radius=-1"], "--set: ssao.radius: -1 is out of range [0, inf] world units"),
+    (["--set", "ssao.radius=-1"], "--set: ssao.radius: -1 is out of range (0, inf] world units"),
     (["--set", "ssao.samples=8"], "--set: ssao.samples is a parameter of ssao, which is not "
      "running (the effect is curvature_ao); make ssao the effect to use it"),
     (["--effect", "hbao", "--set", "curvature_ao.radius=0.1"], "--set: curvature_ao.radius is a "

@@ -498,7 +498,7 @@ def _quadric_ao(x: float, surface: str = "parabola") -> float:
 
 
 def _expected_ao(session) -> float:
-    p = session.params("curvature_ao")
+    p = session.shown_params("curvature_ao")  # an unset radius as the one it runs with
     # the shader uses radius x scale x k
     return _quadric_ao(p.radius * p.curvature_scale, p.surface_model())
 
@@ -511,11 +511,11 @@ def test_curvature_ao_slider_changes_the_next_ao(fresh, name, end):
     assert s.effect == "curvature_ao"
     fresh.app.exports = ("ao",)
     fresh.frame()
-    before_value = getattr(s.params("curvature_ao"), name)
+    before_value = getattr(s.shown_params("curvature_ao"), name)
     before = np.median(fresh.read("ao"))
     assert before == pytest.approx(_expected_ao(s), rel=0.05, abs=2e-3)
     fresh.drag_slider(f"curvature_ao.{name}", 0.1, end)  # both sliders are logarithmic
-    value = getattr(s.params("curvature_ao"), name)
+    value = getattr(s.shown_params("curvature_ao"), name)
     assert value > before_value
     # The frame after the drag already shows the closed form for the new value: more radius
     # or more curvature, more occlusion.

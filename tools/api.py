@@ -412,7 +412,7 @@ class Session:
         """Where the radius of the next frame comes from, in words."""
         config = self.offscreen.config
         effect = config.settings.effect
-        if float(config.of(effect).radius) > 0:
+        if config.of(effect).radius is not None:
             return f"{effect}.radius"
         if config.settings.radius == "auto":
             return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"

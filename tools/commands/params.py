@@ -39,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
             continue
         for s in specs(params):
             note = f" (shader variant {s.define})" if s.define else ""
-            table.add_row(f"{name}.{s.name}", repr(s.default), s.describe_range(), s.doc + note)
+            default = "unset" if s.optional else repr(s.default)
+            table.add_row(f"{name}.{s.name}", default, s.describe_range(), s.doc + note)
     Console(width=max(Console().width, 140)).print(table)
     return 0

@@ -68,7 +68,8 @@ def combo(label: str, items: Sequence[str], current: str, *, key: str,
 def tooltip(s: ParamSpec) -> str:
     """A parameter's tooltip: its doc, its range and whether it is a shader variant."""
     lines = [s.doc] if s.doc else []
-    lines.append(f"{s.name}: {s.describe_range()}, default {s.default}")
+    default = "unset" if s.optional else s.default
+    lines.append(f"{s.name}: {s.describe_range()}, default {default}")
     if s.define:
         lines.append(f"shader variant (#define {s.define}); variants are cached")
     return "\n".join(lines)
@@ -257,7 +258,7 @@ class Panel:
         _record(self.rects, f"header:{name}")
         if not expanded:
             return
-        changes = draw_params(s.params(name), name, skip=skip, rects=self.rects)
+        changes = draw_params(s.shown_params(name), name, skip=skip, rects=self.rects)
         if changes:
             try:
                 s.set_params(name, **changes)

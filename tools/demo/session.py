@@ -114,7 +114,6 @@ class DemoSession:
         self.offscreen.configure(shown, overrides=opts.overrides, effect=opts.effect,
                                  view=opts.view, radius=opts.radius)
         assert self.offscreen.camera is not None and self.offscreen.model is not None
-        self._show_radius()
         model = self.offscreen.model
         w, h = self.viewport()[2:]  # a fitted camera frames the model in the viewport
         orbit = Orbit.from_camera(scene.resolve_camera(model, w / max(h, 1)))
@@ -244,17 +243,6 @@ class DemoSession:
     def set_effect(self, name: str) -> None:
         """Select an AO effect by name; the next frame uses it. Raises KurvError if unknown."""
         self.config = self.config.with_layer([Override(SETTINGS, "effect", name)])
-        self._show_radius()
-
-    def _show_radius(self) -> None:
-        """Give the selected AO effect the radius it runs with as its own, when it has none
-        (0: the frame's, "auto" a fraction of the model's size): the panel then shows the
-        number, in world units, and its widget drags it from there in steps of its size. The
-        same radius, so the same frame (effects/frame_settings.py `ao_radius`)."""
-        if float(self.active_params.radius) > 0 or self.offscreen.model is None:
-            return
-        radius = ao_radius(self.config, self.offscreen.model.rest_radius)
-        self.config = self.config.with_layer([Override(self.effect, "radius", radius)])
 
     @property
     def view_names(self) -> list[str]:
@@ -276,6 +264,17 @@ class DemoSession:
     def params(self, effect: str) -> Any:
         """The current parameters of `effect`."""
         return self.config.of(effect)
+
+    def shown_params(self, effect: str) -> Any:
+        """`params(effect)` as the panel shows them: an AO effect's unset radius as the radius
+        it runs with (effects/frame_settings.py `ao_radius`: the frame's, "auto" a fraction of
+        the model's size), in world units, so that its widget drags from there in steps of its
+        size. Nothing is written back: the effect's own radius is set only when it is changed."""
+        params = self.params(effect)
+        if getattr(params, "radius", 0) is None and self.offscreen.model is not None:
+            shown = ao_radius(self.config, self.offscreen.model.rest_radius, effect)
+            return dataclasses.replace(params, radius=shown)
+        return params
 
     def set_params(self, effect: str, **changes: Any) -> None:
         """Change parameters of `effect` (checked against their declarations)."""
