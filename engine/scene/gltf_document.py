@@ -78,9 +78,9 @@ class Document:
     path: Path
     gltf: pygltflib.GLTF2
     raw: dict
-    bin_chunk: bytes | None = None
+    bin_chunk: bytes | memoryview | None = None
     warnings: list[str] = field(default_factory=list)
-    _buffers: dict[int, bytes] = field(default_factory=dict)
+    _buffers: dict[int, bytes | memoryview] = field(default_factory=dict)
 
     @property
     def root(self) -> Path:
@@ -96,7 +96,7 @@ class Document:
         if message not in self.warnings:
             self.warnings.append(message)
 
-    def buffer(self, index: int) -> bytes:
+    def buffer(self, index: int) -> bytes | memoryview:
         """The bytes of buffer `index`, at least its byteLength long (checked)."""
         buffers = self.gltf.buffers
         if isinstance(index, int) and not isinstance(index, bool) and index in self._buffers:
@@ -122,6 +122,13 @@ class Document:
                              f"{length}")
         self._buffers[index] = data
         return data
+
+    def release_buffers(self) -> None:
+        """Forget the buffers' bytes (the .glb's BIN chunk included) once everything they hold
+        is decoded: a scene keeps its document (cameras, names), not a second copy of its
+        geometry. A later `buffer` call reads an external buffer again; the BIN chunk is gone."""
+        self._buffers.clear()
+        self.bin_chunk = None
 
     def read_uri(self, uri: Any, what: str, max_bytes: int) -> bytes:
         """The bytes a URI refers to: a data: URI, or a file inside the model's folder."""
@@ -306,8 +313,9 @@ def _build(cls: type, data: Any, where: str, path: Path) -> Any:
     return cls(**values)
 
 
-def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
-    """The JSON chunk and the BIN chunk (or None) of a .glb, every header checked."""
+def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, memoryview | None]:
+    """The JSON chunk and the BIN chunk (or None) of a .glb, every header checked. The BIN
+    chunk is a view of `data`, not a copy (it may be most of a file of hundreds of MB)."""
     if len(data) < 20 or data[:4] != GLB_MAGIC:
         raise SceneError("not a binary glTF file (no 'glTF' header)", path)
     version, length = struct.unpack_from("<II", data, 4)
@@ -319,7 +327,8 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
     if length < len(data):
         raise SceneError(f"corrupt binary glTF: the header says {length} bytes, the file has "
                          f"{len(data)}", path)
-    chunks: list[tuple[int, bytes]] = []
+    chunks: list[tuple[int, memoryview]] = []
+    view = memoryview(data)
     offset = 12
     while offset < length:
         if offset + 8 > length:
@@ -330,7 +339,7 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
         if start + chunk_length > length:
             raise SceneError(f"corrupt binary glTF: chunk {len(chunks)} ({chunk_length} bytes "
                              f"at byte {start}) runs past the end of the file", path)
-        chunks.append((chunk_type, data[start:start + chunk_length]))
+        chunks.append((chunk_type, view[start:start + chunk_length]))
         offset = start + chunk_length
     if not chunks or chunks[0][0] != GLB_JSON:
         raise SceneError("corrupt binary glTF: the first chunk is not a complete JSON chunk",
@@ -345,7 +354,7 @@ def _glb_chunks(data: bytes, path: Path) -> tuple[bytes, bytes | None]:
         raise SceneError("corrupt binary glTF: more than one JSON chunk", path)
     if chunks[1:] and chunks[1][0] != GLB_BIN and bins:
         raise SceneError("corrupt binary glTF: the BIN chunk is not the second chunk", path)
-    return chunks[0][1], (bins[0] if bins else None)
+    return bytes(chunks[0][1]), (bins[0] if bins else None)
 
 
 def _refuse_large_data_uris(text: bytes, path: Path, most: int = 1000) -> None:

@@ -117,6 +117,13 @@ class GltfModel:
         """One line per distinct thing the file has that kurv ignores or skips."""
         return self.doc.warnings
 
+    def release_geometry(self) -> None:
+        """Forget the meshes' decoded geometry and the file's buffers, keeping the hierarchy,
+        cameras and morph weights: for a static model whose batches now hold the geometry
+        (`world_primitives` then yields nothing)."""
+        self.meshes = [None if entry is None else ([], entry[1]) for entry in self.meshes]
+        self.doc.release_buffers()
+
     def animation_index(self, clip: int | str) -> int:
         """The index of the animation named or numbered `clip`."""
         names = [a.name for a in self.animations]

@@ -32,6 +32,7 @@ from kurv.engine.scene.gltf_images import ImageDecoder
 from kurv.engine.scene.gltf_materials import Material, read_materials
 from kurv.engine.scene.gltf_nodes import CameraModel
 from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
+from kurv.engine.scene.mesh_arrays import area_weighted_normals, wind_along_normals
 from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import (
     FLOATS_PER_NORMAL_MAPPED_VERTEX,
@@ -58,19 +59,6 @@ def _vertex_sums(count: int, faces: np.ndarray, values: np.ndarray) -> np.ndarra
     ids = faces.ravel()
     per_corner = np.repeat(values, 3, axis=0)
     return np.stack([np.bincount(ids, per_corner[:, d], count) for d in range(3)], axis=1)
-
-
-def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Vertex normals as the sum of adjacent face normals weighted by area, unit length.
-
-    The cross product of two edges has length 2 * area, so summing the raw cross products is
-    the area weighting.
-    """
-    tri = positions[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = _vertex_sums(len(positions), faces, cross)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return normals / np.where(length > 0, length, 1)
 
 
 def generated_tangents(positions: np.ndarray, normals: np.ndarray, uv: np.ndarray,
@@ -168,7 +156,9 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     items = model.world_primitives(pose)
     if not any(len(item.primitive.triangles) for item in items):
         raise doc.error("the model contains no triangles")
-    rows: list[np.ndarray] = []
+    animated = bool(model.animations)
+    rows: list[np.ndarray] = []  # per primitive slot, float32 vertex rows
+    world: list[np.ndarray] = []  # per slot, float64 world positions (for the Morton order)
     faces: list[np.ndarray] = []
     uv1: list[np.ndarray | None] = []
     groups: dict[tuple, _Group] = {}
@@ -176,48 +166,29 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     for slot, item in enumerate(items):
         material = materials[item.primitive.material] if item.primitive.material is not None \
             else None
-        vertex_rows, tri, texture_key, normal_key, surface = _rows(item, material, images,
-                                                                  textures, doc)
+        vertex_rows, tri, texture_key, normal_key, surface, normal_uv = _rows(
+            item, material, images, textures, doc)
         rows.append(vertex_rows)
+        world.append(item.positions)
         faces.append(tri)
-        uv1.append(vertex_rows[:, 16:18] if normal_key is not None else None)
+        uv1.append(normal_uv)
         cutoff = material.alpha_cutoff if material is not None and \
             material.alpha_mode == "MASK" else None
         double = material.double_sided if material is not None else True
         blend = material is not None and material.alpha_mode == "BLEND"
         key = (texture_key, cutoff, double, normal_key, surface, blend)
         groups.setdefault(key, _Group(key)).slots.append(slot)
-    batches = []
-    for group in groups.values():
-        offsets = np.cumsum([0] + [len(rows[s]) for s in group.slots])
-        all_rows = np.concatenate([rows[s] for s in group.slots])
-        all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
-        group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
-        texture_key, cutoff, double, normal_key, surface, blend = group.key
-        emissive, emissive_key, occlusion_key, strength, surface_uv = surface
-
-        def image_of(key: tuple | None) -> tuple[Any, Any]:
-            return textures[key] if key is not None else (None, None)
-
-        image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
-        normal_image, normal_sampler = (textures[normal_key[:2]] if normal_key is not None
-                                        else (None, None))
-        batches.append(Batch(all_rows[group.order].astype(np.float32),
-                             batch_faces.astype(np.uint32), image, sampler=sampler,
-                             alpha_cutoff=cutoff, double_sided=double,
-                             normal_texture=normal_image, normal_sampler=normal_sampler,
-                             normal_scale=normal_key[2] if normal_key is not None else 1.0,
-                             emissive=emissive, emissive_texture=image_of(emissive_key)[0],
-                             emissive_sampler=image_of(emissive_key)[1],
-                             occlusion_texture=image_of(occlusion_key)[0],
-                             occlusion_sampler=image_of(occlusion_key)[1],
-                             occlusion_strength=strength, surface_uv=surface_uv, blend=blend))
+    del items
+    if not animated:  # the batches are all a static model's geometry: drop the file's copy
+        model.release_geometry()
+    batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
+    del world
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
         raise doc.error("the model has zero size (all vertices at one point)")
-    animated = bool(model.animations)
     animation = GltfAnimation(model, list(groups.values()), faces, uv1) if animated else None
+    del faces
     meshes = {i.mesh for i in model.instances}
     scene = Scene(source=Path(path), batches=batches, bounds=bounds,
                   node_count=len(model.hierarchy.order), mesh_count=len(meshes),
@@ -226,28 +197,60 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     return scene
 
 
+def _batch(group: _Group, rows: list, world: list, faces: list, textures: dict) -> Batch:
+    """The group's primitives merged into one batch, its triangles in Morton order; each
+    merged slot's rows are dropped from `rows` as they are used (bounded memory)."""
+    slots = group.slots
+    if len(slots) == 1:
+        positions, all_faces = world[slots[0]], faces[slots[0]]
+    else:
+        positions = np.concatenate([world[s] for s in slots])
+        offsets = np.cumsum([0] + [len(world[s]) for s in slots])
+        all_faces = np.concatenate([faces[s] + np.uint32(offsets[i])
+                                    for i, s in enumerate(slots)])
+    group.order, batch_faces = morton_permutation(positions, all_faces)
+    del positions, all_faces
+    vertices = np.concatenate([rows[s] for s in slots])[group.order] if len(slots) > 1 \
+        else rows[slots[0]][group.order]
+    for s in slots:
+        rows[s] = None
+    texture_key, cutoff, double, normal_key, surface, blend = group.key
+    emissive, emissive_key, occlusion_key, strength, surface_uv = surface
+
+    def image_of(key: tuple | None) -> tuple[Any, Any]:
+        return textures[key] if key is not None else (None, None)
+
+    image, sampler = image_of(texture_key)
+    normal_image, normal_sampler = image_of(normal_key[:2] if normal_key is not None else None)
+    return Batch(vertices, batch_faces, image, sampler=sampler,
+                 alpha_cutoff=cutoff, double_sided=double,
+                 normal_texture=normal_image, normal_sampler=normal_sampler,
+                 normal_scale=normal_key[2] if normal_key is not None else 1.0,
+                 emissive=emissive, emissive_texture=image_of(emissive_key)[0],
+                 emissive_sampler=image_of(emissive_key)[1],
+                 occlusion_texture=image_of(occlusion_key)[0],
+                 occlusion_sampler=image_of(occlusion_key)[1],
+                 occlusion_strength=strength, surface_uv=surface_uv, blend=blend)
+
+
 def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
           textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None, tuple | None,
-                                        tuple]:
+                                        tuple, np.ndarray | None]:
+    """A primitive's float32 vertex rows, its uint32 triangles (winding fixed), its texture
+    keys and surface key, and the normal texture's float64 uv (None without one)."""
     prim = item.primitive
     positions = item.positions
-    faces = prim.triangles.copy()
+    faces = prim.triangles.astype(np.uint32)  # MAX_VERTICES keeps every index below 2^32
     if item.mirrored:  # a mirroring transform turns the winding inside out
         faces = faces[:, [0, 2, 1]]
     normals = item.normals
     if normals is None:
         normals = area_weighted_normals(positions, faces)
     else:
-        # Two-sided shading flips normals on back faces, so the winding must agree with the
-        # file's normals: rewind the faces that point against them.
-        tri = positions[faces]
-        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        against = np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)) < 0
-        faces[against] = faces[against][:, [0, 2, 1]]
+        wind_along_normals(positions, faces, normals)
     count = len(positions)
-    uv = np.zeros((count, 2))
-    colors = np.tile(DEFAULT_ALBEDO, (count, 1)) if material is None else np.tile(
-        material.base_color, (count, 1))
+    uv = None
+    colors = np.asarray(DEFAULT_ALBEDO if material is None else material.base_color)
     if prim.colors is not None:
         colors = prim.colors if material is None else colors * prim.colors
     texture_key = None
@@ -269,6 +272,7 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         if texture_key not in textures:
             textures[texture_key] = (images.rgba(base.image), base.sampler)
     normal_key = None
+    uv1 = None
     ref = material.normal_texture if material is not None else None
     width = FLOATS_PER_VERTEX
     if ref is not None:
@@ -282,16 +286,20 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         else:
             doc.warn(f"a normal texture reads TEXCOORD_{ref.texcoord}, which its primitive "
                      "lacks (drawn with the vertex normals)")
-    out = np.empty((count, width), dtype=np.float64)
-    out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
+    # float32 from the start: each column is rounded once, as the float64 rows were when
+    # they were converted at the end
+    out = np.empty((count, width), dtype=np.float32)
+    out[:, 0:3], out[:, 3:6], out[:, 8:12] = positions, normals, colors
+    out[:, 6:8] = 0.0 if uv is None else uv
     if normal_key is not None:
+        assert uv1 is not None
         tangents = item.tangents
         if tangents is None:
             tangents = generated_tangents(positions, normals, uv1, faces)
         out[:, 12:16], out[:, 16:18] = tangents, uv1
     surface = _surface_key(material, uv_ref, ref if normal_key is not None else None, images,
                            textures, doc)
-    return out, faces, texture_key, normal_key, surface
+    return out, faces, texture_key, normal_key, surface, uv1
 
 
 def _uv_of(ref) -> tuple:

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from kurv.engine.scene.mesh_arrays import CHUNK_TRIANGLES, chunks
+
 _BITS = 10  # 10 bits per axis: a 1024^3 grid over the bounding box
 
 
@@ -44,18 +46,45 @@ def morton_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
 def morton_permutation(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray,
                                                                           np.ndarray]:
     """The reordering `morton_order` applies, as (vertex rows to keep in their new order,
-    faces indexing them): an animated mesh reorders each new pose's vertices the same way."""
+    faces indexing them, uint32): an animated mesh reorders each new pose's vertices the same
+    way.
+
+    In bounded memory (engine/scene/mesh_arrays.py): the centroids are made chunk by chunk,
+    twice (once for their bounding box, once for the codes), and the vertices' first use is a
+    running minimum of corner positions rather than a sort of every corner (np.unique); the
+    numbers are those of the whole-array formulas, ((p0 + p1) + p2) / 3 as np.mean sums.
+    """
     if len(faces) == 0:
-        return np.zeros(0, dtype=np.int64), faces
-    centroids = positions[faces, :3].mean(axis=1)
-    lo = centroids.min(axis=0)
-    extent = float(np.ptp(centroids, axis=0).max()) or 1.0
-    cells = ((centroids - lo) / extent * ((1 << _BITS) - 1)).astype(np.uint64)
-    codes = (_spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << 1)
-             | (_spread_bits(cells[:, 2]) << 2))
-    faces = faces[np.argsort(codes, kind="stable")]
-    used, first_use = np.unique(faces.ravel(), return_index=True)
-    new_order = used[np.argsort(first_use)]
-    remap = np.empty(len(positions), dtype=np.int64)
-    remap[new_order] = np.arange(len(new_order))
+        return np.zeros(0, dtype=np.int64), faces.astype(np.uint32)
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for start, stop in chunks(len(faces)):
+        c = _centroids(positions, faces[start:stop])
+        lo, hi = np.minimum(lo, c.min(axis=0)), np.maximum(hi, c.max(axis=0))
+    extent = float((hi - lo).max()) or 1.0
+    codes = np.empty(len(faces), dtype=np.uint64)
+    for start, stop in chunks(len(faces)):
+        c = _centroids(positions, faces[start:stop])
+        cells = ((c - lo) / extent * ((1 << _BITS) - 1)).astype(np.uint64)
+        codes[start:stop] = (_spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << 1)
+                             | (_spread_bits(cells[:, 2]) << 2))
+    order = np.argsort(codes, kind="stable")
+    del codes
+    faces = faces[order]
+    del order
+    corners = faces.reshape(-1)
+    first = np.full(len(positions), len(corners), dtype=np.int64)  # first use, or past the end
+    for start, stop in chunks(len(corners), 3 * CHUNK_TRIANGLES):
+        np.minimum.at(first, corners[start:stop], np.arange(start, stop))
+    used = int(np.count_nonzero(first < len(corners)))
+    new_order = np.argsort(first, kind="stable")[:used]
+    remap = np.zeros(len(positions), dtype=np.uint32)
+    remap[new_order] = np.arange(used, dtype=np.uint32)
     return new_order, remap[faces]
+
+
+def _centroids(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m, 3) float64 triangle centroids of a chunk of faces."""
+    p = positions[:, :3]
+    return (p[faces[:, 0]].astype(np.float64, copy=False) + p[faces[:, 1]]
+            + p[faces[:, 2]]) / 3
