@@ -168,5 +168,6 @@ def test_morton_order_keeps_the_same_triangles():
     before = {tuple(map(tuple, np.round(vertices[t], 9))) for t in faces}
     after = {tuple(map(tuple, np.round(v[t], 9))) for t in f}
     assert before == after  # same triangles, same winding, same vertex data
-    jumps = np.abs(np.diff(f[:, 0])).mean()
+    assert f.dtype == np.uint32  # the index buffer's type
+    jumps = np.abs(np.diff(f[:, 0].astype(np.int64))).mean()
     assert jumps < np.abs(np.diff(faces[:, 0])).mean() / 5  # and far more local

@@ -472,7 +472,11 @@ def test_json_depth_is_measured_outside_strings():
     (lambda b: b.doc["accessors"].append({"componentType": 5126, "count": 100_000_000,
                                           "type": "VEC3"}) or b.doc["meshes"][0][
         "primitives"][0]["attributes"].update(POSITION=len(b.doc["accessors"]) - 1),
-     None, None, "100000000 elements, more than kurv reads"),
+     "MAX_ACCESSOR_ELEMENTS", 1 << 24, "100000000 elements, more than kurv reads"),
+    (lambda b: b.doc["accessors"].append({"componentType": 5126, "count": 100_000_000,
+                                          "type": "VEC3"}) or b.doc["meshes"][0][
+        "primitives"][0]["attributes"].update(POSITION=len(b.doc["accessors"]) - 1),
+     None, None, "holds 1200000000 bytes, more than kurv decodes"),
     (lambda b: b.doc["nodes"].extend([{"mesh": 0}] * 9) or b.doc["scenes"][0]["nodes"].extend(
         range(1, 10)), "MAX_TRIANGLES", 5, "more than 5 triangles"),
     (lambda b: b.doc["nodes"].extend([{"mesh": 0}] * 9) or b.doc["scenes"][0]["nodes"].extend(

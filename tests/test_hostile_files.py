@@ -83,8 +83,11 @@ def _bombs(tmp_path: Path):
          "unsupported model format '.bz2'"),
         ("data: URI one byte past the limit", data_uri_gltf(tmp_path / "uri.gltf", limit + 1),
          "MAX_DATA_URI_BYTES"),
-        ("bufferless accessor of 1e8 elements",
-         bufferless_accessor_gltf(tmp_path / "accessor.gltf", 10**8), "MAX_ACCESSOR_ELEMENTS"),
+        ("bufferless accessor past MAX_ACCESSOR_ELEMENTS",
+         bufferless_accessor_gltf(tmp_path / "accessor.gltf",
+                                  gltf_limits.MAX_ACCESSOR_ELEMENTS + 1), "MAX_ACCESSOR_ELEMENTS"),
+        ("bufferless accessor of 1e8 elements (1.2 GB of zeros)",
+         bufferless_accessor_gltf(tmp_path / "zeros.gltf", 10**8), "MAX_ACCESSOR_BYTES"),
         # 12000 x 12000 is past twice the limit: Pillow itself refuses it, as kurv set it to.
         ("12000x12000 PNG in a GLB", glb_with_png(tmp_path / "bomb.glb", png_bomb(12000, 12000)),
          "MAX_IMAGE_PIXELS"),

@@ -82,6 +82,10 @@ class Accessors:
         if count > limits.MAX_ACCESSOR_ELEMENTS:
             raise self.doc.error(f"accessor {index} has {count} elements, more than kurv reads "
                                  f"(MAX_ACCESSOR_ELEMENTS = {limits.MAX_ACCESSOR_ELEMENTS})")
+        size = count * element_layout(acc.componentType, acc.type)[0]
+        if size > limits.MAX_ACCESSOR_BYTES:
+            raise self.doc.error(f"accessor {index} holds {size} bytes, more than kurv decodes "
+                                 f"(MAX_ACCESSOR_BYTES = {limits.MAX_ACCESSOR_BYTES})")
         normalized = acc.normalized
         if normalized not in (None, False, True):
             raise self.doc.error(f"accessor {index}: normalized must be true or false")

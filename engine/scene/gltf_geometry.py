@@ -28,6 +28,7 @@ TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
               5: "TRIANGLE_STRIP", 6: "TRIANGLE_FAN"}
 _FLOAT = (5126,)
+_IDENTITY = np.eye(4)
 
 
 @dataclass
@@ -81,7 +82,10 @@ def skin_matrices(joint_matrices: np.ndarray, joints: np.ndarray,
 
 
 def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Points `p` (n, 3) through one (4, 4) matrix or per-point (n, 4, 4) matrices."""
+    """Points `p` (n, 3) through one (4, 4) matrix or per-point (n, 4, 4) matrices; `p`
+    itself (not a copy) through the identity, the matrix of most scans' only node."""
+    if m.ndim == 2 and np.array_equal(m, _IDENTITY):
+        return p
     if m.ndim == 2:
         return p @ m[:3, :3].T + m[:3, 3]
     return np.einsum("vij,vj->vi", m[:, :3, :3], p) + m[:, :3, 3]
@@ -97,6 +101,8 @@ def transform_normals(m: np.ndarray, n: np.ndarray) -> np.ndarray:
     det = np.einsum("...i,...i->...", linear[..., 0, :], cof[..., 0, :])
     cof = cof * np.sign(det)[..., None, None]  # keep the facing for mirroring transforms
     # n' = L^-T n = cof n / det, per row vector: n @ cof^T
+    if linear.ndim == 2 and np.array_equal(m, _IDENTITY):
+        return _normalise(n)
     out = n @ cof.T if linear.ndim == 2 else np.einsum("vkj,vj->vk", cof, n)
     return _normalise(out)
 

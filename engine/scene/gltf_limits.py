@@ -4,7 +4,9 @@ quickly: the glTF reader's, and the image limits that the OBJ and PLY path (trim
 Every limit is checked before the work it bounds (a count read from the JSON, an image's size
 read from its header, a data: URI's length before decoding it), and each one has its own
 one-line `SceneError`. They are far above what real models need: Sponza has 262,267 triangles
-and 381 nodes, the Khronos samples have at most a few hundred nodes and 4096x4096 images.
+and 381 nodes, the Khronos samples have at most a few hundred nodes and 4096x4096 images; the
+geometry limits are sized to what a 24 GiB machine loads, renders and traces (docs/performance.md,
+"Scale": the 30-million-triangle sphere, Lucy's 28 million fit).
 """
 
 from __future__ import annotations
@@ -32,18 +34,22 @@ MAX_URI_CHARS = 4096
 MAX_NODES = 100_000
 # Depth of the node hierarchy (a root is at depth 1).
 MAX_NODE_DEPTH = 256
-# Primitives drawn: every mesh primitive once per node that uses its mesh. The reader takes
-# 0.25 to 1.5 ms a primitive on 2 busy cores (10,000 instances of a two-primitive textured
-# model took 30 s, 100,000 primitives of one mesh 26 s).
-MAX_PRIMITIVES = 5_000
-# Elements of one accessor (its `count`: vertices, indices, keyframes, ...).
-MAX_ACCESSOR_ELEMENTS = 1 << 24
-# Triangles drawn over the whole scene, instances counted (15 times Sponza's).
-MAX_TRIANGLES = 4_000_000
-# Vertices over the whole scene, instances counted. While it flattens the scene the reader
-# holds 350 to 800 bytes and takes 3 to 7 us a vertex: about 1.5 GiB and 10 s at this limit
-# (100 instances of the dragon, 5 million vertices from a 2 MB file, took over 2 GiB).
-MAX_VERTICES = 2_000_000
+# Primitives drawn: every mesh primitive once per node that uses its mesh. A primitive drawn
+# by several nodes of a static model is read once and drawn instanced; each other one costs
+# the reader 0.1 to 1 ms on 2 busy cores.
+MAX_PRIMITIVES = 20_000
+# Elements of one accessor (its `count`: vertices, indices, keyframes, ...): the indices of
+# a 44-million-triangle mesh.
+MAX_ACCESSOR_ELEMENTS = 1 << 27
+# One accessor's data as stored, bytes (count x element size): what decoding it allocates,
+# also for an accessor without a buffer view (all zeros), whose size the file does not pay.
+MAX_ACCESSOR_BYTES = 1 << 30
+# Triangles drawn over the whole scene, instances counted (150 times Sponza's). The loader
+# peaks at about 140 bytes a triangle of a closed mesh, 4 to 5 GB here.
+MAX_TRIANGLES = 32_000_000
+# Vertices over the whole scene, instances counted (a closed mesh has half as many vertices
+# as triangles; an unindexed one three times as many).
+MAX_VERTICES = 32_000_000
 # Morph targets of one primitive.
 MAX_MORPH_TARGETS = 256
 # Joints of one skin (skinning runs on the CPU; 256 mat4 would also fit the 16 KiB uniform

@@ -36,8 +36,9 @@ def morton_order(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
         faces: (m, 3) vertex indices.
 
     Returns:
-        (vertices, faces): the used vertices in first-use order and the faces sorted along the
-        Morton curve, indexing the new vertex array. Unused vertices are dropped.
+        (vertices, faces): the used vertices in first-use order and the faces (uint32, the index
+        buffer's type) sorted along the Morton curve, indexing the new vertex array. Unused
+        vertices are dropped.
     """
     order, new_faces = morton_permutation(vertices[:, :3], faces)
     return vertices[order], new_faces
