@@ -22,6 +22,7 @@ import numpy as np
 from embreex import rtcore_scene
 from embreex.mesh_construction import TriangleMesh
 
+from kurv.engine.errors import ParamError
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
 
@@ -40,18 +41,59 @@ class Triangles:
 
     @classmethod
     def from_scene(cls, scene: Scene) -> Triangles:
-        """All batches of `scene` (the rasteriser's draw batches) merged into one list."""
-        vertices, faces, offset = [], [], 0
-        for batch in scene.batches:
-            vertices.append(batch.vertices[:, :3])
-            faces.append(batch.indices.astype(np.int64) + offset)
-            offset += len(batch.vertices)
-        return cls(np.ascontiguousarray(np.concatenate(vertices), dtype=np.float32),
-                   np.ascontiguousarray(np.concatenate(faces), dtype=np.int32))
+        """All batches of `scene` (the rasteriser's draw batches) merged into one list, an
+        instanced batch once per instance (its float32 corners placed as the vertex shader
+        places them); filled in place, without int64 or per-batch temporaries."""
+        parts = [(b.world_positions(i), b.indices) for b in scene.batches
+                 for i in range(b.instance_count)]
+        n = sum(len(p) for p, _ in parts)
+        check_reference_memory(n, sum(len(f) for _, f in parts))
+        vertices = np.empty((n, 3), dtype=np.float32)
+        faces = np.empty((sum(len(f) for _, f in parts), 3), dtype=np.int32)
+        vertex_at = face_at = 0
+        for positions, indices in parts:
+            vertices[vertex_at:vertex_at + len(positions)] = positions
+            np.add(indices, vertex_at, out=faces[face_at:face_at + len(indices)],
+                   casting="unsafe")
+            vertex_at += len(positions)
+            face_at += len(indices)
+        return cls(vertices, faces)
+
+    def corner_chunks(self, triangles: int = 1 << 20):
+        """The corners' positions, triangle by triangle, as bytes, `triangles` at a time (the
+        pieces of `corner_bytes`, for content hashes of any size in bounded memory)."""
+        for start in range(0, len(self.faces), triangles):
+            yield np.ascontiguousarray(self.vertices[self.faces[start:start + triangles]]
+                                       ).tobytes()
 
     def corner_bytes(self) -> bytes:
         """The corners' positions, triangle by triangle, as bytes (for content hashes)."""
-        return np.ascontiguousarray(self.vertices[self.faces]).tobytes()
+        return b"".join(self.corner_chunks())
+
+
+# Memory of the ray-traced reference: Embree's BVH and its copy of the triangles took 73 bytes a
+# triangle on a 1.3-million-triangle sphere (RSS growth of RayScene.from_scene); the build's
+# transient peak and the merged list (float32 vertices, int32 faces) make it about 110.
+REFERENCE_BYTES_PER_TRIANGLE = 110
+REFERENCE_BYTES_PER_VERTEX = 12
+# What one reference's triangles may take, at most (8 GiB: about 75 million triangles).
+MAX_REFERENCE_BYTES = 8 << 30
+
+
+def reference_bytes(vertices: int, triangles: int) -> int:
+    """Estimated memory of tracing `triangles` triangles over `vertices` vertices, bytes."""
+    return REFERENCE_BYTES_PER_TRIANGLE * triangles + REFERENCE_BYTES_PER_VERTEX * vertices
+
+
+def check_reference_memory(vertices: int, triangles: int) -> None:
+    """Raise ParamError, before anything is built, when the reference's triangles would take
+    more than `MAX_REFERENCE_BYTES`."""
+    needed = reference_bytes(vertices, triangles)
+    if needed > MAX_REFERENCE_BYTES:
+        raise ParamError(f"the ray-traced reference of {triangles} triangles needs about "
+                         f"{needed / 2**30:.1f} GiB, more than the "
+                         f"{MAX_REFERENCE_BYTES / 2**30:.0f} GiB kurv allows "
+                         "(MAX_REFERENCE_BYTES)")
 
 
 class RayScene:
@@ -63,6 +105,7 @@ class RayScene:
     """
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        check_reference_memory(len(vertices), len(faces))
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
         self.faces = np.ascontiguousarray(faces, dtype=np.int32)
         self._embree = rtcore_scene.EmbreeScene()

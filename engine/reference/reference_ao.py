@@ -194,7 +194,7 @@ def compute_reference(
     triangles = scene if isinstance(scene, Triangles) else Triangles.from_scene(scene)
     key = None
     if cache is not None:  # hashed before the BVH is built: a cache hit needs no BVH
-        key = cache.key(triangles.corner_bytes(), camera, size, radius=settings.radius,
+        key = cache.key(triangles.corner_chunks(), camera, size, radius=settings.radius,
                         spp=settings.spp, weighting=settings.weighting)
         stored = cache.load(key)
         if stored is not None:

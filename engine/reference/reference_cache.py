@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -49,11 +50,16 @@ class ReferenceCache:
         self.root = Path(root) if root is not None else default_cache_dir()
 
     @staticmethod
-    def key(geometry: bytes, camera: Camera, size: tuple[int, int], **settings: Any) -> str:
-        """The key of a result: a hex digest over the geometry, camera, size and settings."""
+    def key(geometry: bytes | Iterable[bytes], camera: Camera, size: tuple[int, int],
+            **settings: Any) -> str:
+        """The key of a result: a hex digest over the geometry (bytes, or its pieces in order:
+        the same digest), camera, size and settings."""
+        digest = hashlib.sha256()
+        for piece in [geometry] if isinstance(geometry, bytes | bytearray) else geometry:
+            digest.update(piece)
         described = {
             "version": ALGORITHM_VERSION,
-            "geometry": hashlib.sha256(geometry).hexdigest(),
+            "geometry": digest.hexdigest(),
             "camera": to_dict(camera),
             "size": list(size),
             "settings": settings,

@@ -45,6 +45,7 @@ from kurv.engine.scene.gltf_nodes import (
 )
 
 FLOAT32_MAX = float(np.finfo(np.float32).max) / 16  # headroom for the view transform
+_IDENTITY = np.eye(4)
 
 
 def _is_int(value: Any) -> bool:
@@ -173,15 +174,19 @@ class GltfModel:
         entry = self.meshes[instance.mesh]
         return entry[1] if entry is not None else np.zeros(0)
 
-    def world_primitives(self, pose: Pose | None = None) -> list[WorldPrimitive]:
+    def world_primitives(self, pose: Pose | None = None,
+                         instances: list[MeshInstance] | None = None,
+                         local: bool = False) -> list[WorldPrimitive]:
         """Every drawn primitive at `pose` (the rest pose by default), morphed, skinned and
-        transformed to world space on the CPU."""
+        transformed to world space on the CPU; only those of `instances` when given, and in
+        their mesh's own space (the identity for their node's matrix) when `local`."""
         pose = pose or self.pose()
         with np.errstate(all="ignore"):  # overflow is checked and refused
-            return list(self._world_primitives(pose))
+            return list(self._world_primitives(pose, instances, local))
 
-    def _world_primitives(self, pose: Pose) -> Iterator[WorldPrimitive]:
-        for instance in self.instances:
+    def _world_primitives(self, pose: Pose, instances: list[MeshInstance] | None,
+                          local: bool) -> Iterator[WorldPrimitive]:
+        for instance in self.instances if instances is None else instances:
             entry = self.meshes[instance.mesh]
             if entry is None:
                 continue
@@ -190,7 +195,9 @@ class GltfModel:
                       if instance.skin is not None else None)
             for prim in entry[0]:
                 p, n, t = prim.morphed(weights)
-                if joints is not None and prim.joints is not None and prim.weights is not None:
+                if local:
+                    m, mirrored = _IDENTITY, False
+                elif joints is not None and prim.joints is not None and prim.weights is not None:
                     m = skin_matrices(joints, prim.joints, prim.weights)
                     det = np.linalg.det(m[:, :3, :3])
                     mirrored = bool(np.median(det) < 0)

@@ -31,7 +31,7 @@ from kurv.engine.scene.gltf_document import quote, resolve_uri
 from kurv.engine.scene.gltf_images import ImageDecoder
 from kurv.engine.scene.gltf_materials import Material, read_materials
 from kurv.engine.scene.gltf_nodes import CameraModel
-from kurv.engine.scene.gltf_reader import GltfModel, WorldPrimitive
+from kurv.engine.scene.gltf_reader import FLOAT32_MAX, GltfModel, WorldPrimitive
 from kurv.engine.scene.mesh_arrays import area_weighted_normals, wind_along_normals
 from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import (
@@ -42,6 +42,8 @@ from kurv.engine.scene.model import (
 )
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA of a primitive without material or colour
+# A static mesh drawn by at least this many nodes is uploaded once and drawn instanced.
+INSTANCE_MIN_NODES = 2
 
 
 @dataclass
@@ -153,10 +155,14 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         doc.warn("the scene asks for an animation, but the file has none")
         clip = None
     pose = model.pose(clip, time)
-    items = model.world_primitives(pose)
-    if not any(len(item.primitive.triangles) for item in items):
-        raise doc.error("the model contains no triangles")
     animated = bool(model.animations)
+    instanced = {} if animated else _instanced_meshes(model, pose, materials)
+    placed = {id(i) for group in instanced.values() for i in group}
+    items = model.world_primitives(pose, [i for i in model.instances if id(i) not in placed])
+    if not any(len(item.primitive.triangles) for item in items) and not any(
+            len(prim.triangles) for mesh in instanced
+            for prim in (model.meshes[mesh] or ([], None))[0]):
+        raise doc.error("the model contains no triangles")
     rows: list[np.ndarray] = []  # per primitive slot, float32 vertex rows
     world: list[np.ndarray] = []  # per slot, float64 world positions (for the Morton order)
     faces: list[np.ndarray] = []
@@ -179,12 +185,17 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         key = (texture_key, cutoff, double, normal_key, surface, blend)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     del items
-    if not animated:  # the batches are all a static model's geometry: drop the file's copy
-        model.release_geometry()
     batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
     del world
-    positions = np.concatenate([b.vertices[:, :3] for b in batches])
-    bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
+    for mesh, group in instanced.items():
+        batches += _instanced_batches(model, pose, mesh, group, materials, images, textures)
+    if not animated:  # the batches are all a static model's geometry: drop the file's copy
+        model.release_geometry()
+    lo = np.min([b.world_positions(i).min(axis=0) for b in batches
+                 for i in range(b.instance_count)], axis=0)
+    hi = np.max([b.world_positions(i).max(axis=0) for b in batches
+                 for i in range(b.instance_count)], axis=0)
+    bounds = np.array([lo, hi], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
         raise doc.error("the model has zero size (all vertices at one point)")
     animation = GltfAnimation(model, list(groups.values()), faces, uv1) if animated else None
@@ -195,6 +206,57 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
                   warnings=list(doc.warnings), animation=animation, gltf=model)
     scene.pose_clip, scene.pose_time = clip, float(time)
     return scene
+
+
+def _instanced_meshes(model: GltfModel, pose, materials: list[Material]) -> dict[int, list]:
+    """The meshes of a static model drawn instanced, with the nodes that draw them: those
+    drawn by `INSTANCE_MIN_NODES` or more nodes, none skinned, without morph targets or alpha
+    BLEND materials (sorted per triangle). A node that mirrors the mesh is placed on the CPU
+    like any other (its winding turns over)."""
+    by_mesh: dict[int, list] = {}
+    for instance in model.instances:
+        by_mesh.setdefault(instance.mesh, []).append(instance)
+    out = {}
+    for mesh, instances in by_mesh.items():
+        entry = model.meshes[mesh]
+        if entry is None or len(entry[1]) or any(i.skin is not None for i in instances):
+            continue
+        if any(p.material is not None and materials[p.material].alpha_mode == "BLEND"
+               for p in entry[0]):
+            continue
+        kept = [i for i in instances if np.linalg.det(pose.world[i.node][:3, :3]) > 0]
+        if len(kept) >= INSTANCE_MIN_NODES:
+            out[mesh] = kept
+    return out
+
+
+def _instanced_batches(model: GltfModel, pose, mesh: int, instances: list, materials,
+                       images: ImageDecoder, textures: dict) -> list[Batch]:
+    """One instanced batch per primitive of `mesh`: its rows in the mesh's space (in Morton
+    order) and the world matrix of every node in `instances`."""
+    matrices = np.stack([pose.world[i.node] for i in instances])
+    out = []
+    for item in model.world_primitives(pose, instances[:1], local=True):
+        lo, hi = item.positions.min(axis=0), item.positions.max(axis=0)
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        # an affine map's largest coordinate over a box is at one of its corners
+        placed = np.einsum("kij,cj->kci", matrices, corners)[..., :3]
+        if not np.isfinite(placed).all() or np.abs(placed).max() > FLOAT32_MAX:
+            raise model.doc.error(f"mesh {mesh}'s instances have vertices beyond float32's "
+                                  "range (NaN, infinite or too large coordinates)")
+        material = materials[item.primitive.material] if item.primitive.material is not None \
+            else None
+        vertex_rows, tri, texture_key, normal_key, surface, _ = _rows(item, material, images,
+                                                                      textures, model.doc)
+        cutoff = material.alpha_cutoff if material is not None and \
+            material.alpha_mode == "MASK" else None
+        double = material.double_sided if material is not None else True
+        group = _Group((texture_key, cutoff, double, normal_key, surface, False), [0])
+        batch = _batch(group, [vertex_rows], [item.positions], [tri], textures)
+        batch.instances = matrices.astype(np.float32)
+        out.append(batch)
+    return out
 
 
 def _batch(group: _Group, rows: list, world: list, faces: list, textures: dict) -> Batch:

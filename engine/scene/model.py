@@ -31,6 +31,9 @@ FLOATS_PER_VERTEX = 12
 NORMAL_MAPPED_FORMAT = VERTEX_FORMAT + " 4f 2f"
 NORMAL_MAPPED_ATTRIBUTES = (*VERTEX_ATTRIBUTES, "in_tangent", "in_uv1")
 FLOATS_PER_NORMAL_MAPPED_VERTEX = 18
+# Per instance of an instanced batch: its world matrix and normal matrix (`instance_rows`).
+INSTANCE_FORMAT = "16f 9f/i"
+INSTANCE_ATTRIBUTES = ("in_model", "in_normal_matrix")
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
 REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
@@ -57,11 +60,28 @@ class Batch:
     occlusion_sampler: Any = None
     occlusion_strength: float = 0.0  # 0 without an occlusion texture
     surface_uv: tuple[int, int] = (0, 0)  # uv column of the emissive and occlusion maps
+    # (k, 4, 4) float32 world matrices of an instanced batch, whose vertices are then in its
+    # mesh's own space: the vertex shader places each of the k copies (None: world space)
+    instances: np.ndarray | None = None
+
+    @property
+    def instance_count(self) -> int:
+        """Copies drawn (1 unless the batch is instanced)."""
+        return 1 if self.instances is None else len(self.instances)
 
     @property
     def triangle_count(self) -> int:
-        """Number of triangles."""
-        return len(self.indices)
+        """Number of triangles drawn, every instance counted."""
+        return len(self.indices) * self.instance_count
+
+    def world_positions(self, instance: int = 0) -> np.ndarray:
+        """(n, 3) float32 world-space positions of one instance's vertices: the position
+        column itself for a batch in world space, else the instance's matrix applied in
+        float32, as the vertex shader applies it."""
+        if self.instances is None:
+            return self.vertices[:, :3]
+        m = self.instances[instance]
+        return self.vertices[:, :3] @ m[:3, :3].T + m[:3, 3]
 
 
 @dataclass
@@ -108,7 +128,8 @@ class Scene:
 
     def sample_points(self, limit: int = 50_000) -> np.ndarray:
         """Up to `limit` vertex positions spread over the whole model, world units (for framing)."""
-        positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
+        positions = np.concatenate([b.world_positions(i) for b in self.batches
+                                    for i in range(b.instance_count)])
         step = max(1, len(positions) // limit)
         return np.concatenate([positions[::step], self.bounds]).astype(np.float64)
 
@@ -178,6 +199,8 @@ class GpuScene:
         for batch in scene.batches:
             vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
+            instances = None if batch.instances is None else ctx.buffer(
+                instance_rows(batch.instances))
             mirror = (False, False)
             if batch.texture is not None and batch.sampler is not None:
                 mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
@@ -185,10 +208,11 @@ class GpuScene:
             normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
                           if batch.normal_texture is not None else None)
             self._buffers.append(_GpuBatch(
-                vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
+                vbo, ibo, texture(batch.texture, batch.sampler), len(batch.indices) * 3,
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
-                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
+                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False),
+                instances))
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
@@ -204,9 +228,11 @@ class GpuScene:
                 attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
             else:
                 fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
+            content = [(b.vbo, fmt, *attributes)]
+            if b.instances is not None:
+                content.append((b.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES))
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
-                                                    b.ibo, skip_errors=True)
+            self._vaos[key] = self.ctx.vertex_array(program, content, b.ibo, skip_errors=True)
         return self._vaos[key]
 
     def draw(self, program_for: Callable[[MaterialVariant], moderngl.Program],
@@ -254,7 +280,8 @@ class GpuScene:
                     self.ctx.enable(moderngl.CULL_FACE)
                 else:
                     self.ctx.disable(moderngl.CULL_FACE)
-            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
+            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count,
+                                                     instances=b.batch.instance_count)
         if culling:
             self.ctx.disable(moderngl.CULL_FACE)
 
@@ -313,6 +340,8 @@ class GpuScene:
         for b in self._buffers:
             b.vbo.release()
             b.ibo.release()
+            if b.instances is not None:
+                b.instances.release()
         for tex in self._textures:
             tex.release()
         self._buffers.clear()
@@ -331,13 +360,14 @@ class _GpuBatch:
     normal_map: Any = None
     emissive_map: Any = None
     occlusion_map: Any = None
+    instances: Any = None  # the per-instance buffer of an instanced batch (instance_rows)
 
     @property
     def variant(self) -> MaterialVariant:
         """The shader features this batch's material needs."""
         return MaterialVariant(normal_map=self.normal_map is not None,
                                alpha_mask=bool(self.batch.alpha_cutoff),
-                               mirror=any(self.mirror))
+                               mirror=any(self.mirror), instanced=self.instances is not None)
 
 
 @dataclass(frozen=True)
@@ -350,12 +380,29 @@ class MaterialVariant:
     normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
     alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
     mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
+    instanced: bool = False  # INSTANCED: vertices in mesh space, a matrix per instance
 
     def defines(self) -> dict[str, int]:
         r"""The ``#define``\ s that select this variant."""
         names = {"normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
-                 "mirror": "MIRRORED_REPEAT"}
+                 "mirror": "MIRRORED_REPEAT", "instanced": "INSTANCED"}
         return {define: 1 for field, define in names.items() if getattr(self, field)}
+
+
+def instance_rows(matrices: np.ndarray) -> np.ndarray:
+    """The per-instance attributes of `INSTANCE_FORMAT` for (k, 4, 4) world matrices M: M's
+    columns (GLSL reads a mat4 attribute column by column), then the columns of the normal
+    matrix, the cofactor matrix of M's linear part times the sign of its determinant (L^-T up
+    to a positive factor, which the shader's normalize removes; the same matrix the CPU path
+    uses, engine/scene/gltf_geometry.py transform_normals), (k, 25) float32."""
+    m = np.asarray(matrices, dtype=np.float64)
+    linear = m[:, :3, :3]
+    cof = np.stack([np.cross(linear[:, 1], linear[:, 2]), np.cross(linear[:, 2], linear[:, 0]),
+                    np.cross(linear[:, 0], linear[:, 1])], axis=1)
+    cof *= np.sign(np.einsum("ki,ki->k", linear[:, 0], cof[:, 0]))[:, None, None]
+    rows = np.concatenate([m.transpose(0, 2, 1).reshape(-1, 16),
+                           cof.transpose(0, 2, 1).reshape(-1, 9)], axis=1)
+    return np.ascontiguousarray(rows, dtype=np.float32)
 
 
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
