@@ -61,7 +61,9 @@ def _expected_world_positions(path: Path) -> np.ndarray:
 
 
 def _positions(scene) -> np.ndarray:
-    return np.concatenate([b.vertices[b.indices.ravel(), :3] for b in scene.batches])
+    """Every drawn corner, world units (an instanced batch once per instance)."""
+    return np.concatenate([b.world_positions(i)[b.indices.ravel()] for b in scene.batches
+                           for i in range(b.instance_count)])
 
 
 @pytest.mark.parametrize("path", [

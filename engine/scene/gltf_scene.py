@@ -42,8 +42,13 @@ from kurv.engine.scene.model import (
 )
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA of a primitive without material or colour
-# A static mesh drawn by at least this many nodes is uploaded once and drawn instanced.
-INSTANCE_MIN_NODES = 2
+# A static mesh is uploaded once and drawn instanced (one draw call per primitive, all its
+# nodes at once) when it is drawn by at least INSTANCE_MIN_NODES nodes, or when its copies
+# would add at least INSTANCE_MIN_COPIED_VERTICES vertices: below both, merging its copies into
+# its material's batch costs less than the extra draw calls (the reciprocating saw's 5 shared
+# meshes, 2 to 23 nodes of 84 to 7168 vertices, stay merged in one batch).
+INSTANCE_MIN_NODES = 64
+INSTANCE_MIN_COPIED_VERTICES = 50_000
 
 
 @dataclass
@@ -210,8 +215,9 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
 
 def _instanced_meshes(model: GltfModel, pose, materials: list[Material]) -> dict[int, list]:
     """The meshes of a static model drawn instanced, with the nodes that draw them: those
-    drawn by `INSTANCE_MIN_NODES` or more nodes, none skinned, without morph targets or alpha
-    BLEND materials (sorted per triangle). A node that mirrors the mesh is placed on the CPU
+    drawn by `INSTANCE_MIN_NODES` or more nodes (or whose copies would add
+    `INSTANCE_MIN_COPIED_VERTICES`), none skinned, without morph targets or alpha BLEND
+    materials (sorted per triangle). A node that mirrors the mesh is placed on the CPU
     like any other (its winding turns over)."""
     by_mesh: dict[int, list] = {}
     for instance in model.instances:
@@ -225,7 +231,9 @@ def _instanced_meshes(model: GltfModel, pose, materials: list[Material]) -> dict
                for p in entry[0]):
             continue
         kept = [i for i in instances if np.linalg.det(pose.world[i.node][:3, :3]) > 0]
-        if len(kept) >= INSTANCE_MIN_NODES:
+        copied = (len(kept) - 1) * sum(len(p.positions) for p in entry[0])
+        if len(kept) >= 2 and (len(kept) >= INSTANCE_MIN_NODES
+                               or copied >= INSTANCE_MIN_COPIED_VERTICES):
             out[mesh] = kept
     return out
 
