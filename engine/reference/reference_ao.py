@@ -168,6 +168,13 @@ def trace_occlusion(scene: RayScene, hits: SurfaceHits, settings: ReferenceSetti
     return ao.reshape(hits.mask.shape)
 
 
+def reference_key(triangles: Triangles, camera: Camera, size: tuple[int, int],
+                  settings: ReferenceSettings) -> str:
+    """The reference cache's key of these triangles, view and settings."""
+    return ReferenceCache.key(triangles.corner_chunks(), camera, size, radius=settings.radius,
+                              spp=settings.spp, weighting=settings.weighting)
+
+
 def compute_reference(
     scene: Scene | Triangles,
     camera: Camera,
@@ -194,8 +201,7 @@ def compute_reference(
     triangles = scene if isinstance(scene, Triangles) else Triangles.from_scene(scene)
     key = None
     if cache is not None:  # hashed before the BVH is built: a cache hit needs no BVH
-        key = cache.key(triangles.corner_chunks(), camera, size, radius=settings.radius,
-                        spp=settings.spp, weighting=settings.weighting)
+        key = reference_key(triangles, camera, size, settings)
         stored = cache.load(key)
         if stored is not None:
             hits = SurfaceHits(**{k: stored[k] for k in SurfaceHits.__dataclass_fields__})
