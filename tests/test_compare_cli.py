@@ -187,6 +187,19 @@ def test_compare_rejects_bad_input_in_one_line(constant_ao, tmp_path, capsys, ar
     assert not out.exists()
 
 
+@pytest.mark.parametrize("args, message", [
+    (["--radius", "0.5", "1", "--out", "grid"], "--out: takes one scene and one radius"),
+    (["--radius", "0.5", "1", "--temporal", "2"], "--temporal: takes one scene and one"),
+    (["--radius", "0.5", "1", "--spp", "0"], "spp must be"),
+    (["--radius", "0.5", "1", "--jobs", "0"], "--jobs: 0 is not a number of processes"),
+])
+def test_several_cases_reject_bad_input_before_any_task(tmp_path, capsys, args, message):
+    out = tmp_path / "scores.json"
+    refused(_compare(SCENES / "plane.toml", "--effects", "ssao", "--json", out, *args),
+            capsys.readouterr().err, message)
+    assert not out.exists()
+
+
 def test_variants_parse_settings_and_presets(constant_ao):
     # tools/variants.py is shared with `kurv profile`; this checks what compare relies on.
     (v,) = parse_variants("constant_ao[ dark, level=0.5 ]", registry())

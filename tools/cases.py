@@ -74,8 +74,8 @@ class CaseResult:
 
 def run_case(case: Case) -> CaseResult:
     """Render, trace and score one case in this process (the task every runner runs)."""
-    from kurv.engine.reference.reference_ao import reference_key
     from kurv.engine.reference.raytrace import Triangles
+    from kurv.engine.reference.reference_ao import reference_key
     from kurv.tools.api import Session, _variants
 
     with Session(report=lambda line: None) as session:

@@ -35,17 +35,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "around its geometric normal), over all scored pixels and per region (smooth, crease, "
         "contact). The reference is cached on disk; see docs/quality.md."
     )
-    p.add_argument("scene", nargs="?", metavar="SCENE",
-                   help="scene file or model file (default: the bundled dragon scene)")
+    p.add_argument("scenes", nargs="*", metavar="SCENE",
+                   help="scene files or model files (default: the bundled dragon scene); "
+                   "several, or several radii, are scored as one case each, in parallel")
     p.add_argument("--effects", nargs="+", metavar="EFFECT",
                    help="effects or variants, separated by spaces or commas, e.g. ssao "
                    "'hbao[directions=4,steps=4]' 'curvature_ao[mode=paper]'; 'none' scores "
                    f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, as far as this build "
                    "has them)")
-    p.add_argument("--radius", type=float, metavar="R",
+    p.add_argument("--radius", type=float, nargs="+", dest="radii", metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
                    "length (default: the radius the scene's AO effect runs with: its own, else "
-                   "the frame's radius, whose auto is a fraction of the model's bounding radius)")
+                   "the frame's radius, whose auto is a fraction of the model's bounding "
+                   "radius); several radii are one case each")
     add_size_option(p)
     p.add_argument("--spp", type=int, default=DEFAULT_SPP, metavar="N",
                    help=f"reference rays per pixel (default {DEFAULT_SPP})")
@@ -65,18 +67,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="threads tracing the reference (default: one per core)")
     p.add_argument("--no-cache", action="store_true",
                    help="trace the reference again instead of reading the cache")
+    p.add_argument("--jobs", type=int, metavar="N",
+                   help="local processes scoring the cases of several scenes or radii "
+                   "(default: one per core; 1: one after the other)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="score the cases as tasks on the Dask cluster of this scheduler "
+                   "(e.g. tcp://10.0.0.5:8786); each task's reference is cached here")
 
 
 def run(args: argparse.Namespace) -> int:
     """Compare, print the table, write what was asked for."""
+    radii = args.radii or [None]
+    for radius in radii:
+        if radius is not None and not (math.isfinite(radius) and radius > 0):
+            raise KurvError(f"{radius:g} is not a radius: give a positive number of world "
+                            "units", "--radius")
+    args.radius = radii[0] if len(radii) == 1 else None  # the frame's, for one case
     options = parse_frame_options(args)
-    if args.radius is not None and not (math.isfinite(args.radius) and args.radius > 0):
-        raise KurvError(f"{args.radius:g} is not a radius: give a positive number of world "
-                        "units", "--radius")
     if args.json and Path(args.json).suffix.lower() != ".json":
         raise KurvError(f"'{args.json}' must end with .json", "--json")
+    if args.jobs is not None and args.jobs < 1:
+        raise KurvError(f"{args.jobs} is not a number of processes (1 or more)", "--jobs")
     variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                        COMPARE_EFFECTS)
+    if len(args.scenes) > 1 or len(radii) > 1 or args.scheduler:
+        return _run_cases(args, options, [v.name for v in variants], radii)
+    args.scene = args.scenes[0] if args.scenes else None
     from rich.console import Console
 
     from kurv.engine.output import write_text
@@ -87,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
-            variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
+            variants, radius=radii[0], spp=args.spp, weighting=args.weighting,
             workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),
             orbit=args.temporal)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
@@ -104,3 +120,59 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+
+
+def _run_cases(args: argparse.Namespace, options, effects: list[str],
+               radii: list[float | None]) -> int:
+    """Several scenes or radii: one case each (tools/cases.py), in local processes or on a
+    Dask cluster; one summary table, and ``--json`` as ``{"cases": [...]}``."""
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    from kurv.engine.output import write_text
+    from kurv.engine.reference.reference_ao import ReferenceSettings
+    from kurv.tools.cases import Case, run_cases
+
+    for option, value in (("--out", args.out), ("--temporal", args.temporal)):
+        if value:
+            raise KurvError("takes one scene and one radius (not several cases)", option)
+    for scene in args.scenes:
+        if not Path(scene).is_file():
+            raise KurvError("no such scene or model file", scene)
+    for radius in radii:  # every case's settings checked before any task starts
+        ReferenceSettings(radius or 1.0, args.spp, args.weighting).check()
+    camera = tuple((k, tuple(v) if isinstance(v, list) else v)
+                   for k, v in options.camera.items())
+    cases = [Case(scene, tuple(effects), radius, options.settings.get("size"), args.spp,
+                  args.weighting, tuple(args.overrides), camera, args.workers,
+                  not args.no_cache)
+             for scene in (args.scenes or [None]) for radius in radii]
+
+    def progress(index: int, result) -> None:
+        if sys.stderr.isatty():
+            print(f"kurv: scored {result.case.label}", file=sys.stderr)
+
+    results = run_cases(cases, jobs=args.jobs, scheduler=args.scheduler,
+                        cache=not args.no_cache, on_result=progress)
+    table = Table(title=f"AO error against the reference, {len(cases)} cases "
+                  f"({args.spp} spp, {args.weighting})")
+    for column in ("scene", "radius", "effect", "MAE", "RMSE", "bias", "SSIM"):
+        table.add_column(column, justify="left" if column in ("scene", "effect") else "right")
+    for result in results:
+        doc = result.scores
+        for effect, m in doc["effects"].items():
+            table.add_row(escape(str(doc["scene"])), f"{doc['radius']:g}", escape(effect),
+                          *(_cell(m[k], k == "bias") for k in ("mae", "rmse", "bias", "ssim")))
+    Console(width=None if sys.stdout.isatty() else 120).print(table)
+    if args.json:
+        write_text(args.json, json.dumps({"cases": [r.scores for r in results]}, indent=2)
+                   + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _cell(value: float | None, signed: bool = False) -> str:
+    if value is None:
+        return "-"
+    return f"{value:+.4f}" if signed else f"{value:.4f}"
