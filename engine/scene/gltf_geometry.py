@@ -23,6 +23,7 @@ import numpy as np
 from kurv.engine.scene import gltf_limits as limits
 from kurv.engine.scene.gltf_accessors import Accessors
 from kurv.engine.scene.gltf_document import Document, quote
+from kurv.engine.scene.mesh_arrays import cross
 
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP", 4: "TRIANGLES",
@@ -95,9 +96,11 @@ def transform_normals(m: np.ndarray, n: np.ndarray) -> np.ndarray:
     """Normals `n` through the inverse transpose of one or per-vertex matrices, unit length."""
     linear = m[..., :3, :3]
     # inverse transpose = cofactor matrix / det; the cofactors avoid inverting singular ones
-    cof = np.stack([np.cross(linear[..., 1, :], linear[..., 2, :]),
-                    np.cross(linear[..., 2, :], linear[..., 0, :]),
-                    np.cross(linear[..., 0, :], linear[..., 1, :])], axis=-2)
+    # (mesh_arrays.cross: np.cross's arithmetic without its per-call axis handling, which was
+    # most of the time of a small primitive's placement)
+    cof = np.stack([cross(linear[..., 1, :], linear[..., 2, :]),
+                    cross(linear[..., 2, :], linear[..., 0, :]),
+                    cross(linear[..., 0, :], linear[..., 1, :])], axis=-2)
     det = np.einsum("...i,...i->...", linear[..., 0, :], cof[..., 0, :])
     cof = cof * np.sign(det)[..., None, None]  # keep the facing for mirroring transforms
     # n' = L^-T n = cof n / det, per row vector: n @ cof^T
