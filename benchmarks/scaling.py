@@ -86,7 +86,7 @@ def _frames_for(triangles: int, quick: bool) -> tuple[int, int]:
     """(frames, warmup) of a point: fewer for the big models, whose frames take seconds."""
     if quick:
         return 5, 1
-    return (5, 1) if triangles >= 10_000_000 else (20, 3)
+    return (3, 1) if triangles >= 10_000_000 else (8, 2)
 
 
 def measure(quick: bool, folder: Path, effects: tuple[str, ...],

@@ -191,3 +191,31 @@ def test_the_loaders_peak_memory_per_triangle_is_bounded(tmp_path):
     growth, triangles = int(out[0]), int(out[1])
     assert triangles > 990_000
     assert growth / triangles < BYTES_PER_TRIANGLE, growth / triangles
+
+
+class _OwnBatch(tuple):
+    """A batch key equal only to itself: every primitive its own draw call."""
+
+    __hash__ = object.__hash__
+
+    def __eq__(self, other):
+        return self is other
+
+
+def test_merged_batches_draw_the_picture_of_one_draw_per_primitive(tmp_path, render,
+                                                                    monkeypatch):
+    """300 nodes of three materials, flattened: one draw call (the base colour is a vertex
+    column), and the same picture, bit for bit, as 300 draw calls."""
+    monkeypatch.setattr(gltf_scene, "INSTANCE_MIN_NODES", 10**9)
+    path = instanced_grid(tmp_path / "merged.glb", 300, triangles=200, materials=3)
+    assert len(load_model(path).batches) == 1
+    merged = render(path, exports=("depth", "normal", "albedo"), size=(160, 120))
+    key = gltf_scene.batch_key
+    monkeypatch.setattr(gltf_scene, "batch_key", lambda *a: _OwnBatch(key(*a)))
+    own = shutil.copy(path, tmp_path / "own.glb")
+    assert len(load_model(own).batches) == 300
+    separate = render(own, exports=("depth", "normal", "albedo"), size=(160, 120))
+    assert (merged.arrays["depth"] > 0).mean() > 0.05
+    for name in ("depth", "normal", "albedo"):
+        np.testing.assert_array_equal(merged.arrays[name], separate.arrays[name])
+    np.testing.assert_array_equal(np.asarray(merged.image), np.asarray(separate.image))

@@ -183,11 +183,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         world.append(item.positions)
         faces.append(tri)
         uv1.append(normal_uv)
-        cutoff = material.alpha_cutoff if material is not None and \
-            material.alpha_mode == "MASK" else None
-        double = material.double_sided if material is not None else True
-        blend = material is not None and material.alpha_mode == "BLEND"
-        key = (texture_key, cutoff, double, normal_key, surface, blend)
+        key = batch_key(material, texture_key, normal_key, surface)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     del items
     batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
@@ -211,6 +207,18 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
                   warnings=list(doc.warnings), animation=animation, gltf=model)
     scene.pose_clip, scene.pose_time = clip, float(time)
     return scene
+
+
+def batch_key(material: Material | None, texture_key: tuple | None, normal_key: tuple | None,
+              surface: tuple) -> tuple:
+    """What primitives must share to be drawn in one call: the base-colour texture and
+    sampler, the alpha cutoff, sidedness, the normal texture, the surface maps and blending
+    (the base colour factor is in the vertex colour column, so it does not split a batch)."""
+    cutoff = material.alpha_cutoff if material is not None and \
+        material.alpha_mode == "MASK" else None
+    double = material.double_sided if material is not None else True
+    blend = material is not None and material.alpha_mode == "BLEND"
+    return (texture_key, cutoff, double, normal_key, surface, blend)
 
 
 def _instanced_meshes(model: GltfModel, pose, materials: list[Material]) -> dict[int, list]:
@@ -257,10 +265,7 @@ def _instanced_batches(model: GltfModel, pose, mesh: int, instances: list, mater
             else None
         vertex_rows, tri, texture_key, normal_key, surface, _ = _rows(item, material, images,
                                                                       textures, model.doc)
-        cutoff = material.alpha_cutoff if material is not None and \
-            material.alpha_mode == "MASK" else None
-        double = material.double_sided if material is not None else True
-        group = _Group((texture_key, cutoff, double, normal_key, surface, False), [0])
+        group = _Group(batch_key(material, texture_key, normal_key, surface), [0])
         batch = _batch(group, [vertex_rows], [item.positions], [tri], textures)
         batch.instances = matrices.astype(np.float32)
         out.append(batch)
