@@ -32,7 +32,8 @@ from kurv.engine.scene.gltf_images import header_size
 from kurv.engine.scene.gltf_limits import image_size_problem
 from kurv.engine.scene.gltf_reader import FLOAT32_MAX, read_gltf
 from kurv.engine.scene.gltf_scene import scene_from_gltf
-from kurv.engine.scene.mesh_order import morton_order
+from kurv.engine.scene.mesh_arrays import chunks, face_cross, wind_along_normals
+from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 
 # trimesh logs recoverable problems at WARNING; they would reach stderr as stray lines.
@@ -157,20 +158,21 @@ def _flatten(loaded: trimesh.Scene, path: Path, materials: bool = True) -> Scene
             continue
         nodes += 1
         meshes.add(name)
-        vertices, faces, texture = _world_vertices(geom, name, np.asarray(transform, np.float64),
-                                                   materials,
-                                                   path)
+        positions, vertices, faces, texture = _world_vertices(
+            geom, name, np.asarray(transform, np.float64), materials, path)
         key = id(texture) if texture is not None else 0
-        entry = groups.setdefault(key, (texture, [], []))
-        entry[2].append(faces + sum(len(v) for v in entry[1]))
-        entry[1].append(vertices)
+        entry = groups.setdefault(key, (texture, [], [], []))
+        entry[3].append(faces + sum(len(v) for v in entry[1]))
+        entry[1].append(positions)
+        entry[2].append(vertices)
     if not groups:
         raise SceneError("the model contains no triangles", path)
     batches = []
-    for tex, vs, fs in groups.values():
-        vertices, faces = morton_order(np.concatenate(vs), np.concatenate(fs))
+    for tex, ps, vs, fs in groups.values():
+        # the Morton order of the float64 positions, the rows already float32
+        order, faces = morton_permutation(np.concatenate(ps), np.concatenate(fs))
         texture = None if tex is None else _decoded(tex, path)
-        batches.append(Batch(vertices.astype(np.float32), faces.astype(np.uint32), texture))
+        batches.append(Batch(np.concatenate(vs)[order], faces, texture))
     positions = np.concatenate([b.vertices[:, :3] for b in batches])
     bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
@@ -221,20 +223,20 @@ def _world_vertices(geom: trimesh.Trimesh, name: str, transform: np.ndarray, mat
         normals = np.asarray(geom.vertex_normals, dtype=np.float64) @ np.linalg.inv(linear)
         lengths = np.linalg.norm(normals, axis=1, keepdims=True)
         normals = normals / np.where(lengths > 0, lengths, 1) if np.all(lengths > 1e-12) else None
-    tri = positions[faces]
-    # Unnormalised face normals have length 2 * area: their sum is the area-weighted normal.
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     if normals is None:
+        # Unnormalised face normals have length 2 * area: their sum is the area-weighted
+        # normal (trimesh's sum; its rounding differs from engine/scene/mesh_arrays.py's).
+        cross = np.concatenate([face_cross(positions, faces[a:b])
+                                for a, b in chunks(len(faces))])
         normals = trimesh.geometry.mean_vertex_normals(len(positions), faces, cross)
+        del cross
     else:
-        # Two-sided shading flips normals on back faces, so the winding must agree with the
-        # file's normals: rewind the faces that point against them.
-        against = np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)) < 0
-        faces[against] = faces[against][:, [0, 2, 1]]
+        wind_along_normals(positions, faces, normals)
     uv, colors, texture = _material(geom, len(positions), materials)
-    out = np.empty((len(positions), FLOATS_PER_VERTEX), dtype=np.float64)
+    # float32 rows from the start: each value rounded once, as when float64 rows were converted
+    out = np.empty((len(positions), FLOATS_PER_VERTEX), dtype=np.float32)
     out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
-    return out, faces, texture
+    return positions, out, faces, texture
 
 
 def _material(geom: trimesh.Trimesh, count: int, materials: bool = True):
