@@ -10,7 +10,8 @@ reference's arrays with their cache key, which the client stores in its own refe
 
 `run_cases(cases, jobs=N)` runs them in N local processes (`concurrent.futures`, spawned: a GL
 context does not survive a fork), `run_cases(cases, scheduler="tcp://host:8786")` on a Dask
-cluster (`distributed.Client.map`, one task per case), `jobs=1` in this process. No scheduling
+cluster (`distributed.Client.map`, one task per case), `jobs=1` in this process; `run_tasks`
+does the same for any per-case function. No scheduling
 of kurv's own: the pool or Dask's scheduler places the tasks, and the results come back in the
 order of `cases`, the same numbers whichever way they ran (tests/test_cases.py).
 """
@@ -96,7 +97,7 @@ def run_case(case: Case) -> CaseResult:
 def run_cases(cases: Sequence[Case], *, jobs: int | None = None, scheduler: str | None = None,
               cache: bool = True,
               on_result: Callable[[int, CaseResult], None] | None = None) -> list[CaseResult]:
-    """Every case's result, in the order of `cases`.
+    """Every case's result, in the order of `cases` (`run_tasks` with `run_case`).
 
     Args:
         cases: what to score.
@@ -107,32 +108,51 @@ def run_cases(cases: Sequence[Case], *, jobs: int | None = None, scheduler: str 
         cache: store each case's reference in this machine's reference cache.
         on_result: called with (index, result) as each case finishes.
     """
-    results: list[CaseResult | None] = [None] * len(cases)
 
     def done(index: int, result: CaseResult) -> None:
-        results[index] = result
         if cache:
             _store(result)
         if on_result is not None:
             on_result(index, result)
 
+    return run_tasks(run_case, cases, jobs=jobs, scheduler=scheduler, on_result=done)
+
+
+def run_tasks(function: Callable[[Any], Any], items: Sequence[Any], *, jobs: int | None = None,
+              scheduler: str | None = None,
+              on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+    """`function(item)` for every item, in the order of `items`: in this process (`jobs` 1),
+    in `jobs` spawned local processes (default one per core), or as one Dask task each on the
+    cluster of `scheduler`. `function` must be importable (a module's top-level function) and
+    its items and results picklable; `on_result(index, result)` is called in this process as
+    each one arrives. A benchmark with its own per-case function (the quality suite) runs its
+    cases the same way."""
+    results: list[Any] = [None] * len(items)
+    arrived = [False] * len(items)
+
+    def done(index: int, result: Any) -> None:
+        results[index], arrived[index] = result, True
+        if on_result is not None:
+            on_result(index, result)
+
     if scheduler is not None:
-        _run_on_dask(cases, scheduler, done)
+        _run_on_dask(function, items, scheduler, done)
     else:
-        jobs = max(1, min(jobs or os.cpu_count() or 1, len(cases)))
+        jobs = max(1, min(jobs or os.cpu_count() or 1, len(items)))
         if jobs == 1:
-            for index, case in enumerate(cases):
-                done(index, run_case(case))
+            for index, item in enumerate(items):
+                done(index, function(item))
         else:
             context = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(jobs, mp_context=context) as pool:
-                for index, result in enumerate(pool.map(run_case, cases)):
+                for index, result in enumerate(pool.map(function, items)):
                     done(index, result)
-    assert all(r is not None for r in results)
-    return [r for r in results if r is not None]
+    assert all(arrived)
+    return results
 
 
-def _run_on_dask(cases: Sequence[Case], scheduler: str, done) -> None:
+def _run_on_dask(function: Callable[[Any], Any], items: Sequence[Any], scheduler: str,
+                 done) -> None:
     try:
         from distributed import Client, as_completed
     except ImportError:  # pragma: no cover - a pinned dependency
@@ -144,8 +164,8 @@ def _run_on_dask(cases: Sequence[Case], scheduler: str, done) -> None:
         raise KurvError(f"cannot reach the Dask scheduler at {scheduler} ({err})",
                         "--scheduler") from None
     with client:
-        # pure=False: every case is computed, never taken from another client's result
-        futures = client.map(run_case, list(cases), pure=False)
+        # pure=False: every item is computed, never taken from another client's result
+        futures = client.map(function, list(items), pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
             done(index[future.key], future.result())

@@ -147,7 +147,8 @@ def _obj_has_materials(path: Path) -> bool:
 
 
 def _flatten(loaded: trimesh.Scene, path: Path, materials: bool = True) -> Scene:
-    groups: dict[int, tuple[Image.Image | None, list[np.ndarray], list[np.ndarray]]] = {}
+    groups: dict[int, tuple[Image.Image | None, list[np.ndarray], list[np.ndarray],
+                            list[np.ndarray]]] = {}  # texture, positions, rows, faces
     nodes = 0
     meshes: set[str] = set()
     for node in loaded.graph.nodes_geometry:
