@@ -186,12 +186,14 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         key = batch_key(material, texture_key, normal_key, surface)
         groups.setdefault(key, _Group(key)).slots.append(slot)
     del items
-    batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
-    del world
-    for mesh, group in instanced.items():
-        batches += _instanced_batches(model, pose, mesh, group, materials, images, textures)
-    if not animated:  # the batches are all a static model's geometry: drop the file's copy
+    shared = [batch for mesh, group in instanced.items()
+              for batch in _instanced_batches(model, pose, mesh, group, materials, images,
+                                              textures)]
+    if not animated:  # the rows are all a static model's geometry now: drop the file's copy
         model.release_geometry()
+    batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
+    batches += shared
+    del world
     lo = np.min([b.world_positions(i).min(axis=0) for b in batches
                  for i in range(b.instance_count)], axis=0)
     hi = np.max([b.world_positions(i).max(axis=0) for b in batches
