@@ -125,12 +125,14 @@ def measure(quick: bool, folder: Path, effects: tuple[str, ...],
     return results
 
 
-def _label(point: dict) -> str:
-    report = point["report"]
-    load = report.get("load_average") or {}
-    cpu = report.get("cpu") or {}
-    return (f"{report['device']}, load average {load.get('before', [0])[0]:.1f}, "
-            f"other processes {cpu.get('other_share', 0):.0%} of the CPU")
+def _label(points: list[dict]) -> str:
+    """The device, and the machine's load over a curve's points (1-minute load average before
+    each point's timed rounds, and the other processes' CPU share during them)."""
+    reports = [p["report"] for p in points]
+    loads = [(r.get("load_average") or {}).get("before", [0])[0] for r in reports]
+    shares = [(r.get("cpu") or {}).get("other_share", 0) for r in reports]
+    return (f"{reports[0]['device']}, load average {min(loads):.1f} to {max(loads):.1f}, "
+            f"other processes {min(shares):.0%} to {max(shares):.0%} of the CPU")
 
 
 def tables(results: dict) -> str:
@@ -145,7 +147,7 @@ def tables(results: dict) -> str:
         points = results[curve]
         if not points:
             continue
-        out += [f"**{curve}** ({_label(points[0])}; {results['size'][0]}x{results['size'][1]} "
+        out += [f"**{curve}** ({_label(points)}; {results['size'][0]}x{results['size'][1]} "
                 "unless the size varies)", "", head.format(column), rule]
         for p in points:
             e = p["report"]["effects"]
@@ -189,7 +191,7 @@ def plots(results: dict, folder: Path) -> list[Path]:
                title=f"kurv: cost against {curve}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        fig.text(0.01, 0.01, _label(points[0]), fontsize=7)
+        fig.text(0.01, 0.01, _label(points), fontsize=7)
         fig.tight_layout(rect=(0, 0.03, 1, 1))
         path = folder / f"scaling-{curve}.png"
         fig.savefig(path)
@@ -205,7 +207,7 @@ def plots(results: dict, folder: Path) -> list[Path]:
         ax.set(xscale="log", yscale="log", xlabel="file MiB", title="kurv: loading")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        fig.text(0.01, 0.01, _label(loads[0]), fontsize=7)
+        fig.text(0.01, 0.01, _label(loads), fontsize=7)
         fig.tight_layout(rect=(0, 0.03, 1, 1))
         path = folder / "scaling-load.png"
         fig.savefig(path)
