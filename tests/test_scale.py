@@ -219,3 +219,23 @@ def test_merged_batches_draw_the_picture_of_one_draw_per_primitive(tmp_path, ren
     for name in ("depth", "normal", "albedo"):
         np.testing.assert_array_equal(merged.arrays[name], separate.arrays[name])
     np.testing.assert_array_equal(np.asarray(merged.image), np.asarray(separate.image))
+
+
+def test_an_instance_beyond_float32_is_refused_in_one_line(tmp_path):
+    """An instanced mesh's nodes are checked as the CPU-placed ones are: a node that puts its
+    copy past float32's range is one SceneError (not a picture with nothing in it)."""
+    from gltf_builder import GltfBuilder
+
+    from kurv.engine.errors import SceneError
+
+    b = GltfBuilder()
+    mesh = b.mesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32), indices=[0, 1, 2])
+    nodes = [b.node(mesh=mesh, translation=[2.0 * i, 0.0, 0.0]) for i in range(70)]
+    b.doc["nodes"][nodes[-1]]["translation"] = [1e38, 0.0, 0.0]
+    b.scene(*nodes)
+    with pytest.raises(SceneError, match=r"mesh 0's instances have vertices beyond float32"):
+        load_model(b.write_glb(tmp_path / "far.glb"))
+    b.doc["nodes"][nodes[-1]]["translation"] = [1e3, 0.0, 0.0]
+    scene = load_model(b.write_glb(tmp_path / "near.glb"))
+    assert [batch.instance_count for batch in scene.batches] == [70]
+    assert scene.bounds[1][0] == pytest.approx(1e3 + 1)
