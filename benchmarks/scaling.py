@@ -47,7 +47,7 @@ _POINT = textwrap.dedent("""
         with open('/proc/self/status') as status:
             return int(next(l.split()[1] for l in status if l.startswith('VmHWM:'))) * 1024
     import kurv
-    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.loader import load_model
     model, width, height, frames, warmup = sys.argv[1], *map(int, sys.argv[2:6])
     effects = sys.argv[6].split(',')
     base = peak()

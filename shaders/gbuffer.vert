@@ -2,9 +2,9 @@
 // is pre-transformed to world space, so there is no model matrix); with NORMAL_MAP also the
 // world-space tangent (xyz, bitangent sign in w) and the normal map's uv. With INSTANCED the
 // position, normal and tangent are in the mesh's own space and each instance brings its world
-// matrix and normal matrix (the cofactors of its linear part, engine/scene/model.py
+// matrix and normal matrix (the cofactors of its linear part, engine/render/gpu_scene.py
 // instance_rows). Outputs: view-space position and normal (and tangent) for gbuffer.frag.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 in vec3 in_position;
 in vec3 in_normal;

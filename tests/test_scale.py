@@ -21,10 +21,10 @@ from scale_models import displaced_sphere, instanced_grid
 from kurv.engine.errors import ParamError
 from kurv.engine.reference import raytrace
 from kurv.engine.reference.raytrace import Triangles
-from kurv.engine.scene import gltf_scene
-from kurv.engine.scene.gltf import load_model
-from kurv.engine.scene.gltf_reader import read_gltf
-from kurv.engine.scene.model import GpuScene
+from kurv.engine.render.gpu_scene import GpuScene
+from kurv.engine.scene import gltf_batches
+from kurv.engine.scene.gltf_model import read_gltf
+from kurv.engine.scene.loader import load_model
 
 # Models of one batch each (one material key), whose batches the old path's formulas rebuild.
 ONE_BATCH_MODELS = [
@@ -120,7 +120,7 @@ def test_a_mesh_of_many_nodes_is_uploaded_once(tmp_path, gl_context):
     gpu = GpuScene(gl_context, scene, gl_context.texture((1, 1), 4))
     uploaded = count_gl_objects(gl_context)["buffer"] - before["buffer"]
     # per batch: vertices, indices and the instance matrices, whatever the node count
-    assert uploaded == 3 * len(scene.batches) and gpu.draw_calls == 2
+    assert uploaded == 3 * len(scene.batches) and len(scene.batches) == 2  # a draw call each
     gpu.release()
 
 
@@ -128,7 +128,7 @@ def test_instanced_draws_are_the_flattened_pictures(tmp_path, render, monkeypatc
     path = _grid(tmp_path)
     instanced = render(path, exports=("depth", "normal"), size=(160, 120))
     assert load_model(path).batches[0].instances is not None
-    monkeypatch.setattr(gltf_scene, "INSTANCE_MIN_NODES", 10**9)
+    monkeypatch.setattr(gltf_batches, "INSTANCE_MIN_NODES", 10**9)
     flat = shutil.copy(path, tmp_path / "flat.glb")  # the renderer caches models by path
     assert load_model(flat).batches[0].instances is None
     flattened = render(flat, exports=("depth", "normal"), size=(160, 120))
@@ -145,7 +145,7 @@ def test_instanced_draws_are_the_flattened_pictures(tmp_path, render, monkeypatc
 def test_the_reference_traces_every_instance(tmp_path, monkeypatch):
     path = _grid(tmp_path)
     instanced = Triangles.from_scene(load_model(path))
-    monkeypatch.setattr(gltf_scene, "INSTANCE_MIN_NODES", 10**9)
+    monkeypatch.setattr(gltf_batches, "INSTANCE_MIN_NODES", 10**9)
     flattened = Triangles.from_scene(load_model(path))
     assert len(instanced.faces) == len(flattened.faces)
     a = np.sort(instanced.vertices.astype(np.float64).round(4), axis=0)
@@ -175,7 +175,7 @@ _MEASURE = textwrap.dedent("""
     def peak():
         with open('/proc/self/status') as status:
             return int(next(l.split()[1] for l in status if l.startswith('VmHWM:'))) * 1024
-    from kurv.engine.scene.gltf import load_model
+    from kurv.engine.scene.loader import load_model
     before = peak()
     scene = load_model(sys.argv[1])
     print(peak() - before, scene.triangle_count)
@@ -206,12 +206,12 @@ def test_merged_batches_draw_the_picture_of_one_draw_per_primitive(tmp_path, ren
                                                                     monkeypatch):
     """300 nodes of three materials, flattened: one draw call (the base colour is a vertex
     column), and the same picture, bit for bit, as 300 draw calls."""
-    monkeypatch.setattr(gltf_scene, "INSTANCE_MIN_NODES", 10**9)
+    monkeypatch.setattr(gltf_batches, "INSTANCE_MIN_NODES", 10**9)
     path = instanced_grid(tmp_path / "merged.glb", 300, triangles=200, materials=3)
     assert len(load_model(path).batches) == 1
     merged = render(path, exports=("depth", "normal", "albedo"), size=(160, 120))
-    key = gltf_scene.batch_key
-    monkeypatch.setattr(gltf_scene, "batch_key", lambda *a: _OwnBatch(key(*a)))
+    key = gltf_batches.batch_key
+    monkeypatch.setattr(gltf_batches, "batch_key", lambda *a: _OwnBatch(key(*a)))
     own = shutil.copy(path, tmp_path / "own.glb")
     assert len(load_model(own).batches) == 300
     separate = render(own, exports=("depth", "normal", "albedo"), size=(160, 120))

@@ -41,8 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects", nargs="+", metavar="EFFECT",
                    help="effects or variants, separated by spaces or commas, e.g. ssao "
                    "'hbao[directions=4,steps=4]' 'curvature_ao[mode=paper]'; 'none' scores "
-                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, as far as this build "
-                   "has them)")
+                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, then every other AO "
+                   "effect at its defaults)")
     p.add_argument("--radius", type=float, nargs="+", dest="radii", metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
                    "length (default: the radius the scene's AO effect runs with: its own, else "
@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError(f"'{args.json}' must end with .json", "--json")
     if args.jobs is not None and args.jobs < 1:
         raise KurvError(f"{args.jobs} is not a number of processes (1 or more)", "--jobs")
-    variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
-                                       COMPARE_EFFECTS)
+    variants = variants_or_defaults(",".join(args.effects) if args.effects else None,
+                                    COMPARE_EFFECTS)
     if len(args.scenes) > 1 or len(radii) > 1 or args.scheduler:
         return _run_cases(args, options, [v.name for v in variants], radii)
     args.scene = args.scenes[0] if args.scenes else None
