@@ -45,10 +45,11 @@ from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_node
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.resources import TextureDesc
 from kurv.engine.render.uniforms import set_uniforms, write_uniform
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
-SCALES = ("pixel", "radius", "multi")
+SCALES = ("pixel", "radius", "multi", "area")
 SURFACES = ("auto", "parabola", "circle")
 NORMALS = ("shading", "geometric")
 PLACEMENTS = ("tangent", "screen")
@@ -59,6 +60,7 @@ SCALE_FRACTIONS = {"radius": (0.75,), "multi": (0.5, 1.0)}
 AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
+INTERLEAVED = TextureDesc(2, "f4")  # (A, linear depth) between the area estimator's passes
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
                                  {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
@@ -114,6 +116,38 @@ class CurvatureAOParams(AOParams):
         "facet's normal from the neighbours' depths (4 more samples; better on coarse, flat-"
         "faceted models)",
     )
+    # The area estimator (scale = area; shaders/lib/area_horizon.glsl): its knobs, chosen by the
+    # study in docs/curvature-ao.md.
+    azimuths: int = param(2, 1, 8, define="AZIMUTHS",
+                          doc="scale = area: azimuths per pixel over a half turn, each sampled "
+                          "on both sides")
+    distances: int = param(2, 1, 4, define="DISTANCES",
+                           doc="scale = area: samples per side, evenly spaced out to reach")
+    reach: float = param(0.8, 0.1, 2.0, unit="radii",
+                         doc="scale = area: the farthest sample's distance (its footprint on "
+                         "the screen)")
+    levels: int = param(4, 0, 4, define="LEVELS",
+                        doc="scale = area: levels of the nearest-surface pyramid the samples "
+                        "read (0: single texels of the G-buffer, as the radius scale)")
+    area: float = param(0.25, 0.0, 1.0,
+                        doc="scale = area: the pyramid block a sample reads, as a fraction of "
+                        "its distance from the pixel")
+    interleave: bool = param(True, define="INTERLEAVE",
+                             doc="scale = area: turn the azimuths per pixel by a fixed 4x4 "
+                             "pattern and average it out in a resolve pass (no noise: the same "
+                             "image every frame)")
+    direct: bool = param(True, define="DIRECT",
+                         doc="scale = area: a side also occludes up to its samples' own "
+                         "elevation within the radius (separate parts, fine structure)")
+    cut: float = param(1.5, 0.5, 4.0, unit="radii",
+                       doc="scale = area: where a sample's weight in the circle model starts "
+                       "to fall (to 0 at cut + 0.5)")
+    falloff: float = param(0.75, 0.0, 4.0, unit="radii",
+                           doc="scale = area: where a sample's own elevation starts to fade "
+                           "(to 0 at falloff + 0.5)")
+    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints",
+                             doc="scale = area, interleave on: how far off the pixel's tangent "
+                             "plane, per pixel of offset, a resolve tap may lie")
 
     def estimator_scale(self) -> str:
         """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
@@ -161,6 +195,8 @@ class CurvatureAO(AOEffect):
     def add(self, frame: Frame, params: CurvatureAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
+        if p.estimator_scale() == "area":
+            return self._add_area_scale(frame, p, gbuffer)
         if p.estimator_scale() != "pixel":
             return self._add_radius_scale(frame, p, gbuffer)
         out: dict[str, str] = {}
@@ -223,4 +259,67 @@ class CurvatureAO(AOEffect):
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
                       writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
+        return {"ao_raw": "ao_raw"}
+
+    def _add_area_scale(self, frame: Frame, p: CurvatureAOParams,
+                        gbuffer: Mapping[str, str]) -> dict[str, str]:
+        """scale = area: the nearest-surface pyramid (shaders/curvature_ao_pyramid.frag, one pass
+        per level), the main pass (shaders/curvature_ao_area.frag) and, with interleave on, the
+        two resolve passes (shaders/curvature_ao_resolve.frag)."""
+        estimator = frame.effect(Curvature)  # its NEAREST, clamp-to-border-0 G-buffer sampler
+        estimator_params = frame.params(estimator)
+        levels = []
+        for level in range(1, p.levels + 1):
+            name = f"curvature_ao_level{level}"
+            build = self.program("curvature_ao_pyramid.frag", FROM_GBUFFER=int(level == 1))
+            source = gbuffer["normal"] if level == 1 else levels[-1]
+
+            def run_level(pc: PassContext, build: Any = build) -> None:
+                self.rc.draw_fullscreen(build)
+
+            self.add_pass(frame, name, reads={"u_source": source},
+                          writes={name: TextureDesc(4, "f4", scale=0.5 ** level,
+                                                    filter="linear")},
+                          run=run_level, program=build)
+            levels.append(name)
+        program = self.program("curvature_ao_area.frag", p)
+        reads = estimator.estimator_inputs(gbuffer)
+        reads.update({f"u_level{i + 1}": name for i, name in enumerate(levels)})
+        distances = (p.reach * np.arange(1, p.distances + 1) / p.distances).astype("f4")
+        phi = np.arange(p.azimuths) * np.pi / p.azimuths
+        azimuths = np.stack([np.cos(phi), np.sin(phi)], axis=1).astype("f4").tobytes()
+        main_out = "curvature_ao_interleaved" if p.interleave else "ao_raw"
+
+        def run(pc: PassContext) -> None:
+            w, h = pc.size
+            set_uniforms(program, {"u_radius": p.radius,
+                                   "u_radius_scale": p.radius * p.curvature_scale,
+                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
+                                   "u_area": p.area,
+                                   "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
+                                   "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
+            write_uniform(program, "u_distances", distances.tobytes())
+            write_uniform(program, "u_azimuths", azimuths)
+            with estimator.estimating(program, estimator_params):
+                self.draw_on_geometry(pc, program)
+
+        self.add_pass(frame, "curvature_ao_area", reads=reads,
+                      writes={main_out: INTERLEAVED if p.interleave else AO_TEXTURE}, run=run,
+                      program=program, depth_test=gbuffer["zbuffer"])
+        if p.interleave:
+            source = main_out
+            for axis, final in (((1, 0), 0), ((0, 1), 1)):
+                resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
+                target = "ao_raw" if final else "curvature_ao_resolve_h"
+
+                def run_resolve(pc: PassContext, resolve: Any = resolve,
+                                axis: tuple[int, int] = axis) -> None:
+                    set_uniforms(resolve, {"u_axis": axis, "u_tolerance": p.tolerance})
+                    self.draw_on_geometry(pc, resolve)
+
+                self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
+                              reads={"u_ao": source, "u_normal": gbuffer["normal"]},
+                              writes={target: AO_TEXTURE if final else INTERLEAVED},
+                              run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
+                source = target
         return {"ao_raw": "ao_raw"}

@@ -1,0 +1,141 @@
+// Curvature AO's area estimator (curvature_ao with scale = area; docs/curvature-ao.md, "The area
+// estimator"; tests/test_area_horizon.py checks it against closed forms and the ray tracer).
+// Inputs: u_normal (G-buffer: view-space unit normal, linear depth d in w, 0 = background; read
+// through a NEAREST, clamp-to-border-0 sampler), u_level1 .. u_level4 (the nearest-surface
+// pyramid of shaders/curvature_ao_pyramid.frag: view position of the nearest visible point of
+// each 2^L block, w = 1, or 0 for background; LINEAR, clamped). Needs lib/frame.glsl.
+// Defines: AZIMUTHS (per pixel, over a half turn, each sampled on both sides), DISTANCES
+// (samples per side), LEVELS (pyramid levels read, 0 to 4), INTERLEAVE (0: the same azimuths
+// at every pixel; 1: turned per pixel by a 4x4 ordered-dither pattern, which the resolve pass
+// averages out), DIRECT (1: also the samples' own elevations, for separate parts).
+// Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
+// curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
+// u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
+// distance), u_circle_cut (squared distance / radius² where the circle's weight starts to fall,
+// and where it is 0), u_direct_falloff (distance / radius where a sample's own elevation starts
+// to fade, and where it is 0), u_azimuths[AZIMUTHS] ((cos, sin) of j pi / AZIMUTHS).
+// Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
+//
+// Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
+// u_distances, the radius's footprint at the pixel's depth d) are read from the pyramid level
+// whose blocks are about u_area times that offset wide (level 0: the G-buffer texel), so that a
+// thin part between two samples is still seen; a linear fetch mixes neighbouring blocks, so
+// that a sample crossing a silhouette changes its point continuously. Each Q gives
+//   * the circle tangent to the plane at P through Q (lib/radius_curvature.glsl's model): its
+//     horizon at r, sin h = min(r (Q - P).n / |Q - P|², 1), exact inside a sphere, weighted by a
+//     ramp in |Q - P|² that falls from 1 to 0 over u_circle_cut (no hard cut: a sample crossing
+//     it changes the result continuously); the side's circle occlusion is the mean of sin² h
+//     over its samples, as curvature_ao[multi] averages its two scales;
+//   * with DIRECT, its own elevation sin e = (Q - P).n / |Q - P| (an occluder within r blocks
+//     the rays below it), weighted by a ramp in |Q - P| over u_direct_falloff; the side's
+//     direct occlusion is the largest sin² e.
+// The side occludes max(circle, direct) (inside a sphere every sample's elevation is below the
+// circle's horizon, so that stays exact), and A is the mean over the sides whose farthest sample
+// lies on screen, as in lib/radius_curvature.glsl.
+
+uniform sampler2D u_normal;
+#if LEVELS >= 1
+uniform sampler2D u_level1;
+#endif
+#if LEVELS >= 2
+uniform sampler2D u_level2;
+#endif
+#if LEVELS >= 3
+uniform sampler2D u_level3;
+#endif
+#if LEVELS >= 4
+uniform sampler2D u_level4;
+#endif
+uniform float u_radius;
+uniform float u_radius_scale;
+uniform float u_max_px;
+uniform float u_distances[DISTANCES];
+uniform float u_area;
+uniform vec2 u_circle_cut;
+uniform vec2 u_direct_falloff;
+uniform vec2 u_azimuths[AZIMUTHS];  // (cos, sin) of j pi / AZIMUTHS
+
+const float PI = 3.14159265358979;
+// The 4x4 ordered-dither (Bayer) matrix: neighbours get turns far apart, and every 4x4 block
+// holds each of the 16 turns once.
+const int BAYER[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+
+// The point read at full-resolution pixel coordinates pix from pyramid level `level` (0: the
+// G-buffer texel there): (view position premultiplied by its share w of surface, w).
+vec4 surface_at(vec2 pix, int level) {
+#if LEVELS >= 1
+    if (level > 0) {
+        float block = float(1 << level);
+#if LEVELS >= 4
+        if (level == 4) return textureLod(u_level4, pix / (block * vec2(textureSize(u_level4, 0))), 0.0);
+#endif
+#if LEVELS >= 3
+        if (level == 3) return textureLod(u_level3, pix / (block * vec2(textureSize(u_level3, 0))), 0.0);
+#endif
+#if LEVELS >= 2
+        if (level == 2) return textureLod(u_level2, pix / (block * vec2(textureSize(u_level2, 0))), 0.0);
+#endif
+        return textureLod(u_level1, pix / (block * vec2(textureSize(u_level1, 0))), 0.0);
+    }
+#endif
+    vec2 uv = (floor(pix) + 0.5) * u_viewport.zw;
+    float d = textureLod(u_normal, uv, 0.0).w;
+    return d > 0.0 ? vec4(view_position(uv, d), 1.0) : vec4(0.0);
+}
+
+float area_occlusion(vec2 uv) {
+    vec4 centre = texture(u_normal, uv);
+    float depth = centre.w;
+    vec3 n = centre.xyz;
+    vec3 p = view_position(uv, depth);
+    vec2 pix = uv * u_viewport.xy;
+    float footprint = u_radius * u_clip.z / depth;  // pixels the radius covers at this depth
+    float inv_r2 = 1.0 / (u_radius * u_radius);
+#if INTERLEAVE
+    ivec2 cell = ivec2(pix) & 3;
+    // this pixel's turn of every azimuth, (cell index + 1/2) / 16 of the azimuths' spacing
+    float turn = (float(BAYER[cell.y * 4 + cell.x]) + 0.5) / 16.0 * PI / float(AZIMUTHS);
+    vec2 rot = vec2(cos(turn), sin(turn));
+#endif
+    float sum = 0.0;   // of the sides' occlusion
+    float seen = 0.0;  // sides whose farthest sample lies on screen
+    for (int j = 0; j < AZIMUTHS; ++j) {
+        vec2 dir = u_azimuths[j];
+#if INTERLEAVE
+        dir = vec2(dir.x * rot.x - dir.y * rot.y, dir.x * rot.y + dir.y * rot.x);
+#endif
+        for (int side = 0; side < 2; ++side) {
+            vec2 sdir = side == 0 ? dir : -dir;
+            float circle = 0.0;
+            float direct = 0.0;
+            float on_screen = 0.0;
+            for (int i = 0; i < DISTANCES; ++i) {
+                float reach = clamp(u_distances[i] * footprint, 1.0, u_max_px);
+                vec2 pix_s = pix + reach * sdir;
+                int level = int(clamp(floor(log2(max(u_area * reach, 1.0))), 0.0, float(LEVELS)));
+                vec4 q = surface_at(pix_s, level);
+                on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
+                                  && all(lessThan(pix_s, u_viewport.xy)));
+                if (!(q.w > 0.0)) continue;  // background: open
+                vec3 v = q.xyz / q.w - p;
+                float h = dot(v, n);
+                if (!(h > 0.0)) continue;    // the occluding side only
+                float vv = dot(v, v);
+                float q2 = vv * inv_r2;
+                float wc = clamp((u_circle_cut.y - q2) / (u_circle_cut.y - u_circle_cut.x), 0.0, 1.0);
+                float sh = min(u_radius_scale * h / vv, 1.0);  // circle: sin h = r kappa / 2
+                circle += q.w * wc * sh * sh;
+#if DIRECT
+                float len = sqrt(vv);
+                float wd = clamp((u_direct_falloff.y - len / u_radius)
+                                 / (u_direct_falloff.y - u_direct_falloff.x), 0.0, 1.0);
+                float se = q.w * wd * h / len;
+                direct = max(direct, se * se);
+#endif
+            }
+            sum += on_screen * max(circle / float(DISTANCES), direct);
+            seen += on_screen;
+        }
+    }
+    return sum / max(seen, 1.0);
+}
