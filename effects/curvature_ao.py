@@ -60,7 +60,10 @@ SCALE_FRACTIONS = {"radius": (0.75,), "multi": (0.5, 1.0)}
 AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
-INTERLEAVED = TextureDesc(2, "f4")  # (A, linear depth) between the area estimator's passes
+INTERLEAVES = ("off", "2x2", "4x4")
+# Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
+# fetches, (A, linear depth) for the 4x4 filter's depth test.
+RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
                                  {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
@@ -132,10 +135,11 @@ class CurvatureAOParams(AOParams):
     area: float = param(0.25, 0.0, 1.0,
                         doc="scale = area: the pyramid block a sample reads, as a fraction of "
                         "its distance from the pixel")
-    interleave: bool = param(True, define="INTERLEAVE",
-                             doc="scale = area: turn the azimuths per pixel by a fixed 4x4 "
-                             "pattern and average it out in a resolve pass (no noise: the same "
-                             "image every frame)")
+    interleave: str = param("2x2", choices=INTERLEAVES,
+                            doc="scale = area: turn the azimuths per pixel by a fixed 2x2 or 4x4 "
+                            "pattern and average it out in a resolve pass (no noise: the same "
+                            "image every frame); 2x2: a 3x3 tent in one pass, 4x4: a depth-aware "
+                            "[1 2 2 2 1] filter in two")
     direct: bool = param(True, define="DIRECT",
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
@@ -282,13 +286,14 @@ class CurvatureAO(AOEffect):
                                                     filter="linear")},
                           run=run_level, program=build)
             levels.append(name)
-        program = self.program("curvature_ao_area.frag", p)
+        tile = {"off": 1, "2x2": 2, "4x4": 4}[p.interleave]
+        program = self.program("curvature_ao_area.frag", p, TILE=tile)
         reads = estimator.estimator_inputs(gbuffer)
         reads.update({f"u_level{i + 1}": name for i, name in enumerate(levels)})
         distances = (p.reach * np.arange(1, p.distances + 1) / p.distances).astype("f4")
         phi = np.arange(p.azimuths) * np.pi / p.azimuths
         azimuths = np.stack([np.cos(phi), np.sin(phi)], axis=1).astype("f4").tobytes()
-        main_out = "curvature_ao_interleaved" if p.interleave else "ao_raw"
+        main_out = "curvature_ao_interleaved" if tile > 1 else "ao_raw"
 
         def run(pc: PassContext) -> None:
             w, h = pc.size
@@ -304,9 +309,18 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, "curvature_ao_area", reads=reads,
-                      writes={main_out: INTERLEAVED if p.interleave else AO_TEXTURE}, run=run,
+                      writes={main_out: RESOLVE_INPUT.get(p.interleave, AO_TEXTURE)}, run=run,
                       program=program, depth_test=gbuffer["zbuffer"])
-        if p.interleave:
+        if tile == 2:
+            tent = self.program("curvature_ao_tent.frag")
+
+            def run_tent(pc: PassContext) -> None:
+                self.draw_on_geometry(pc, tent)
+
+            self.add_pass(frame, "curvature_ao_resolve", reads={"u_ao": main_out},
+                          writes={"ao_raw": AO_TEXTURE}, run=run_tent, program=tent,
+                          depth_test=gbuffer["zbuffer"])
+        elif tile == 4:
             source = main_out
             for axis, final in (((1, 0), 0), ((0, 1), 1)):
                 resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
@@ -319,7 +333,7 @@ class CurvatureAO(AOEffect):
 
                 self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
                               reads={"u_ao": source, "u_normal": gbuffer["normal"]},
-                              writes={target: AO_TEXTURE if final else INTERLEAVED},
+                              writes={target: AO_TEXTURE if final else RESOLVE_INPUT["4x4"]},
                               run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
                 source = target
         return {"ao_raw": "ao_raw"}

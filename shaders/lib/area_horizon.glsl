@@ -56,8 +56,8 @@ uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AZIMUTHS];  // (cos, sin) of j pi / AZIMUTHS
 
 const float PI = 3.14159265358979;
-// The 4x4 ordered-dither (Bayer) matrix: neighbours get turns far apart, and every 4x4 block
-// holds each of the 16 turns once.
+// The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
+// 4x4 block holds each of the 16 turns once.
 const int BAYER[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
 
 // The point read at full-resolution pixel coordinates pix from pyramid level `level` (0: the
@@ -91,48 +91,66 @@ float area_occlusion(vec2 uv) {
     vec2 pix = uv * u_viewport.xy;
     float footprint = u_radius * u_clip.z / depth;  // pixels the radius covers at this depth
     float inv_r2 = 1.0 / (u_radius * u_radius);
-#if INTERLEAVE
+    float circle_slope = 1.0 / (u_circle_cut.y - u_circle_cut.x);
+    float direct_slope = 1.0 / (u_direct_falloff.y - u_direct_falloff.x);
+#if TILE > 1
+    // this pixel's turn of every azimuth: (its cell's rank + 1/2) / TILE² of their spacing
+#if TILE == 4
     ivec2 cell = ivec2(pix) & 3;
-    // this pixel's turn of every azimuth, (cell index + 1/2) / 16 of the azimuths' spacing
-    float turn = (float(BAYER[cell.y * 4 + cell.x]) + 0.5) / 16.0 * PI / float(AZIMUTHS);
+    float rank = float(BAYER[cell.y * 4 + cell.x]);
+#else
+    ivec2 cell = ivec2(pix) & 1;
+    float rank = float(2 * cell.x + 3 * cell.y - 4 * cell.x * cell.y);  // 0 2 / 3 1
+#endif
+    float turn = (rank + 0.5) / float(TILE * TILE) * PI / float(AZIMUTHS);
     vec2 rot = vec2(cos(turn), sin(turn));
 #endif
+    float reach[DISTANCES];
+#if LEVELS > 0
+    int level[DISTANCES];
+#endif
+    for (int i = 0; i < DISTANCES; ++i) {
+        reach[i] = clamp(u_distances[i] * footprint, 1.0, u_max_px);
+#if LEVELS > 0
+        level[i] = int(clamp(floor(log2(max(u_area * reach[i], 1.0))), 0.0, float(LEVELS)));
+#endif
+    }
     float sum = 0.0;   // of the sides' occlusion
     float seen = 0.0;  // sides whose farthest sample lies on screen
     for (int j = 0; j < AZIMUTHS; ++j) {
         vec2 dir = u_azimuths[j];
-#if INTERLEAVE
+#if TILE > 1
         dir = vec2(dir.x * rot.x - dir.y * rot.y, dir.x * rot.y + dir.y * rot.x);
 #endif
         for (int side = 0; side < 2; ++side) {
             vec2 sdir = side == 0 ? dir : -dir;
             float circle = 0.0;
             float direct = 0.0;
-            float on_screen = 0.0;
+            vec2 pix_s = pix;
             for (int i = 0; i < DISTANCES; ++i) {
-                float reach = clamp(u_distances[i] * footprint, 1.0, u_max_px);
-                vec2 pix_s = pix + reach * sdir;
-                int level = int(clamp(floor(log2(max(u_area * reach, 1.0))), 0.0, float(LEVELS)));
-                vec4 q = surface_at(pix_s, level);
-                on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
-                                  && all(lessThan(pix_s, u_viewport.xy)));
-                if (!(q.w > 0.0)) continue;  // background: open
-                vec3 v = q.xyz / q.w - p;
+                pix_s = pix + reach[i] * sdir;
+#if LEVELS > 0
+                vec4 q = surface_at(pix_s, level[i]);
+#else
+                vec4 q = surface_at(pix_s, 0);
+#endif
+                vec3 v = q.xyz / max(q.w, 1e-30) - p;
                 float h = dot(v, n);
-                if (!(h > 0.0)) continue;    // the occluding side only
                 float vv = dot(v, v);
-                float q2 = vv * inv_r2;
-                float wc = clamp((u_circle_cut.y - q2) / (u_circle_cut.y - u_circle_cut.x), 0.0, 1.0);
-                float sh = min(u_radius_scale * h / vv, 1.0);  // circle: sin h = r kappa / 2
-                circle += q.w * wc * sh * sh;
+                // background (w = 0) and the side falling away (h <= 0) are open
+                float share = q.w > 0.0 && h > 0.0 ? q.w : 0.0;
+                float wc = clamp((u_circle_cut.y - vv * inv_r2) * circle_slope, 0.0, 1.0);
+                float sh = min(u_radius_scale * h / max(vv, 1e-30), 1.0);  // sin h = r kappa / 2
+                circle += share * wc * sh * sh;
 #if DIRECT
                 float len = sqrt(vv);
-                float wd = clamp((u_direct_falloff.y - len / u_radius)
-                                 / (u_direct_falloff.y - u_direct_falloff.x), 0.0, 1.0);
-                float se = q.w * wd * h / len;
+                float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
+                float se = share * wd * h / max(len, 1e-30);
                 direct = max(direct, se * se);
 #endif
             }
+            float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
+                                    && all(lessThan(pix_s, u_viewport.xy)));
             sum += on_screen * max(circle / float(DISTANCES), direct);
             seen += on_screen;
         }
