@@ -94,7 +94,7 @@ class CurvatureAOParams(AOParams):
         "writes curvature from its own derivatives, then the occlusion pass",
     )
     scale: str = param(
-        "radius", choices=SCALES, define="SCALE",
+        "area", choices=SCALES, define="SCALE",
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
         "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
@@ -129,24 +129,27 @@ class CurvatureAOParams(AOParams):
     reach: float = param(0.8, 0.1, 2.0, unit="radii",
                          doc="scale = area: the farthest sample's distance (its footprint on "
                          "the screen)")
-    levels: int = param(4, 0, 4, define="LEVELS",
+    levels: int = param(0, 0, 4, define="LEVELS",
                         doc="scale = area: levels of the nearest-surface pyramid the samples "
                         "read (0: single texels of the G-buffer, as the radius scale)")
     area: float = param(0.25, 0.0, 1.0,
                         doc="scale = area: the pyramid block a sample reads, as a fraction of "
                         "its distance from the pixel")
-    interleave: str = param("2x2", choices=INTERLEAVES,
+    interleave: str = param("4x4", choices=INTERLEAVES,
                             doc="scale = area: turn the azimuths per pixel by a fixed 2x2 or 4x4 "
                             "pattern and average it out in a resolve pass (no noise: the same "
                             "image every frame); 2x2: a 3x3 tent in one pass, 4x4: a depth-aware "
                             "[1 2 2 2 1] filter in two")
+    circle: str = param("far", choices=("mean", "far"), define="CIRCLE",
+                        doc="scale = area: the circle model from every sample of a side (the "
+                        "mean of their occlusions) or from its farthest only")
     direct: bool = param(True, define="DIRECT",
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
-    cut: float = param(1.5, 0.5, 4.0, unit="radii",
+    cut: float = param(1.0, 0.5, 4.0, unit="radii",
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
-    falloff: float = param(0.75, 0.0, 4.0, unit="radii",
+    falloff: float = param(1.0, 0.0, 4.0, unit="radii",
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
     tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints",
@@ -190,7 +193,8 @@ class CurvatureAO(AOEffect):
     # multi: the mean of two sample distances (16 samples instead of 8: more accurate on the
     # dragon, twice the cost); paper: the paper's estimator and model, as before issue 11
     # (docs/curvature-ao.md has both measured).
-    presets = {"multi": {"scale": "multi"}, "paper": {"scale": "pixel", "mode": "paper"}}
+    presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
+               "paper": {"scale": "pixel", "mode": "paper"}}
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

@@ -13,7 +13,7 @@ projected into the slice, and weighted by that projection's length: the cosine-w
 visibility the ray-traced reference measures (docs/baselines.md has the formulas).
 
 ``mode = bitmask`` keeps the slices and the samples but replaces the two horizons by 32 sectors
-per slice: each sample is a slab of depth `thickness` behind the visible surface along its view
+per slice: each sample is a slab of depth `thickness` (a fraction of the radius) behind the visible surface along its view
 ray, clipped to the radius, and marks the sectors it covers, so thin occluders no longer hide
 everything behind them. The sectors are of equal cosine weight (not equal angle, as in the
 paper), so the sector count is the same cosine-weighted integral as the horizon mode's.
@@ -54,6 +54,9 @@ HILBERT_LEVEL = 6  # XeGTAO's: a 2^6 = 64 pixel square noise tile
 # The R2 sequence's step (Roberts 2018), 1 / g and 1 / g² for the plastic number g, and a third
 # component 1 / g³ for the bitmask's sector-grid shift (not XeGTAO's: it has no bitmask).
 R2 = (0.7548776662466927, 0.5698402909980532, 0.4301597090019467)
+# The bitmask's slab depth behind every sample, as a fraction of the radius (so that it follows
+# the model's units; chosen on the quality suite's tuning set, docs/baselines.md).
+THICKNESS = 0.3
 BETA = 1.2  # XeGTAO's DenoiseBlurBeta: the centre tap's weight in the last denoise pass
 
 
@@ -86,7 +89,7 @@ class GTAOParams(AOParams):
         0.0, 0.0, 0.7,
         doc="XeGTAO's thickness heuristic: stretches the depth part of a sample's falloff "
         "distance by 1 + this, so samples in front of the point fade sooner (horizon mode)")
-    thickness: float = param(0.1, 1e-4, 100.0, unit="world units",
+    thickness: float = param(THICKNESS, 1e-4, 100.0, unit="radii",
                              doc="Assumed thickness behind the visible surface of every "
                              "sample (bitmask mode)")
     power: float = param(2.2, 0.1, 8.0,
@@ -169,7 +172,7 @@ class GTAO(AOEffect):
                 # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
                 "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
                 "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
-                "u_thickness": p.thickness,
+                "u_thickness": p.thickness * p.radius,  # world units
                 "u_power": p.power,
             })
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))

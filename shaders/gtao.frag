@@ -15,7 +15,7 @@
 //   u_noise (64x64 Hilbert tile: .x slice jitter, .y step jitter, .z sector-grid shift),
 //   u_reach (radius x multiplier, world units), u_inv_falloff (1 / falloff length),
 //   u_slab_radius (the bitmask's hard radius), u_depth_stretch (1 + thin occluder
-//   compensation), u_thickness (world units), u_power (final value power).
+//   compensation), u_thickness (world units: thickness x radius), u_power (final value power).
 // Outputs: 0 = occlusion A = 1 - max(visibility^power, 0.03); with WRITE_EDGES 1 = the
 //   denoiser's edge weights (left, right, top = +y, bottom); 0 on the background (depth-tested
 //   away).

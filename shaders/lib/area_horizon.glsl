@@ -55,6 +55,8 @@ uniform vec2 u_circle_cut;
 uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AZIMUTHS];  // (cos, sin) of j pi / AZIMUTHS
 
+#define CIRCLE_MEAN 0
+#define CIRCLE_FAR 1
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -141,7 +143,11 @@ float area_occlusion(vec2 uv) {
                 float share = q.w > 0.0 && h > 0.0 ? q.w : 0.0;
                 float wc = clamp((u_circle_cut.y - vv * inv_r2) * circle_slope, 0.0, 1.0);
                 float sh = min(u_radius_scale * h / max(vv, 1e-30), 1.0);  // sin h = r kappa / 2
+#if CIRCLE == CIRCLE_FAR
+                circle = i == DISTANCES - 1 ? share * wc * sh * sh * float(DISTANCES) : circle;
+#else
                 circle += share * wc * sh * sh;
+#endif
 #if DIRECT
                 float len = sqrt(vv);
                 float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
