@@ -4,8 +4,8 @@
 
 The list below is the only place the pictures are defined: the docs show the command of each.
 The close-ups (`CLOSEUPS`) put side by side, cropped from 1280x960 frames: the ray-traced
-reference, HBAO 8x4, curvature AO at the pixel scale (before issue 11) and at the radius scale
-(the default), each as visibility 1 - A.
+reference, HBAO 8x4, curvature AO at the pixel scale (before issue 11), at the radius scale
+(before issue 19) and the area estimator (the default), each as visibility 1 - A.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ IMAGES = {
     "dragon_curvature": f"{DRAGON} --view curvature --set curvature_ao.scale=pixel",
     "dragon_depth": f"{DRAGON} --view depth",
     "dragon_ao_multi": f"{DRAGON} --view ao",
+    "dragon_ao_radius": f"{DRAGON} --view ao --set curvature_ao.scale=radius",
     "dragon_ssao": f"{DRAGON} --effect ssao",
     "dragon_ssao_ao": f"{DRAGON} --effect ssao --view ao",
     "dragon_ssao_raw": f"{DRAGON} --effect ssao --set ssao.blur=false --view ao",
@@ -53,12 +54,15 @@ IMAGES = {
 CLOSEUPS = {
     "closeup_dragon": ("scenes/default.toml", 0.2, (380, 560, 320, 240)),
     "closeup_bunny": ("scenes/bunny.toml", 0.02, (520, 580, 320, 240)),
+    # the body behind the neck, where the radius scale's silhouette echoes were plainest
+    "closeup_echo": ("scenes/default.toml", 0.2, (560, 300, 320, 320)),
 }
-CLOSEUP_PANELS = ("reference", "hbao", "curvature_ao[scale=pixel]", "curvature_ao")
+CLOSEUP_PANELS = ("reference", "hbao", "curvature_ao[scale=pixel]", "curvature_ao[scale=radius]",
+                  "curvature_ao")
 
 
 def closeup(name: str) -> Path:
-    """Render one close-up strip (reference, HBAO, before, after) into docs/images/."""
+    """Render one close-up strip (`CLOSEUP_PANELS`, left to right) into docs/images/."""
     import tempfile
 
     scene, radius, (x, y, w, h) = CLOSEUPS[name]
