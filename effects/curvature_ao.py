@@ -43,7 +43,7 @@ from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 from kurv.engine.render.uniforms import set_uniforms, write_uniform
@@ -94,14 +94,16 @@ class CurvatureAOParams(AOParams):
         "writes curvature from its own derivatives, then the occlusion pass",
     )
     scale: str = param(
-        "area", choices=SCALES, define="SCALE",
+        "area", choices=SCALES,
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
         "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
         "The radius scales run in one pass: pipeline two_pass and gbuffer use the pixel scale",
     )
+    # Not a define of its own: "auto" is resolved by the scale first (`surface_model`), and the
+    # shaders' SURFACE is the model in force, 0 parabola, 1 circle (`_surface_define`).
     surface: str = param(
-        "auto", choices=SURFACES, define="SURFACE",
+        "auto", choices=SURFACES,
         doc="The surface along each azimuth: parabola (horizon c*(r k)), circle (sin h = "
         "min(r k / 2, 1), exact inside spheres); auto: parabola at the pixel scale, circle at "
         "the radius scales",
@@ -121,7 +123,7 @@ class CurvatureAOParams(AOParams):
     )
     # The area estimator (scale = area; shaders/lib/area_horizon.glsl): its knobs, chosen by the
     # study in docs/curvature-ao.md.
-    azimuths: int = param(2, 1, 8, define="AZIMUTHS",
+    azimuths: int = param(2, 1, 8, define="AREA_AZIMUTHS",
                           doc="scale = area: azimuths per pixel over a half turn, each sampled "
                           "on both sides")
     distances: int = param(2, 1, 4, define="DISTANCES",

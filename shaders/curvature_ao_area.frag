@@ -3,7 +3,7 @@
 // Output, by TILE: 1, R16F occlusion A; 2, RG16F (A, 1) for the tent resolve (the background,
 // cleared to 0, then takes no part in a linear fetch); 4, RG32F (A, linear depth) for the
 // separable resolve.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #include "lib/area_horizon.glsl"
 
 #if TILE > 1

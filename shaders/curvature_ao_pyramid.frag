@@ -7,7 +7,7 @@
 // mixes such points premultiplied by w (xyz / w is the mean of the valid ones, w their share).
 // Input: u_source, the G-buffer's normal target (linear depth in w, 0 = background; FROM_GBUFFER
 // = 1) or the level below (FROM_GBUFFER = 0). Output: RGBA32F (x, y, z, 1) or 0.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_source;
 

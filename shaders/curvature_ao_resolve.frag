@@ -5,7 +5,7 @@
 // tangent plane (within u_tolerance pixel footprints per pixel of offset) take no part.
 // Inputs: u_ao (RG32F: occlusion A, linear depth), u_normal (G-buffer, for the centre's normal),
 // u_axis (1, 0) or (0, 1). Output: RG32F (A, depth) (FINAL = 0) or R16F A (FINAL = 1).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_normal;

@@ -4,7 +4,7 @@
 // occlusion is smooth. The main pass wrote (A, 1) on geometry and the background is cleared to
 // (0, 0), so the ratio of the two channels leaves the background out.
 // Inputs: u_ao (RG16F (A, 1), LINEAR). Output: R16F occlusion A.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 

@@ -3,8 +3,8 @@
 // Inputs: u_normal (G-buffer: view-space unit normal, linear depth d in w, 0 = background; read
 // through a NEAREST, clamp-to-border-0 sampler), u_level1 .. u_level4 (the nearest-surface
 // pyramid of shaders/curvature_ao_pyramid.frag: view position of the nearest visible point of
-// each 2^L block, w = 1, or 0 for background; LINEAR, clamped). Needs lib/frame.glsl.
-// Defines: AZIMUTHS (per pixel, over a half turn, each sampled on both sides), DISTANCES
+// each 2^L block, w = 1, or 0 for background; LINEAR, clamped). Needs lib/frame_uniforms.glsl.
+// Defines: AREA_AZIMUTHS (per pixel, over a half turn, each sampled on both sides), DISTANCES
 // (samples per side), LEVELS (pyramid levels read, 0 to 4), INTERLEAVE (0: the same azimuths
 // at every pixel; 1: turned per pixel by a 4x4 ordered-dither pattern, which the resolve pass
 // averages out), DIRECT (1: also the samples' own elevations, for separate parts).
@@ -13,7 +13,7 @@
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
 // distance), u_circle_cut (squared distance / radius² where the circle's weight starts to fall,
 // and where it is 0), u_direct_falloff (distance / radius where a sample's own elevation starts
-// to fade, and where it is 0), u_azimuths[AZIMUTHS] ((cos, sin) of j pi / AZIMUTHS).
+// to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
@@ -53,7 +53,7 @@ uniform float u_distances[DISTANCES];
 uniform float u_area;
 uniform vec2 u_circle_cut;
 uniform vec2 u_direct_falloff;
-uniform vec2 u_azimuths[AZIMUTHS];  // (cos, sin) of j pi / AZIMUTHS
+uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
 
 #define CIRCLE_MEAN 0
 #define CIRCLE_FAR 1
@@ -104,7 +104,7 @@ float area_occlusion(vec2 uv) {
     ivec2 cell = ivec2(pix) & 1;
     float rank = float(2 * cell.x + 3 * cell.y - 4 * cell.x * cell.y);  // 0 2 / 3 1
 #endif
-    float turn = (rank + 0.5) / float(TILE * TILE) * PI / float(AZIMUTHS);
+    float turn = (rank + 0.5) / float(TILE * TILE) * PI / float(AREA_AZIMUTHS);
     vec2 rot = vec2(cos(turn), sin(turn));
 #endif
     float reach[DISTANCES];
@@ -119,7 +119,7 @@ float area_occlusion(vec2 uv) {
     }
     float sum = 0.0;   // of the sides' occlusion
     float seen = 0.0;  // sides whose farthest sample lies on screen
-    for (int j = 0; j < AZIMUTHS; ++j) {
+    for (int j = 0; j < AREA_AZIMUTHS; ++j) {
         vec2 dir = u_azimuths[j];
 #if TILE > 1
         dir = vec2(dir.x * rot.x - dir.y * rot.y, dir.x * rot.y + dir.y * rot.x);

@@ -1,104 +1,26 @@
-"""`kurv profile`: per-pass GPU timings of AO effects on one scene, headless.
+"""Profiling AO effects on one scene: what `kurv profile` and the Python API's `Session.profile`
+run (tools/commands/profile.py is the command's options and output).
 
 Every effect variant, and the frame without AO (``none``, the reference, always run), is first
-rendered `--warmup` frames alone (shader compilation, texture allocation, the JIT of a CPU
-rasteriser); then `--frames` rounds are timed, each rendering one frame of every variant in turn
+rendered `warmup` frames alone (shader compilation, texture allocation, the JIT of a CPU
+rasteriser); then `frames` rounds are timed, each rendering one frame of every variant in turn
 with a fixed camera and no vsync, each pass timed by the profiler (engine/profiling/profiler.py).
-Every frame's results are read before the next frame starts, so the frames do not overlap: on a CPU
-rasteriser the Python work of one frame never competes with the rasterisation of another. Taking
-turns puts each variant's frames next to the reference's in time, so that their paired differences
-cancel the load changes of a shared machine. The report (tools/profile_report.py) gives per-pass
-medians, the AO passes (the passes the effect adds to the frame), the AO cost (the frame against the
-reference's, over the passes that differ: this also counts work an effect moves into the G-buffer),
-the frame total, ratios to the baseline (SSAO) and the texture memory of the live graph.
-
-The default run is the paper's setup: the dragon at 1280x960, curvature AO (exact and paper
-modes; the fused default, the paper's two passes and the G-buffer pipeline) against SSAO-16,
-HBAO (8x4 and 4x4) and GTAO (its default preset, XeGTAO's high), blur off.
 """
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
-from kurv.tools.options import (
-    add_camera_options,
-    add_radius_option,
-    add_set_option,
-    add_size_option,
-    parse_frame_options,
-)
-from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
-from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants_or_defaults
+from kurv.tools.profile_report import EffectRun, ProfileRun, load_average
+from kurv.tools.variants import Variant, blur_default
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
-OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of `kurv profile`."""
-    p.description = (
-        "Render a scene headless with each AO effect, taking turns frame by frame "
-        "with the frame without AO, and report per-pass GPU times (median, p95, mean), each "
-        "effect's AO passes, its AO cost (the difference to the frame without AO over the "
-        "passes it adds or changes, paired frame by frame), the frame total, the ratio of each "
-        "AO cost to the baseline's and the texture memory of the frame. With no arguments: the "
-        "paper's setup (dragon, 1280x960, curvature AO exact and paper, in each pipeline, "
-        "against SSAO-16, HBAO 8x4 and 4x4 and GTAO, blur off)."
-    )
-    p.add_argument("scene", nargs="?", metavar="SCENE.toml",
-                   help="scene or model file (default: the bundled dragon scene)")
-    p.add_argument("--effects", metavar="LIST",
-                   help="comma-separated AO effects or variants, e.g. "
-                   "'curvature_ao[mode=paper],ssao,hbao[directions=4,steps=4]'; 'none', the "
-                   "frame without AO, is always timed too, as the reference of the AO costs "
-                   f"(default: {','.join(PROFILE_EFFECTS)})")
-    add_size_option(p)
-    add_radius_option(p)
-    p.add_argument("--frames", type=int, default=100, metavar="N",
-                   help="frames timed per effect, in rounds of one frame per effect (default 100)")
-    p.add_argument("--warmup", type=int, default=10, metavar="N",
-                   help="frames rendered and discarded first, per effect (default 10)")
-    p.add_argument("--timer", choices=TIMER_MODES, default="auto",
-                   help="GPU timer: GL_TIME_ELAPSED queries, GL_TIMESTAMP counters with a "
-                   "flush per pass, finish-fenced wall clock, or auto: calibrate and choose "
-                   "(default)")
-    add_set_option(p)
-    add_camera_options(p)
-    p.add_argument("--baseline", default="ssao", metavar="NAME",
-                   help="the variant AO costs are divided by (default: ssao, if profiled)")
-    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
-    p.add_argument("--csv", metavar="PATH",
-                   help="write every sample as CSV (effect, frame, pass, gpu_ms, cpu_ms)")
-    p.add_argument("--plot", metavar="PATH.png", help="write a stacked bar chart of the passes")
-    p.add_argument("--trace", metavar="PATH.json",
-                   help="write a Chrome trace (chrome://tracing, Perfetto): one event per pass "
-                   "per frame")
-
-
-def _check_outputs(args: argparse.Namespace) -> None:
-    for option, suffix in OUTPUTS.items():
-        path = getattr(args, option)
-        if path is not None and Path(path).suffix.lower() != suffix:
-            raise KurvError(f"'{path}' must end with {suffix}", f"--{option}")
-
-
-def _variants(text: str | None) -> list[Variant]:
-    """The --effects list; by default the paper's comparison, less what this build lacks."""
-    variants, skipped = variants_or_defaults(text, PROFILE_EFFECTS)
-    if skipped:
-        print(f"kurv profile: not in this build, skipped: {', '.join(skipped)}", file=sys.stderr)
-    return variants
 
 
 def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
@@ -107,41 +29,17 @@ def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]
     return [*blur_default(variant, overrides), *overrides, *variant.overrides]
 
 
-def run(args: argparse.Namespace) -> int:
-    """Profile every variant, print the tables and write the requested files."""
-    if args.frames < 1:
-        raise KurvError("must be at least 1", "--frames")
-    if args.warmup < 0:
-        raise KurvError("must be 0 or more", "--warmup")
-    _check_outputs(args)
-    variants = _variants(args.effects)
-    if args.effects is not None and args.baseline != "ssao" and not any(
-            v.name == args.baseline for v in _with_reference(variants)):
-        raise KurvError(f"'{args.baseline}' is not among the profiled effects", "--baseline")
-    options = parse_frame_options(args)  # --size, --radius, --set and the camera
-
-    from kurv.tools.api import Session  # GL once the arguments are fine
-
-    with Session() as session:
-        session.set(**options.session_args())
-        session.open(Path(args.scene) if args.scene else None)
-        result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
-                                     timer=args.timer, baseline=args.baseline)
-    write_outputs(result, args)
-    return 0
-
-
 def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
                   overrides: Sequence[Override] = (), frames: int = 100, warmup: int = 10,
                   timer: str = "auto", baseline: str = "ssao") -> ProfileRun:
     """Profile `variants` (the frame without AO is added first) on `scene` (a SceneFile, its
     configuration and camera as they are) with an `OffscreenRenderer`: what `kurv profile` and
     the Python API run. The renderer's profiler is put back afterwards."""
-    from kurv.effects.frame import ao_radius
+    from kurv.effects.frame_settings import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
 
-    variants = _with_reference(variants)
+    variants = with_reference(variants)
     overrides = list(overrides)
     load_before = load_average()
     previous = offscreen.renderer.profiler
@@ -176,7 +74,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         baseline=baseline, runs=runs, reference=NO_EFFECT, cpu=cpu)
 
 
-def _with_reference(variants: list[Variant]) -> list[Variant]:
+def with_reference(variants: list[Variant]) -> list[Variant]:
     """The variants plus the frame without AO (first, unless listed): every AO cost is a
     difference against it."""
     if any(v.name == NO_EFFECT for v in variants):
