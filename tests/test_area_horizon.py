@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.effects.curvature_ao import MAX_OFFSET, CurvatureAO
 from kurv.engine.params import Override
 from kurv.engine.reference import perceptual
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.reference_ao import ReferenceSettings, trace_occlusion
 from kurv.engine.scene import stress
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SIZE = (320, 240)
@@ -26,7 +26,7 @@ INTERLEAVES = ("off", "2x2", "4x4")
 def _render(render, scene, *settings, size=SIZE):
     overrides = [Override.parse(s) for s in ("curvature_ao.scale=area", *settings)]
     if not isinstance(scene, SceneFile):
-        scene = SceneFile.load(scene, pipeline())
+        scene = SceneFile.load(scene, default_config())
     result = render(scene, exports=("ao_raw",), size=size, effect="curvature_ao",
                     overrides=overrides)
     return result.arrays["ao_raw"].astype(np.float64), result.camera
@@ -42,7 +42,7 @@ def _stress(name: str, folder):
     """A stress scene of engine/scene/stress.py, its scene file and its visible surface."""
     built = stress.scene(name)
     path = stress.write_scene(built, folder, SIZE)
-    scene = SceneFile.load(path, pipeline())
+    scene = SceneFile.load(path, default_config())
     rays = RayScene.from_scene(load_model(scene.model))
     return built, scene, rays
 
