@@ -10,9 +10,11 @@ the repository's scene and model files, and the models under ``--models``), each
 and 3x its radius, are compared like `kurv compare` (tools/comparison.py: the raw estimators,
 blur off) with every effect of SUITE_EFFECTS; each effect is also rendered *as used* (its own
 blur default, the denoiser on where it has one). Scores per effect: the compare measures (MAE,
-RMSE, bias, SSIM, artefact, temporal with ``--temporal``, per region), and ꟻLIP and the echo
-measure (engine/reference/perceptual.py) of both images; on the orb scenes the roundness of the
-contact shadow. The references come from the on-disk cache when they were traced before.
+RMSE, bias, SSIM, artefact, the echo measure, temporal with ``--temporal``, per region) of the
+raw image, and MAE, RMSE, bias, ꟻLIP and echo of the image as used (engine/reference/
+perceptual.py; ꟻLIP of the raw image is left null: it costs a second per image); on the orb
+scenes the roundness of the contact shadow. The references come from the on-disk cache when
+they were traced before.
 
 Writes into ``--out`` (default quality-suite/): suite.json (every score), summary.md (the
 summary per set and the per-case tables), contact-<set>.png (per case the reference and each
@@ -74,7 +76,8 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
     radius = reference_radius(offscreen) * case.scale
     start = time.perf_counter()
     result = compare(offscreen, scene, variants, size=size, radius=radius, spp=options["spp"],
-                     progress=False, orbit=options["temporal"], workers=options["workers"])
+                     progress=False, orbit=options["temporal"], workers=options["workers"],
+                     flip=False)  # ꟻLIP of the images as used, below (a second each)
     scored = result.labels > 0
     reference = result.reference.ao
     entry: dict[str, Any] = {
@@ -84,6 +87,7 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
         "pixels": int(scored.sum()), "reference_cached": result.reference.cached,
         "effects": {}}
     used_images = {}
+    edges = perceptual.reference_edges(reference, result.geometry)
     for v in variants:
         raw = result.images[v.name]
         if v.effect == NO_AO:
@@ -93,12 +97,10 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
                 *v.overrides, Override(v.effect, "radius", repr(radius))])
             used = offscreen.render(exports=("ao",)).arrays["ao"]
         used_images[v.name] = used
-        scores = dict(result.scores[v.name])
-        scores["flip"] = perceptual.flip(raw, reference, scored, result.geometry)
-        scores["echo"] = perceptual.echo(raw, reference, result.geometry, scored)
+        scores = dict(result.scores[v.name])  # the raw estimator's, echo included
         used_stats = _error_stats(used, reference, scored)
         used_stats["flip"] = perceptual.flip(used, reference, scored, result.geometry)
-        used_stats["echo"] = perceptual.echo(used, reference, result.geometry, scored)
+        used_stats["echo"] = perceptual.echo(used, reference, result.geometry, scored, edges)
         scores["used"] = used_stats
         entry["effects"][v.name] = scores
     if contact is not None:

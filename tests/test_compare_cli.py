@@ -93,8 +93,11 @@ def test_compare_writes_the_documented_json(constant_ao, tmp_path, capsys):
                                      "constant_ao[dark]"]
     for name, level in zip(data["effects"], (0.25, 0.5, 0.75), strict=True):
         scores = data["effects"][name]
-        assert set(scores) == {"mae", "rmse", "bias", "ssim", "artefact", "temporal", "regions"}
+        assert set(scores) == {"mae", "rmse", "bias", "ssim", "artefact", "flip", "echo",
+                               "temporal", "regions"}
         assert scores["artefact"] == pytest.approx(0.0, abs=1e-6)  # a constant error is smooth
+        assert scores["echo"] == 0.0  # and has no edges
+        assert 0 < scores["flip"] < 1
         assert scores["temporal"] is None  # no --temporal
         assert set(scores["regions"]) == {"smooth", "crease", "contact"}
         for key in ("mae", "rmse", "bias"):

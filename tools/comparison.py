@@ -3,7 +3,8 @@ run.
 
 Renders each effect (or variant, see tools/variants.py) with its `radius` parameter set to the
 same world-space radius, traces the reference at that radius (tools/reference.py; cached), and
-scores per effect MAE, RMSE, bias, SSIM and the artefact measure over the scored pixels, and
+scores per effect MAE, RMSE, bias, SSIM, the artefact measure, ꟻLIP and the echo measure over
+the scored pixels, and
 MAE, RMSE and bias per region (engine/reference/metrics.py, engine/reference/regions.py;
 docs/quality.md explains the method). With `orbit` views (``--temporal N``) it also renders and
 traces the views
@@ -63,7 +64,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
             size: tuple[int, int] | None = None, radius: float | None = None,
             spp: int = DEFAULT_SPP, weighting: str = "cosine",
             overrides: Sequence[Override] = (), workers: int | None = None,
-            cache: bool = True, progress: bool = True, orbit: int = 0) -> Comparison:
+            cache: bool = True, progress: bool = True, orbit: int = 0,
+            flip: bool = True) -> Comparison:
     """Render every variant, trace the reference and score them (see the module docstring).
 
     Args:
@@ -80,6 +82,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         progress: show a progress bar while tracing.
         orbit: views of the temporal error (0: none; else at least 2, engine/reference/
             temporal.py); the scores other than ``temporal`` are those of the first view.
+        flip: score ꟻLIP (engine/reference/perceptual.py; about a second per effect at
+            640x480); False leaves it None.
 
     Raises:
         KurvError: for a variant, radius or setting that cannot run (before anything renders).
@@ -119,7 +123,7 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
                         orbit=orbit if orbit >= 2 else 0)
     for v in variants:
         result.images[v.name] = images[v.name]
-        scores = evaluate(images[v.name], reference.ao, labels, geometry)
+        scores = evaluate(images[v.name], reference.ao, labels, geometry, flip=flip)
         scores["temporal"] = None
         if result.orbit:
             scores["temporal"] = temporal_error(
@@ -169,7 +173,7 @@ def score_tables(result: Comparison) -> list[Table]:
     regions = Table(title="per region: MAE and bias", caption=f"pixels: {counts}")
     for table in (overall, regions):
         table.add_column("effect", style="bold", no_wrap=True)
-    columns = ["MAE", "RMSE", "bias", "SSIM", "artefact"]
+    columns = ["MAE", "RMSE", "bias", "SSIM", "artefact", "FLIP", "echo"]
     if result.orbit:
         columns.append("temporal")
         overall.caption = f"{overall.caption} Temporal error over {result.orbit} views 1° apart."
@@ -180,7 +184,7 @@ def score_tables(result: Comparison) -> list[Table]:
         regions.add_column(f"{name} bias", justify="right")
     for label, m in result.scores.items():
         cells = [_fmt(m["mae"]), _fmt(m["rmse"]), _fmt(m["bias"], signed=True),
-                 _fmt(m["ssim"]), _fmt(m["artefact"])]
+                 _fmt(m["ssim"]), _fmt(m["artefact"]), _fmt(m["flip"]), _fmt(m["echo"])]
         if result.orbit:
             cells.append(_fmt(m["temporal"]))
         overall.add_row(escape(label), *cells)

@@ -14,6 +14,7 @@ e = estimate - reference on the scored pixels (engine/reference/regions.py):
   nor dilutes): the part of the error at spatial frequencies a blurred estimate would not have.
   Per-triangle facets, one-pixel speckle and sampling noise raise it; a smooth bias does not.
   The reference's own noise is in it too, equally for every effect.
+* flip and echo: ꟻLIP and the false hard edges of engine/reference/perceptual.py (issue 19).
 
 Empty selections give None (JSON null), never NaN.
 """
@@ -77,20 +78,25 @@ def artefact(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray,
 
 
 def evaluate(estimate: np.ndarray, reference: np.ndarray, labels: np.ndarray,
-             geometry: np.ndarray) -> dict:
-    """All metrics of one effect: ``{"mae", "rmse", "bias", "ssim", "artefact",
-    "regions": {...}}``.
+             geometry: np.ndarray, flip: bool = True) -> dict:
+    """All metrics of one effect: ``{"mae", "rmse", "bias", "ssim", "artefact", "flip",
+    "echo", "regions": {...}}``.
 
     Args:
         estimate: the effect's A, (h, w).
         reference: the reference A, (h, w).
         labels: region labels from `engine.regions.classify` (0 = not scored).
         geometry: (h, w) bool, pixels with geometry (for the SSIM windows).
+        flip: compute ꟻLIP (about a second per 640x480 image); False gives None.
     """
+    from kurv.engine.reference import perceptual
+
     scored = labels > 0
     result: dict[str, Any] = dict(error_stats(estimate, reference, scored))
     result["ssim"] = masked_ssim(estimate, reference, geometry, scored)
     result["artefact"] = artefact(estimate, reference, geometry, scored)
+    result["flip"] = perceptual.flip(estimate, reference, scored, geometry) if flip else None
+    result["echo"] = perceptual.echo(estimate, reference, geometry, scored)
     result["regions"] = {name: error_stats(estimate, reference, labels == i + 1)
                          for i, name in enumerate(REGIONS)}
     return result

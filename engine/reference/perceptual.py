@@ -59,36 +59,42 @@ def _filled(values: np.ndarray, geometry: np.ndarray) -> np.ndarray:
     return values.astype(np.float64)[tuple(index)]
 
 
-def scale_normalised_gradient(values: np.ndarray, geometry: np.ndarray,
-                              sigma: float) -> np.ndarray:
-    """sigma |grad (G_sigma * values)| with the background filled from the geometry (Lindeberg's
-    normalisation: a step of contrast c peaks at c / sqrt(2 pi) at every sigma, while sampling
-    noise falls as 1 / sigma)."""
-    return sigma * ndimage.gaussian_gradient_magnitude(_filled(values, geometry), sigma)
+def scale_normalised_gradient(filled: np.ndarray, sigma: float) -> np.ndarray:
+    """sigma |grad (G_sigma * filled)| (Lindeberg's normalisation: a step of contrast c peaks at
+    c / sqrt(2 pi) at every sigma, while sampling noise falls as 1 / sigma); `filled` is an
+    image through `_filled`."""
+    return sigma * ndimage.gaussian_gradient_magnitude(filled, sigma)
 
 
-def edge_excess(estimate: np.ndarray, reference: np.ndarray,
-                geometry: np.ndarray) -> np.ndarray:
+def reference_edges(reference: np.ndarray, geometry: np.ndarray) -> np.ndarray:
+    """The reference's edge strength near each pixel: the maximum over a (2t + 1)^2 window
+    (t = ECHO_TOLERANCE) of its scale-normalised gradient at ECHO_REFERENCE_SIGMA = 2 pixels,
+    where its sampling noise is averaged. The window lets an edge the reference has lie a few
+    pixels off in the estimate. (One array per reference: pass it to `echo` for every effect.)"""
+    s_ref = scale_normalised_gradient(_filled(reference, geometry), ECHO_REFERENCE_SIGMA)
+    return ndimage.maximum_filter(s_ref, size=2 * ECHO_TOLERANCE + 1)
+
+
+def edge_excess(estimate: np.ndarray, edges: np.ndarray, geometry: np.ndarray) -> np.ndarray:
     """Per pixel, how much sharper the estimate's edges are than the reference's anywhere near
-    (>= 0): s_E - max over a (2t + 1)^2 window of s_R.
+    (>= 0): (s_E - `edges`) x the estimate's coherence.
 
     s_E is the smaller of the estimate's scale-normalised gradients at sigma = 1 and 2 pixels:
     a step keeps its height at both (and the narrow profile of sigma = 1), grain and soft ramps
-    lose at one of them. s_R is the reference's at ECHO_REFERENCE_SIGMA = 2, where its sampling
-    noise is averaged; the window (ECHO_TOLERANCE) lets an edge the reference has lie a few
-    pixels off."""
-    s_est = np.minimum(scale_normalised_gradient(estimate, geometry, ECHO_SIGMA),
-                       scale_normalised_gradient(estimate, geometry, 2 * ECHO_SIGMA))
-    s_ref = scale_normalised_gradient(reference, geometry, ECHO_REFERENCE_SIGMA)
-    excess = s_est - ndimage.maximum_filter(s_ref, size=2 * ECHO_TOLERANCE + 1)
-    return np.maximum(excess, 0.0) * coherence(estimate, geometry)
+    lose at one of them. `edges` is `reference_edges`. The coherence (below) keeps edges and
+    drops what is left of grain."""
+    filled = _filled(estimate, geometry)
+    s_est = np.minimum(scale_normalised_gradient(filled, ECHO_SIGMA),
+                       scale_normalised_gradient(filled, 2 * ECHO_SIGMA))
+    return np.maximum(s_est - edges, 0.0) * coherence(filled)
 
 
-def coherence(values: np.ndarray, geometry: np.ndarray) -> np.ndarray:
+def coherence(filled: np.ndarray) -> np.ndarray:
     """((l1 - l2) / (l1 + l2))^2 of the structure tensor (the gradients at ECHO_SIGMA, averaged
     over a Gaussian window of ECHO_COHERENCE_SIGMA): about 1 along an edge, where the gradients
-    agree in direction, and small in grain, whose gradients point every way (0 where flat)."""
-    a = _filled(values, geometry)
+    agree in direction, and small in grain, whose gradients point every way (0 where flat);
+    `filled` is an image through `_filled`."""
+    a = filled
     gy = ndimage.gaussian_filter(a, ECHO_SIGMA, order=(1, 0))
     gx = ndimage.gaussian_filter(a, ECHO_SIGMA, order=(0, 1))
     jxx, jyy, jxy = (ndimage.gaussian_filter(p, ECHO_COHERENCE_SIGMA)
@@ -99,11 +105,14 @@ def coherence(values: np.ndarray, geometry: np.ndarray) -> np.ndarray:
 
 
 def echo_edges(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray,
-               mask: np.ndarray) -> np.ndarray:
+               mask: np.ndarray, edges: np.ndarray | None = None) -> np.ndarray:
     """The excess (`edge_excess`) on the pixels of `mask` that belong to a false edge: a
     connected run of pixels whose excess passes ECHO_FLOOR, at least ECHO_MIN_LENGTH pixels
-    long (its bounding box's longer side); 0 elsewhere."""
-    excess = np.where(mask, edge_excess(estimate, reference, geometry), 0.0)
+    long (its bounding box's longer side); 0 elsewhere. `edges`: `reference_edges` of
+    `reference`, computed here when None."""
+    if edges is None:
+        edges = reference_edges(reference, geometry)
+    excess = np.where(mask, edge_excess(estimate, edges, geometry), 0.0)
     components, count = ndimage.label(excess > ECHO_FLOOR, structure=np.ones((3, 3)))
     if count == 0:
         return excess * 0.0
@@ -114,7 +123,7 @@ def echo_edges(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray
 
 
 def echo(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray,
-         mask: np.ndarray) -> float | None:
+         mask: np.ndarray, edges: np.ndarray | None = None) -> float | None:
     """False hard edges: the summed excess gradient of `echo_edges`, divided by the image width.
 
     Across an edge the excess gradient sums to about its contrast less the reference's slope,
@@ -123,12 +132,12 @@ def echo(estimate: np.ndarray, reference: np.ndarray, geometry: np.ndarray,
     """
     if not mask.any():
         return None
-    return float(echo_edges(estimate, reference, geometry, mask).sum() / mask.shape[1])
+    return float(echo_edges(estimate, reference, geometry, mask, edges).sum() / mask.shape[1])
 
 
 def contact_symmetry(ao: np.ndarray, points: np.ndarray, mask: np.ndarray, centre,
                      normal, distance: float, width: float,
-                     bins: int = 32) -> dict[str, float] | None:
+                     bins: int = 48) -> dict[str, float] | None:
     """How round a contact shadow is at `distance` from its centre.
 
     The pixels of `mask` whose surface point (`points`, (h, w, 3) world units) lies in the plane

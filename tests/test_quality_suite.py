@@ -1,0 +1,299 @@
+"""The quality suite's parts: the perceptual measures on constructed images, the tune/check split,
+the stress scenes' geometry and two of their references against known values (issue 19).
+
+No GL: the measures are numpy, the references Embree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kurv.benchmarks import quality_cases
+from kurv.engine.reference import perceptual
+from kurv.engine.reference.raytrace import Triangles
+from kurv.engine.reference.reference_ao import ReferenceSettings, compute_reference
+from kurv.engine.scene import stress
+from kurv.engine.scene.camera import Camera
+
+H, W = 240, 320
+Y, X = np.mgrid[0:H, 0:W]
+GEOMETRY = np.ones((H, W), bool)
+SMOOTH = 0.2 + 0.1 * np.sin(X / 40.0) * np.cos(Y / 50.0)  # a reference without hard edges
+DISC = (X - 160) ** 2 + (Y - 120) ** 2 < 60 ** 2  # a silhouette 60 pixels in radius
+
+
+def _noisy(values: np.ndarray, spp: int, seed: int) -> np.ndarray:
+    """`values` with the binomial noise of a `spp`-ray reference."""
+    rng = np.random.default_rng(seed)
+    return np.clip(values + rng.normal(0, np.sqrt(values * (1 - values) / spp)), 0, 1)
+
+
+# -- echo ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("contrast", [0.1, 0.2])
+def test_echo_scores_a_shifted_silhouette_step(contrast):
+    """A disc's outline stamped as a step of `contrast` onto a smooth surface (the offset disc
+    of a silhouette echo): contrast x length / width is 0.118 and 0.236; the measure keeps
+    about half of the first and two thirds of the second (the floor and the reference's noise
+    take the rest)."""
+    reference = _noisy(SMOOTH, 64, 1)
+    estimate = SMOOTH + contrast * DISC
+    score = perceptual.echo(estimate, reference, GEOMETRY, GEOMETRY)
+    ideal = contrast * 2 * np.pi * 60 / W
+    assert 0.4 * ideal < score < 1.05 * ideal
+
+
+@pytest.mark.parametrize("sigma", [0.02, 0.05, 0.1])
+def test_echo_ignores_zero_mean_grain(sigma):
+    reference = _noisy(SMOOTH, 64, 2)
+    grain = np.random.default_rng(3).normal(0, sigma, SMOOTH.shape)
+    assert perceptual.echo(np.clip(SMOOTH + grain, 0, 1), reference, GEOMETRY, GEOMETRY) \
+        < 0.002
+
+
+@pytest.mark.parametrize("offset", [0, 1, 2])
+def test_echo_ignores_a_crease_the_reference_has(offset):
+    """The reference has a step of 0.2 along a line and along a circle (a crease, a contact);
+    the estimate has it too, up to `offset` pixels off."""
+    step = 0.2 * (X > 150) + 0.15 * DISC
+    reference = _noisy(np.clip(SMOOTH + step, 0, 1), 64, 4)
+    moved = 0.2 * (X > 150 + offset) + 0.15 * DISC
+    assert perceptual.echo(np.clip(SMOOTH + moved, 0, 1), reference, GEOMETRY,
+                           GEOMETRY) < 0.002
+
+
+def test_echo_counts_only_the_scored_pixels():
+    reference = _noisy(SMOOTH, 64, 5)
+    estimate = SMOOTH + 0.2 * DISC
+    left = X < 160
+    full = perceptual.echo(estimate, reference, GEOMETRY, GEOMETRY)
+    half = perceptual.echo(estimate, reference, GEOMETRY, left)
+    assert 0.35 * full < half < 0.65 * full
+    assert perceptual.echo(estimate, reference, GEOMETRY, np.zeros_like(GEOMETRY)) is None
+
+
+# -- FLIP ------------------------------------------------------------------------------------
+
+
+def test_flip_of_identical_images_is_zero_and_grows_with_the_error():
+    assert perceptual.flip(SMOOTH, SMOOTH, GEOMETRY) == 0.0
+    small = perceptual.flip(SMOOTH + 0.02, SMOOTH, GEOMETRY)
+    large = perceptual.flip(SMOOTH + 0.1, SMOOTH, GEOMETRY)
+    assert 0 < small < large < 1
+    assert perceptual.flip(SMOOTH, SMOOTH, np.zeros_like(GEOMETRY)) is None
+
+
+# -- contact-shadow symmetry -------------------------------------------------------------------
+
+
+def _floor_points(extent: float = 2.0) -> np.ndarray:
+    """A (H, W, 3) grid of points on the floor y = 0, x and z in [-extent, extent]."""
+    xs = np.linspace(-extent, extent, W)
+    zs = np.linspace(-extent * H / W, extent * H / W, H)
+    x, z = np.meshgrid(xs, zs)
+    return np.stack([x, np.zeros_like(x), z], axis=-1)
+
+
+def _shadow(points: np.ndarray, lobes: int = 0, depth: float = 0.0) -> np.ndarray:
+    d = np.hypot(points[..., 0], points[..., 2])
+    angle = np.arctan2(points[..., 2], points[..., 0])
+    return 0.4 * np.exp(-d) * (1 + depth * np.cos(lobes * angle))
+
+
+def test_symmetry_of_a_round_shadow_is_zero():
+    points = _floor_points()
+    result = perceptual.contact_symmetry(_shadow(points), points, GEOMETRY, (0, 0, 0),
+                                         (0, 1, 0), distance=1.0, width=0.1)
+    assert result is not None and result["sectors"] == 48
+    assert result["mean"] == pytest.approx(0.4 * np.exp(-1.0), rel=0.01)
+    assert result["spread"] < 0.03
+
+
+def test_symmetry_of_an_eight_lobed_flower_is_its_peak_to_peak():
+    """A = 0.4 e^-d (1 + 0.3 cos 8 phi): 48 sectors, 6 per lobe, each averaging a sixth of a
+    period (a factor sin(pi / 6) / (pi / 6) = 0.955), their centres at worst 30 degrees of phase
+    from a lobe's peak (cos 30 = 0.866): the peak-to-peak is 0.50 to 0.57 of the mean, the
+    ideal 0.6."""
+    points = _floor_points()
+    result = perceptual.contact_symmetry(_shadow(points, 8, 0.3), points, GEOMETRY, (0, 0, 0),
+                                         (0, 1, 0), distance=1.0, width=0.1)
+    assert result is not None
+    assert 0.48 < result["spread"] < 0.6
+    assert result["spread"] > 0.15  # far outside the target
+
+
+def test_symmetry_needs_the_ring_on_screen():
+    points = _floor_points(extent=0.5)  # the ring at distance 1 lies off the grid
+    assert perceptual.contact_symmetry(_shadow(points), points, GEOMETRY, (0, 0, 0), (0, 1, 0),
+                                       distance=1.0, width=0.1) is None
+
+
+# -- the split ---------------------------------------------------------------------------------
+
+
+def test_split_is_deterministic_and_both_sets_hold_stress_and_model_cases():
+    first, second = quality_cases.cases(), quality_cases.cases()
+    assert [(c.name, c.source.set) for c in first] == [(c.name, c.source.set) for c in second]
+    for which in quality_cases.SETS:
+        chosen = quality_cases.cases(which)
+        assert {c.source.kind for c in chosen} == {"stress", "model"}
+        assert all(c.source.set == which for c in chosen)
+    assert len(quality_cases.cases("tune")) + len(quality_cases.cases("check")) == len(first)
+
+
+def test_split_keeps_a_source_and_a_model_group_together():
+    sets_of: dict[str, set[str]] = {}
+    for c in quality_cases.cases():
+        sets_of.setdefault(c.source.group, set()).add(c.source.set)
+    assert all(len(s) == 1 for s in sets_of.values())  # every radius, scene and copy
+    scales = {c.scale for c in quality_cases.cases() if c.source.name == "scene/default"}
+    assert scales == set(quality_cases.RADIUS_SCALES)
+
+
+def test_split_rule_values():
+    """The rule of docs/quality.md, spelled out: models by the salted hash of their group,
+    stress instances alternating within their family."""
+    assert quality_cases.model_group(stress.Path("assets/sponza/sponza_s_lod4.glb")) \
+        == "sponzaslod4"
+    assert quality_cases.model_set("dragon") == "check"
+    assert quality_cases.model_set("sponzaslod4") == "tune"
+    by_family: dict[str, list[str]] = {}
+    for s in quality_cases.stress_sources():
+        by_family.setdefault(stress.scene(s.stress).family, []).append(s.set)
+    for family, sets in by_family.items():
+        assert sets == [quality_cases.SETS[i % 2] for i in range(len(sets))], family
+        assert len(set(sets)) == 2, family  # every failure class in both sets
+    groups = {s.group for s in quality_cases.model_sources()}
+    check = sum(quality_cases.model_set(g) == "check" for g in groups)
+    assert abs(2 * check - len(groups)) <= 1  # the salt balances the repository's models
+
+
+# -- the stress scenes' geometry -----------------------------------------------------------------
+
+
+def _vertices(scene: stress.StressScene, prefix: str) -> np.ndarray:
+    return np.concatenate([np.asarray(m.vertices) for m in scene.meshes
+                           if m.metadata["name"].startswith(prefix)])
+
+
+@pytest.mark.parametrize("pitch", stress.FAMILIES["fins"][1])
+def test_fins_pitch_and_gap(pitch):
+    scene = stress.fins(pitch)
+    centres = sorted(np.asarray(m.vertices)[:, 0].mean() for m in scene.meshes
+                     if m.metadata["name"].startswith("fin"))
+    assert np.allclose(np.diff(centres), pitch)
+    fin = _vertices(scene, "fin0")
+    thickness = fin[:, 0].max() - fin[:, 0].min()
+    assert thickness == pytest.approx(pitch / 4)
+    assert scene.facts["gap"] == pytest.approx(pitch - thickness)
+    assert fin[:, 1].min() == 0 and fin[:, 1].max() == pytest.approx(1.0)
+
+
+def test_gaps_of_the_plate_orb_rings_recess_and_rod():
+    for gap in stress.FAMILIES["plate"][1]:
+        assert _vertices(stress.plate(gap), "plate")[:, 1].min() == pytest.approx(gap)
+    for gap in stress.FAMILIES["orb"][1]:
+        orb = _vertices(stress.orb(gap), "orb")
+        assert orb[:, 1].min() == pytest.approx(gap, abs=1e-9)
+        assert np.linalg.norm(orb - [0, 0.5 + gap, 0], axis=1) == pytest.approx(0.5)
+    for proud in stress.FAMILIES["rings"][1]:
+        ring = _vertices(stress.rings(proud), "ring0")
+        assert np.hypot(ring[:, 0], ring[:, 2]).max() - 1.5 == pytest.approx(proud)
+    for depth in stress.FAMILIES["recess"][1]:
+        assert _vertices(stress.recess(depth), "lid")[:, 1].max() == pytest.approx(2.0 - depth)
+    for distance in stress.FAMILIES["rod"][1]:
+        rod = _vertices(stress.rod(distance), "rod")
+        assert rod[:, 2].mean() == pytest.approx(distance, abs=1e-9)
+        assert rod[:, 2].min() == pytest.approx(distance - 0.1)
+
+
+def test_stress_scenes_have_unit_normals_agreeing_with_their_winding():
+    for scene in stress.all_scenes():
+        for mesh in scene.meshes:
+            n = np.asarray(mesh.vertex_normals)
+            assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+            v = np.asarray(mesh.vertices)[np.asarray(mesh.faces)]
+            cross = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+            assert (np.einsum("ij,ij->i", cross, n[mesh.faces].mean(axis=1)) > 0).all(), \
+                (scene.name, mesh.metadata["name"])
+
+
+def test_write_scene_gives_a_scene_file_kurv_reads(tmp_path):
+    from kurv.effects import pipeline
+    from kurv.engine.scene.scene_file import SceneFile
+
+    path = stress.write_scene(stress.orb(0.05), tmp_path)
+    loaded = SceneFile.load(path, pipeline())
+    assert loaded.model == tmp_path / "orb-g0.05.glb" and loaded.model.is_file()
+    assert loaded.camera is not None and tuple(loaded.camera["up"]) == (0.0, 0.0, -1.0)
+
+
+# -- references of two stress scenes against known values ------------------------------------------
+
+
+def _reference(scene: stress.StressScene, size=(160, 120), spp=128, radius=1.0):
+    vertices, faces, offset = [], [], 0
+    for mesh in scene.meshes:
+        vertices.append(np.asarray(mesh.vertices, np.float32))
+        faces.append(np.asarray(mesh.faces) + offset)
+        offset += len(mesh.vertices)
+    triangles = Triangles(np.concatenate(vertices), np.concatenate(faces).astype(np.int32))
+    camera = Camera(**{k: tuple(v) if isinstance(v, list) else v
+                       for k, v in scene.camera.items()})
+    return compute_reference(triangles, camera, size, ReferenceSettings(radius, spp))
+
+
+def slot_floor_occlusion(offset: np.ndarray, gap: float, height: float,
+                         radius: float, n: int = 1000) -> np.ndarray:
+    """Cosine-weighted occlusion within `radius` of a point on the floor of an infinitely long
+    slot `gap` wide between walls `height` tall, `offset` from its middle: by Malley's method a
+    direction is (x, sqrt(1 - x^2 - y^2), y) for (x, y) uniform on the unit disk (x across the
+    slot); it meets the wall x = a (a = gap / 2 - offset on the side x > 0) after t = a / |x|
+    and is blocked when t <= radius and the height t cos(theta) <= height. Midpoint rule on an
+    n x n grid over the disk."""
+    u = (np.arange(n) + 0.5) / n * 2 - 1
+    x, y = np.meshgrid(u, u)
+    inside = x * x + y * y < 1
+    x, cos = x[inside], np.sqrt(1 - x[inside] ** 2 - y[inside] ** 2)
+    out = []
+    for o in np.atleast_1d(offset):
+        a = np.where(x > 0, gap / 2 - o, gap / 2 + o)
+        t = a / np.maximum(np.abs(x), 1e-12)
+        out.append(np.mean((t <= radius) & (t * cos <= height)))
+    return np.array(out)
+
+
+def test_reference_on_the_floor_of_a_slot_between_fins():
+    """fins-p0.5: slots 0.375 wide between fins 1 tall; at r = 1 the slot floor's occlusion is
+    the closed form above (0.76 in the middle), on average within 3 standard errors."""
+    scene = stress.fins(0.5)
+    ref = _reference(scene)
+    points = ref.hits.points
+    gap = scene.facts["gap"]
+    # the floor between the fins (at x = +-0.25, +-0.75, ..., +-2.75), 1.5 from their ends
+    floor = (ref.hits.mask & (np.abs(points[..., 1]) < 1e-4) & (np.abs(points[..., 0]) < 2.6)
+             & (np.abs(points[..., 2]) < 1.5))
+    offset = points[..., 0] - np.round(points[..., 0] / 0.5) * 0.5  # from the slot's middle
+    middle = floor & (np.abs(offset) < gap / 2 - 0.02)
+    assert middle.sum() > 50
+    table = np.linspace(-gap / 2, gap / 2, 41)  # the closed form is smooth in the offset
+    exact = np.interp(offset[middle], table, slot_floor_occlusion(table, gap, 1.0, 1.0))
+    measured = ref.ao[middle]
+    assert exact.min() > 0.4  # the floor of a deep slot is occluded
+    se = np.sqrt(np.mean(exact * (1 - exact)) / 128 / middle.sum())
+    assert abs(measured.mean() - exact.mean()) < 3 * se + 0.005
+
+
+def test_reference_on_a_wall_beyond_the_radius_of_a_rod_is_open():
+    """rod-s1.5: the rod's surface is 1.4 from the wall, so at r = 1 no ray from the wall reaches
+    it (and at r = 3 the wall behind the rod is occluded)."""
+    scene = stress.rod(1.5)
+    near = _reference(scene)
+    wall = near.hits.mask & (np.abs(near.hits.points[..., 2]) < 1e-4)
+    assert wall.sum() > 5000
+    assert near.ao[wall].max() == 0.0
+    far = _reference(scene, radius=3.0)
+    behind = wall & (np.abs(far.hits.points[..., 0]) < 0.2)
+    assert far.ao[behind].mean() > 0.02
