@@ -410,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.jobs < 1 or not 16 <= args.spp <= 65535:
             raise KurvError("--jobs must be at least 1 and --spp 16 to 65535", "--jobs")
     except (KurvError, ValueError) as err:
-        print(f"quality_suite: {err}", file=sys.stderr)
+        print(f"kurv: {err}", file=sys.stderr)
         return 2
     chosen = cases(args.which, [f.resolve() for f in args.models], scales)
     if args.only:

@@ -297,3 +297,37 @@ def test_reference_on_a_wall_beyond_the_radius_of_a_rod_is_open():
     far = _reference(scene, radius=3.0)
     behind = wall & (np.abs(far.hits.points[..., 0]) < 0.2)
     assert far.ao[behind].mean() > 0.02
+
+
+# -- the suite on one case (GL) -------------------------------------------------------------------
+
+
+def test_suite_scores_one_stress_case(offscreen, gl, tmp_path):
+    """rod-s1 at 1x: `none` scores the reference's mean as MAE (its bias is minus that), GTAO
+    as used (denoised) differs from its raw image, and the row of the contact sheet has a tile
+    per effect after the reference's."""
+    from kurv.benchmarks import quality_suite
+    from kurv.effects import registry
+    from kurv.tools.variants import parse_variants
+
+    case = next(c for c in quality_cases.cases() if c.name == "stress/rod-s1@1x")
+    variants = parse_variants("gtao,none", registry())
+    options = {"size": (96, 72), "spp": 32, "temporal": 0, "workers": 1}
+    entry, row = quality_suite.case_scores(offscreen, case, variants, options, tmp_path)
+    assert entry["set"] == "check" and entry["radius"] == 1.0 and entry["pixels"] > 1000
+    none = entry["effects"]["none"]
+    assert none["mae"] == pytest.approx(entry["reference_mean"], abs=1e-6)
+    assert none["bias"] == pytest.approx(-entry["reference_mean"], abs=1e-6)
+    assert none["used"]["mae"] == none["mae"] and none["flip"] is None
+    gtao = entry["effects"]["gtao"]
+    assert gtao["used"]["mae"] != gtao["mae"]  # the denoiser ran
+    assert 0 < gtao["used"]["flip"] < 1 and 0 < none["used"]["flip"] < 1
+    assert row.shape == (quality_suite.TILE[1], 3 * quality_suite.TILE[0], 3)
+
+
+def test_suite_refuses_bad_options_in_one_line(capsys):
+    from kurv.benchmarks import quality_suite
+
+    assert quality_suite.main(["--radii", "1,-2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("kurv: --radii:")
