@@ -16,7 +16,8 @@ perceptual.py; ꟻLIP of the raw image is left null: it costs a second per image
 scenes the roundness of the contact shadow. The references come from the on-disk cache when
 they were traced before.
 
-Writes into ``--out`` (default quality-suite/): suite.json (every score), summary.md (the
+Writes into ``--out`` (default quality-suite/): suite.json (every score), headline.json (the
+same without the per-region scores, compact), summary.md (the
 summary per set and the per-case tables), contact-<set>.png (per case the reference and each
 effect's error map) and rows/<case>.png; prints the summary tables. docs/quality.md "The
 quality suite" documents the method, the split and the measures.
@@ -45,6 +46,7 @@ from kurv.benchmarks.quality_cases import RADIUS_SCALES, SETS, Case, cases
 SUITE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
                  "hbao[directions=4,steps=4]", "gtao[low]", "gtao", "gtao[mode=bitmask]", "none")
 BASELINES = ("gtao", "hbao")  # what the summary compares every effect with: GTAO high, HBAO 8x4
+RATIO_EPSILON = 1e-3  # MAE ratios are (a + eps) / (b + eps): cases both get right are 1, not 0/0
 ERROR_LIMIT = 0.3  # the contact sheet's colour scale: error -0.3 (blue) to +0.3 (red)
 TILE = (128, 96)  # pixels per image on the contact sheet
 SYMMETRY_DISTANCE = 0.35  # the orb's shadow is read at orb radius + this x the AO radius ...
@@ -223,11 +225,15 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
             temporal = [e["effects"][name]["temporal"] for e in chosen]
             if all(t is not None for t in temporal):
                 row["temporal"] = float(np.mean(temporal))
+                row["temporal_lowest"] = sum(  # cases where no other effect (but none) is lower
+                    e["effects"][name]["temporal"] <= min(
+                        m["temporal"] for n, m in e["effects"].items() if n != "none") + 1e-9
+                    for e in chosen)
             for base in BASELINES:
                 if base not in effects:
                     continue
                 ref = np.array([e["effects"][base]["mae"] for e in chosen], float)
-                ratio = mae / np.maximum(ref, 1e-6)
+                ratio = (mae + RATIO_EPSILON) / (ref + RATIO_EPSILON)
                 flip_b = [e["effects"][base]["used"]["flip"] for e in chosen]
                 flip_e = [e["effects"][name]["used"]["flip"] for e in chosen]
                 echo_b = [e["effects"][base]["used"]["echo"] for e in chosen]
@@ -235,8 +241,9 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
                 worst = int(np.argmax(ratio))
                 row[f"vs_{base}"] = {
                     "mae_wins": int(np.sum(mae <= ref + 1e-6)),
-                    "mae_ratio_geomean": float(np.exp(np.mean(np.log(np.maximum(ratio, 1e-6))))),
+                    "mae_ratio_geomean": float(np.exp(np.mean(np.log(ratio)))),
                     "mae_ratio_max": float(ratio[worst]), "worst_case": chosen[worst]["case"],
+                    "mae_within_1.15": int(np.sum(ratio <= 1.15)),
                     "flip_wins": sum(a <= b + 1e-9 for a, b in zip(flip_e, flip_b, strict=True)),
                     "echo_wins": sum(a <= b + 1e-9 for a, b in zip(echo_e, echo_b, strict=True))}
             per[name] = row
@@ -246,6 +253,37 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
                 for e in entries if e.get("symmetry")}
     summary["orb_symmetry_spread"] = symmetry
     return summary
+
+
+HEADLINE_KEYS = ("mae", "bias", "ssim", "artefact", "echo", "temporal")
+
+
+def headline(document: dict[str, Any]) -> dict[str, Any]:
+    """suite.json without the per-region scores: per case and effect the raw image's
+    HEADLINE_KEYS and the used image's MAE, ꟻLIP and echo (what benchmarks/results/ keeps)."""
+    out = {k: v for k, v in document.items() if k != "cases"}
+    out["cases"] = []
+    for e in document["cases"]:
+        entry = {k: v for k, v in e.items() if k != "effects"}
+        if "effects" in e:
+            entry["effects"] = {
+                name: {**{k: m[k] for k in HEADLINE_KEYS},
+                       **{f"used_{k}": m["used"][k] for k in ("mae", "flip", "echo")}}
+                for name, m in e["effects"].items()}
+        out["cases"].append(entry)
+    return out
+
+
+def _rounded(value: Any) -> Any:
+    """`value` (JSON data) with every float rounded to 5 decimals (the scores' precision is
+    far coarser; the files stay small)."""
+    if isinstance(value, float):
+        return round(value, 5)
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_rounded(v) for v in value]
+    return value
 
 
 def _mean(values) -> float | None:
@@ -263,19 +301,22 @@ def summary_markdown(summary: dict[str, Any], effects: list[str]) -> str:
         n = next(iter(per.values()))["cases"]
         lines += [f"**{which}** ({n} cases; wins: cases at or below the baseline; FLIP and echo "
                   "as used, the denoiser on)", "",
-                  "| effect | mean MAE | bias | MAE <= GTAO | MAE / GTAO (geo-mean, max) | "
-                  "MAE <= HBAO | MAE / HBAO (geo-mean, max) | FLIP | FLIP <= GTAO | echo | "
-                  "echo <= HBAO |", "|---" * 11 + "|"]
+                  "| effect | mean MAE | bias | MAE <= GTAO | MAE <= 1.15 GTAO | "
+                  "MAE / GTAO (geo-mean, max) | MAE <= HBAO | MAE / HBAO (geo-mean, max) | "
+                  "FLIP | FLIP <= GTAO | echo | echo <= HBAO | temporal lowest |",
+                  "|---" * 13 + "|"]
         for name in effects:
             r = per[name]
             g, h = r.get("vs_gtao", {}), r.get("vs_hbao", {})
             lines.append(
                 f"| {name} | {r['mae']:.4f} | {_f(r['bias'], True)} | "
-                f"{g.get('mae_wins', '-')}/{n} | {_f(g.get('mae_ratio_geomean'), p=2)}, "
+                f"{g.get('mae_wins', '-')}/{n} | {g.get('mae_within_1.15', '-')}/{n} | "
+                f"{_f(g.get('mae_ratio_geomean'), p=2)}, "
                 f"{_f(g.get('mae_ratio_max'), p=2)} | {h.get('mae_wins', '-')}/{n} | "
                 f"{_f(h.get('mae_ratio_geomean'), p=2)}, {_f(h.get('mae_ratio_max'), p=2)} | "
                 f"{_f(r['flip_used'])} | {g.get('flip_wins', '-')}/{n} | "
-                f"{_f(r['echo_used'])} | {h.get('echo_wins', '-')}/{n} |")
+                f"{_f(r['echo_used'])} | {h.get('echo_wins', '-')}/{n} | "
+                f"{r.get('temporal_lowest', '-')}/{n} |")
         lines.append("")
     sym = summary.get("orb_symmetry_spread", {})
     if sym:
@@ -428,7 +469,8 @@ def main(argv: list[str] | None = None) -> int:
     document = {"size": list(size), "spp": args.spp, "set": args.which, "radius_scales": scales,
                 "temporal_views": args.temporal, "effects": effects, "seconds": seconds,
                 "load_average": os.getloadavg(), "summary": summary, "cases": entries}
-    write_text(args.out / "suite.json", json.dumps(document, indent=1) + "\n")
+    write_text(args.out / "suite.json", json.dumps(_rounded(document), indent=1) + "\n")
+    write_text(args.out / "headline.json", json.dumps(_rounded(headline(document))) + "\n")
     md = [f"Quality suite: {len(chosen)} cases, {size[0]}x{size[1]}, {args.spp} spp, "
           f"{seconds:.0f} s\n", summary_markdown(summary, effects)]
     md += [case_markdown(entries, effects, "mae"), case_markdown(entries, effects, "flip", True),
@@ -436,7 +478,8 @@ def main(argv: list[str] | None = None) -> int:
     write_text(args.out / "summary.md", "\n".join(md))
     sheets = contact_sheets(entries, effects, args.out)
     print_summary(summary, effects)
-    print(f"{seconds:.0f} s; wrote {args.out / 'suite.json'}, {args.out / 'summary.md'}"
+    print(f"{seconds:.0f} s; wrote {args.out / 'suite.json'}, {args.out / 'headline.json'}, "
+          f"{args.out / 'summary.md'}"
           + "".join(f", {p}" for p in sheets))
     return 0
 
