@@ -32,6 +32,7 @@ import os
 import sys
 import tempfile
 import time
+import traceback
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
@@ -160,6 +161,7 @@ def _run_chunk(chunk: list[Case], effects: list[str], options: dict[str, Any],
     from PIL import Image
 
     from kurv.effects import pipeline, registry
+    from kurv.engine.errors import KurvError
     from kurv.engine.render.offscreen import OffscreenRenderer
     from kurv.tools.variants import parse_variants
 
@@ -172,6 +174,8 @@ def _run_chunk(chunk: list[Case], effects: list[str], options: dict[str, Any],
             try:
                 entry, row = case_scores(offscreen, case, variants, options, Path(tmp))
             except Exception as err:  # noqa: BLE001  # one bad model must not end the run
+                if not isinstance(err, KurvError):  # a bug: show where, and go on
+                    traceback.print_exc()
                 entry, row = {"case": case.name, "source": case.source.name,
                               "set": case.source.set, "kind": case.source.kind,
                               "error": f"{type(err).__name__}: {err}"}, None
