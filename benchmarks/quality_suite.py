@@ -47,6 +47,7 @@ from kurv.benchmarks.quality_cases import RADIUS_SCALES, SETS, Case, cases
 SUITE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
                  "hbao[directions=4,steps=4]", "gtao[low]", "gtao", "gtao[mode=bitmask]", "none")
 BASELINES = ("gtao", "hbao")  # what the summary compares every effect with: GTAO high, HBAO 8x4
+TRIVIAL_MAE = 1e-3  # a case where every effect's MAE is below this is left out of the summary
 RATIO_EPSILON = 1e-3  # MAE ratios are (a + eps) / (b + eps): cases both get right are 1, not 0/0
 ERROR_LIMIT = 0.3  # the contact sheet's colour scale: error -0.3 (blue) to +0.3 (red)
 TILE = (128, 96)  # pixels per image on the contact sheet
@@ -209,11 +210,10 @@ def run(case_list: list[Case], effects: list[str], options: dict[str, Any], out:
 
 def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, Any]:
     """Per set and effect: mean MAE, wins and MAE ratios against the baselines, mean ꟻLIP and
-    echo (as used), the worst case."""
+    echo (as used), the worst case; over the informative cases (`informative`)."""
     summary: dict[str, Any] = {}
     for which in (*SETS, "all"):
-        chosen = [e for e in entries if "effects" in e and which in ("all", e["set"])
-                  and e["pixels"] > 0]
+        chosen = [e for e in entries if which in ("all", e["set"]) and informative(e)]
         if not chosen:
             continue
         per: dict[str, Any] = {}
@@ -252,10 +252,9 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
                     "echo_wins": sum(a <= b + 1e-9 for a, b in zip(echo_e, echo_b, strict=True))}
             per[name] = row
         summary[which] = per
-    symmetry = {e["case"]: {k: (v["spread"] if isinstance(v, dict) else v)
-                            for k, v in e["symmetry"].items() if k != "distance"}
+    symmetry = {e["case"]: {k: v for k, v in e["symmetry"].items() if k != "distance"}
                 for e in entries if e.get("symmetry")}
-    summary["orb_symmetry_spread"] = symmetry
+    summary["orb_symmetry"] = symmetry
     return summary
 
 
@@ -278,6 +277,14 @@ def headline(document: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def informative(entry: dict[str, Any]) -> bool:
+    """Whether a case can tell effects apart: it ran, has scored pixels, and some effect's MAE
+    reaches TRIVIAL_MAE (on a convex or open scene every effect is exact, and every effect
+    would tie)."""
+    return ("effects" in entry and entry["pixels"] > 0
+            and max(m["mae"] for m in entry["effects"].values()) >= TRIVIAL_MAE)
+
+
 def _rounded(value: Any) -> Any:
     """`value` (JSON data) with every float rounded to 5 decimals (the scores' precision is
     far coarser; the files stay small)."""
@@ -288,6 +295,14 @@ def _rounded(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [_rounded(v) for v in value]
     return value
+
+
+def _spread(value: dict | None) -> str:
+    return "-" if value is None else f"{value['spread']:.3f} ({value['mean']:.3f})"
+
+
+def _count(wins: int | None, cases: int) -> str:
+    return "-" if wins is None else f"{wins}/{cases}"
 
 
 def _mean(values) -> float | None:
@@ -320,16 +335,16 @@ def summary_markdown(summary: dict[str, Any], effects: list[str]) -> str:
                 f"{_f(h.get('mae_ratio_geomean'), p=2)}, {_f(h.get('mae_ratio_max'), p=2)} | "
                 f"{_f(r['flip_used'])} | {g.get('flip_wins', '-')}/{n} | "
                 f"{_f(r['echo_used'])} | {h.get('echo_wins', '-')}/{n} | "
-                f"{r.get('temporal_lowest', '-')}/{n} |")
+                f"{_count(r.get('temporal_lowest'), n)} |")
         lines.append("")
-    sym = summary.get("orb_symmetry_spread", {})
+    sym = summary.get("orb_symmetry", {})
     if sym:
         names = ["reference", *effects]
         lines += ["**orb contact shadow**: spread of the sector means / their mean (target "
-                  "< 0.15)", "", "| case | " + " | ".join(names) + " |",
-                  "|---" * (len(names) + 1) + "|"]
+                  "< 0.15), and in brackets that mean A (as used)", "",
+                  "| case | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
         for case, values in sym.items():
-            lines.append(f"| {case} | " + " | ".join(_f(values.get(k), p=3) for k in names)
+            lines.append(f"| {case} | " + " | ".join(_spread(values.get(k)) for k in names)
                          + " |")
         lines.append("")
     return "\n".join(lines)
@@ -414,11 +429,39 @@ def print_summary(summary: dict[str, Any], effects: list[str]) -> None:
         console.print(table)
 
 
+def write_results(document: dict[str, Any], out: Path) -> list[Path]:
+    """suite.json, headline.json and summary.md of `document` (its summary made here)."""
+    from kurv.engine.output import write_text
+
+    entries, effects = document["cases"], document["effects"]
+    document["summary"] = summarise(entries, effects)
+    write_text(out / "suite.json", json.dumps(_rounded(document), indent=1) + "\n")
+    write_text(out / "headline.json", json.dumps(_rounded(headline(document))) + "\n")
+    size = document["size"]
+    informative_count = sum(informative(e) for e in entries)
+    md = [f"Quality suite: {len(entries)} cases ({informative_count} informative: some effect's "
+          f"MAE >= {TRIVIAL_MAE:g}), {size[0]}x{size[1]}, {document['spp']} spp, "
+          f"{document['seconds']:.0f} s\n", summary_markdown(document["summary"], effects),
+          case_markdown(entries, effects, "mae"), case_markdown(entries, effects, "flip", True),
+          case_markdown(entries, effects, "echo", True)]
+    write_text(out / "summary.md", "\n".join(md))
+    return [out / "suite.json", out / "headline.json", out / "summary.md"]
+
+
+def resummarise(path: Path, out: Path) -> int:
+    """`--summarise`: the summary, headline and Markdown of a suite.json written before."""
+    document = json.loads(path.read_text())
+    out.mkdir(parents=True, exist_ok=True)
+    written = write_results(document, out)
+    print_summary(document["summary"], document["effects"])
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run the cases, write and print the results."""
     from kurv.effects import registry
     from kurv.engine.errors import KurvError
-    from kurv.engine.output import write_text
     from kurv.engine.render.config import parse_size
     from kurv.tools.variants import parse_variants
 
@@ -441,7 +484,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, default=Path("quality-suite"),
                         help="output folder (default quality-suite/)")
+    parser.add_argument("--summarise", type=Path, metavar="SUITE_JSON",
+                        help="run nothing: summarise this suite.json again into --out")
     args = parser.parse_args(argv)
+    if args.summarise:
+        return resummarise(args.summarise, args.out)
     try:
         size = parse_size(args.size)
         effects = [v.name for v in parse_variants(",".join(args.effects or SUITE_EFFECTS),
@@ -469,22 +516,13 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     entries = run(chosen, effects, options, args.out, args.jobs)
     seconds = time.perf_counter() - start
-    summary = summarise(entries, effects)
     document = {"size": list(size), "spp": args.spp, "set": args.which, "radius_scales": scales,
                 "temporal_views": args.temporal, "effects": effects, "seconds": seconds,
-                "load_average": os.getloadavg(), "summary": summary, "cases": entries}
-    write_text(args.out / "suite.json", json.dumps(_rounded(document), indent=1) + "\n")
-    write_text(args.out / "headline.json", json.dumps(_rounded(headline(document))) + "\n")
-    md = [f"Quality suite: {len(chosen)} cases, {size[0]}x{size[1]}, {args.spp} spp, "
-          f"{seconds:.0f} s\n", summary_markdown(summary, effects)]
-    md += [case_markdown(entries, effects, "mae"), case_markdown(entries, effects, "flip", True),
-           case_markdown(entries, effects, "echo", True)]
-    write_text(args.out / "summary.md", "\n".join(md))
+                "load_average": os.getloadavg(), "cases": entries}
+    written = write_results(document, args.out)
     sheets = contact_sheets(entries, effects, args.out)
-    print_summary(summary, effects)
-    print(f"{seconds:.0f} s; wrote {args.out / 'suite.json'}, {args.out / 'headline.json'}, "
-          f"{args.out / 'summary.md'}"
-          + "".join(f", {p}" for p in sheets))
+    print_summary(document["summary"], effects)
+    print(f"{seconds:.0f} s; wrote " + ", ".join(str(p) for p in [*written, *sheets]))
     return 0
 
 
