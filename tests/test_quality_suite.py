@@ -6,6 +6,8 @@ No GL: the measures are numpy, the references Embree.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -155,7 +157,7 @@ def test_split_keeps_a_source_and_a_model_group_together():
 def test_split_rule_values():
     """The rule of docs/quality.md, spelled out: models by the salted hash of their group,
     stress instances alternating within their family."""
-    assert quality_cases.model_group(stress.Path("assets/sponza/sponza_s_lod4.glb")) \
+    assert quality_cases.model_group(Path("assets/sponza/sponza_s_lod4.glb")) \
         == "sponzaslod4"
     assert quality_cases.model_set("dragon") == "check"
     assert quality_cases.model_set("sponzaslod4") == "tune"
