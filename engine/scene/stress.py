@@ -305,8 +305,8 @@ def write_scene(stress: StressScene, folder: Path, size: tuple[int, int] = (320,
         tri.add_geometry(mesh, geom_name=mesh.metadata["name"])
     model = folder / f"{stress.name}.glb"
     model.write_bytes(tri.export(file_type="glb", include_normals=True))
-    table = {"model": model.name, "size": list(size), "effect": "curvature_ao",
-             "radius": DESIGN_RADIUS, "camera": stress.camera}
+    table = {"model": model.name, "size": list(size), "radius": DESIGN_RADIUS,
+             "camera": stress.camera}
     path = folder / f"{stress.name}.toml"
     path.write_text(f"# {stress.doc} (engine/scene/stress.py, made by the quality suite)\n"
                     + tomli_w.dumps(table))
