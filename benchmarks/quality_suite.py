@@ -58,7 +58,7 @@ SYMMETRY_WIDTH = 0.1  # ... over a ring this x the AO radius wide
 def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
                 folder: Path) -> tuple[dict[str, Any], np.ndarray | None]:
     """Compare every variant on one case; returns its JSON entry and its contact-sheet row."""
-    from kurv.effects import NO_AO, pipeline
+    from kurv.effects import NO_AO, default_config
     from kurv.engine.params import Override
     from kurv.engine.reference import perceptual
     from kurv.engine.scene import stress
@@ -74,7 +74,7 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
         path = stress.write_scene(built, folder / "stress", options["size"])
         contact = built.contact
     assert path is not None
-    scene = SceneFile.load(path, pipeline())
+    scene = SceneFile.load(path, default_config())
     size = options["size"]
     offscreen.configure(scene, size=size)
     radius = reference_radius(offscreen) * case.scale
@@ -461,8 +461,8 @@ def resummarise(path: Path, out: Path) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run the cases, write and print the results."""
     from kurv.effects import registry
+    from kurv.engine.config import parse_size
     from kurv.engine.errors import KurvError
-    from kurv.engine.render.config import parse_size
     from kurv.tools.variants import parse_variants
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.quality_suite",

@@ -223,11 +223,11 @@ def test_stress_scenes_have_unit_normals_agreeing_with_their_winding():
 
 
 def test_write_scene_gives_a_scene_file_kurv_reads(tmp_path):
-    from kurv.effects import pipeline
+    from kurv.effects import default_config
     from kurv.engine.scene.scene_file import SceneFile
 
     path = stress.write_scene(stress.orb(0.05), tmp_path)
-    loaded = SceneFile.load(path, pipeline())
+    loaded = SceneFile.load(path, default_config())
     assert loaded.model == tmp_path / "orb-g0.05.glb" and loaded.model.is_file()
     assert loaded.camera is not None and tuple(loaded.camera["up"]) == (0.0, 0.0, -1.0)
 
