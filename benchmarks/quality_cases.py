@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,7 +97,7 @@ def stress_sources() -> list[Source]:
     return out
 
 
-def find_models(folders: list[Path]) -> list[Path]:
+def find_models(folders: Sequence[Path]) -> list[Path]:
     """One file per model under `folders`. A folder holding models in several formats holds
     copies of the same models (an OBJ and the .glb made from it, a sample's glTF/ and
     glTF-Binary/ subfolders, which count as their parent): only its files of the most preferred
@@ -123,7 +124,7 @@ def scene_model(path: Path) -> Path:
     return (path.parent / data["model"]).resolve()
 
 
-def model_sources(extra_folders: list[Path] = ()) -> list[Source]:  # type: ignore[assignment]
+def model_sources(extra_folders: Sequence[Path] = ()) -> list[Source]:
     """The repository's scene files and unused model files, then the models under
     `extra_folders` (each model once)."""
     out = []
@@ -150,7 +151,7 @@ def model_sources(extra_folders: list[Path] = ()) -> list[Source]:  # type: igno
     return out
 
 
-def cases(which: str = "all", extra_folders: list[Path] = (),  # type: ignore[assignment]
+def cases(which: str = "all", extra_folders: Sequence[Path] = (),
           scales: tuple[float, ...] = RADIUS_SCALES) -> list[Case]:
     """The cases of set `which` ("tune", "check" or "all"), sources in order, each at `scales`."""
     sources = [*stress_sources(), *model_sources(extra_folders)]
