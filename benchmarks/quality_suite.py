@@ -229,10 +229,12 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
             temporal = [e["effects"][name]["temporal"] for e in chosen]
             if all(t is not None for t in temporal):
                 row["temporal"] = float(np.mean(temporal))
-                row["temporal_lowest"] = sum(  # cases where no other effect (but none) is lower
-                    e["effects"][name]["temporal"] <= min(
-                        m["temporal"] for n, m in e["effects"].items() if n != "none") + 1e-9
-                    for e in chosen)
+                others = [n for n in effects if _effect(n) not in (_effect(name), "none")]
+                if others and name != "none":  # cases where no other method is lower
+                    row["temporal_lowest"] = sum(
+                        e["effects"][name]["temporal"]
+                        <= min(e["effects"][n]["temporal"] for n in others) + 1e-9
+                        for e in chosen)
             for base in BASELINES:
                 if base not in effects:
                     continue
@@ -297,6 +299,11 @@ def _rounded(value: Any) -> Any:
     return value
 
 
+def _effect(label: str) -> str:
+    """The effect a variant label runs: ``curvature_ao[multi]`` -> ``curvature_ao``."""
+    return label.split("[")[0]
+
+
 def _spread(value: dict | None) -> str:
     return "-" if value is None else f"{value['spread']:.3f} ({value['mean']:.3f})"
 
@@ -322,7 +329,8 @@ def summary_markdown(summary: dict[str, Any], effects: list[str]) -> str:
                   "as used, the denoiser on)", "",
                   "| effect | mean MAE | bias | MAE <= GTAO | MAE <= 1.15 GTAO | "
                   "MAE / GTAO (geo-mean, max) | MAE <= HBAO | MAE / HBAO (geo-mean, max) | "
-                  "FLIP | FLIP <= GTAO | echo | echo <= HBAO | temporal lowest |",
+                  "FLIP | FLIP <= GTAO | echo | echo <= HBAO | "
+                  "temporal lowest of the other methods |",
                   "|---" * 13 + "|"]
         for name in effects:
             r = per[name]
