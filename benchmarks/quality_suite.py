@@ -10,11 +10,14 @@ the repository's scene and model files, and the models under ``--models``), each
 and 3x its radius, are compared like `kurv compare` (tools/comparison.py: the raw estimators,
 blur off) with every effect of SUITE_EFFECTS; each effect is also rendered *as used* (its own
 blur default, the denoiser on where it has one). Scores per effect: the compare measures (MAE,
-RMSE, bias, SSIM, artefact, temporal with ``--temporal``, per region), and ꟻLIP and the echo
-measure (engine/reference/perceptual.py) of both images; on the orb scenes the roundness of the
-contact shadow. The references come from the on-disk cache when they were traced before.
+RMSE, bias, SSIM, artefact, the echo measure, temporal with ``--temporal``, per region) of the
+raw image, and MAE, RMSE, bias, ꟻLIP and echo of the image as used (engine/reference/
+perceptual.py; ꟻLIP of the raw image is left null: it costs a second per image); on the orb
+scenes the roundness of the contact shadow. The references come from the on-disk cache when
+they were traced before.
 
-Writes into ``--out`` (default quality-suite/): suite.json (every score), summary.md (the
+Writes into ``--out`` (default quality-suite/): suite.json (every score), headline.json (the
+same without the per-region scores, compact), summary.md (the
 summary per set and the per-case tables), contact-<set>.png (per case the reference and each
 effect's error map) and rows/<case>.png; prints the summary tables. docs/quality.md "The
 quality suite" documents the method, the split and the measures.
@@ -29,6 +32,7 @@ import os
 import sys
 import tempfile
 import time
+import traceback
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
@@ -43,6 +47,8 @@ from kurv.benchmarks.quality_cases import RADIUS_SCALES, SETS, Case, cases
 SUITE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
                  "hbao[directions=4,steps=4]", "gtao[low]", "gtao", "gtao[mode=bitmask]", "none")
 BASELINES = ("gtao", "hbao")  # what the summary compares every effect with: GTAO high, HBAO 8x4
+TRIVIAL_MAE = 1e-3  # a case where every effect's MAE is below this is left out of the summary
+RATIO_EPSILON = 1e-3  # MAE ratios are (a + eps) / (b + eps): cases both get right are 1, not 0/0
 ERROR_LIMIT = 0.3  # the contact sheet's colour scale: error -0.3 (blue) to +0.3 (red)
 TILE = (128, 96)  # pixels per image on the contact sheet
 SYMMETRY_DISTANCE = 0.35  # the orb's shadow is read at orb radius + this x the AO radius ...
@@ -52,7 +58,7 @@ SYMMETRY_WIDTH = 0.1  # ... over a ring this x the AO radius wide
 def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
                 folder: Path) -> tuple[dict[str, Any], np.ndarray | None]:
     """Compare every variant on one case; returns its JSON entry and its contact-sheet row."""
-    from kurv.effects import NO_AO, pipeline
+    from kurv.effects import NO_AO, default_config
     from kurv.engine.params import Override
     from kurv.engine.reference import perceptual
     from kurv.engine.scene import stress
@@ -68,13 +74,14 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
         path = stress.write_scene(built, folder / "stress", options["size"])
         contact = built.contact
     assert path is not None
-    scene = SceneFile.load(path, pipeline())
+    scene = SceneFile.load(path, default_config())
     size = options["size"]
     offscreen.configure(scene, size=size)
     radius = reference_radius(offscreen) * case.scale
     start = time.perf_counter()
     result = compare(offscreen, scene, variants, size=size, radius=radius, spp=options["spp"],
-                     progress=False, orbit=options["temporal"], workers=options["workers"])
+                     progress=False, orbit=options["temporal"], workers=options["workers"],
+                     flip=False)  # ꟻLIP of the images as used, below (a second each)
     scored = result.labels > 0
     reference = result.reference.ao
     entry: dict[str, Any] = {
@@ -84,6 +91,7 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
         "pixels": int(scored.sum()), "reference_cached": result.reference.cached,
         "effects": {}}
     used_images = {}
+    edges = perceptual.reference_edges(reference, result.geometry)
     for v in variants:
         raw = result.images[v.name]
         if v.effect == NO_AO:
@@ -93,12 +101,10 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
                 *v.overrides, Override(v.effect, "radius", repr(radius))])
             used = offscreen.render(exports=("ao",)).arrays["ao"]
         used_images[v.name] = used
-        scores = dict(result.scores[v.name])
-        scores["flip"] = perceptual.flip(raw, reference, scored, result.geometry)
-        scores["echo"] = perceptual.echo(raw, reference, result.geometry, scored)
+        scores = dict(result.scores[v.name])  # the raw estimator's, echo included
         used_stats = _error_stats(used, reference, scored)
         used_stats["flip"] = perceptual.flip(used, reference, scored, result.geometry)
-        used_stats["echo"] = perceptual.echo(used, reference, result.geometry, scored)
+        used_stats["echo"] = perceptual.echo(used, reference, result.geometry, scored, edges)
         scores["used"] = used_stats
         entry["effects"][v.name] = scores
     if contact is not None:
@@ -156,6 +162,7 @@ def _run_chunk(chunk: list[Case], effects: list[str], options: dict[str, Any],
     from PIL import Image
 
     from kurv.effects import pipeline, registry
+    from kurv.engine.errors import KurvError
     from kurv.engine.render.offscreen import OffscreenRenderer
     from kurv.tools.variants import parse_variants
 
@@ -168,6 +175,8 @@ def _run_chunk(chunk: list[Case], effects: list[str], options: dict[str, Any],
             try:
                 entry, row = case_scores(offscreen, case, variants, options, Path(tmp))
             except Exception as err:  # noqa: BLE001  # one bad model must not end the run
+                if not isinstance(err, KurvError):  # a bug: show where, and go on
+                    traceback.print_exc()
                 entry, row = {"case": case.name, "source": case.source.name,
                               "set": case.source.set, "kind": case.source.kind,
                               "error": f"{type(err).__name__}: {err}"}, None
@@ -201,11 +210,10 @@ def run(case_list: list[Case], effects: list[str], options: dict[str, Any], out:
 
 def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, Any]:
     """Per set and effect: mean MAE, wins and MAE ratios against the baselines, mean ꟻLIP and
-    echo (as used), the worst case."""
+    echo (as used), the worst case; over the informative cases (`informative`)."""
     summary: dict[str, Any] = {}
     for which in (*SETS, "all"):
-        chosen = [e for e in entries if "effects" in e and which in ("all", e["set"])
-                  and e["pixels"] > 0]
+        chosen = [e for e in entries if which in ("all", e["set"]) and informative(e)]
         if not chosen:
             continue
         per: dict[str, Any] = {}
@@ -221,11 +229,17 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
             temporal = [e["effects"][name]["temporal"] for e in chosen]
             if all(t is not None for t in temporal):
                 row["temporal"] = float(np.mean(temporal))
+                others = [n for n in effects if _effect(n) not in (_effect(name), "none")]
+                if others and name != "none":  # cases where no other method is lower
+                    row["temporal_lowest"] = sum(
+                        e["effects"][name]["temporal"]
+                        <= min(e["effects"][n]["temporal"] for n in others) + 1e-9
+                        for e in chosen)
             for base in BASELINES:
                 if base not in effects:
                     continue
                 ref = np.array([e["effects"][base]["mae"] for e in chosen], float)
-                ratio = mae / np.maximum(ref, 1e-6)
+                ratio = (mae + RATIO_EPSILON) / (ref + RATIO_EPSILON)
                 flip_b = [e["effects"][base]["used"]["flip"] for e in chosen]
                 flip_e = [e["effects"][name]["used"]["flip"] for e in chosen]
                 echo_b = [e["effects"][base]["used"]["echo"] for e in chosen]
@@ -233,17 +247,69 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
                 worst = int(np.argmax(ratio))
                 row[f"vs_{base}"] = {
                     "mae_wins": int(np.sum(mae <= ref + 1e-6)),
-                    "mae_ratio_geomean": float(np.exp(np.mean(np.log(np.maximum(ratio, 1e-6))))),
+                    "mae_ratio_geomean": float(np.exp(np.mean(np.log(ratio)))),
                     "mae_ratio_max": float(ratio[worst]), "worst_case": chosen[worst]["case"],
+                    "mae_within_1.15": int(np.sum(ratio <= 1.15)),
                     "flip_wins": sum(a <= b + 1e-9 for a, b in zip(flip_e, flip_b, strict=True)),
                     "echo_wins": sum(a <= b + 1e-9 for a, b in zip(echo_e, echo_b, strict=True))}
             per[name] = row
         summary[which] = per
-    symmetry = {e["case"]: {k: (v["spread"] if isinstance(v, dict) else v)
-                            for k, v in e["symmetry"].items() if k != "distance"}
+    symmetry = {e["case"]: {k: v for k, v in e["symmetry"].items() if k != "distance"}
                 for e in entries if e.get("symmetry")}
-    summary["orb_symmetry_spread"] = symmetry
+    summary["orb_symmetry"] = symmetry
     return summary
+
+
+HEADLINE_KEYS = ("mae", "bias", "ssim", "artefact", "echo", "temporal")
+
+
+def headline(document: dict[str, Any]) -> dict[str, Any]:
+    """suite.json without the per-region scores: per case and effect the raw image's
+    HEADLINE_KEYS and the used image's MAE, ꟻLIP and echo (what benchmarks/results/ keeps)."""
+    out = {k: v for k, v in document.items() if k != "cases"}
+    out["cases"] = []
+    for e in document["cases"]:
+        entry = {k: v for k, v in e.items() if k != "effects"}
+        if "effects" in e:
+            entry["effects"] = {
+                name: {**{k: m[k] for k in HEADLINE_KEYS},
+                       **{f"used_{k}": m["used"][k] for k in ("mae", "flip", "echo")}}
+                for name, m in e["effects"].items()}
+        out["cases"].append(entry)
+    return out
+
+
+def informative(entry: dict[str, Any]) -> bool:
+    """Whether a case can tell effects apart: it ran, has scored pixels, and some effect's MAE
+    reaches TRIVIAL_MAE (on a convex or open scene every effect is exact, and every effect
+    would tie)."""
+    return ("effects" in entry and entry["pixels"] > 0
+            and max(m["mae"] for m in entry["effects"].values()) >= TRIVIAL_MAE)
+
+
+def _rounded(value: Any) -> Any:
+    """`value` (JSON data) with every float rounded to 5 decimals (the scores' precision is
+    far coarser; the files stay small)."""
+    if isinstance(value, float):
+        return round(value, 5)
+    if isinstance(value, dict):
+        return {k: _rounded(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_rounded(v) for v in value]
+    return value
+
+
+def _effect(label: str) -> str:
+    """The effect a variant label runs: ``curvature_ao[multi]`` -> ``curvature_ao``."""
+    return label.split("[")[0]
+
+
+def _spread(value: dict | None) -> str:
+    return "-" if value is None else f"{value['spread']:.3f} ({value['mean']:.3f})"
+
+
+def _count(wins: int | None, cases: int) -> str:
+    return "-" if wins is None else f"{wins}/{cases}"
 
 
 def _mean(values) -> float | None:
@@ -261,28 +327,32 @@ def summary_markdown(summary: dict[str, Any], effects: list[str]) -> str:
         n = next(iter(per.values()))["cases"]
         lines += [f"**{which}** ({n} cases; wins: cases at or below the baseline; FLIP and echo "
                   "as used, the denoiser on)", "",
-                  "| effect | mean MAE | bias | MAE <= GTAO | MAE / GTAO (geo-mean, max) | "
-                  "MAE <= HBAO | MAE / HBAO (geo-mean, max) | FLIP | FLIP <= GTAO | echo | "
-                  "echo <= HBAO |", "|---" * 11 + "|"]
+                  "| effect | mean MAE | bias | MAE <= GTAO | MAE <= 1.15 GTAO | "
+                  "MAE / GTAO (geo-mean, max) | MAE <= HBAO | MAE / HBAO (geo-mean, max) | "
+                  "FLIP | FLIP <= GTAO | echo | echo <= HBAO | "
+                  "temporal lowest of the other methods |",
+                  "|---" * 13 + "|"]
         for name in effects:
             r = per[name]
             g, h = r.get("vs_gtao", {}), r.get("vs_hbao", {})
             lines.append(
                 f"| {name} | {r['mae']:.4f} | {_f(r['bias'], True)} | "
-                f"{g.get('mae_wins', '-')}/{n} | {_f(g.get('mae_ratio_geomean'), p=2)}, "
+                f"{g.get('mae_wins', '-')}/{n} | {g.get('mae_within_1.15', '-')}/{n} | "
+                f"{_f(g.get('mae_ratio_geomean'), p=2)}, "
                 f"{_f(g.get('mae_ratio_max'), p=2)} | {h.get('mae_wins', '-')}/{n} | "
                 f"{_f(h.get('mae_ratio_geomean'), p=2)}, {_f(h.get('mae_ratio_max'), p=2)} | "
                 f"{_f(r['flip_used'])} | {g.get('flip_wins', '-')}/{n} | "
-                f"{_f(r['echo_used'])} | {h.get('echo_wins', '-')}/{n} |")
+                f"{_f(r['echo_used'])} | {h.get('echo_wins', '-')}/{n} | "
+                f"{_count(r.get('temporal_lowest'), n)} |")
         lines.append("")
-    sym = summary.get("orb_symmetry_spread", {})
+    sym = summary.get("orb_symmetry", {})
     if sym:
         names = ["reference", *effects]
         lines += ["**orb contact shadow**: spread of the sector means / their mean (target "
-                  "< 0.15)", "", "| case | " + " | ".join(names) + " |",
-                  "|---" * (len(names) + 1) + "|"]
+                  "< 0.15), and in brackets that mean A (as used)", "",
+                  "| case | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
         for case, values in sym.items():
-            lines.append(f"| {case} | " + " | ".join(_f(values.get(k), p=3) for k in names)
+            lines.append(f"| {case} | " + " | ".join(_spread(values.get(k)) for k in names)
                          + " |")
         lines.append("")
     return "\n".join(lines)
@@ -367,12 +437,40 @@ def print_summary(summary: dict[str, Any], effects: list[str]) -> None:
         console.print(table)
 
 
+def write_results(document: dict[str, Any], out: Path) -> list[Path]:
+    """suite.json, headline.json and summary.md of `document` (its summary made here)."""
+    from kurv.engine.output import write_text
+
+    entries, effects = document["cases"], document["effects"]
+    document["summary"] = summarise(entries, effects)
+    write_text(out / "suite.json", json.dumps(_rounded(document), indent=1) + "\n")
+    write_text(out / "headline.json", json.dumps(_rounded(headline(document))) + "\n")
+    size = document["size"]
+    informative_count = sum(informative(e) for e in entries)
+    md = [f"Quality suite: {len(entries)} cases ({informative_count} informative: some effect's "
+          f"MAE >= {TRIVIAL_MAE:g}), {size[0]}x{size[1]}, {document['spp']} spp, "
+          f"{document['seconds']:.0f} s\n", summary_markdown(document["summary"], effects),
+          case_markdown(entries, effects, "mae"), case_markdown(entries, effects, "flip", True),
+          case_markdown(entries, effects, "echo", True)]
+    write_text(out / "summary.md", "\n".join(md))
+    return [out / "suite.json", out / "headline.json", out / "summary.md"]
+
+
+def resummarise(path: Path, out: Path) -> int:
+    """`--summarise`: the summary, headline and Markdown of a suite.json written before."""
+    document = json.loads(path.read_text())
+    out.mkdir(parents=True, exist_ok=True)
+    written = write_results(document, out)
+    print_summary(document["summary"], document["effects"])
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run the cases, write and print the results."""
     from kurv.effects import registry
+    from kurv.engine.config import parse_size
     from kurv.engine.errors import KurvError
-    from kurv.engine.output import write_text
-    from kurv.engine.render.config import parse_size
     from kurv.tools.variants import parse_variants
 
     parser = argparse.ArgumentParser(prog="python -m benchmarks.quality_suite",
@@ -394,7 +492,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument("--out", type=Path, default=Path("quality-suite"),
                         help="output folder (default quality-suite/)")
+    parser.add_argument("--summarise", type=Path, metavar="SUITE_JSON",
+                        help="run nothing: summarise this suite.json again into --out")
     args = parser.parse_args(argv)
+    if args.summarise:
+        return resummarise(args.summarise, args.out)
     try:
         size = parse_size(args.size)
         effects = [v.name for v in parse_variants(",".join(args.effects or SUITE_EFFECTS),
@@ -408,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.jobs < 1 or not 16 <= args.spp <= 65535:
             raise KurvError("--jobs must be at least 1 and --spp 16 to 65535", "--jobs")
     except (KurvError, ValueError) as err:
-        print(f"quality_suite: {err}", file=sys.stderr)
+        print(f"kurv: {err}", file=sys.stderr)
         return 2
     chosen = cases(args.which, [f.resolve() for f in args.models], scales)
     if args.only:
@@ -422,20 +524,13 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     entries = run(chosen, effects, options, args.out, args.jobs)
     seconds = time.perf_counter() - start
-    summary = summarise(entries, effects)
     document = {"size": list(size), "spp": args.spp, "set": args.which, "radius_scales": scales,
                 "temporal_views": args.temporal, "effects": effects, "seconds": seconds,
-                "load_average": os.getloadavg(), "summary": summary, "cases": entries}
-    write_text(args.out / "suite.json", json.dumps(document, indent=1) + "\n")
-    md = [f"Quality suite: {len(chosen)} cases, {size[0]}x{size[1]}, {args.spp} spp, "
-          f"{seconds:.0f} s\n", summary_markdown(summary, effects)]
-    md += [case_markdown(entries, effects, "mae"), case_markdown(entries, effects, "flip", True),
-           case_markdown(entries, effects, "echo", True)]
-    write_text(args.out / "summary.md", "\n".join(md))
+                "load_average": os.getloadavg(), "cases": entries}
+    written = write_results(document, args.out)
     sheets = contact_sheets(entries, effects, args.out)
-    print_summary(summary, effects)
-    print(f"{seconds:.0f} s; wrote {args.out / 'suite.json'}, {args.out / 'summary.md'}"
-          + "".join(f", {p}" for p in sheets))
+    print_summary(document["summary"], effects)
+    print(f"{seconds:.0f} s; wrote " + ", ".join(str(p) for p in [*written, *sheets]))
     return 0
 
 
