@@ -26,6 +26,16 @@ at a fraction of the radius on either side, the occluding side only, and the occ
 side's horizon (shaders/lib/radius_curvature.glsl, one pass; the pipelines
 two_pass and gbuffer carry two curvatures through a texture and so are always the pixel scale).
 docs/curvature-ao.md has the measurements behind the defaults.
+
+``scale = area`` (the default, issue 19) keeps the circle model of the radius scale, adds the
+samples' own elevations (separate parts within the radius), takes two distances per side and
+smooth weights instead of the hard cut-off, and turns its azimuths per pixel by a fixed 4x4
+pattern that a depth-aware resolve pass averages out (no silhouette echoes, no noise); optionally
+its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_area.frag,
+lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
+curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
+shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
+Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
 """
 
 from __future__ import annotations
@@ -97,8 +107,10 @@ class CurvatureAOParams(AOParams):
         "area", choices=SCALES,
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
-        "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
-        "The radius scales run in one pass: pipeline two_pass and gbuffer use the pixel scale",
+        "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples); "
+        "area: the circle and the samples' own elevations at two distances, azimuths turned per "
+        "pixel by a fixed 4x4 pattern and resolved (docs/curvature-ao.md). "
+        "Pipelines two_pass and gbuffer use the pixel scale",
     )
     # Not a define of its own: "auto" is resolved by the scale first (`surface_model`), and the
     # shaders' SURFACE is the model in force, 0 parabola, 1 circle (`_surface_define`).
@@ -192,9 +204,9 @@ class CurvatureAO(AOEffect):
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
-    # multi: the mean of two sample distances (16 samples instead of 8: more accurate on the
-    # dragon, twice the cost); paper: the paper's estimator and model, as before issue 11
-    # (docs/curvature-ao.md has both measured).
+    # radius: issue 11's radius scale (the default before issue 19, the same images bit for
+    # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
+    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"}}
 
@@ -278,7 +290,7 @@ class CurvatureAO(AOEffect):
         two resolve passes (shaders/curvature_ao_resolve.frag)."""
         estimator = frame.effect(Curvature)  # its NEAREST, clamp-to-border-0 G-buffer sampler
         estimator_params = frame.params(estimator)
-        levels = []
+        levels: list[str] = []
         for level in range(1, p.levels + 1):
             name = f"curvature_ao_level{level}"
             build = self.program("curvature_ao_pyramid.frag", FROM_GBUFFER=int(level == 1))

@@ -13,10 +13,11 @@ projected into the slice, and weighted by that projection's length: the cosine-w
 visibility the ray-traced reference measures (docs/baselines.md has the formulas).
 
 ``mode = bitmask`` keeps the slices and the samples but replaces the two horizons by 32 sectors
-per slice: each sample is a slab of depth `thickness` (a fraction of the radius) behind the visible surface along its view
-ray, clipped to the radius, and marks the sectors it covers, so thin occluders no longer hide
-everything behind them. The sectors are of equal cosine weight (not equal angle, as in the
-paper), so the sector count is the same cosine-weighted integral as the horizon mode's.
+per slice: each sample is a slab of depth `thickness` (a fraction of the radius) behind the
+visible surface along its view ray, clipped to the radius, and marks the sectors it covers, so
+thin occluders no longer hide everything behind them. The sectors are of equal cosine weight
+(not equal angle, as in the paper), so the sector count is the same cosine-weighted integral as
+the horizon mode's.
 
 Noise without temporal accumulation: XeGTAO's spatial noise with frame index 0, the R2 sequence
 along a 64x64 Hilbert curve (a fixed lookup tile; no random seed at all). The denoiser

@@ -5,9 +5,11 @@
 // pyramid of shaders/curvature_ao_pyramid.frag: view position of the nearest visible point of
 // each 2^L block, w = 1, or 0 for background; LINEAR, clamped). Needs lib/frame_uniforms.glsl.
 // Defines: AREA_AZIMUTHS (per pixel, over a half turn, each sampled on both sides), DISTANCES
-// (samples per side), LEVELS (pyramid levels read, 0 to 4), INTERLEAVE (0: the same azimuths
-// at every pixel; 1: turned per pixel by a 4x4 ordered-dither pattern, which the resolve pass
-// averages out), DIRECT (1: also the samples' own elevations, for separate parts).
+// (samples per side), LEVELS (pyramid levels read, 0 to 4; 0, the default, reads G-buffer
+// texels only), TILE (1: the same azimuths at every pixel; 2 or 4: turned per pixel by a
+// TILE x TILE ordered-dither pattern, which the resolve pass averages out), CIRCLE (0: the
+// circle model from every sample of a side, 1: from its farthest only), DIRECT (1: also the
+// samples' own elevations, for separate parts).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -25,7 +27,8 @@
 //     horizon at r, sin h = min(r (Q - P).n / |Q - P|², 1), exact inside a sphere, weighted by a
 //     ramp in |Q - P|² that falls from 1 to 0 over u_circle_cut (no hard cut: a sample crossing
 //     it changes the result continuously); the side's circle occlusion is the mean of sin² h
-//     over its samples, as curvature_ao[multi] averages its two scales;
+//     over its samples (CIRCLE_MEAN, as curvature_ao[multi] averages its two scales) or that of
+//     its farthest sample (CIRCLE_FAR, the default: a near sample amplifies the normal's noise);
 //   * with DIRECT, its own elevation sin e = (Q - P).n / |Q - P| (an occluder within r blocks
 //     the rays below it), weighted by a ramp in |Q - P| over u_direct_falloff; the side's
 //     direct occlusion is the largest sin² e.
