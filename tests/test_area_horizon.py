@@ -54,6 +54,24 @@ def test_the_presets_keep_the_earlier_estimators():
     assert CurvatureAO.Params().scale == "area"
 
 
+@pytest.mark.parametrize("preset", ["radius", "paper"])
+def test_the_area_knobs_leave_the_presets_untouched(render, preset):
+    # The presets keep the earlier estimators bit for bit (checked against the build before
+    # issue 19 on four scenes, docs/curvature-ao.md): none of the area estimator's parameters
+    # reaches their shaders.
+    scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
+    settings = [f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets[preset].items()]
+    knobs = ["curvature_ao.azimuths=3", "curvature_ao.distances=3", "curvature_ao.reach=1.2",
+             "curvature_ao.levels=2", "curvature_ao.interleave=off", "curvature_ao.circle=mean",
+             "curvature_ao.direct=false", "curvature_ao.cut=2", "curvature_ao.falloff=0.5"]
+    plain = render(scene, exports=("ao_raw",), effect="curvature_ao",
+                   overrides=[Override.parse(o) for o in settings])
+    turned = render(scene, exports=("ao_raw",), effect="curvature_ao",
+                    overrides=[Override.parse(o) for o in settings + knobs])
+    assert plain.arrays["ao_raw"].max() > 0.05
+    np.testing.assert_array_equal(plain.arrays["ao_raw"], turned.arrays["ao_raw"])
+
+
 @pytest.mark.parametrize("interleave", INTERLEAVES)
 @pytest.mark.parametrize("radius", [0.5, 1.0])
 def test_inside_of_a_sphere_is_exact(render, interleave, radius):
