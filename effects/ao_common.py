@@ -1,5 +1,5 @@
 """What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
-frame's), ``power`` and ``blur`` declarations, the 4x4 rotation-noise tile and the binding of
+frame's), ``power``, ``blur`` and ``normal_map`` declarations, the 4x4 rotation-noise tile and the binding of
 effect-owned textures.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
@@ -31,6 +31,15 @@ def radius_param() -> Any:
     return param(FRAME_RADIUS, 0.0, None, unit="world units",
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
                  "do not occlude; 0 (the default) uses the frame's radius")
+
+
+def normal_map_param() -> Any:
+    """Every AO effect's ``normal_map`` switch: which normal its passes read."""
+    return param(
+        False,
+        doc="Read the normal-mapped normal (glTF normalTexture) instead of the interpolated "
+        "vertex normal; off (the default), normal maps light the surface but do not occlude, "
+        "as in the ray-traced reference, which sees the geometry")
 
 
 def power_param() -> Any:

@@ -9,6 +9,8 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     ``radius`` of effects/frame.py applies) and ``blur`` (the shared depth-aware blur after
     it), declared once here. The recipe resolves the radius before it calls `add`: there,
     ``params.radius`` is always the radius this frame runs with, in world units;
+  * `gbuffer_inputs(params)` names what its passes read of the G-buffer (effects/gbuffer.py
+    `INPUTS`: ``depth`` and ``normal`` by default), so that the pass writes nothing else;
   * `gbuffer_extras(params)` names extra targets it wants the G-buffer pass to write while it
     rasterises (per-fragment derivatives no later pass can see); default none;
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and
@@ -26,8 +28,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from kurv.effects.ao_common import blur_param, radius_param
+from kurv.effects.ao_common import blur_param, normal_map_param, radius_param
 from kurv.effects.blur import Blur
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.render.effect import Effect
 
 if TYPE_CHECKING:
@@ -41,12 +44,22 @@ class AOParams:
 
     radius: float = radius_param()
     blur: bool = blur_param()
+    normal_map: bool = normal_map_param()
 
 
 class AOEffect(Effect):
     """Base class of the AO effects (see the module docstring)."""
 
     Params: ClassVar[type[AOParams]] = AOParams
+
+    def gbuffer_inputs(self, params: Any) -> tuple[str, ...]:
+        """What this effect's passes read of the G-buffer, for `params` (names of
+        effects/gbuffer.py `INPUTS`)."""
+        return ("depth", "normal")
+
+    def blur_inputs(self, params: Any) -> tuple[str, ...]:
+        """What `add_blur` reads of the G-buffer: the shared blur is guided by the depth."""
+        return ("depth",)
 
     def gbuffer_extras(self, params: Any) -> tuple[GBufferExtra, ...]:
         """Extra targets this effect wants the G-buffer pass to write, for `params`."""
@@ -61,4 +74,5 @@ class AOEffect(Effect):
         (`buffers`: the G-buffer's and this effect's); the resource written. Default: the
         shared depth-aware blur (effects/blur.py); an effect with a denoiser of its own (GTAO's)
         overrides this."""
-        return frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"])
+        return frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"],
+                                      depth_channel(buffers))

@@ -44,10 +44,11 @@ class Blur(Effect):
     label = "Depth-aware blur"
     Params = BlurParams
 
-    def add(self, frame: Frame, ao_raw: str, depth: str) -> str:
-        """Blur `ao_raw` guided by `depth` (resource names); the blurred resource, ``ao``."""
+    def add(self, frame: Frame, ao_raw: str, depth: str, depth_channel: str = "r") -> str:
+        """Blur `ao_raw` guided by `depth` (resource names; the depth in its `depth_channel`,
+        effects/gbuffer.py); the blurred resource, ``ao``."""
         params = frame.params(self)
-        program = self.program("blur.frag", params)
+        program = self.program("blur.frag", params, DEPTH_CHANNEL=depth_channel)
         passes = (("blur_h", ao_raw, INTERMEDIATE, (1, 0)),
                   ("blur_v", INTERMEDIATE, "ao", (0, 1)))
         for name, source, target, axis in passes:

@@ -14,12 +14,18 @@ darkening all the light (key_occlusion 1, a stand-in for the shadows a crease wo
 reads in the lit image as dark as in the AO-only view (with 1, an occlusion of 0.3 only took a
 white surface from 1.0 to 0.85).
 
+The composite reads one texel of the G-buffer per pixel: ``albedo``, whose alpha holds the key
+light's cosine, computed by the G-buffer pass from the shading normal with this effect's light
+(`key_light`), and the coverage; then the AO. The sRGB encoding is a polynomial in c^(1/4), not
+pow (shaders/composite.frag): docs/performance.md, "A lean frame", has what that saved.
+
 The debug views show one buffer each, as display values on a flat neutral grey: ``ao`` is the
 paper's "AO only" figure look, depth and curvature use the colour maps of effects/colormaps.py
 (`kurv render` draws their legend, tools/legend.py). Every view is one row of `VIEWS`: its name
 (the ``view`` setting), the buffers it shows (bound as ``u_<buffer>``), its colour map and what
 it shows; the shader branches on ``VIEW == VIEW_<NAME>``, defines made from the table, so a view
-is a row here plus its branch in shaders/composite.frag. The pass never knows which AO ran.
+is a row here plus its branch in shaders/composite.frag. A view whose buffers carry no coverage
+of their own reads ``depth`` too, to tell the background. The pass never knows which AO ran.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ from pyglm import glm
 
 from kurv.effects.ao_common import bind_texture
 from kurv.effects.colormaps import CURVATURE_COLORMAP, DEPTH_COLORMAP, LUT_SIZE, lut
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
@@ -45,25 +52,26 @@ class View:
     """One thing the composite can show."""
 
     name: str
-    inputs: tuple[str, ...]  # buffers read besides ``depth`` (which masks the background)
+    inputs: tuple[str, ...]  # buffers read (``depth`` where it only masks the background)
     doc: str
     colormap: str | None = None  # matplotlib colour map of a colour-mapped view
 
 
 VIEWS: tuple[View, ...] = (
-    View("composite", ("albedo", "normal", "ao"), "the lit image: albedo, key light, ambient x AO"),
-    View("ao", ("ao",), "AO only: visibility 1 - A after the blur (white = open) on grey"),
-    View("ao_raw", ("ao_raw",), "AO only, before the blur"),
-    View("curvature", ("curvature",),
+    View("composite", ("albedo", "ao"), "the lit image: albedo, key light, ambient x AO"),
+    View("ao", ("ao", "depth"), "AO only: visibility 1 - A after the blur (white = open) on grey"),
+    View("ao_raw", ("ao_raw", "depth"), "AO only, before the blur"),
+    View("curvature", ("curvature", "depth"),
          "mean curvature, diverging RdBu map (red = concave, blue = convex, white = flat)",
          CURVATURE_COLORMAP),
-    View("normal", ("normal",), "view-space normal as n / 2 + 1/2"),
-    View("depth", (), "linear depth, viridis from near (yellow) to far (dark blue) over the "
+    View("normal", ("normal",), "view-space normal as n / 2 + 1/2 (the geometric normal the AO "
+         "reads, see effects/gbuffer.py)"),
+    View("depth", ("depth",), "linear depth, viridis from near (yellow) to far (dark blue) over the "
          "scene's bounds", DEPTH_COLORMAP),
     View("albedo", ("albedo",), "base colour"),
-    View("baked", ("surface",), "the model's own baked occlusion (glTF occlusionTexture), "
-         "white = open"),
-    View("emissive", ("surface",), "emitted light (glTF emissive)"),
+    View("baked", ("surface", "depth"), "the model's own baked occlusion (glTF "
+         "occlusionTexture), white = open"),
+    View("emissive", ("surface", "depth"), "emitted light (glTF emissive)"),
 )
 VIEW_BY_NAME = {v.name: v for v in VIEWS}
 
@@ -111,6 +119,14 @@ class CompositeParams:
     )
 
 
+def key_light(params: CompositeParams) -> glm.vec3:
+    """The key light's direction in view space (unit, towards the light) from its azimuth and
+    elevation: the G-buffer's cosine and the transparent pass use it."""
+    az, el = glm.radians(params.light_azimuth), glm.radians(params.light_elevation)
+    return glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
+                                  glm.cos(az) * glm.cos(el)))
+
+
 class Composite(Effect):
     """Writes the final image (lit or a debug view) into the imported target `target`."""
 
@@ -126,8 +142,7 @@ class Composite(Effect):
             target: str = "screen") -> str:
         """Add the composite pass showing `view` from `buffers` (name -> resource)."""
         p = frame.params(self)
-        reads = {"u_depth": buffers["depth"]}
-        reads.update({f"u_{name}": buffers[name] for name in view.inputs})
+        reads = {f"u_{name}": buffers[name] for name in view.inputs}
         surface = view.name == "composite" and "surface" in buffers
         if surface:  # lit with the emissive colour and the baked occlusion
             reads["u_surface"] = buffers["surface"]
@@ -135,6 +150,8 @@ class Composite(Effect):
         if transparent:  # glTF BLEND surfaces over the lit image
             reads["u_transparent"] = buffers["transparent"]
         defines: dict[str, Any] = dict(view_defines(view))
+        if "depth" in view.inputs:
+            defines["DEPTH_CHANNEL"] = depth_channel(buffers)
         if surface:
             defines["HAS_SURFACE"] = 1
         if transparent:
@@ -143,10 +160,7 @@ class Composite(Effect):
         lut_unit = len(reads)  # effect-owned textures take the units after the pass's reads
 
         def run(pc: PassContext) -> None:
-            az, el = glm.radians(p.light_azimuth), glm.radians(p.light_elevation)
-            light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
-                                           glm.cos(az) * glm.cos(el)))
-            for name, value in (("u_light_dir", light), ("u_ambient", p.ambient),
+            for name, value in (("u_ambient", p.ambient),
                                 ("u_key", p.key), ("u_key_occlusion", p.key_occlusion),
                                 ("u_ao_power", p.ao_power),
                                 ("u_curvature_scale", p.curvature_view_scale),

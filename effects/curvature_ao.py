@@ -61,7 +61,7 @@ MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image s
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
-                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
+                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}, "CURVATURE_LOCATION")
 
 
 @dataclass(frozen=True)
@@ -153,6 +153,11 @@ class CurvatureAO(AOEffect):
     # dragon, twice the cost); paper: the paper's estimator and model, as before issue 11
     # (docs/curvature-ao.md has both measured).
     presets = {"multi": {"scale": "multi"}, "paper": {"scale": "pixel", "mode": "paper"}}
+
+    def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
+        """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
+        only the curvature the G-buffer pass wrote."""
+        return () if params.pipeline == "gbuffer" else ("normal_depth",)
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

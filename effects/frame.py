@@ -6,7 +6,8 @@ frame's graph and returning the names of what it wrote, and the next step is han
 Nothing is pulled on demand: the order below is the order of the frame, and the graph culls
 what no later pass, export or output reads (an AO effect behind the ``normal`` view, say).
 
-    gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
+    gbuffer(what the later passes read,     -> zbuffer [, depth, normal, albedo, extras]
+            extras the AO effect asks for)
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
@@ -24,9 +25,9 @@ from functools import cache
 from typing import Any
 
 from kurv.effects.base import AOEffect
-from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
+from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light, view_names
 from kurv.effects.curvature import Curvature
-from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.gbuffer import SURFACE_EXTRA, GBuffer, GBufferExtra
 from kurv.effects.transparent import Transparent
 from kurv.engine.params import param
 from kurv.engine.render.config import FrameConfig, size_param
@@ -95,6 +96,20 @@ def radius_warning(radius: float, scene_radius: float) -> str | None:
     return None
 
 
+def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
+                   extras: list[GBufferExtra]) -> set[str]:
+    """What the frame's passes read of the G-buffer (effects/gbuffer.py `INPUTS`): the AO
+    effect's and its blur's, the view's and the exports' (`wanted`: buffer names), and the
+    curvature pass's when the curvature is wanted and no extra writes it."""
+    inputs = set(ao.gbuffer_inputs(ao_params))
+    if ao_params.blur:
+        inputs.update(ao.blur_inputs(ao_params))
+    inputs.update(wanted & {"depth", "normal", "albedo"})
+    if "curvature" in wanted and not any(e.name == "curvature" for e in extras):
+        inputs.add("normal_depth")  # the curvature pass's estimator
+    return inputs
+
+
 def declare_frame(frame: Frame) -> dict[str, str]:
     """Declare kurv's frame (see the module docstring); every buffer made, by export name."""
     settings: Any = frame.settings  # a frame_settings() class
@@ -112,15 +127,17 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     composite = frame.params(frame.effect(Composite))
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
-        extras.append(surface_extra(3 + len(extras)))
-    buffers = frame.effect(GBuffer).add(frame, extras)
+        extras.append(SURFACE_EXTRA)
+    wanted = {*view.inputs, *frame.exports}
+    inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
+    buffers = frame.effect(GBuffer).add(frame, inputs, extras, light_dir=key_light(composite),
+                                        ao_normal_map=ao_params.normal_map)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))
         if ao_params.blur:
             buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
         else:
             buffers["ao"] = buffers["ao_raw"]
-    wanted = {*view.inputs, *frame.exports}
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
     if view.name == "composite" and scene is not None and scene.has_blended:

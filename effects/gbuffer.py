@@ -1,30 +1,45 @@
-"""The G-buffer pass: rasterises the scene into linear depth, view-space normal and albedo.
+"""The G-buffer pass: rasterises the scene into the targets the frame's later passes read.
 
-Outputs (docs/architecture.md conventions):
-  * ``depth``: linear view depth d = -z_view in world units, R32F; 0 where there is no geometry.
-  * ``normal``: view-space unit normal facing the camera in xyz and the linear depth again in w
-    (0 on the background), RGBA32F: the curvature estimator gets both in one fetch. Full
-    float because curvature is differentiated from it: half floats (11-bit mantissa) put a
-    noise floor of about 2.4e-4 x focal length / depth under the curvature (5-30 % on a unit
-    sphere at 320x240 to 1280x960).
-  * ``albedo``: linear base colour (factor x texture x vertex colour), RGBA8.
+It writes only what is asked of it (`GBuffer.add`'s ``inputs``, gathered by the frame recipe from
+the AO effect, the blur, the view and the exports), each in the narrowest format that keeps its
+readers exact (docs/performance.md, "A lean frame"):
+
+  * ``zbuffer``: the hardware depth attachment, always (full-screen passes depth-test against it
+    to skip the background).
+  * ``normal_depth`` asked: ``normal`` is RGBA32F, the view-space unit normal facing the camera
+    in xyz and the linear depth d = -z_view (world units, 0 on the background) in w: the
+    curvature estimators read both in one fetch and differentiate the normal, so it is full
+    float (half floats, 11-bit mantissa, put a noise floor of about 2.4e-4 x focal length /
+    depth under the curvature: 5-30 % on a unit sphere at 320x240 to 1280x960). Every reader of
+    ``depth`` then reads this w (`depth_channel`): there is no second depth target.
+  * else ``normal`` asked: RGBA16F, the normal in xyz (w: the depth, in half precision, unread).
+    SSAO, HBAO and GTAO only orient a kernel or a tangent plane with it; its 11-bit mantissa
+    moves their images by less than their own noise (measured in docs/performance.md).
+  * else ``depth`` asked: R32F linear depth.
+  * ``albedo`` asked (the lit and albedo views): RGBA16F, the linear base colour (factor x
+    texture x vertex colour) in rgb and, in a, (1 + max(0, n.l)) / 2 for the composite's key
+    light l: a = 0 marks the background, so the composite reads one texel for the surface, its
+    light and its coverage. n is the shading normal (normal-mapped where the material has a
+    normal texture), so normal maps light the surface.
   * glTF materials: alpha MASK fragments below the cutoff are discarded (no target sees them),
-    single-sided batches are back-face culled, and a normal texture perturbs ``normal`` (the
-    NORMAL_MAP variant, for the batches that have one).
-  * ``zbuffer``: the hardware depth attachment.
+    single-sided batches are back-face culled, and only textured batches sample a texture.
+
+The AO effects read the **geometric** normal: the interpolated vertex normal, not the
+normal-mapped one (the ray-traced reference sees the geometry, not the normal texture), unless
+the AO effect's ``normal_map`` parameter asks for the mapped one (``ao_normal_map``).
 
 The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
 occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
-(`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
-defines of the shaders/gbuffer.frag variant that writes it (fragment outputs after the three
-colour targets, in the order asked). Without extras the pass is the plain variant.
+(`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor, the
+defines of the shaders/gbuffer.frag variant that writes it and the define that receives its
+fragment output location (after the asked targets, in the order asked).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,27 +49,35 @@ from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 from kurv.engine.scene.model import MaterialVariant
 
+# What a later pass can ask of the G-buffer (`GBuffer.add`'s inputs).
+INPUTS = ("depth", "normal", "normal_depth", "albedo")
 DEPTH = TextureDesc(1, "f4")
+NORMAL_DEPTH = TextureDesc(4, "f4")  # normal xyz, linear depth w
+NORMAL = TextureDesc(4, "f2")  # normal xyz
+ALBEDO = TextureDesc(4, "f2")  # base colour rgb, (1 + key light cosine) / 2 in a, 0 = background
 SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
-NORMAL = TextureDesc(4, "f4")
-ALBEDO = TextureDesc(4, "f1")
 ZBUFFER = TextureDesc(depth=True)
 PLAIN = MaterialVariant()
 
 
 @dataclass(frozen=True)
 class GBufferExtra:
-    """An extra target of the G-buffer pass: what it is called and looks like, and the
-    defines of the gbuffer.frag variant that writes it."""
+    """An extra target of the G-buffer pass: what it is called and looks like, the defines of
+    the gbuffer.frag variant that writes it, and the define its output location goes in."""
 
     name: str
     desc: TextureDesc
     defines: dict[str, Any] = field(default_factory=dict)
+    location_define: str = ""
 
 
-def surface_extra(location: int) -> GBufferExtra:
-    """The ``surface`` target at fragment output `location` (after the other extras)."""
-    return GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1, "SURFACE_LOCATION": location})
+SURFACE_EXTRA = GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1}, "SURFACE_LOCATION")
+
+
+def depth_channel(buffers: Mapping[str, str]) -> str:
+    """The channel of ``buffers["depth"]`` that holds the linear depth: ``w`` when it is the
+    RGBA32F ``normal`` (depth in w), else ``r``. Passed to shaders as ``DEPTH_CHANNEL``."""
+    return "w" if buffers["depth"] == buffers.get("normal") else "r"
 
 
 class GBuffer(Effect):
@@ -63,25 +86,57 @@ class GBuffer(Effect):
     name = "gbuffer"
     label = "G-buffer"
 
-    def add(self, frame: Frame, extras: Sequence[GBufferExtra] = ()) -> dict[str, str]:
-        """Add the G-buffer pass; its resources by name (depth, normal, albedo, zbuffer and
-        the extras)."""
-        writes = {"depth": DEPTH, "normal": NORMAL, "albedo": ALBEDO}
+    def add(self, frame: Frame, inputs: Collection[str], extras: Sequence[GBufferExtra] = (),
+            light_dir: Any = (0.0, 0.0, 1.0), ao_normal_map: bool = False) -> dict[str, str]:
+        """Add the G-buffer pass writing what `inputs` (names of `INPUTS`) and `extras` ask;
+        its resources by name (``zbuffer`` always; ``depth`` may name ``normal``, see
+        `depth_channel`). `light_dir`: the key light (view space, unit) whose cosine the
+        ``albedo`` target holds; `ao_normal_map`: the ``normal`` target holds the normal-mapped
+        normal instead of the geometric one."""
+        unknown = set(inputs) - set(INPUTS)
+        if unknown:
+            raise ValueError(f"unknown G-buffer inputs {sorted(unknown)} (known: {INPUTS})")
+        writes: dict[str, TextureDesc] = {}
         defines: dict[str, Any] = {}
+        buffers: dict[str, str] = {}
+
+        def output(resource: str, desc: TextureDesc, define: str) -> None:
+            defines[f"WRITE_{define}"] = 1
+            defines[f"{define}_LOCATION"] = len(writes)
+            writes[resource] = desc
+            buffers[resource] = resource
+
+        if "normal_depth" in inputs:
+            output("normal", NORMAL_DEPTH, "NORMAL")
+            buffers["depth"] = "normal"
+        else:
+            if "normal" in inputs:
+                output("normal", NORMAL, "NORMAL")
+            if "depth" in inputs:
+                output("depth", DEPTH, "DEPTH")
+        if "albedo" in inputs:
+            output("albedo", ALBEDO, "ALBEDO")
         for extra in extras:
-            writes[extra.name] = extra.desc
             defines.update(extra.defines)
+            defines[extra.location_define] = len(writes)
+            writes[extra.name] = extra.desc
+            buffers[extra.name] = extra.name
+        if ao_normal_map:
+            defines["AO_NORMAL_MAP"] = 1
         writes["zbuffer"] = ZBUFFER
+        buffers["zbuffer"] = "zbuffer"
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
+        light = tuple(float(c) for c in light_dir)
 
         def program_for(variant: MaterialVariant) -> Any:
-            """The variant for a batch's material (normal map, alpha mask, mirrored repeat):
-            plain materials get the plain program, cached by the shader library."""
-            if variant == PLAIN:
-                return program
-            return self.program("gbuffer.frag", vertex="gbuffer.vert", **defines,
-                                **variant.defines())
+            """The variant for a batch's material (texture, normal map, alpha mask, mirrored
+            repeat): plain materials get the plain program, cached by the shader library."""
+            prog = program if variant == PLAIN else self.program(
+                "gbuffer.frag", vertex="gbuffer.vert", **defines, **variant.defines())
+            if "u_light_dir" in prog:
+                prog["u_light_dir"] = light
+            return prog
 
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
@@ -89,5 +144,5 @@ class GBuffer(Effect):
             if scene is not None:
                 scene.draw(program_for, "u_base_color")
 
-        self.add_pass(frame, "gbuffer", writes=writes, run=run, program=program)
-        return {name: name for name in writes}
+        self.add_pass(frame, "gbuffer", writes=dict(writes), run=run, program=program)
+        return buffers

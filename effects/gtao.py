@@ -41,6 +41,7 @@ import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
@@ -150,11 +151,18 @@ class GTAO(AOEffect):
         super().__init__(rc)
         self.noise = NoiseTexture(noise_tile())
 
+    def gbuffer_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """Depth, and the normal unless it is rebuilt from the depths (``normals = depth``)."""
+        return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
+
     def add(self, frame: Frame, params: GTAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
+        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
+                               DEPTH_CHANNEL=depth_channel(gbuffer))
+        reads = {"u_depth": gbuffer["depth"]}
+        if p.normals == "gbuffer":
+            reads["u_normal"] = gbuffer["normal"]
         writes = {"ao_raw": AO_TEXTURE}
         if p.blur:  # the denoiser's edges, from the depths of the four neighbours
             writes["gtao_edges"] = EDGES
@@ -178,6 +186,10 @@ class GTAO(AOEffect):
         self.add_pass(frame, "gtao", reads=reads, writes=writes, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
+
+    def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """The denoiser reads the main pass's edges, nothing of the G-buffer."""
+        return ()
 
     def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;

@@ -33,6 +33,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
@@ -76,7 +77,7 @@ class HBAO(AOEffect):
     def add(self, frame: Frame, params: HBAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("hbao.frag", p)
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
 

@@ -18,6 +18,9 @@ class NoAO(AOEffect):
     name = "none"
     label = "No AO"
 
+    def gbuffer_inputs(self, params: Any) -> tuple[str, ...]:
+        return ()
+
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)

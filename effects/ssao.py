@@ -36,6 +36,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
@@ -96,7 +97,7 @@ class SSAO(AOEffect):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p)
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
 
         def run(pc: PassContext) -> None:

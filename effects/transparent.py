@@ -14,8 +14,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import moderngl
-from pyglm import glm
 
+from kurv.effects.composite import key_light
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
@@ -40,10 +40,7 @@ class Transparent(Effect):
             pc.ctx.depth_func = "<"  # geometry in front of the opaque surfaces
             pc.ctx.enable(moderngl.BLEND)
             pc.ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
-            az, el = glm.radians(lighting.light_azimuth), glm.radians(lighting.light_elevation)
-            light = glm.normalize(glm.vec3(glm.sin(az) * glm.cos(el), glm.sin(el),
-                                           glm.cos(az) * glm.cos(el)))
-            for uniform, value in (("u_light_dir", light), ("u_ambient", lighting.ambient),
+            for uniform, value in (("u_light_dir", key_light(lighting)), ("u_ambient", lighting.ambient),
                                    ("u_key", lighting.key)):
                 if uniform in program:
                     program[uniform] = value

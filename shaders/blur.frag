@@ -20,7 +20,7 @@ const float FALLOFF = 1.0 / (2.0 * SIGMA * SIGMA);
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
+    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
     if (d <= 0.0) {
         out_ao = 0.0;
         return;
@@ -35,7 +35,7 @@ void main() {
             if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) {
                 continue;
             }
-            float dq = texelFetch(u_depth, q, 0).r;
+            float dq = texelFetch(u_depth, q, 0).DEPTH_CHANNEL;
             float x = (dq - d) * k;
             // Background taps (dq = 0) take no part.
             float w = dq > 0.0 ? exp2(-float(r * r) * FALLOFF - x * x) : 0.0;

@@ -1,17 +1,25 @@
-// G-buffer fragment stage.
-// Outputs: 0 = linear depth (R32F, world units), 1 = view-space normal (RGBA32F), 2 = albedo;
-// with the define WRITE_CURVATURE also 3 = principal curvatures (RG32F k_max, k_min, 1/world
-// units, positive = concave) from the screen-space derivatives of this fragment's own view
-// position and normal (lib/shape_operator.glsl; docs/curvature-ao.md, "The G-buffer pipeline").
-// A 2x2 quad's derivatives come from one primitive, so they never cross a silhouette; within a
-// triangle they see its plane and its interpolated vertex normals.
+// G-buffer fragment stage. It writes only the targets the frame asks for (effects/gbuffer.py),
+// each at the output location the pass gives it:
+//   WRITE_DEPTH (DEPTH_LOCATION): linear depth, R32F, world units;
+//   WRITE_NORMAL (NORMAL_LOCATION): view-space normal in xyz, linear depth in w (RGBA32F when
+//     the curvature estimators read it, RGBA16F otherwise);
+//   WRITE_ALBEDO (ALBEDO_LOCATION): base colour in rgb, (1 + max(0, n.l)) / 2 in a for the key
+//     light u_light_dir (0 is the cleared background);
+//   WRITE_CURVATURE (CURVATURE_LOCATION): principal curvatures (RG32F k_max, k_min, 1/world
+//     units, positive = concave) from the screen-space derivatives of this fragment's own view
+//     position and normal (lib/shape_operator.glsl; docs/curvature-ao.md, "The G-buffer
+//     pipeline"). A 2x2 quad's derivatives come from one primitive, so they never cross a
+//     silhouette; within a triangle they see its plane and its interpolated vertex normals;
+//   WRITE_SURFACE (SURFACE_LOCATION): the glTF material's emissive colour (linear RGB: factor x
+//     sRGB-decoded texture) and, in alpha, its baked occlusion 1 + strength *
+//     (occlusionTexture.r - 1) (1 = open), RGBA16F.
 // Surfaces are two-sided: a back face gets the flipped normal, as glTF's doubleSided does.
-// With NORMAL_MAP the normal is the glTF normal texture's tangent-space normal
-// n_t = (2 t - 1) * (scale, scale, 1) turned into view space by the frame (T, B, N), with T the
-// vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
-// With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
-// (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
-// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
+// Two normals: the geometric one (the interpolated vertex normal), which the normal target and
+// the curvature hold for the AO effects, and the shading one, which lights the surface: with
+// NORMAL_MAP the glTF normal texture's tangent-space normal n_t = (2 t - 1) * (scale, scale, 1)
+// turned into view space by the frame (T, B, N), with T the vertex tangent made orthogonal to N
+// and B = cross(N, T) * (bitangent sign). AO_NORMAL_MAP gives the AO the shading normal too.
+// BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -40,11 +48,18 @@ uniform float u_alpha_cutoff;
 uniform ivec2 u_mirror;
 #endif
 
-layout(location = 0) out float out_depth;
-layout(location = 1) out vec4 out_normal;
-layout(location = 2) out vec4 out_albedo;
+#ifdef WRITE_DEPTH
+layout(location = DEPTH_LOCATION) out float out_depth;
+#endif
+#ifdef WRITE_NORMAL
+layout(location = NORMAL_LOCATION) out vec4 out_normal;
+#endif
+#ifdef WRITE_ALBEDO
+layout(location = ALBEDO_LOCATION) out vec4 out_albedo;
+uniform vec3 u_light_dir;  // the composite's key light, view space, unit
+#endif
 #ifdef WRITE_CURVATURE
-layout(location = 3) out vec2 out_curvature;
+layout(location = CURVATURE_LOCATION) out vec2 out_curvature;
 #endif
 #ifdef WRITE_SURFACE
 layout(location = SURFACE_LOCATION) out vec4 out_surface;
@@ -66,6 +81,7 @@ void main() {
         len2 = dot(n, n);
     }
     n *= inversesqrt(max(len2, 1e-30));
+    vec3 shading = n;
 #ifdef NORMAL_MAP
     vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);
     if (dot(t, t) > 1e-12) {
@@ -75,15 +91,26 @@ void main() {
         tn.xy *= u_normal_scale;
         vec3 mapped = t * tn.x + b * tn.y + n * tn.z;
         if (dot(mapped, mapped) > 1e-12) {
-            n = normalize(mapped);
+            shading = normalize(mapped);
         }
     }
 #endif
     if (!gl_FrontFacing) {
         n = -n;
+        shading = -shading;
     }
+#ifdef AO_NORMAL_MAP
+    n = shading;
+#endif
+#ifdef WRITE_DEPTH
     out_depth = -v_view_position.z;
-    out_normal = vec4(n, -v_view_position.z);  // w: the linear depth again (one fetch for both)
+#endif
+#ifdef WRITE_NORMAL
+    out_normal = vec4(n, -v_view_position.z);  // w: the linear depth (one fetch for both)
+#endif
+#ifndef BASE_TEXTURE
+    vec4 albedo = v_color;  // an untextured batch samples nothing (the texture would be white)
+#else
 #ifdef MIRRORED_REPEAT
     vec2 uv = v_uv;
     if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
@@ -94,6 +121,7 @@ void main() {
     vec4 texel = texture(u_base_color, v_uv);
 #endif
     vec4 albedo = v_color * texel;
+#endif
 #ifdef ALPHA_MASK
     // A discard turns off the early depth test for the whole draw: only alpha-MASK materials
     // get this variant (engine/scene/model.py, MaterialVariant).
@@ -101,7 +129,9 @@ void main() {
         discard;
     }
 #endif
-    out_albedo = albedo;
+#ifdef WRITE_ALBEDO
+    out_albedo = vec4(albedo.rgb, 0.5 + 0.5 * max(dot(shading, u_light_dir), 0.0));
+#endif
 #ifdef WRITE_SURFACE
     vec2 uv_emissive = v_uv, uv_occlusion = v_uv;
 #ifdef NORMAL_MAP

@@ -11,7 +11,8 @@
 // |sin h| of the slice's measure. The open hemisphere [n - π/2, n + π/2] gives |n_p| T,
 // T = cos n + n sin n; the mean of |n_p| T over all slice angles is 1.
 //
-// Inputs: u_depth (linear depth, 0 = background), u_normal (view-space unit normal, depth in w),
+// Inputs: u_depth (linear depth, 0 = background), u_normal (view-space unit normal; not read
+//   with NORMALS == 1),
 //   u_noise (64x64 Hilbert tile: .x slice jitter, .y step jitter, .z sector-grid shift),
 //   u_reach (radius x multiplier, world units), u_inv_falloff (1 / falloff length),
 //   u_slab_radius (the bitmask's hard radius), u_depth_stretch (1 + thin occluder
@@ -94,7 +95,7 @@ bool scene_point(vec2 pos, out vec3 q) {
         return false;
     }
     ivec2 texel = ivec2(pos);
-    float dq = texelFetch(u_depth, texel, 0).r;
+    float dq = texelFetch(u_depth, texel, 0).DEPTH_CHANNEL;
     q = view_position((vec2(texel) + 0.5) * u_viewport.zw, dq);
     return dq > 0.0;
 }
@@ -214,8 +215,7 @@ vec3 depth_normal(vec2 frag, float d, vec4 lrtb, vec4 edges) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    vec4 normal_depth = texelFetch(u_normal, px, 0);
-    float d = normal_depth.w;
+    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
     if (d <= 0.0) {
         out_ao = 0.0;
 #if WRITE_EDGES == 1
@@ -225,10 +225,10 @@ void main() {
     }
 #if WRITE_EDGES == 1 || NORMALS == 1
     ivec2 last = ivec2(u_viewport.xy) - 1;
-    vec4 lrtb = vec4(texelFetch(u_depth, ivec2(max(px.x - 1, 0), px.y), 0).r,
-                     texelFetch(u_depth, ivec2(min(px.x + 1, last.x), px.y), 0).r,
-                     texelFetch(u_depth, ivec2(px.x, min(px.y + 1, last.y)), 0).r,
-                     texelFetch(u_depth, ivec2(px.x, max(px.y - 1, 0)), 0).r);
+    vec4 lrtb = vec4(texelFetch(u_depth, ivec2(max(px.x - 1, 0), px.y), 0).DEPTH_CHANNEL,
+                     texelFetch(u_depth, ivec2(min(px.x + 1, last.x), px.y), 0).DEPTH_CHANNEL,
+                     texelFetch(u_depth, ivec2(px.x, min(px.y + 1, last.y)), 0).DEPTH_CHANNEL,
+                     texelFetch(u_depth, ivec2(px.x, max(px.y - 1, 0)), 0).DEPTH_CHANNEL);
     vec4 edges = depth_edges(d, lrtb);
 #endif
 #if WRITE_EDGES == 1
@@ -241,7 +241,7 @@ void main() {
 #if NORMALS == 1
     g_n = depth_normal(gl_FragCoord.xy, d, lrtb, edges);
 #else
-    g_n = normalize(normal_depth.xyz);
+    g_n = normalize(texelFetch(u_normal, px, 0).xyz);
 #endif
     float inv_len_p = inversesqrt(dot(g_p, g_p));
     g_v = -g_p * inv_len_p;

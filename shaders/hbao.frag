@@ -44,7 +44,7 @@ float tangent_sin(vec3 h, float h_dot_v, float h2, vec3 n, float inv_n_dot_v) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
+    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
     if (d <= 0.0) {
         out_ao = 0.0;
         return;
@@ -90,7 +90,7 @@ void main() {
             if (any(lessThan(texel, vec2(0.0))) || any(greaterThanEqual(texel, u_viewport.xy))) {
                 break;  // off the screen (and every later sample too)
             }
-            float dq = texelFetch(u_depth, ivec2(texel), 0).r;
+            float dq = texelFetch(u_depth, ivec2(texel), 0).DEPTH_CHANNEL;
             vec3 h = view_position((texel + 0.5) * u_viewport.zw, dq) - p;
             float h2 = dot(h, h);
             if (dq > 0.0 && h2 < r2) {

@@ -33,7 +33,7 @@ void orthonormal_basis(vec3 n, out vec3 t, out vec3 b) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
+    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
     if (d <= 0.0) {
         out_ao = 0.0;
         return;
@@ -60,7 +60,7 @@ void main() {
                 || any(greaterThanEqual(texel, u_viewport.xy))) {
             continue;  // behind the eye or off the screen: nothing is known, the point is open
         }
-        float scene_d = texelFetch(u_depth, ivec2(texel), 0).r;
+        float scene_d = texelFetch(u_depth, ivec2(texel), 0).DEPTH_CHANNEL;
         // Test the point on the ray through the texel's centre, moved within its plane parallel
         // to the tangent plane: the plane {x : n.x = n.s}, with n.s = n.p + radius k.z, meets
         // the ray r (r.z = -1) at depth (n.s) / (n.r). Exact for planes; elsewhere a sub-texel

@@ -8,6 +8,7 @@ from paths import SCENES
 
 from kurv.effects import pipeline
 from kurv.effects.curvature import CURVATURE
+from kurv.effects.gbuffer import ALBEDO, DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER
 from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
@@ -91,32 +92,47 @@ def test_changing_scene_and_size_between_frames_leaves_no_gl_error(render):
         assert result.arrays["depth"].max() > 0
 
 
-def _gbuffer_frame(offscreen, effect, *settings):
+def _gbuffer_frame(offscreen, effect, *settings, view="composite"):
     """The live passes of a frame (by name) with this AO effect and these --set values."""
     config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", pipeline()),
-                                 effect=effect, size=(64, 48),
+                                 effect=effect, size=(64, 48), view=view,
                                  overrides=[Override.parse(s) for s in settings])
     graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config)
     return {p.name: p for p in graph.compile().live}
 
 
-@pytest.mark.parametrize(("effect", "settings"), [
-    ("none", ()), ("curvature_ao", ("curvature_ao.pipeline=fused",)),
-    ("curvature_ao", ("curvature_ao.pipeline=two_pass",)),
+@pytest.mark.parametrize(("effect", "settings", "view", "targets"), [
+    # The lit image reads the albedo target only (its alpha holds the key light and coverage).
+    ("none", (), "composite", {"albedo": ALBEDO}),
+    # The curvature estimators: one RGBA32F normal with the depth in w, no second depth.
+    ("curvature_ao", ("curvature_ao.pipeline=fused",), "composite",
+     {"normal": NORMAL_DEPTH, "albedo": ALBEDO}),
+    ("curvature_ao", ("curvature_ao.pipeline=two_pass",), "composite",
+     {"normal": NORMAL_DEPTH, "albedo": ALBEDO}),
+    ("curvature_ao", ("curvature_ao.blur=true",), "composite",
+     {"normal": NORMAL_DEPTH, "albedo": ALBEDO}),  # the blur reads the normal's w
+    # SSAO, HBAO and GTAO: full-float depth, half-float normal.
+    ("ssao", (), "composite", {"normal": NORMAL, "depth": DEPTH, "albedo": ALBEDO}),
+    ("gtao", ("gtao.normals=depth",), "composite", {"depth": DEPTH, "albedo": ALBEDO}),
+    ("none", (), "ao", {"depth": DEPTH}),  # the AO view masks the background with the depth
+    ("none", (), "normal", {"normal": NORMAL}),
 ])
-def test_the_plain_gbuffer_pass_writes_only_its_own_targets(offscreen, gl, effect, settings):
-    gbuffer = _gbuffer_frame(offscreen, effect, *settings)["gbuffer"]
-    assert list(gbuffer.writes) == ["depth", "normal", "albedo", "zbuffer"]
-    # The variant without defines: the same program as before optional outputs existed.
-    assert gbuffer.program is offscreen.rc.shaders.program("gbuffer.frag", "gbuffer.vert")
+def test_the_gbuffer_pass_writes_only_what_the_frame_reads(offscreen, gl, effect, settings, view,
+                                                          targets):
+    gbuffer = _gbuffer_frame(offscreen, effect, *settings, view=view)["gbuffer"]
+    assert gbuffer.writes == {**targets, "zbuffer": ZBUFFER}
+
+
+def test_the_depth_in_the_normal_target_is_read_back_as_depth(render):
+    result = render("plane.toml", exports=("depth", "normal"), effect="curvature_ao")
+    np.testing.assert_allclose(result.arrays["depth"], 2.0, rtol=1e-3)
+    assert result.arrays["normal"].shape == (240, 320, 3)
 
 
 def test_an_ao_effect_can_have_the_gbuffer_pass_write_curvature(offscreen, gl):
     passes = _gbuffer_frame(offscreen, "curvature_ao", "curvature_ao.pipeline=gbuffer")
-    # Extra colour targets follow the three of the plain pass (fragment output locations 3...).
-    assert list(passes["gbuffer"].writes) == ["depth", "normal", "albedo", "curvature", "zbuffer"]
+    # Extra colour targets follow the asked ones (fragment output locations from the pass).
+    assert list(passes["gbuffer"].writes) == ["albedo", "curvature", "zbuffer"]
     assert passes["gbuffer"].writes["curvature"] == CURVATURE
     assert "curvature" not in passes  # the screen-space estimator does not run
     assert passes["curvature_ao"].reads == {"u_curvature": "curvature"}
-    assert passes["gbuffer"].program is not offscreen.rc.shaders.program("gbuffer.frag",
-                                                                         "gbuffer.vert")

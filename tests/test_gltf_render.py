@@ -15,6 +15,7 @@ from refusal import refused
 
 from kurv.effects import pipeline
 from kurv.engine.errors import SceneError
+from kurv.engine.params import Override
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import AnimationSettings, SceneFile
@@ -260,7 +261,10 @@ def test_a_normal_texture_turns_the_g_buffer_normal(render, tmp_path, tangents):
     quad(b, {"normalTexture": {"index": 0, "scale": 0.5}}, image=texel.reshape(1, 1, 3),
          **extra)
     path = b.write_gltf(tmp_path / "n.gltf")
-    result = render(scene_file(path, CAMERA, SIZE), exports=("normal",))
+    # The normal target holds the mapped normal when the AO effect asks for it (by default it
+    # holds the geometric one, test_ao_effects.py).
+    result = render(scene_file(path, CAMERA, SIZE), exports=("normal",),
+                    overrides=[Override.parse("curvature_ao.normal_map=true")])
     n = result.arrays["normal"][SIZE[1] // 2, SIZE[0] // 2]
     decoded = texel / 255 * 2 - 1
     decoded[:2] *= 0.5

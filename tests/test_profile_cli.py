@@ -222,7 +222,7 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
         frames = per_frame[name]
         assert sorted(frames) == list(range(5))
         assert e["frame_ms"] == pytest.approx(np.median(list(frames.values())), abs=1e-3)
-        assert {"depth", "normal", "albedo", "zbuffer"} <= set(e["textures"])
+        assert {"albedo", "zbuffer"} <= set(e["textures"])  # the G-buffer writes what is read
         for t in e["textures"].values():
             assert t["format"].startswith("160x120 ") and t["bytes"] == _format_bytes(t["format"])
         assert e["texture_bytes"] == sum(t["bytes"] for t in e["textures"].values())

@@ -227,13 +227,20 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,
                 walls, pool_bytes: int) -> EffectRun:
     """What a variant's declarations say it costs: its own passes (with the blur and the
-    curvature pass added on its behalf), the passes it changes (the G-buffer, when it asks for
-    extra targets) and the passes that consume its output (the composite)."""
+    curvature pass added on its behalf), the passes it changes (the G-buffer, which writes the
+    depth and normal targets only for the effects that read them, and its extras) and the
+    passes that consume its output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
+    # The G-buffer targets the frame without AO does not write (effects/gbuffer.py): "depth"
+    # and "normal" ("normal_depth" is the RGBA32F "normal").
+    inputs = {*effect.gbuffer_inputs(params), *(effect.blur_inputs(params) if params.blur
+                                                 else ())}
+    extras |= {"normal" if name == "normal_depth" else name for name in inputs} & {"depth",
+                                                                                 "normal"}
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
     ao_resources |= extras

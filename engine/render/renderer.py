@@ -25,8 +25,9 @@ from kurv.engine.render.resources import GLAllocator, TexturePool
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import GpuScene, Scene
 
-# Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
-EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
+# The channels an exported array keeps: normal and albedo are RGB (their w/alpha is internal);
+# the depth is the last channel of its texture (R32F, or the w of an RGBA32F normal).
+EXPORT_CHANNELS = {"normal": slice(0, 3), "albedo": slice(0, 3), "depth": slice(-1, None)}
 _DTYPES = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}
 TARGET = "screen"  # the imported output target every recipe draws its final image into
 
@@ -123,7 +124,13 @@ class Renderer:
         """An exported buffer as a float32 array (row 0 at the top of the image)."""
         if name not in textures:
             raise KeyError(f"'{name}' was not exported in this frame")
-        return texture_to_array(textures[name], EXPORT_CHANNELS.get(name))
+        array = texture_to_array(textures[name])
+        channels = EXPORT_CHANNELS.get(name)
+        if channels is not None and array.ndim == 3:
+            array = array[..., channels]
+            if array.shape[-1] == 1:
+                array = array[..., 0]
+        return np.ascontiguousarray(array)
 
     def release(self) -> None:
         """Free the effects' GL objects, the texture pool and the scene. Idempotent."""

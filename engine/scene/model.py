@@ -335,7 +335,8 @@ class _GpuBatch:
     @property
     def variant(self) -> MaterialVariant:
         """The shader features this batch's material needs."""
-        return MaterialVariant(normal_map=self.normal_map is not None,
+        return MaterialVariant(base_texture=self.batch.texture is not None,
+                               normal_map=self.normal_map is not None,
                                alpha_mask=bool(self.batch.alpha_cutoff),
                                mirror=any(self.mirror))
 
@@ -347,13 +348,15 @@ class MaterialVariant:
     ``discard`` (alpha MASK) alone turns off a rasteriser's early depth test for every fragment
     of the draw."""
 
+    base_texture: bool = False  # BASE_TEXTURE: a base-colour texture is sampled
     normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
     alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
     mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
 
     def defines(self) -> dict[str, int]:
         r"""The ``#define``\ s that select this variant."""
-        names = {"normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
+        names = {"base_texture": "BASE_TEXTURE", "normal_map": "NORMAL_MAP",
+                 "alpha_mask": "ALPHA_MASK",
                  "mirror": "MIRRORED_REPEAT"}
         return {define: 1 for field, define in names.items() if getattr(self, field)}
 

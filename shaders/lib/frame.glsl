@@ -13,6 +13,12 @@ layout(std140) uniform Frame {
     vec4 u_depth_range;   // (nearest, farthest) linear depth of the scene's bounding sphere
 };
 
+// The channel of a pass's u_depth that holds the linear depth: r of the G-buffer's R32F depth,
+// or w when the depth lives in its RGBA32F normal target (effects/gbuffer.py depth_channel).
+#ifndef DEPTH_CHANNEL
+#define DEPTH_CHANNEL r
+#endif
+
 vec3 view_position(vec2 uv, float d) {
     return vec3((uv * u_proj_info.xy + u_proj_info.zw) * d, -d);
 }
