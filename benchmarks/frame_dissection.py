@@ -62,6 +62,8 @@ _LIT = """
     float A = 1.0 - pow(1.0 - texelFetch(u_ao, px, 0).r, 2.2);
     vec3 c = albedo * (0.5 * (1.0 - A) + 0.5 * (1.0 - A) * max(dot(n, u_light_dir), 0.0));
 """
+_LIT_LINEAR_AO = _LIT.replace("pow(1.0 - texelFetch(u_ao, px, 0).r, 2.2)",
+                              "(1.0 - texelFetch(u_ao, px, 0).r)")
 COMPOSITES: dict[str, str] = {
     "1 fetch (RGBA32F), no maths": "out_color = texelFetch(u_normal, px, 0);",
     "1 fetch (R32F), no maths": "out_color = vec4(texelFetch(u_depth, px, 0).r);",
@@ -86,15 +88,13 @@ COMPOSITES: dict[str, str] = {
         vec3 sky = mix(vec3(0.035, 0.038, 0.045), vec3(0.16, 0.17, 0.19), v_uv.y);
         out_color = vec4(srgb_encode(sky), 1.0);
         return;
-    }""" + _LIT.replace("pow(1.0 - texelFetch(u_ao, px, 0).r, 2.2)",
-                        "(1.0 - texelFetch(u_ao, px, 0).r)") + "out_color = vec4(srgb_encode(c), 1.0);",
+    }""" + _LIT_LINEAR_AO + "out_color = vec4(srgb_encode(c), 1.0);",
     "  without either pow": """
     float d = texelFetch(u_depth, px, 0).r;
     if (d <= 0.0) {
         out_color = vec4(mix(vec3(0.035), vec3(0.16), v_uv.y), 1.0);
         return;
-    }""" + _LIT.replace("pow(1.0 - texelFetch(u_ao, px, 0).r, 2.2)",
-                        "(1.0 - texelFetch(u_ao, px, 0).r)") + "out_color = vec4(clamp(c, 0.0, 1.0), 1.0);",
+    }""" + _LIT_LINEAR_AO + "out_color = vec4(clamp(c, 0.0, 1.0), 1.0);",
     "  sRGB by exp2/log2 on 1 channel": """
     float d = texelFetch(u_depth, px, 0).r;
     if (d <= 0.0) {

@@ -1,6 +1,6 @@
 """What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
-frame's), ``power``, ``blur`` and ``normal_map`` declarations, the 4x4 rotation-noise tile and the binding of
-effect-owned textures.
+frame's), ``power``, ``blur`` and ``normal_map`` declarations, the 4x4 rotation-noise tile and
+the binding of effect-owned textures.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
 gl_ssao, with two fixes of common copies: the rotations are unit vectors spread evenly over the

@@ -66,8 +66,8 @@ VIEWS: tuple[View, ...] = (
          CURVATURE_COLORMAP),
     View("normal", ("normal",), "view-space normal as n / 2 + 1/2 (the geometric normal the AO "
          "reads, see effects/gbuffer.py)"),
-    View("depth", ("depth",), "linear depth, viridis from near (yellow) to far (dark blue) over the "
-         "scene's bounds", DEPTH_COLORMAP),
+    View("depth", ("depth",), "linear depth, viridis from near (yellow) to far (dark blue) over "
+         "the scene's bounds", DEPTH_COLORMAP),
     View("albedo", ("albedo",), "base colour"),
     View("baked", ("surface", "depth"), "the model's own baked occlusion (glTF "
          "occlusionTexture), white = open"),

@@ -40,8 +40,8 @@ class Transparent(Effect):
             pc.ctx.depth_func = "<"  # geometry in front of the opaque surfaces
             pc.ctx.enable(moderngl.BLEND)
             pc.ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
-            for uniform, value in (("u_light_dir", key_light(lighting)), ("u_ambient", lighting.ambient),
-                                   ("u_key", lighting.key)):
+            for uniform, value in (("u_light_dir", key_light(lighting)),
+                                   ("u_ambient", lighting.ambient), ("u_key", lighting.key)):
                 if uniform in program:
                     program[uniform] = value
             scene.draw_blended(program, "u_base_color", camera.eye)
