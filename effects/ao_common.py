@@ -11,17 +11,35 @@ size). Values come from a fixed seed, so images are reproducible.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import moderngl
 import numpy as np
 
 from kurv.engine.params import param
+from kurv.engine.render.frame import Frame
 from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
 FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
+
+
+def at_scale(desc: TextureDesc, scale: float) -> TextureDesc:
+    """`desc` at `scale` of the frame's size."""
+    return TextureDesc(desc.components, desc.dtype, scale, desc.depth, desc.filter)
+
+
+def scaled_like(desc: TextureDesc, frame: Frame, resource: str) -> TextureDesc:
+    """`desc` at the scale of `resource` (written by an earlier pass): an AO pass writes its
+    targets at the size of the G-buffer it is handed, full or half (effects/half_resolution.py)."""
+    return at_scale(desc, frame.graph.desc(resource).scale)
+
+
+def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
+    """The AO texture at the size of the G-buffer `gbuffer` (its ``zbuffer`` says which)."""
+    return scaled_like(AO_TEXTURE, frame, gbuffer["zbuffer"])
 
 
 def radius_param() -> Any:

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.ao_common import AO_TEXTURE, scaled_like
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame import Frame
@@ -53,13 +53,13 @@ class Blur(Effect):
                   ("blur_v", INTERMEDIATE, "ao", (0, 1)))
         for name, source, target, axis in passes:
             self.add_pass(frame, name, reads={"u_ao": source, "u_depth": depth},
-                          writes={target: AO_TEXTURE},
+                          writes={target: scaled_like(AO_TEXTURE, frame, ao_raw)},
                           run=self._runner(program, axis, params.sharpness), program=program)
         return "ao"
 
     def _runner(self, program: Any, axis: tuple[int, int], sharpness: float):
         def run(pc: PassContext) -> None:
             set_uniforms(program, {"u_axis": axis, "u_sharpness": sharpness})
-            self.rc.draw_fullscreen(program)
+            self.rc.draw_fullscreen(program, pc.size)
 
         return run

@@ -26,6 +26,7 @@ from typing import Any
 
 import moderngl
 
+from kurv.effects.ao_common import scaled_like
 from kurv.effects.quadric_model import NO_CURVATURE
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
@@ -87,8 +88,8 @@ class Curvature(Effect):
             for unit in units:
                 self._border_sampler.clear(unit)
 
-    def add(self, frame: Frame, gbuffer: Mapping[str, str]) -> str:
-        """Add the curvature pass (with this frame's parameters); the resource it writes."""
+    def add(self, frame: Frame, gbuffer: Mapping[str, str], target: str = "curvature") -> str:
+        """Add the curvature pass (with this frame's parameters) writing `target`; its name."""
         params = frame.params(self)
         program = self.program("curvature.frag", params, **CURVATURE_DEFINES)
 
@@ -96,10 +97,11 @@ class Curvature(Effect):
             with self.estimating(program, params):
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "curvature", reads=self.estimator_inputs(gbuffer),
-                      writes={"curvature": CURVATURE}, run=run, program=program,
+        self.add_pass(frame, target, reads=self.estimator_inputs(gbuffer),
+                      writes={target: scaled_like(CURVATURE, frame, gbuffer["zbuffer"])},
+                      run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
-        return "curvature"
+        return target
 
     def release(self) -> None:
         if self._border_sampler is not None:

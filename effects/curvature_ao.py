@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.ao_common import ao_texture
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
@@ -180,7 +180,10 @@ class CurvatureAO(AOEffect):
             reads = estimator.estimator_inputs(gbuffer)
         else:
             if p.pipeline == "two_pass":
-                out["curvature"] = frame.effect(Curvature).add(frame, gbuffer)
+                # at half size under its own name: the frame's curvature view is full size
+                full = frame.graph.desc(gbuffer["zbuffer"]).scale == 1.0
+                out["curvature"] = frame.effect(Curvature).add(
+                    frame, gbuffer, "curvature" if full else "curvature_half")
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
                 out["curvature"] = gbuffer["curvature"]
             pass_name = "curvature_ao"
@@ -197,7 +200,7 @@ class CurvatureAO(AOEffect):
             with estimating:
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
+        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run,
                       program=program, depth_test=gbuffer["zbuffer"])
         out["ao_raw"] = "ao_raw"
         return out
@@ -226,6 +229,6 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
-                      writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}

@@ -28,6 +28,8 @@ from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light, view_names
 from kurv.effects.curvature import Curvature
 from kurv.effects.gbuffer import SURFACE_EXTRA, GBuffer, GBufferExtra
+from kurv.effects.half_resolution import RESOLUTIONS, HalfResolution
+from kurv.effects.none import NoAO
 from kurv.effects.transparent import Transparent
 from kurv.engine.params import param
 from kurv.engine.render.config import FrameConfig, size_param
@@ -55,7 +57,8 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
 
     @dataclass(frozen=True)
     class FrameSettings:
-        """The frame-level settings: image size, AO effect, AO radius and the buffer shown."""
+        """The frame-level settings: image size, AO effect, AO radius, the buffer shown and the
+        AO's resolution."""
 
         size: tuple = size_param(DEFAULT_SIZE)
         effect: str = param(default_effect, choices=ao_effects,
@@ -67,6 +70,11 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
             "the scene's bounding-sphere radius, or a length in world units (an effect's own "
             "radius, when set, wins)")
         view: str = param("composite", choices=view_names(), doc="The buffer shown")
+        ao_resolution: str = param(
+            "full", choices=RESOLUTIONS,
+            doc="Resolution of every AO effect: full, or half (a quarter of the pixels, a "
+            "point-sampled half-size G-buffer, a depth-aware upsample; "
+            "effects/half_resolution.py)")
 
     return FrameSettings
 
@@ -110,6 +118,23 @@ def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
     return inputs
 
 
+def _add_half_resolution(frame: Frame, ao: AOEffect, ao_params: Any, buffers: dict[str, str],
+                         wanted: set[str]) -> dict[str, str]:
+    """The AO effect and its blur at half size between the downsample and the upsamples
+    (effects/half_resolution.py); the full-size buffers made, by name."""
+    resolution = frame.effect(HalfResolution)
+    small = resolution.downsample(frame, buffers, ao.gbuffer_inputs(ao_params))
+    made = dict(ao.add(frame, ao_params, small))
+    out: dict[str, str] = {}  # what the effect made besides the AO is half size: not shown
+    raw = made["ao_raw"]
+    blurred = ao.add_blur(frame, ao_params, {**small, **made}) if ao_params.blur else raw
+    out["ao"] = resolution.upsample(frame, blurred, small, buffers, "ao_full")
+    # The raw AO's own upsample, only when shown or exported (else the graph culls it).
+    out["ao_raw"] = (resolution.upsample(frame, raw, small, buffers, "ao_raw_full")
+                     if ao_params.blur else out["ao"])
+    return out
+
+
 def declare_frame(frame: Frame) -> dict[str, str]:
     """Declare kurv's frame (see the module docstring); every buffer made, by export name."""
     settings: Any = frame.settings  # a frame_settings() class
@@ -129,15 +154,23 @@ def declare_frame(frame: Frame) -> dict[str, str]:
             scene.has_emissive or composite.baked_ao > 0)):
         extras.append(SURFACE_EXTRA)
     wanted = {*view.inputs, *frame.exports}
+    # Half resolution: every AO effect but "none" (which only clears), without G-buffer extras
+    # (they are made while rasterising, at full size).
+    half = settings.ao_resolution == "half" and not isinstance(ao, NoAO) and not extras
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
+    if half:
+        inputs.add("depth")  # the upsample's guide
     buffers = frame.effect(GBuffer).add(frame, inputs, extras, light_dir=key_light(composite),
                                         ao_normal_map=ao_params.normal_map)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
-        buffers.update(ao.add(frame, ao_params, buffers))
-        if ao_params.blur:
-            buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
+        if half:
+            buffers.update(_add_half_resolution(frame, ao, ao_params, buffers, wanted))
         else:
-            buffers["ao"] = buffers["ao_raw"]
+            buffers.update(ao.add(frame, ao_params, buffers))
+            if ao_params.blur:
+                buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
+            else:
+                buffers["ao"] = buffers["ao_raw"]
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
     if view.name == "composite" and scene is not None and scene.has_blended:

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, scaled_like
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
@@ -163,9 +163,9 @@ class GTAO(AOEffect):
         reads = {"u_depth": gbuffer["depth"]}
         if p.normals == "gbuffer":
             reads["u_normal"] = gbuffer["normal"]
-        writes = {"ao_raw": AO_TEXTURE}
+        writes = {"ao_raw": ao_texture(frame, gbuffer)}
         if p.blur:  # the denoiser's edges, from the depths of the four neighbours
-            writes["gtao_edges"] = EDGES
+            writes["gtao_edges"] = scaled_like(EDGES, frame, gbuffer["zbuffer"])
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
@@ -208,7 +208,8 @@ class GTAO(AOEffect):
 
             self.add_pass(frame, f"gtao_denoise_{i + 1}",
                           reads={"u_ao": source, "u_edges": "gtao_edges"},
-                          writes={target: AO_TEXTURE}, run=run, program=program,
+                          writes={target: scaled_like(AO_TEXTURE, frame, buffers["ao_raw"])},
+                          run=run, program=program,
                           depth_test=buffers["zbuffer"])
             source = target
         return "ao"

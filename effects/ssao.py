@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
+    ao_texture,
     blur_param,
     power_param,
     rotation_tile,
@@ -109,7 +109,7 @@ class SSAO(AOEffect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
+        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run,
                       program=program, depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 

@@ -111,7 +111,7 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         images = {}
         for v in variants:
             offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name],
-                                camera=camera)
+                                camera=camera, **dict(v.settings))
             images[v.name] = offscreen.render(exports=("ao",)).arrays["ao"]
         views.append((reference, labels, geometry, images))
     reference, labels, geometry, images = views[0]

@@ -153,7 +153,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         camera = offscreen.camera
         size = offscreen.size
         configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect,
+            scene, config=base, effect=v.effect, **dict(v.settings),
             overrides=overrides_for(v, overrides), camera=camera) for v in variants}
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])

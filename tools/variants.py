@@ -1,9 +1,11 @@
 """Effect variants on the command line: ``ssao``, ``curvature_ao[mode=paper]``, ``hbao[4x4]``.
 
 A variant is an AO effect (or ``none``) plus parameter values, written ``NAME[param=value,...]``;
-a bare word inside the brackets names one of the effect's presets (``hbao[4x4]``). The values
-are checked against the effect's declared parameters when the list is parsed, before anything
-renders, and the variant's name (as written, without spaces) labels its results.
+a bare word inside the brackets names one of the effect's presets (``hbao[4x4]``). A name that
+is not the effect's parameter but a frame setting of the AO (`VARIANT_SETTINGS`:
+``ssao[ao_resolution=half]``) sets that for the variant's frames. The values are checked
+against the declarations when the list is parsed, before anything renders, and the variant's
+name (as written, without spaces) labels its results.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
+# Frame settings a variant may set for its own frames (effects/frame.py FrameSettings).
+VARIANT_SETTINGS = ("ao_resolution",)
 
 # The paper's comparison: curvature AO (the default, its two-scale `multi` preset and the paper's
 # own estimator and model, `paper`) against SSAO-16 and HBAO at 8x4 and 4x4 (16 taps, as many
@@ -44,6 +48,7 @@ class Variant:
     name: str
     effect: str
     overrides: tuple[Override, ...] = ()
+    settings: tuple[tuple[str, Any], ...] = ()  # frame settings (VARIANT_SETTINGS) and values
 
     def sets(self, param: str) -> bool:
         """Whether the variant gives a value for `param`."""
@@ -134,11 +139,14 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
         raise KurvError(f"unknown AO effect '{name}' (known: {known})", option)
     cls = effects[name]
     overrides: list[Override] = []
+    settings: list[tuple[str, Any]] = []
     for part in (inside or "").split(","):
         if not part:
             continue
         key, sep, value = part.partition("=")
-        if sep:
+        if sep and key in VARIANT_SETTINGS:
+            settings.append((key, _setting(key, value, item, option)))
+        elif sep:
             overrides.append(Override(name, key, value))
         elif part in cls.presets:
             overrides += [Override.of(name, k, v) for k, v in cls.presets[part].items()]
@@ -152,5 +160,19 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
             params = o.apply(params)  # checks the name, type and range
         except ParamError as err:
             raise KurvError(f"{item}: {err.message}", option) from None
-    return Variant(item, name, tuple(overrides))
+    return Variant(item, name, tuple(overrides), tuple(settings))
+
+
+def _setting(key: str, text: str, item: str, option: str) -> Any:
+    """A frame setting's value in a variant, parsed and checked by its declaration."""
+    from kurv.effects import pipeline
+    from kurv.engine.params import parse_text, spec
+    from kurv.engine.render.config import FrameConfig
+
+    defaults = FrameConfig.defaults(pipeline())
+    try:
+        value = parse_text(spec(defaults.settings, key), text)
+        return getattr(defaults.with_settings({key: value}).settings, key)
+    except ParamError as err:
+        raise KurvError(f"{item}: {err.message}", option) from None
 

@@ -68,6 +68,12 @@ class RenderContext:
         self.ctx = ctx
         self.shaders = ShaderLibrary(ctx)
         self.frame_ubo = ctx.buffer(reserve=FRAME_UBO_SIZE)
+        # The frame's block for passes drawing into targets of another size (half-resolution
+        # AO): made on first use in a frame, by size.
+        self._frame_args: tuple | None = None
+        self._frame_size: tuple[int, int] | None = None
+        self._scaled_ubos: dict[tuple[int, int], moderngl.Buffer] = {}
+        self._scaled_current: set[tuple[int, int]] = set()
         self._fullscreen: dict[int, moderngl.VertexArray] = {}
         self._white: moderngl.Texture | None = None
         self._released = False
@@ -84,13 +90,23 @@ class RenderContext:
         depth_range: tuple[float, float],
     ) -> None:
         """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field)."""
+        self._frame_args = (view, proj, fov_y_deg, near, far, scene_radius, depth_range)
+        self._frame_size = (int(size[0]), int(size[1]))
+        self._scaled_current.clear()
+        self.frame_ubo.write(self._frame_block(size))
+        self.frame_ubo.bind_to_uniform_block(FRAME_BINDING)
+
+    def _frame_block(self, size: tuple[int, int]) -> bytes:
+        """The std140 bytes of the frame block for a target of pixel `size`."""
+        assert self._frame_args is not None, "set_frame first"
+        view, proj, fov_y_deg, near, far, scene_radius, depth_range = self._frame_args
         w, h = size
         p00, p11 = proj[0][0], proj[1][1]
         p20, p21 = proj[2][0], proj[2][1]
         # View position from pixel uv and linear depth d: ((uv * xy + zw) * d, -d).
         proj_info = (2.0 / p00, 2.0 / p11, (p20 - 1.0) / p00, (p21 - 1.0) / p11)
         focal_px = 0.5 * h / glm.tan(glm.radians(fov_y_deg) * 0.5)
-        data = b"".join(
+        return b"".join(
             m.to_bytes() for m in (proj, glm.inverse(proj), view, glm.inverse(view))
         ) + struct.pack(
             "16f",
@@ -99,16 +115,34 @@ class RenderContext:
             near, far, focal_px, scene_radius,
             depth_range[0], depth_range[1], 0.0, 0.0,
         )
-        self.frame_ubo.write(data)
-        self.frame_ubo.bind_to_uniform_block(FRAME_BINDING)
 
-    def draw_fullscreen(self, program: moderngl.Program) -> None:
-        """Draw the full-screen triangle of shaders/fullscreen.vert with `program`."""
+    def draw_fullscreen(self, program: moderngl.Program,
+                        size: tuple[int, int] | None = None) -> None:
+        """Draw the full-screen triangle of shaders/fullscreen.vert with `program`.
+
+        `size`: the pixel size of the target drawn into. When it is not the frame's (a pass at
+        half resolution), the frame block of that size is bound for the draw (viewport, pixel
+        size and focal length in pixels of the smaller image; the same camera), then the
+        frame's own again.
+        """
         vao = self._fullscreen.get(program.glo)
         if vao is None:
             vao = self.ctx.vertex_array(program, [])
             self._fullscreen[program.glo] = vao
+        scaled = size is not None and self._frame_size is not None and \
+            tuple(size) != self._frame_size
+        if scaled:
+            key = (int(size[0]), int(size[1]))  # type: ignore[index]
+            ubo = self._scaled_ubos.get(key)
+            if ubo is None:
+                ubo = self._scaled_ubos[key] = self.ctx.buffer(reserve=FRAME_UBO_SIZE)
+            if key not in self._scaled_current:
+                ubo.write(self._frame_block(key))
+                self._scaled_current.add(key)
+            ubo.bind_to_uniform_block(FRAME_BINDING)
         vao.render(moderngl.TRIANGLES, vertices=3)
+        if scaled:
+            self.frame_ubo.bind_to_uniform_block(FRAME_BINDING)
 
     @property
     def white_texture(self) -> moderngl.Texture:
@@ -126,6 +160,9 @@ class RenderContext:
         if self._white is not None:
             self._white.release()
             self._white = None
+        for ubo in self._scaled_ubos.values():
+            ubo.release()
+        self._scaled_ubos.clear()
         if not self._released:
             self.frame_ubo.release()
             self._released = True

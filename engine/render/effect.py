@@ -69,7 +69,7 @@ class Effect:
         running the fragment shader there.
         """
         pc.framebuffer.clear()  # colour only: the depth attachment is read-only (depth mask off)
-        self.rc.draw_fullscreen(program)
+        self.rc.draw_fullscreen(program, pc.size)
 
     def release(self) -> None:
         """Free the GL objects this effect made itself (noise textures, samplers). Programs

@@ -191,6 +191,16 @@ class RenderGraph:
         """The resource a name (possibly an alias) stands for."""
         return self._aliases.get(name, name)
 
+    def desc(self, name: str) -> TextureDesc:
+        """The descriptor of transient resource `name` (or an alias of it), as its writer
+        declared it."""
+        res = self.resolve(name)
+        writer = self._writer.get(res)
+        desc = writer.writes.get(res) if writer is not None else None
+        if desc is None:
+            raise GraphError(f"'{name}' is not a transient resource of this frame")
+        return desc
+
     def has(self, name: str) -> bool:
         """Whether some declared pass writes `name` (or an alias of it)."""
         return self.resolve(name) in self._writer
