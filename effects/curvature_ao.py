@@ -200,8 +200,9 @@ class CurvatureAO(AOEffect):
             with estimating:
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, pass_name, reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         out["ao_raw"] = "ao_raw"
         return out
 

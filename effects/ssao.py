@@ -109,8 +109,9 @@ class SSAO(AOEffect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, "ssao", reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
     def release(self) -> None:
