@@ -47,7 +47,7 @@ from kurv.tools.options import default_scene
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
-SETTINGS = ("size", "effect", "radius", "view")
+SETTINGS = ("size", "effect", "radius", "view", "ao_resolution")
 
 
 def _stderr(line: str) -> None:
@@ -185,6 +185,7 @@ class Session:
 
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
             radius: float | str | None = None, view: str | None = None,
+            ao_resolution: str | None = None,
             params: Mapping[str, Mapping[str, Any]] | None = None,
             overrides: Iterable[str | Override] = (),
             camera: Mapping[str, Any] | Camera | None = None,
@@ -199,6 +200,7 @@ class Session:
             effect: the AO effect ("none", "curvature_ao", "ssao", "hbao", ...).
             radius: the frame's AO radius: "auto" or world units.
             view: the buffer the image shows ("composite", "ao", "depth", ...).
+            ao_resolution: "full" or "half": the AO effect's resolution.
             params: effect name -> {parameter: value}, e.g. ``{"ssao": {"samples": 32}}``.
             overrides: ``"effect.param=value"`` texts, as ``--set`` takes them.
             camera: ``[camera]`` keys (eye, target, up, fov, near, far; or fit, direction,
@@ -211,7 +213,7 @@ class Session:
         """
         settings = dict(self._settings)
         for key, value in (("size", size), ("effect", effect), ("radius", radius),
-                           ("view", view)):
+                           ("view", view), ("ao_resolution", ao_resolution)):
             if value is not None:
                 settings[key] = value
         defaults = FrameConfig.defaults(pipeline())

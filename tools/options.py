@@ -2,8 +2,9 @@
 ``--radius``, ``--view``, ``--set`` and the camera (``--camera``, ``--orbit``,
 ``--camera-from-file``), read and checked through the same declarations as scene files.
 
-``--size``, ``--effect``, ``--radius`` and ``--view`` are the frame-level settings
-(effects/frame.py `FrameSettings`); ``--set owner.param=value`` sets any effect's parameter; the
+``--size``, ``--effect``, ``--radius``, ``--view`` and ``--ao-resolution`` are the frame-level
+settings (effects/frame.py `FrameSettings`); ``--set owner.param=value`` sets any effect's
+parameter; the
 camera options are a ``[camera]`` table on the command line (engine/scene/scene_file.py
 `SceneFile.with_camera`). All are checked before anything renders, against a default
 `FrameConfig`, so a typo fails at once with one line naming the option.
@@ -24,7 +25,7 @@ from kurv.engine.render.config import FrameConfig
 
 # setting -> the option that gives it on the command line
 SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
-                   "view": "--view"}
+                   "view": "--view", "ao_resolution": "--ao-resolution"}
 CAMERA_OPTION_KEYS = ("eye", "target", "up", "fov", "near", "far")  # --camera KEY=VALUE
 
 
@@ -66,8 +67,15 @@ def add_frame_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--effect", metavar="NAME", help=_setting_help("effect"))
     add_radius_option(parser)
     parser.add_argument("--view", metavar="NAME", help=_setting_help("view"))
+    add_ao_resolution_option(parser)
     add_set_option(parser)
     add_camera_options(parser)
+
+
+def add_ao_resolution_option(parser: argparse.ArgumentParser) -> None:
+    """--ao-resolution full|half (the frame's AO resolution)."""
+    parser.add_argument("--ao-resolution", dest="ao_resolution", metavar="full|half",
+                        help=_setting_help("ao_resolution"))
 
 
 def add_radius_option(parser: argparse.ArgumentParser) -> None:

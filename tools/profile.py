@@ -32,6 +32,7 @@ from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
 from kurv.tools.options import (
+    add_ao_resolution_option,
     add_camera_options,
     add_radius_option,
     add_set_option,
@@ -65,6 +66,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    f"(default: {','.join(PROFILE_EFFECTS)})")
     add_size_option(p)
     add_radius_option(p)
+    add_ao_resolution_option(p)
     p.add_argument("--frames", type=int, default=100, metavar="N",
                    help="frames timed per effect, in rounds of one frame per effect (default 100)")
     p.add_argument("--warmup", type=int, default=10, metavar="N",

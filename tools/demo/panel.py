@@ -21,6 +21,7 @@ from typing import Any
 from imgui_bundle import imgui
 
 from kurv.effects import NO_AO, registry
+from kurv.effects.half_resolution import RESOLUTIONS
 from kurv.engine.errors import KurvError
 from kurv.engine.params import ParamSpec, specs
 from kurv.tools.demo.orbit import NAVIGATION
@@ -236,6 +237,11 @@ class Panel:
         chosen = combo("view (V)", s.view_names, s.view, key="view", rects=self.rects)
         if chosen:
             s.set_view(chosen)
+        if occludes:
+            chosen = combo("AO resolution", list(RESOLUTIONS), s.ao_resolution,
+                           key="ao_resolution", rects=self.rects)
+            if chosen:
+                s.set_ao_resolution(chosen)
         if occludes:
             self._params(s, effect.name, f"{effect.name} parameters", skip=("blur",),
                          open_=True)

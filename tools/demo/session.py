@@ -261,6 +261,15 @@ class DemoSession:
         """The views the composite can show."""
         return list(view_names())
 
+    @property
+    def ao_resolution(self) -> str:
+        """The AO's resolution: "full" or "half"."""
+        return self.config.settings.ao_resolution
+
+    def set_ao_resolution(self, value: str) -> None:
+        """Run the AO at "full" or "half" resolution from the next frame."""
+        self.config = self.config.with_settings({"ao_resolution": value})
+
     def set_view(self, name: str) -> None:
         """Select a view by name; the next frame shows it. Raises KurvError if unknown."""
         self.config = self.config.with_settings({"view": name})
