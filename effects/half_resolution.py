@@ -13,8 +13,9 @@ its pixels. Two passes, both added on behalf of the AO effect (its cost):
   * ``ao_upsample`` (per AO buffer that a later pass or export reads) writes the full-size AO:
     for full pixel p the four half texels around it, at the positions of the pixels they
     sampled (2i, 2j), weighted bilinearly by those positions and by the similarity of their
-    depth to p's, exp2(-(SHARPNESS (d_i - d_p) / d_p)²), the relative depth test of the shared
-    blur (effects/blur.py), with its default sharpness. Where no tap is on p's surface (a
+    depth to p's, max(0, 1 - x²) with x = (d_i - d_p) / (TOLERANCE d_p): a relative depth test,
+    as the shared blur's (effects/blur.py), without its exp2 per tap (four per pixel at full
+    size were a third of the pass on llvmpipe). Where no tap is on p's surface (a
     one-pixel sliver, the far side of a silhouette), the tap of the nearest depth is taken
     ("nearest-depth upsampling"). A pixel whose block sampled it (even x and y) gets its own AO
     back exactly. Fetches: two textureGathers and the pixel's depth, only where there is
@@ -39,8 +40,11 @@ from kurv.engine.render.uniforms import set_uniforms
 
 RESOLUTIONS = ("full", "half")
 HALF = 0.5  # the scale of the AO's textures at half resolution
-SHARPNESS = 100.0  # the shared blur's default (effects/blur.py): a tap at relative depth
-# difference 1 % gets half the weight, one at 3 % almost none
+# Taps whose depth differs from the pixel's by more than this fraction of it do not count. The
+# shared blur's default sharpness (effects/blur.py, 100 per relative depth) halves a tap's
+# weight at 1 % and all but removes it at 3 %: the same range. Taps 2 pixels apart on a surface
+# seen at 80 degrees differ by about 1 % at 1280x960.
+TOLERANCE = 0.03
 
 
 def half(desc: TextureDesc) -> TextureDesc:
@@ -97,7 +101,7 @@ class HalfResolution(Effect):
         program = self.program("ao_upsample.frag", DEPTH_CHANNEL=depth_channel(gbuffer))
 
         def run(pc: PassContext) -> None:
-            set_uniforms(program, {"u_sharpness": SHARPNESS})
+            set_uniforms(program, {"u_tolerance": TOLERANCE})
             self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, f"upsample_{target}",

@@ -1,7 +1,9 @@
 // Half-resolution AO's depth-aware upsample (effects/half_resolution.py): for full-size pixel p,
 // the four half-size texels around it, at the full-size pixels (2i, 2j) they sampled, weighted
-// bilinearly by those positions and by exp2(-(u_sharpness (d_i - d_p) / d_p)²); the tap of the
-// nearest depth where no tap is on p's surface. Background taps (d = 0) take no part.
+// bilinearly by those positions and by max(0, 1 - x²), x = (d_i - d_p) / (u_tolerance d_p):
+// taps within the relative depth tolerance of p count, more the closer they are (no
+// transcendental per tap: this pass runs at full size); the tap of the nearest depth where no
+// tap is on p's surface. Background taps (d = 0) take no part.
 // Inputs: u_ao (half-size occlusion A), u_half_depth (half-size linear depth, R32F), u_depth
 // (full-size linear depth in DEPTH_CHANNEL).
 // Output: occlusion A at full size. Drawn depth-tested: only pixels with geometry are shaded.
@@ -11,7 +13,7 @@
 uniform sampler2D u_ao;
 uniform sampler2D u_half_depth;
 uniform sampler2D u_depth;
-uniform float u_sharpness;
+uniform float u_tolerance;
 
 out float out_ao;
 
@@ -28,8 +30,8 @@ void main() {
     vec4 dq = textureGather(u_half_depth, corner);
     vec4 bilinear = vec4((1.0 - t.x) * t.y, t.x * t.y, t.x * (1.0 - t.y),
                          (1.0 - t.x) * (1.0 - t.y));
-    vec4 x = (dq - d) * (u_sharpness / d);
-    vec4 w = bilinear * exp2(-x * x) * step(1e-30, dq);
+    vec4 x = (dq - d) * (1.0 / (u_tolerance * d));
+    vec4 w = bilinear * max(1.0 - x * x, 0.0) * step(1e-30, dq);
     float sum = dot(w, vec4(1.0));
     if (sum > 1e-4) {
         out_ao = dot(w, ao) / sum;
