@@ -32,7 +32,7 @@ class Transparent(Effect):
 
     def add(self, frame: Frame, buffers: Mapping[str, str], lighting) -> str:
         """Add the pass; `lighting` is the composite's parameters (ambient, key, light)."""
-        program = self.program("transparent.frag", vertex="gbuffer.vert")
+        program = self.program("transparent.frag", vertex="gbuffer.vert", ALL_OUTPUTS=1)
         scene, camera = frame.scene, frame.camera
 
         def run(pc: PassContext) -> None:

@@ -20,15 +20,26 @@
 // turned into view space by the frame (T, B, N), with T the vertex tangent made orthogonal to N
 // and B = cross(N, T) * (bitangent sign). AO_NORMAL_MAP gives the AO the shading normal too.
 // BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
+// VERTEX_COLOR: the batch's vertex colours differ (without, u_color holds its one colour).
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif
 
-in vec3 v_view_position;
 in vec3 v_view_normal;
+in float v_depth;  // linear depth, world units
+#ifdef WRITE_CURVATURE
+in vec3 v_view_position;
+#endif
+#if defined(BASE_TEXTURE) || defined(NORMAL_MAP) || defined(WRITE_SURFACE)
 in vec2 v_uv;
+#endif
+#ifdef VERTEX_COLOR
 in vec4 v_color;
+#else
+uniform vec4 u_color;  // the batch's one vertex colour (engine/scene/model.py)
+#define v_color u_color
+#endif
 #ifdef NORMAL_MAP
 in vec4 v_view_tangent;
 in vec2 v_uv1;
@@ -76,8 +87,10 @@ void main() {
     vec3 n = v_view_normal;
     float len2 = dot(n, n);
     if (!(len2 > 1e-12)) {
-        // Degenerate vertex normals: fall back to the facet normal.
-        n = cross(dFdx(v_view_position), dFdy(v_view_position));
+        // Degenerate vertex normals: fall back to the facet normal, from the view position
+        // rebuilt from the pixel and its depth.
+        vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, v_depth);
+        n = cross(dFdx(p), dFdy(p));
         len2 = dot(n, n);
     }
     n *= inversesqrt(max(len2, 1e-30));
@@ -103,10 +116,10 @@ void main() {
     n = shading;
 #endif
 #ifdef WRITE_DEPTH
-    out_depth = -v_view_position.z;
+    out_depth = v_depth;
 #endif
 #ifdef WRITE_NORMAL
-    out_normal = vec4(n, -v_view_position.z);  // w: the linear depth (one fetch for both)
+    out_normal = vec4(n, v_depth);  // w: the linear depth (one fetch for both)
 #endif
 #ifndef BASE_TEXTURE
     vec4 albedo = v_color;  // an untextured batch samples nothing (the texture would be white)

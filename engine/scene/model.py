@@ -188,7 +188,8 @@ class GpuScene:
                 vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
-                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
+                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False),
+                _uniform_color(batch.vertices)))
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
@@ -244,6 +245,8 @@ class GpuScene:
                 prog["u_occlusion_strength"] = b.batch.occlusion_strength
                 if "u_surface_uv" in prog:
                     prog["u_surface_uv"] = b.batch.surface_uv
+            if b.color is not None and "u_color" in prog:
+                prog["u_color"] = b.color
             if "u_alpha_cutoff" in prog:
                 prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
             if "u_mirror" in prog:
@@ -331,11 +334,13 @@ class _GpuBatch:
     normal_map: Any = None
     emissive_map: Any = None
     occlusion_map: Any = None
+    color: tuple[float, ...] | None = None  # the one vertex colour of the batch, if one
 
     @property
     def variant(self) -> MaterialVariant:
         """The shader features this batch's material needs."""
         return MaterialVariant(base_texture=self.batch.texture is not None,
+                               vertex_color=self.color is None,
                                normal_map=self.normal_map is not None,
                                alpha_mask=bool(self.batch.alpha_cutoff),
                                mirror=any(self.mirror))
@@ -349,16 +354,27 @@ class MaterialVariant:
     of the draw."""
 
     base_texture: bool = False  # BASE_TEXTURE: a base-colour texture is sampled
+    vertex_color: bool = False  # VERTEX_COLOR: colours vary per vertex (else one uniform)
     normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
     alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
     mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
 
     def defines(self) -> dict[str, int]:
         r"""The ``#define``\ s that select this variant."""
-        names = {"base_texture": "BASE_TEXTURE", "normal_map": "NORMAL_MAP",
+        names = {"base_texture": "BASE_TEXTURE", "vertex_color": "VERTEX_COLOR",
+                 "normal_map": "NORMAL_MAP",
                  "alpha_mask": "ALPHA_MASK",
                  "mirror": "MIRRORED_REPEAT"}
         return {define: 1 for field, define in names.items() if getattr(self, field)}
+
+
+def _uniform_color(vertices: np.ndarray) -> tuple[float, ...] | None:
+    """The batch's vertex colour (RGBA, the VERTEX_FORMAT columns 8-11) when every vertex has
+    the same, else None: the G-buffer then takes it as a uniform, not a per-vertex output."""
+    colors = vertices[:, 8:12]
+    if len(colors) and np.all(colors == colors[0]):
+        return tuple(float(c) for c in colors[0])
+    return None
 
 
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
