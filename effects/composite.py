@@ -139,10 +139,14 @@ class Composite(Effect):
         self._luts: dict[str, Any] = {}  # colour map name -> its LUT_SIZE x 1 texture
 
     def add(self, frame: Frame, view: View, buffers: Mapping[str, str],
-            target: str = "screen") -> str:
-        """Add the composite pass showing `view` from `buffers` (name -> resource)."""
+            target: str = "screen", occluded: bool = True) -> str:
+        """Add the composite pass showing `view` from `buffers` (name -> resource).
+        `occluded` False: the frame has no AO (effect ``none``), so the lit view reads none
+        (V = 1; the AO views still show the cleared ``ao``)."""
         p = frame.params(self)
-        reads = {f"u_{name}": buffers[name] for name in view.inputs}
+        lit_without_ao = view.name == "composite" and not occluded
+        reads = {f"u_{name}": buffers[name] for name in view.inputs
+                 if not (lit_without_ao and name == "ao")}
         surface = view.name == "composite" and "surface" in buffers
         if surface:  # lit with the emissive colour and the baked occlusion
             reads["u_surface"] = buffers["surface"]
@@ -152,6 +156,8 @@ class Composite(Effect):
         defines: dict[str, Any] = dict(view_defines(view))
         if "depth" in view.inputs:
             defines["DEPTH_CHANNEL"] = depth_channel(buffers)
+        if lit_without_ao:
+            defines["NO_AO"] = 1
         if surface:
             defines["HAS_SURFACE"] = 1
         if transparent:

@@ -176,6 +176,6 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     if view.name == "composite" and scene is not None and scene.has_blended:
         # glTF alpha BLEND surfaces: after the opaque ones, sorted, over the lit image
         buffers["transparent"] = frame.effect(Transparent).add(frame, buffers, composite)
-    frame.effect(Composite).add(frame, view, buffers)
+    frame.effect(Composite).add(frame, view, buffers, occluded=not isinstance(ao, NoAO))
     frame.add_overlays()
     return buffers

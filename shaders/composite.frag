@@ -6,7 +6,8 @@
 // (normal xyz, depth in w), u_curvature (k_max, k_min in 1/world units, positive = concave),
 // u_surface (glTF emissive RGB, baked occlusion in alpha; with HAS_SURFACE in the lit view),
 // u_colormap (the view's colour map, 256 x 1 display values; effects/colormaps.py).
-// Defines (from the view table): VIEW_<NAME> for every view and VIEW, the one shown.
+// Defines (from the view table): VIEW_<NAME> for every view and VIEW, the one shown; NO_AO: the
+// frame has no AO effect, so the lit view reads no AO (A = 0).
 // Pixels are addressed from v_uv, not gl_FragCoord: the output target may be drawn into a
 // sub-rectangle of a window (the demo's viewport beside its panel), where gl_FragCoord counts
 // from the window's corner while the buffers are the viewport's size.
@@ -77,7 +78,11 @@ void main() {
     } else {
         vec3 albedo = surface_light.rgb;
         float n_dot_l = 2.0 * surface_light.a - 1.0;  // max(0, n.l) of the shading normal
+#ifdef NO_AO
+        float A = 0.0;  // the frame without AO reads none
+#else
         float A = 1.0 - pow(1.0 - occlusion(px), u_ao_power);  // the contrast the image shows
+#endif
         float baked = 1.0;
         vec3 emitted = vec3(0.0);
 #ifdef HAS_SURFACE

@@ -123,6 +123,14 @@ def test_the_gbuffer_pass_writes_only_what_the_frame_reads(offscreen, gl, effect
     assert gbuffer.writes == {**targets, "zbuffer": ZBUFFER}
 
 
+def test_the_frame_without_ao_is_the_gbuffer_and_the_composite(offscreen, gl):
+    passes = _gbuffer_frame(offscreen, "none")
+    assert list(passes) == ["gbuffer", "composite"]  # the cleared AO is not read
+    assert set(passes["composite"].reads.values()) == {"albedo"}
+    passes = _gbuffer_frame(offscreen, "none", view="ao")  # the AO view still shows it
+    assert "no_ao" in passes
+
+
 def test_the_depth_in_the_normal_target_is_read_back_as_depth(render):
     result = render("plane.toml", exports=("depth", "normal"), effect="curvature_ao")
     np.testing.assert_allclose(result.arrays["depth"], 2.0, rtol=1e-3)

@@ -229,24 +229,25 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
         assert 0 < e["pool_bytes"] <= e["texture_bytes"]
     assert doc["reference"] == "none"
     none = doc["effects"]["none"]
-    # No AO is an AO effect too: one pass clearing ao_raw (R16F), which the composite reads.
+    # No AO is an AO effect too, whose lit frame reads no AO: its clearing pass is culled, and
+    # the frame is the G-buffer (albedo RGBA16F and zbuffer D32F) and the composite.
     # Each effect states the radius it ran with, in world units: "auto" on the unit sphere, whose
     # bounding box's circumscribed sphere has radius sqrt(3).
     auto = AUTO_RADIUS * np.sqrt(3)
-    assert none["ao_passes"] == ["no_ao"] and none["params"] == {"radius": pytest.approx(auto),
-                                                                 "blur": False}
+    assert none["ao_passes"] == [] and none["params"] == {
+        "radius": pytest.approx(auto), "blur": False, "normal_map": False}
     assert all(e["params"]["radius"] == pytest.approx(auto) for e in doc["effects"].values())
-    assert none["ao_cost_ms"] == none["ao_ms"] >= 0 and none["changed_passes"] == {}
-    assert list(none["consumer_passes"]) == ["composite"]
-    assert none["ao_texture_bytes"] == 2 * 160 * 120
-    # depth R32F + normal RGBA16F + albedo RGBA8 + zbuffer D32F, at least.
-    assert none["texture_bytes"] >= (4 + 8 + 4 + 4) * 160 * 120
+    assert none["ao_cost_ms"] == none["ao_ms"] == 0 and none["changed_passes"] == {}
+    assert list(none["consumer_passes"]) == []
+    assert none["ao_texture_bytes"] == 0
+    assert none["texture_bytes"] == (8 + 4) * 160 * 120
     for name in variants[1:]:
         e = doc["effects"][name]
         assert e["ao_passes"] and e["ao_ms"] > 0 and e["params"].get("blur") is False
         assert e["ao_texture_bytes"] > 0
-        # Every AO frame's composite reads ao; only the gbuffer pipeline changes the G-buffer.
-        assert set(e["changed_passes"]) == ({"gbuffer"} if "pipeline=gbuffer" in name else set())
+        # Every AO frame's composite reads ao; each has the G-buffer write what it reads (depth,
+        # normal) besides the albedo the frame without AO has: a changed pass, in its cost.
+        assert set(e["changed_passes"]) == {"gbuffer"}
         assert set(e["consumer_passes"]) == {"composite"}
         lo, hi = e["ao_cost_ci_ms"]
         assert lo <= e["ao_cost_ms"] <= hi and e["frame_delta_ms"] is not None
