@@ -203,6 +203,7 @@ def main(argv: list[str] | None = None) -> None:
                 rc.draw_fullscreen(prog)
             draws[label] = draw
         draws.update(_gbuffer_draws(r, size))
+        draws.update(_upsample_draws(r, size, result.arrays, fbo))
         times: dict[str, list[tuple[float, float]]] = {k: [] for k in draws}
         for _ in range(2):  # warm-up (JIT)
             for draw in draws.values():
@@ -356,6 +357,72 @@ def _gbuffer_draws(r: OffscreenRenderer, size: tuple[int, int]) -> dict[str, Cal
             fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
             ctx.enable_only(ctx.DEPTH_TEST)
             scene.draw(lambda variant: prog, "u_base_color")
+            ctx.enable_only(0)
+        draws[label] = draw
+    return draws
+
+
+# Half-resolution AO's upsample (shaders/ao_upsample.frag) and variants of its fetches.
+_UPSAMPLE_VARIANTS = {
+    "upsample as shipped (2 textureGather + 1 fetch)": "",
+    "  4 + 4 texelFetch instead of the gathers": "FETCH",
+    "  1 fetch of the half AO (nearest, no weights)": "NEAREST",
+}
+
+
+def _upsample_draws(r: OffscreenRenderer, size: tuple[int, int], arrays, fbo_unused):
+    ctx, rc = r.ctx, r.rc
+    w, h = size
+    depth = arrays["depth"]
+    half_depth = np.ascontiguousarray(depth[::-1][::2, ::2]).astype("f4")
+    half_ao = np.ascontiguousarray(arrays["ao"][::-1][::2, ::2]).astype("f2")
+    t_depth = ctx.texture(size, 1, np.ascontiguousarray(depth[::-1]).astype("f4").tobytes(),
+                          dtype="f4")
+    t_hdepth = ctx.texture((w // 2, h // 2), 1, half_depth.tobytes(), dtype="f4")
+    t_hao = ctx.texture((w // 2, h // 2), 1, half_ao.tobytes(), dtype="f2")
+    for t in (t_depth, t_hdepth, t_hao):
+        t.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        t.repeat_x = t.repeat_y = False
+    zbuffer = ctx.depth_texture(size, np.where(depth[::-1] > 0, 0.5, 1.0).astype("f4").tobytes())
+    target = ctx.texture(size, 1, dtype="f2")
+    fbo = ctx.framebuffer([target], zbuffer)
+    draws: dict[str, Callable[[], None]] = {}
+    for label, variant in _UPSAMPLE_VARIANTS.items():
+        source = rc.shaders.source("ao_upsample.frag", {"DEPTH_CHANNEL": "r"})
+        if variant == "FETCH":
+            source = source.replace("vec4 ao = textureGather(u_ao, corner);", """
+    ivec2 i1 = min(i0 + 1, textureSize(u_ao, 0) - 1);
+    vec4 ao = vec4(texelFetch(u_ao, ivec2(i0.x, i1.y), 0).r, texelFetch(u_ao, i1, 0).r,
+                   texelFetch(u_ao, ivec2(i1.x, i0.y), 0).r, texelFetch(u_ao, i0, 0).r);""")
+            source = source.replace("vec4 dq = textureGather(u_half_depth, corner);", """
+    vec4 dq = vec4(texelFetch(u_half_depth, ivec2(i0.x, i1.y), 0).r,
+                   texelFetch(u_half_depth, i1, 0).r,
+                   texelFetch(u_half_depth, ivec2(i1.x, i0.y), 0).r,
+                   texelFetch(u_half_depth, i0, 0).r);""")
+        elif variant == "NEAREST":
+            body = source.index("void main() {")
+            source = source[:body] + """void main() {
+    out_ao = texelFetch(u_ao, ivec2(gl_FragCoord.xy) >> 1, 0).r;
+}"""
+        prog = ctx.program(vertex_shader=rc.shaders.source("fullscreen.vert"),
+                           fragment_shader=source)
+        prog["Frame"].binding = 0
+
+        def draw(prog=prog) -> None:
+            fbo.use()
+            fbo.depth_mask = False
+            ctx.enable_only(ctx.DEPTH_TEST)
+            ctx.depth_func = ">"
+            fbo.clear()
+            for unit, (name, tex) in enumerate((("u_ao", t_hao), ("u_half_depth", t_hdepth),
+                                                ("u_depth", t_depth))):
+                tex.use(unit)
+                if name in prog:
+                    prog[name] = unit
+            if "u_tolerance" in prog:
+                prog["u_tolerance"] = 0.03
+            rc.draw_fullscreen(prog)
+            ctx.depth_func = "<"
             ctx.enable_only(0)
         draws[label] = draw
     return draws
