@@ -29,6 +29,7 @@ length and the radius's footprint in pixels are all those of the half-size image
 from __future__ import annotations
 
 from collections.abc import Collection, Mapping
+from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE, at_scale
 from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, depth_channel
@@ -64,7 +65,7 @@ class HalfResolution(Effect):
         effects/gbuffer.py INPUTS); its resources by name, as `GBuffer.add` returns them."""
         writes: dict[str, TextureDesc] = {}
         buffers: dict[str, str] = {}
-        defines: dict[str, int] = {}
+        defines: dict[str, Any] = {}
         if "normal_depth" in inputs or "normal" in inputs:  # the normal target as it is
             full_size = NORMAL_DEPTH if "normal_depth" in inputs else NORMAL
             writes["normal_half"] = half(full_size)
