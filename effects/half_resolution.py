@@ -78,9 +78,13 @@ class HalfResolution(Effect):
         buffers["depth"] = "depth_half"
         writes["zbuffer_half"] = half(ZBUFFER)
         buffers["zbuffer"] = "zbuffer_half"
-        reads = {"u_depth": gbuffer["depth"]}
-        if "WRITE_NORMAL" in defines:
-            reads["u_normal"] = gbuffer["normal"]
+        if "WRITE_NORMAL" in defines and gbuffer["depth"] == gbuffer["normal"]:
+            defines["DEPTH_IN_NORMAL"] = 1  # one fetch for both
+            reads = {"u_normal": gbuffer["normal"]}
+        else:
+            reads = {"u_depth": gbuffer["depth"]}
+            if "WRITE_NORMAL" in defines:
+                reads["u_normal"] = gbuffer["normal"]
         program = self.program("ao_downsample.frag", DEPTH_CHANNEL=depth_channel(gbuffer),
                                **defines)
 

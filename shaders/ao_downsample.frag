@@ -20,9 +20,17 @@ layout(location = DEPTH_LOCATION) out float out_depth;
 
 void main() {
     ivec2 src = ivec2(gl_FragCoord.xy) * 2;
+#ifdef DEPTH_IN_NORMAL  // the RGBA32F normal with the depth in w: one fetch for both
+    vec4 normal = texelFetch(u_normal, src, 0);
+    float d = normal.w;
+#else
     float d = texelFetch(u_depth, src, 0).DEPTH_CHANNEL;
 #ifdef WRITE_NORMAL
-    out_normal = texelFetch(u_normal, src, 0);
+    vec4 normal = texelFetch(u_normal, src, 0);
+#endif
+#endif
+#ifdef WRITE_NORMAL
+    out_normal = normal;
 #endif
     out_depth = d;
     gl_FragDepth = d > 0.0 ? 0.0 : 1.0;
