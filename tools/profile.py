@@ -142,6 +142,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     from kurv.effects.frame import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
+    from kurv.engine.render.resources import release_framebuffer
 
     variants = _with_reference(variants)
     overrides = list(overrides)
@@ -162,7 +163,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
                              profiler, frames, warmup)
         info = gl_info(offscreen.ctx)
-        fbo.release()
+        release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
         target.release()
     finally:
         profiler.close()
