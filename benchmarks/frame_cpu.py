@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     w, h = (int(v) for v in args.size.split("x"))
     pipe = pipeline()
-    scene = SceneFile.load(args.scene or default_scene(), pipe)
+    scene = SceneFile.load(args.scene or default_scene(), _defaults(pipe))
     variants = parse_variants(",".join(args.effects.split(";")), registry())
     load = [os.getloadavg()[0]]
     cpu: dict[str, list[float]] = {v.name: [] for v in variants}
@@ -85,6 +85,16 @@ def main(argv: list[str] | None = None) -> int:
             json.dump({"size": [w, h], "rounds": args.rounds, "load_average": load,
                        "variants": result}, f, indent=1)
     return 0
+
+
+def _defaults(pipe):
+    """What SceneFile.load takes on this commit: the pipeline's default configuration (since
+    issue 20), or the pipeline itself (before)."""
+    try:
+        from kurv.effects import default_config
+    except ImportError:
+        return pipe
+    return default_config()
 
 
 if __name__ == "__main__":

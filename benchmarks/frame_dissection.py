@@ -24,8 +24,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from kurv.effects import pipeline
-from kurv.engine.render.config import parse_size
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import parse_size
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.render.shaders import GLSL_VERSION
 from kurv.engine.scene.scene_file import SceneFile
@@ -134,7 +134,7 @@ COMPOSITES: dict[str, str] = {
 
 def _composite_program(ctx: moderngl.Context, rc, body: str) -> moderngl.Program:
     vertex = rc.shaders.source("fullscreen.vert")
-    frame_block = rc.shaders.source("lib/frame.glsl").split("\n", 1)[1]  # without #version
+    frame_block = rc.shaders.source("lib/frame_uniforms.glsl").split("\n", 1)[1]  # without #version
     fragment = "\n".join([GLSL_VERSION, frame_block, _HEADER, "void main() {",
                           "ivec2 px = ivec2(v_uv * u_viewport.xy);", body, "}"])
     program = ctx.program(vertex_shader=vertex, fragment_shader=fragment)
@@ -162,7 +162,7 @@ def main(argv: list[str] | None = None) -> None:
     size = parse_size(args.size)
     load_before = os.getloadavg()
     pipe = pipeline()
-    scene = SceneFile.load(args.scene or default_scene(), pipe)
+    scene = SceneFile.load(args.scene or default_scene(), default_config())
     with OffscreenRenderer(pipe) as r:
         r.configure(scene, size=size, effect="none", view="composite")
         r.render()
@@ -335,7 +335,7 @@ def _gbuffer_draws(r: OffscreenRenderer, size: tuple[int, int]) -> dict[str, Cal
     ctx, rc = r.ctx, r.rc
     scene = r.renderer.scene
     vertex = rc.shaders.source("gbuffer.vert")
-    frame_block = rc.shaders.source("lib/frame.glsl").split("\n", 1)[1]
+    frame_block = rc.shaders.source("lib/frame_uniforms.glsl").split("\n", 1)[1]
     zbuffer = ctx.depth_texture(size)
     draws: dict[str, Callable[[], None]] = {}
     for label, (kind, targets) in _GB_VARIANTS.items():

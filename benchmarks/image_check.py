@@ -42,7 +42,7 @@ def save(out: Path, size: tuple[int, int], scenes: list[str], effects: list[str]
     variants = parse_variants(",".join(effects), registry())
     with OffscreenRenderer(pipe) as r:
         for scene_name in scenes:
-            scene = SceneFile.load(bundled_scenes() / scene_name, pipe)
+            scene = SceneFile.load(bundled_scenes() / scene_name, _defaults(pipe))
             for v in variants:
                 r.configure(scene, overrides=v.overrides, size=size, effect=v.effect,
                             view="composite")
@@ -91,6 +91,16 @@ def main(argv: list[str] | None = None) -> int:
     else:
         diff(args.before, args.after)
     return 0
+
+
+def _defaults(pipe):
+    """What SceneFile.load takes on this commit: the pipeline's default configuration (since
+    issue 20), or the pipeline itself (before)."""
+    try:
+        from kurv.effects import default_config
+    except ImportError:
+        return pipe
+    return default_config()
 
 
 if __name__ == "__main__":

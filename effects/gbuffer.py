@@ -28,7 +28,7 @@ The AO effects read the **geometric** normal: the interpolated vertex normal, no
 normal-mapped one (the ray-traced reference sees the geometry, not the normal texture), unless
 the AO effect's ``normal_map`` parameter asks for the mapped one (``ao_normal_map``).
 
-The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
+The ``surface`` extra (`SURFACE_EXTRA`): the glTF material's emissive colour and baked
 occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
@@ -44,10 +44,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
+from kurv.engine.render.gpu_scene import MaterialVariant
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
-from kurv.engine.scene.model import MaterialVariant
 
 # What a later pass can ask of the G-buffer (`GBuffer.add`'s inputs).
 INPUTS = ("depth", "normal", "normal_depth", "albedo")

@@ -34,7 +34,7 @@ from typing import Any
 from kurv.effects.ao_common import AO_TEXTURE, at_scale
 from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, depth_channel
 from kurv.engine.render.effect import Effect
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 from kurv.engine.render.uniforms import set_uniforms

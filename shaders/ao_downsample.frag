@@ -5,7 +5,7 @@
 // WRITE_NORMAL: the full-size normal target, copied as it is: RGBA32F with the depth in w, or
 // RGBA16F). Outputs: WRITE_NORMAL at 0, the R32F linear depth at DEPTH_LOCATION; gl_FragDepth
 // 0 on geometry, 1 on the background.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;

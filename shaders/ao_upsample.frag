@@ -8,7 +8,7 @@
 // (full-size linear depth in DEPTH_CHANNEL).
 // Output: occlusion A at full size. Drawn depth-tested: only pixels with geometry are shaded.
 #extension GL_ARB_texture_gather : require
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_half_depth;

@@ -21,7 +21,7 @@
 // and B = cross(N, T) * (bitangent sign). AO_NORMAL_MAP gives the AO the shading normal too.
 // BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
 // VERTEX_COLOR: the batch's vertex colours differ (without, u_color holds its one colour).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif

@@ -8,7 +8,7 @@
 // vertex colours differ (VERTEX_COLOR; otherwise gbuffer.frag takes it as a uniform), the view
 // position for the G-buffer curvature (WRITE_CURVATURE). ALL_OUTPUTS: every one (the
 // transparent pass).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 #if defined(BASE_TEXTURE) || defined(NORMAL_MAP) || defined(WRITE_SURFACE) || defined(ALL_OUTPUTS)
 #define OUT_UV

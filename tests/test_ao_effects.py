@@ -14,8 +14,8 @@ from gltf_builder import GltfBuilder
 from PIL import Image
 
 from kurv.effects import ao_effect_names, pipeline, registry
+from kurv.engine.config import FrameConfig
 from kurv.engine.params import specs
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.scene_file import SceneFile
 
 AO_EFFECTS = ao_effect_names()

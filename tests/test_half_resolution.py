@@ -9,10 +9,10 @@ import pytest
 from ao_helpers import render_ao
 from paths import SCENES
 
-from kurv.effects import ao_effect_names, pipeline, registry
+from kurv.effects import ao_effect_names, default_config, pipeline, registry
+from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.variants import parse_variants
 
@@ -22,7 +22,7 @@ AO_EFFECTS = [name for name in ao_effect_names() if name != "none"]
 def test_ao_resolution_is_declared_once_for_every_layer(tmp_path):
     scene = tmp_path / "half.toml"
     scene.write_text(f'model = "{SCENES / "assets/analytic/plane.glb"}"\nao_resolution = "half"\n')
-    config = SceneFile.load(scene, pipeline()).config
+    config = SceneFile.load(scene, default_config()).config
     assert config.settings.ao_resolution == "half"
     assert config.to_dict()["settings"]["ao_resolution"] == "half"  # JSON and scene files
     defaults = FrameConfig.defaults(pipeline())
@@ -37,7 +37,7 @@ def test_ao_resolution_is_declared_once_for_every_layer(tmp_path):
 
 
 def _live(offscreen, effect, *settings, exports=()):
-    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", pipeline()),
+    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
                                  effect=effect, size=(64, 48), ao_resolution="half",
                                  overrides=[Override.parse(s) for s in settings])
     graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config, exports)

@@ -21,7 +21,7 @@ from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
-# Frame settings a variant may set for its own frames (effects/frame.py FrameSettings).
+# Frame settings a variant may set for its own frames (effects/frame_settings.py FrameSettings).
 VARIANT_SETTINGS = ("ao_resolution",)
 
 # The paper's comparison: curvature AO (the default, its two-scale `multi` preset and the paper's
@@ -88,24 +88,19 @@ def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects"
 
 
 def variants_or_defaults(text: str | None, defaults: tuple[str, ...],
-                         option: str = "--effects") -> tuple[list[Variant], list[str]]:
-    """The variants `text` lists or, when it is None, those of `defaults` this build has.
-
-    Returns:
-        (variants, the default entries skipped because this build lacks their effect).
-    """
+                         option: str = "--effects") -> list[Variant]:
+    """The variants `text` lists or, when it is None, `defaults` followed by every other
+    registered AO effect at its defaults (so a new effect is profiled and compared with no edit
+    here); a default that does not parse is an error like any other list's."""
     from kurv.effects import registry
 
     effects = registry()
-    if text is not None:
-        return parse_variants(text, effects, option), []
-    variants, skipped = [], []
-    for item in defaults:
-        try:
-            variants += parse_variants(item, effects, option)
-        except KurvError:  # an effect (or parameter) this build does not have
-            skipped.append(item)
-    return variants, skipped
+    if text is None:
+        listed = {item.partition("[")[0] for item in defaults}
+        others = [name for name, cls in effects.items() if issubclass(cls, AOEffect)
+                  and name != NO_EFFECT and name not in listed]
+        text = ",".join([*defaults, *others])
+    return parse_variants(text, effects, option)
 
 
 def _split(text: str, option: str) -> list[str]:
@@ -165,11 +160,10 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
 
 def _setting(key: str, text: str, item: str, option: str) -> Any:
     """A frame setting's value in a variant, parsed and checked by its declaration."""
-    from kurv.effects import pipeline
+    from kurv.effects import default_config
     from kurv.engine.params import parse_text, spec
-    from kurv.engine.render.config import FrameConfig
 
-    defaults = FrameConfig.defaults(pipeline())
+    defaults = default_config()
     try:
         value = parse_text(spec(defaults.settings, key), text)
         return getattr(defaults.with_settings({key: value}).settings, key)

@@ -51,7 +51,7 @@ def gl_info(ctx: moderngl.Context) -> dict[str, str]:
     }
 
 
-# std140 layout of lib/frame.glsl's `Frame` block: 4 mat4 then 4 vec4.
+# std140 layout of lib/frame_uniforms.glsl's `Frame` block: 4 mat4 then 4 vec4.
 FRAME_UBO_SIZE = 4 * 64 + 4 * 16
 
 
@@ -78,7 +78,7 @@ class RenderContext:
         self._white: moderngl.Texture | None = None
         self._released = False
 
-    def set_frame(
+    def set_frame_uniforms(
         self,
         view: glm.mat4,
         proj: glm.mat4,
@@ -89,7 +89,8 @@ class RenderContext:
         scene_radius: float,
         depth_range: tuple[float, float],
     ) -> None:
-        """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field)."""
+        """Upload the frame's uniform block (see shaders/lib/frame_uniforms.glsl for each
+        field)."""
         self._frame_args = (view, proj, fov_y_deg, near, far, scene_radius, depth_range)
         self._frame_size = (int(size[0]), int(size[1]))
         self._scaled_current.clear()
