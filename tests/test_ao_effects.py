@@ -90,3 +90,11 @@ def test_a_normal_mapped_flat_surface_is_open(render, tmp_path, effect):
         mapped = render_ao(render, scene, effect, exports=("ao_raw",), radius=0.25,
                            normal_map=True, **_unbiased(effect))
         assert mapped.arrays["ao_raw"][inside].mean() > 0.15
+
+
+@pytest.mark.parametrize("view", ["ao", "normal", "depth", "composite"])
+def test_a_normal_mapped_model_renders_in_every_view(render, tmp_path, view):
+    # Views without the lit image write no shading normal: the normal map's uniforms are
+    # optimised out of that G-buffer variant.
+    result = render(_normal_mapped_quad(tmp_path), exports=("ao_raw",), view=view)
+    assert result.image.shape == (96, 96, 3) and result.image.any()

@@ -135,8 +135,10 @@ class GpuScene:
             b.texture.use(unit)
             if mapped:
                 b.normal_map.use(unit + 1)
-                prog["u_normal_map"] = unit + 1
-                prog["u_normal_scale"] = b.batch.normal_scale
+                # (optimised out of a G-buffer variant that writes no shading normal)
+                if "u_normal_map" in prog:
+                    prog["u_normal_map"] = unit + 1
+                    prog["u_normal_scale"] = b.batch.normal_scale
             if "u_emissive" in prog:
                 b.emissive_map.use(unit + 2)
                 b.occlusion_map.use(unit + 3)
