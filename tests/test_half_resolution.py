@@ -111,3 +111,17 @@ def _half(render):
     def render_half(scene, exports=(), **kwargs):
         return render(scene, exports, ao_resolution="half", **kwargs)
     return render_half
+
+
+def test_profile_times_a_half_resolution_variant_beside_full_resolution(gl):
+    import kurv
+
+    with kurv.open(SCENES / "box_corner.toml", ctx=gl, size=(64, 48)) as scene:
+        report = scene.profile(["ssao", "ssao[ao_resolution=half]"], frames=2, warmup=0,
+                               timer="fenced").report
+        full, half = report["effects"]["ssao"], report["effects"]["ssao[ao_resolution=half]"]
+        assert full["ao_passes"] == ["ssao"]
+        # The downsample and the upsample are the effect's work: in its AO passes and cost.
+        assert half["ao_passes"] == ["ao_downsample", "ssao", "upsample_ao_full"]
+        assert half["textures"]["ao_raw"]["format"] == "32x24 R f2"
+        assert half["ao_cost_ms"] > 0 and full["ao_cost_ms"] > 0
