@@ -118,7 +118,8 @@ class GBuffer(Effect):
             output("albedo", ALBEDO, "ALBEDO")
         for extra in extras:
             defines.update(extra.defines)
-            defines[extra.location_define] = len(writes)
+            if extra.location_define:  # else the extra's defines place it themselves
+                defines[extra.location_define] = len(writes)
             writes[extra.name] = extra.desc
             buffers[extra.name] = extra.name
         if ao_normal_map:
