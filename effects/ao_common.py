@@ -1,6 +1,6 @@
 """What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
-frame's), ``power`` and ``blur`` declarations, the 4x4 rotation-noise tile and the binding of
-effect-owned textures.
+frame's), ``power``, ``blur`` and ``normal_map`` declarations, the 4x4 rotation-noise tile and
+the binding of effect-owned textures.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
 gl_ssao, with two fixes of common copies: the rotations are unit vectors spread evenly over the
@@ -11,17 +11,35 @@ size). Values come from a fixed seed, so images are reproducible.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import moderngl
 import numpy as np
 
 from kurv.engine.params import param
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
 FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
+
+
+def at_scale(desc: TextureDesc, scale: float) -> TextureDesc:
+    """`desc` at `scale` of the frame's size."""
+    return TextureDesc(desc.components, desc.dtype, scale, desc.depth, desc.filter)
+
+
+def scaled_like(desc: TextureDesc, frame: Frame, resource: str) -> TextureDesc:
+    """`desc` at the scale of `resource` (written by an earlier pass): an AO pass writes its
+    targets at the size of the G-buffer it is handed, full or half (effects/half_resolution.py)."""
+    return at_scale(desc, frame.graph.desc(resource).scale)
+
+
+def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
+    """The AO texture at the size of the G-buffer `gbuffer` (its ``zbuffer`` says which)."""
+    return scaled_like(AO_TEXTURE, frame, gbuffer["zbuffer"])
 
 
 def radius_param() -> Any:
@@ -31,6 +49,15 @@ def radius_param() -> Any:
     return param(FRAME_RADIUS, 0.0, None, unit="world units",
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
                  "do not occlude; 0 (the default) uses the frame's radius")
+
+
+def normal_map_param() -> Any:
+    """Every AO effect's ``normal_map`` switch: which normal its passes read."""
+    return param(
+        False,
+        doc="Read the normal-mapped normal (glTF normalTexture) instead of the interpolated "
+        "vertex normal; off (the default), normal maps light the surface but do not occlude, "
+        "as in the ray-traced reference, which sees the geometry")
 
 
 def power_param() -> Any:

@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.ao_common import ao_texture
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
@@ -76,7 +76,7 @@ INTERLEAVES = ("off", "2x2", "4x4")
 RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
-                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
+                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}, "CURVATURE_LOCATION")
 
 
 @dataclass(frozen=True)
@@ -210,6 +210,11 @@ class CurvatureAO(AOEffect):
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"}}
 
+    def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
+        """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
+        only the curvature the G-buffer pass wrote."""
+        return () if params.pipeline == "gbuffer" else ("normal_depth",)
+
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""
         return (GBUFFER_CURVATURE,) if params.pipeline == "gbuffer" else ()
@@ -233,7 +238,10 @@ class CurvatureAO(AOEffect):
             reads = estimator.estimator_inputs(gbuffer)
         else:
             if p.pipeline == "two_pass":
-                out["curvature"] = frame.effect(Curvature).add(frame, gbuffer)
+                # at half size under its own name: the frame's curvature view is full size
+                full = frame.graph.desc(gbuffer["zbuffer"]).scale == 1.0
+                out["curvature"] = frame.effect(Curvature).add(
+                    frame, gbuffer, "curvature" if full else "curvature_half")
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
                 out["curvature"] = gbuffer["curvature"]
             pass_name = "curvature_ao"
@@ -250,8 +258,9 @@ class CurvatureAO(AOEffect):
             with estimating:
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, pass_name, reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         out["ao_raw"] = "ao_raw"
         return out
 
@@ -279,7 +288,7 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
-                      writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 

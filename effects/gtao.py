@@ -40,8 +40,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, scaled_like
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -154,14 +155,21 @@ class GTAO(AOEffect):
         super().__init__(rc)
         self.noise = NoiseTexture(noise_tile())
 
+    def gbuffer_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """Depth, and the normal unless it is rebuilt from the depths (``normals = depth``)."""
+        return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
+
     def add(self, frame: Frame, params: GTAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
-        writes = {"ao_raw": AO_TEXTURE}
+        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
+                               DEPTH_CHANNEL=depth_channel(gbuffer))
+        reads = {"u_depth": gbuffer["depth"]}
+        if p.normals == "gbuffer":
+            reads["u_normal"] = gbuffer["normal"]
+        writes = {"ao_raw": ao_texture(frame, gbuffer)}
         if p.blur:  # the denoiser's edges, from the depths of the four neighbours
-            writes["gtao_edges"] = EDGES
+            writes["gtao_edges"] = scaled_like(EDGES, frame, gbuffer["zbuffer"])
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
@@ -183,6 +191,10 @@ class GTAO(AOEffect):
                       depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
+    def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """The denoiser reads the main pass's edges, nothing of the G-buffer."""
+        return ()
+
     def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;
         the intermediate ones weight the centre β / 5, the last β (XeGTAO_Denoise)."""
@@ -200,7 +212,8 @@ class GTAO(AOEffect):
 
             self.add_pass(frame, f"gtao_denoise_{i + 1}",
                           reads={"u_ao": source, "u_edges": "gtao_edges"},
-                          writes={target: AO_TEXTURE}, run=run, program=program,
+                          writes={target: scaled_like(AO_TEXTURE, frame, buffers["ao_raw"])},
+                          run=run, program=program,
                           depth_test=buffers["zbuffer"])
             source = target
         return "ao"

@@ -26,13 +26,14 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
+    ao_texture,
     blur_param,
     power_param,
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -76,7 +77,7 @@ class HBAO(AOEffect):
     def add(self, frame: Frame, params: HBAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("hbao.frag", p)
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
 
@@ -90,8 +91,9 @@ class HBAO(AOEffect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "hbao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, "hbao", reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
     def release(self) -> None:
