@@ -47,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import ao_texture
+from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
@@ -300,6 +300,8 @@ class CurvatureAO(AOEffect):
         estimator = frame.effect(Curvature)  # its NEAREST, clamp-to-border-0 G-buffer sampler
         estimator_params = frame.params(estimator)
         levels: list[str] = []
+        base = frame.graph.desc(gbuffer["zbuffer"]).scale  # full or half (ao_resolution)
+        ao_desc = ao_texture(frame, gbuffer)
         for level in range(1, p.levels + 1):
             name = f"curvature_ao_level{level}"
             build = self.program("curvature_ao_pyramid.frag", FROM_GBUFFER=int(level == 1))
@@ -309,7 +311,7 @@ class CurvatureAO(AOEffect):
                 self.rc.draw_fullscreen(build)
 
             self.add_pass(frame, name, reads={"u_source": source},
-                          writes={name: TextureDesc(4, "f4", scale=0.5 ** level,
+                          writes={name: TextureDesc(4, "f4", scale=base * 0.5 ** level,
                                                     filter="linear")},
                           run=run_level, program=build)
             levels.append(name)
@@ -335,9 +337,9 @@ class CurvatureAO(AOEffect):
             with estimator.estimating(program, estimator_params):
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "curvature_ao_area", reads=reads,
-                      writes={main_out: RESOLVE_INPUT.get(p.interleave, AO_TEXTURE)}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        main_desc = at_scale(RESOLVE_INPUT.get(p.interleave, AO_TEXTURE), base)
+        self.add_pass(frame, "curvature_ao_area", reads=reads, writes={main_out: main_desc},
+                      run=run, program=program, depth_test=gbuffer["zbuffer"])
         if tile == 2:
             tent = self.program("curvature_ao_tent.frag")
 
@@ -345,7 +347,7 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, tent)
 
             self.add_pass(frame, "curvature_ao_resolve", reads={"u_ao": main_out},
-                          writes={"ao_raw": AO_TEXTURE}, run=run_tent, program=tent,
+                          writes={"ao_raw": ao_desc}, run=run_tent, program=tent,
                           depth_test=gbuffer["zbuffer"])
         elif tile == 4:
             source = main_out
@@ -360,7 +362,8 @@ class CurvatureAO(AOEffect):
 
                 self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
                               reads={"u_ao": source, "u_normal": gbuffer["normal"]},
-                              writes={target: AO_TEXTURE if final else RESOLVE_INPUT["4x4"]},
+                              writes={target: ao_desc if final
+                                      else at_scale(RESOLVE_INPUT["4x4"], base)},
                               run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
                 source = target
         return {"ao_raw": "ao_raw"}
