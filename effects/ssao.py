@@ -29,13 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
+    ao_texture,
     blur_param,
     power_param,
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -96,7 +97,7 @@ class SSAO(AOEffect):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p)
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
 
         def run(pc: PassContext) -> None:
@@ -108,8 +109,9 @@ class SSAO(AOEffect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, "ssao", reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
     def release(self) -> None:

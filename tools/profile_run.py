@@ -38,6 +38,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     from kurv.effects.frame_settings import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
+    from kurv.engine.render.resources import release_framebuffer
 
     variants = with_reference(variants)
     overrides = list(overrides)
@@ -51,14 +52,14 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         camera = offscreen.camera
         size = offscreen.size
         configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect,
+            scene, config=base, effect=v.effect, **dict(v.settings),
             overrides=overrides_for(v, overrides), camera=camera) for v in variants}
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])
         runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
                              profiler, frames, warmup)
         info = gl_info(offscreen.ctx)
-        fbo.release()
+        release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
         target.release()
     finally:
         profiler.close()
@@ -125,13 +126,20 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,
                 walls, pool_bytes: int) -> EffectRun:
     """What a variant's declarations say it costs: its own passes (with the blur and the
-    curvature pass added on its behalf), the passes it changes (the G-buffer, when it asks for
-    extra targets) and the passes that consume its output (the composite)."""
+    curvature pass added on its behalf), the passes it changes (the G-buffer, which writes the
+    depth and normal targets only for the effects that read them, and its extras) and the
+    passes that consume its output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
+    # The G-buffer targets the frame without AO does not write (effects/gbuffer.py): "depth"
+    # and "normal" ("normal_depth" is the RGBA32F "normal").
+    inputs = {*effect.gbuffer_inputs(params), *(effect.blur_inputs(params) if params.blur
+                                                 else ())}
+    extras |= {"normal" if name == "normal_depth" else name for name in inputs} & {"depth",
+                                                                                 "normal"}
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
     ao_resources |= extras
