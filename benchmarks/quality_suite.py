@@ -192,9 +192,38 @@ def _stem(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-._" else "_" for c in name)
 
 
+def _run_task(task: tuple[Case, list[str], dict[str, Any]]) -> tuple[dict[str, Any], Any]:
+    """One case as one task of a Dask cluster (tools/cases.py `run_tasks`): its JSON entry and
+    its contact-sheet row, scored with a renderer of its own in a folder of its own; the client
+    writes the row (a worker's disk is not the client's)."""
+    from PIL import Image
+
+    case, effects, options = task
+    with tempfile.TemporaryDirectory() as folder:
+        (entry,) = _run_chunk([case], effects, options, folder)
+        row_path = Path(folder) / "rows" / f"{_stem(case.name)}.png"
+        row = np.asarray(Image.open(row_path)) if row_path.is_file() else None
+    return entry, row
+
+
 def run(case_list: list[Case], effects: list[str], options: dict[str, Any], out: Path,
-        jobs: int = 1) -> list[dict[str, Any]]:
-    """Every case's JSON entry, in `case_list`'s order, computed in `jobs` processes."""
+        jobs: int = 1, scheduler: str | None = None) -> list[dict[str, Any]]:
+    """Every case's JSON entry, in `case_list`'s order, computed in `jobs` processes, or as one
+    task per case (model and radius) on the Dask cluster of `scheduler`."""
+    if scheduler is not None:
+        from PIL import Image
+
+        from kurv.tools.cases import run_tasks
+
+        rows = out / "rows"
+        rows.mkdir(parents=True, exist_ok=True)
+        entries = []
+        for entry, row in run_tasks(_run_task, [(c, effects, options) for c in case_list],
+                                    scheduler=scheduler):
+            if row is not None:
+                Image.fromarray(row).save(rows / f"{_stem(entry['case'])}.png")
+            entries.append(entry)
+        return entries
     if jobs <= 1:
         return _run_chunk(case_list, effects, options, str(out))
     chunks = [case_list[i::jobs] for i in range(jobs)]
@@ -490,6 +519,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--temporal", type=int, default=0, metavar="N",
                         help="also the temporal error over N views (each traces a reference)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run the cases as tasks (one per model and radius) on the Dask "
+                        "cluster of this scheduler, e.g. tcp://10.0.0.5:8786")
     parser.add_argument("--out", type=Path, default=Path("quality-suite"),
                         help="output folder (default quality-suite/)")
     parser.add_argument("--summarise", type=Path, metavar="SUITE_JSON",
@@ -522,7 +554,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.jobs} job(s)", flush=True)
     start = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
-    entries = run(chosen, effects, options, args.out, args.jobs)
+    entries = run(chosen, effects, options, args.out, args.jobs, args.scheduler)
     seconds = time.perf_counter() - start
     document = {"size": list(size), "spp": args.spp, "set": args.which, "radius_scales": scales,
                 "temporal_views": args.temporal, "effects": effects, "seconds": seconds,

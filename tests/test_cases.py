@@ -68,3 +68,36 @@ def test_compare_scores_several_cases_as_one_compare_each(tmp_path, monkeypatch,
         assert json.loads(single.read_text()) == case
     out = capsys.readouterr().out
     assert "2 cases" in out and out.count("box_corner") >= 2
+
+
+def _without_times(entry):
+    """A quality-suite entry without its wall times and whether its reference came from the
+    cache (the second run reads what the first stored): the only values that may differ."""
+    if isinstance(entry, dict):
+        return {k: _without_times(v) for k, v in entry.items()
+                if k not in ("seconds", "reference_cached")}
+    if isinstance(entry, list):
+        return [_without_times(v) for v in entry]
+    return entry
+
+
+def test_the_quality_suite_on_a_dask_cluster_gives_the_serial_entries(tmp_path, monkeypatch):
+    from distributed import LocalCluster
+
+    from kurv.benchmarks.quality_cases import cases
+    from kurv.benchmarks.quality_suite import run
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "cache"))
+    chosen = cases("all")[:2]  # one stress scene at two radii
+    options = {"size": (48, 36), "spp": 16, "temporal": 0, "workers": 1}
+    serial = run(chosen, ["ssao"], options, tmp_path / "serial")
+    assert [e["case"] for e in serial] == [c.name for c in chosen]
+    assert all("error" not in e for e in serial)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        spread = run(chosen, ["ssao"], options, tmp_path / "dask",
+                     scheduler=cluster.scheduler_address)
+    assert _without_times(spread) == _without_times(serial)
+    for case in chosen:  # the client wrote the rows the workers made
+        name = "".join(c if c.isalnum() or c in "-._" else "_" for c in case.name)
+        assert (tmp_path / "dask" / "rows" / f"{name}.png").is_file()
