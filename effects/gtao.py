@@ -13,10 +13,11 @@ projected into the slice, and weighted by that projection's length: the cosine-w
 visibility the ray-traced reference measures (docs/baselines.md has the formulas).
 
 ``mode = bitmask`` keeps the slices and the samples but replaces the two horizons by 32 sectors
-per slice: each sample is a slab of depth `thickness` behind the visible surface along its view
-ray, clipped to the radius, and marks the sectors it covers, so thin occluders no longer hide
-everything behind them. The sectors are of equal cosine weight (not equal angle, as in the
-paper), so the sector count is the same cosine-weighted integral as the horizon mode's.
+per slice: each sample is a slab of depth `thickness` (a fraction of the radius) behind the
+visible surface along its view ray, clipped to the radius, and marks the sectors it covers, so
+thin occluders no longer hide everything behind them. The sectors are of equal cosine weight
+(not equal angle, as in the paper), so the sector count is the same cosine-weighted integral as
+the horizon mode's.
 
 Noise without temporal accumulation: XeGTAO's spatial noise with frame index 0, the R2 sequence
 along a 64x64 Hilbert curve (a fixed lookup tile; no random seed at all). The denoiser
@@ -39,8 +40,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, scaled_like
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -54,6 +56,9 @@ HILBERT_LEVEL = 6  # XeGTAO's: a 2^6 = 64 pixel square noise tile
 # The R2 sequence's step (Roberts 2018), 1 / g and 1 / g² for the plastic number g, and a third
 # component 1 / g³ for the bitmask's sector-grid shift (not XeGTAO's: it has no bitmask).
 R2 = (0.7548776662466927, 0.5698402909980532, 0.4301597090019467)
+# The bitmask's slab depth behind every sample, as a fraction of the radius (so that it follows
+# the model's units; chosen on the quality suite's tuning set, docs/baselines.md).
+THICKNESS = 0.3
 BETA = 1.2  # XeGTAO's DenoiseBlurBeta: the centre tap's weight in the last denoise pass
 
 
@@ -86,7 +91,7 @@ class GTAOParams(AOParams):
         0.0, 0.0, 0.7,
         doc="XeGTAO's thickness heuristic: stretches the depth part of a sample's falloff "
         "distance by 1 + this, so samples in front of the point fade sooner (horizon mode)")
-    thickness: float = param(0.1, 1e-4, 100.0, unit="world units",
+    thickness: float = param(THICKNESS, 1e-4, 100.0, unit="radii",
                              doc="Assumed thickness behind the visible surface of every "
                              "sample (bitmask mode)")
     power: float = param(2.2, 0.1, 8.0,
@@ -150,12 +155,20 @@ class GTAO(AOEffect):
         super().__init__(rc)
         self.noise = NoiseTexture(noise_tile())
 
+    def gbuffer_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """Depth, and the normal unless it is rebuilt from the depths (``normals = depth``)."""
+        return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
+
     def add(self, frame: Frame, params: GTAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
+        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
+                               DEPTH_CHANNEL=depth_channel(gbuffer))
+        reads = {"u_depth": gbuffer["depth"]}
+        if p.normals == "gbuffer":
+            reads["u_normal"] = gbuffer["normal"]
         # the denoiser's edges, from the depths of the four neighbours
-        writes = {"gtao_edges": EDGES} if p.blur else {}
+        writes = {"gtao_edges": scaled_like(EDGES, frame, gbuffer["zbuffer"])} if p.blur else {}
         reach = p.world_radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
@@ -165,12 +178,16 @@ class GTAO(AOEffect):
             # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
             "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
             "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
-            "u_thickness": p.thickness,
+            "u_thickness": p.thickness * p.world_radius,  # world units
             "u_power": p.power,
         }
-        return self.add_ao_pass(frame, program, gbuffer, writes=writes,
+        return self.add_ao_pass(frame, program, gbuffer, reads=reads, writes=writes,
                                 textures={"u_noise": self.noise.texture},
                                 uniforms=lambda pc: uniforms)
+
+    def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """The denoiser reads the main pass's edges, nothing of the G-buffer."""
+        return ()
 
     def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;
@@ -189,7 +206,8 @@ class GTAO(AOEffect):
 
             self.add_pass(frame, f"gtao_denoise_{i + 1}",
                           reads={"u_ao": source, "u_edges": "gtao_edges"},
-                          writes={target: AO_TEXTURE}, run=run, program=program,
+                          writes={target: scaled_like(AO_TEXTURE, frame, buffers["ao_raw"])},
+                          run=run, program=program,
                           depth_test=buffers["zbuffer"])
             source = target
         return "ao"

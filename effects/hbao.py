@@ -32,6 +32,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 
@@ -76,7 +77,8 @@ class HBAO(AOEffect):
         bias = math.radians(p.bias)
         uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
                     "u_attenuation": float(p.attenuation), "u_power": p.power}
-        return self.add_ao_pass(frame, self.program("hbao.frag", p), gbuffer,
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
+        return self.add_ao_pass(frame, program, gbuffer,
                                 textures={"u_noise": self.noise.texture},
                                 uniforms=lambda pc: uniforms)
 

@@ -35,6 +35,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.uniforms import write_uniform
@@ -94,7 +95,7 @@ class SSAO(AOEffect):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p)
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         if program.glo not in self._has_kernel:  # one variant per sample count, written once
             write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
             self._has_kernel.add(program.glo)

@@ -89,7 +89,7 @@ void main() {
             if (any(lessThan(texel, vec2(0.0))) || any(greaterThanEqual(texel, u_viewport.xy))) {
                 break;  // off the screen (and every later sample too)
             }
-            float dq = texelFetch(u_depth, ivec2(texel), 0).r;
+            float dq = texelFetch(u_depth, ivec2(texel), 0).DEPTH_CHANNEL;
             vec3 h = view_position((texel + 0.5) * u_viewport.zw, dq) - p;
             float h2 = dot(h, h);
             if (dq > 0.0 && h2 < r2) {

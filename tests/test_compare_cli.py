@@ -94,8 +94,11 @@ def test_compare_writes_the_documented_json(constant_ao, tmp_path, capsys):
                                      "constant_ao[dark]"]
     for name, level in zip(data["effects"], (0.25, 0.5, 0.75), strict=True):
         scores = data["effects"][name]
-        assert set(scores) == {"mae", "rmse", "bias", "ssim", "artefact", "temporal", "regions"}
+        assert set(scores) == {"mae", "rmse", "bias", "ssim", "artefact", "flip", "echo",
+                               "temporal", "regions"}
         assert scores["artefact"] == pytest.approx(0.0, abs=1e-6)  # a constant error is smooth
+        assert scores["echo"] == 0.0  # and has no edges
+        assert 0 < scores["flip"] < 1
         assert scores["temporal"] is None  # no --temporal
         assert set(scores["regions"]) == {"smooth", "crease", "contact"}
         for key in ("mae", "rmse", "bias"):
@@ -185,6 +188,19 @@ def test_compare_rejects_bad_input_in_one_line(constant_ao, tmp_path, capsys, ar
     out = tmp_path / "scores.json"
     refused(_compare(SCENES / "plane.toml", "--json", out, *args), capsys.readouterr().err,
             message)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--radius", "0.5", "1", "--out", "grid"], "--out: takes one scene and one radius"),
+    (["--radius", "0.5", "1", "--temporal", "2"], "--temporal: takes one scene and one"),
+    (["--radius", "0.5", "1", "--spp", "0"], "spp must be"),
+    (["--radius", "0.5", "1", "--jobs", "0"], "--jobs: 0 is not a number of processes"),
+])
+def test_several_cases_reject_bad_input_before_any_task(tmp_path, capsys, args, message):
+    out = tmp_path / "scores.json"
+    refused(_compare(SCENES / "plane.toml", "--effects", "ssao", "--json", out, *args),
+            capsys.readouterr().err, message)
     assert not out.exists()
 
 

@@ -29,9 +29,10 @@ def _changes(cls: type[Effect]) -> list[dict[str, Any]]:
             out.append({s.name: not s.default})
         elif s.choices:
             out += [{s.name: c} for c in s.choices if c != s.default]
-    if cls.name == "curvature_ao":  # the pixel scale's pipelines compile other programs
+    if cls.name == "curvature_ao":  # each scale and pipeline compiles other programs
         out += [{"scale": "pixel", "pipeline": p} for p in ("fused", "two_pass", "gbuffer")]
-        out += [{"scale": "pixel", "mode": "paper"}]
+        scales = next(s.choices for s in specs(cls.Params) if s.name == "scale")
+        out += [{"scale": scale, **change} for scale in scales for change in list(out)]
     return out
 
 

@@ -184,6 +184,7 @@ class Session:
 
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
             radius: float | str | None = None, view: str | None = None,
+            ao_resolution: str | None = None,
             params: Mapping[str, Mapping[str, Any]] | None = None,
             overrides: Iterable[str | Override] = (),
             camera: Mapping[str, Any] | Camera | None = None,
@@ -198,6 +199,7 @@ class Session:
             effect: the AO effect ("none", "curvature_ao", "ssao", "hbao", ...).
             radius: the frame's AO radius: "auto" or world units.
             view: the buffer the image shows ("composite", "ao", "depth", ...).
+            ao_resolution: "full" or "half": the AO effect's resolution.
             params: effect name -> {parameter: value}, e.g. ``{"ssao": {"samples": 32}}``.
             overrides: ``"effect.param=value"`` texts, as ``--set`` takes them.
             camera: ``[camera]`` keys (eye, target, up, fov, near, far; or fit, direction,
@@ -208,8 +210,8 @@ class Session:
                 scene's ``[animation]`` time, else the rest pose).
             camera_source: what errors of the camera layer name (the command line: --camera).
         """
-        layer = _layer(size=size, effect=effect, radius=radius, view=view, params=params,
-                       overrides=overrides)
+        layer = _layer(size=size, effect=effect, radius=radius, view=view,
+                       ao_resolution=ao_resolution, params=params, overrides=overrides)
         if time is not None and not (isinstance(time, (int, float)) and not isinstance(time, bool)
                                      and np.isfinite(time) and time >= 0):
             raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "time")
