@@ -6,8 +6,11 @@ context current whenever they work (engine/render/offscreen.py), so no test re-s
 
 Markers: ``gl`` (needs an OpenGL context: every test using these fixtures gets it, and the
 modules that run `kurv` commands declare it) and ``slow`` (a few seconds or more: the demo
-window, the profiler's calibration, end-to-end profiling). ``pytest -m "not slow"`` is the fast
-subset, ``pytest -m "not gl"`` what runs without any OpenGL.
+window, the profiler's calibration, end-to-end profiling, the soaks and the fuzz campaign).
+
+``pytest -q`` runs the fast suite: slow tests are left out unless ``--slow`` is given (CI,
+.ci/run) or a ``-m`` expression chooses the tests (``-m slow``, ``-m fuzz``: that expression
+alone decides). ``pytest -m "not gl"`` is what runs without any OpenGL.
 """
 
 from __future__ import annotations
@@ -24,14 +27,27 @@ GL_FIXTURES = {"gl_context", "gl", "offscreen", "render"}
 SLOW_FIXTURES = {"demo", "fresh"}  # a demo window (tests/test_ui.py)
 
 
-def pytest_collection_modifyitems(items):
-    """Mark every test that uses a GL fixture with ``gl``, a demo window with ``slow``."""
+def pytest_addoption(parser):
+    parser.addoption("--slow", action="store_true",
+                     help="also run the slow tests (demo windows, soaks, the fuzz campaign: "
+                     "about 20 minutes); without it and without -m, pytest runs the fast suite")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test that uses a GL fixture with ``gl``, a demo window with ``slow``; leave
+    the slow ones out unless ``--slow`` or a ``-m`` expression asks for them."""
     for item in items:
         fixtures = set(getattr(item, "fixturenames", ()))
         if GL_FIXTURES & fixtures:
             item.add_marker(pytest.mark.gl)
         if SLOW_FIXTURES & fixtures:
             item.add_marker(pytest.mark.slow)
+    if config.getoption("--slow") or config.getoption("markexpr"):
+        return
+    slow = [item for item in items if item.get_closest_marker("slow")]
+    if slow:
+        config.hook.pytest_deselected(items=slow)
+        items[:] = [item for item in items if not item.get_closest_marker("slow")]
 
 
 @pytest.fixture(scope="session")
