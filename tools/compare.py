@@ -23,6 +23,7 @@ from kurv.tools.options import (
     add_set_option,
     add_size_option,
     parse_frame_options,
+    scene_argument,
 )
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
@@ -69,6 +70,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compare, print the table, write what was asked for."""
+    scene = scene_argument(args.scene)
     options = parse_frame_options(args)
     if args.radius is not None and not (math.isfinite(args.radius) and args.radius > 0):
         raise KurvError(f"{args.radius:g} is not a radius: give a positive number of world "
@@ -85,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
     with Session() as session:
         session.set(**options.session_args())
-        session.open(Path(args.scene) if args.scene else None)
+        session.open(scene)
         result = session.compare_variants(
             variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
             workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),

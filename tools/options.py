@@ -38,6 +38,18 @@ def default_scene() -> Path:
     return bundled_scenes() / "default.toml"
 
 
+def scene_argument(text: str | None) -> Path | None:
+    """A command's SCENE argument, checked (a scene or model file that exists) before anything
+    heavy is imported; None when it is not given (the bundled default scene)."""
+    from kurv.engine.scene.formats import check_scene_path
+
+    if text is None:
+        return None
+    path = Path(text)
+    check_scene_path(path)
+    return path
+
+
 @dataclass(frozen=True)
 class FrameOptions:
     """What the command line says about the frame: settings given and ``--set`` overrides."""

@@ -37,6 +37,7 @@ from kurv.tools.options import (
     add_set_option,
     add_size_option,
     parse_frame_options,
+    scene_argument,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
 from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants_or_defaults
@@ -113,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError("must be at least 1", "--frames")
     if args.warmup < 0:
         raise KurvError("must be 0 or more", "--warmup")
+    scene = scene_argument(args.scene)
     _check_outputs(args)
     variants = _variants(args.effects)
     if args.effects is not None and args.baseline != "ssao" and not any(
@@ -124,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
 
     with Session() as session:
         session.set(**options.session_args())
-        session.open(Path(args.scene) if args.scene else None)
+        session.open(scene)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
                                      timer=args.timer, baseline=args.baseline)
     write_outputs(result, args)

@@ -114,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
     aovs = _parse_aovs(args.aov, several)
     timing = _parse_timing(args)
     turntable = _parse_turntable(args, several)
+    if not _any_scene_there(paths):  # said before GL, trimesh and the models are imported
+        return 2
 
     from rich.progress import Progress
 
@@ -146,6 +148,26 @@ def run(args: argparse.Namespace) -> int:
     if several and failures:
         print(f"kurv: {failures} of {len(paths)} scenes failed", file=sys.stderr)
     return 2 if failures else 0
+
+
+def _any_scene_there(paths: list[Path]) -> bool:
+    """Whether any of `paths` may render; when none can (each missing or of an unknown kind),
+    each has had its one line. Light: the paths are checked before the renderer is imported."""
+    from kurv.engine.scene.formats import check_scene_path
+
+    problems = []
+    for path in paths:
+        try:
+            check_scene_path(path)
+        except KurvError as err:
+            problems.append(err)
+    if len(problems) < len(paths):
+        return True  # the render loop reports the bad ones in their turn
+    for err in problems:
+        print(f"kurv: {err}", file=sys.stderr)
+    if len(paths) > 1:
+        print(f"kurv: {len(paths)} of {len(paths)} scenes failed", file=sys.stderr)
+    return False
 
 
 def _sees_model(session) -> bool:

@@ -27,6 +27,7 @@ import trimesh
 from PIL import Image
 
 from kurv.engine.errors import SceneError
+from kurv.engine.scene.formats import GLTF_SUFFIXES, supported_suffixes
 from kurv.engine.scene.gltf_document import quote, resolve_uri
 from kurv.engine.scene.gltf_images import header_size
 from kurv.engine.scene.gltf_limits import image_size_problem
@@ -39,15 +40,6 @@ from kurv.engine.scene.model import FLOATS_PER_VERTEX, Batch, Scene
 logging.getLogger("trimesh").setLevel(logging.ERROR)
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA for models without any colour
-
-
-GLTF_SUFFIXES = (".gltf", ".glb")
-TRIMESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
-
-
-def supported_suffixes() -> set[str]:
-    """File suffixes `load_model` accepts, with the dot (``.glb``, ``.obj``, ...)."""
-    return set(GLTF_SUFFIXES + TRIMESH_SUFFIXES)
 
 
 class _FolderResolver(trimesh.resolvers.FilePathResolver):

@@ -27,7 +27,7 @@ from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
-from kurv.engine.scene.gltf import supported_suffixes
+from kurv.engine.scene.formats import check_scene_path, is_model_path, supported_suffixes
 from kurv.engine.scene.gltf_scene import file_cameras
 from kurv.engine.scene.model import Scene
 
@@ -117,16 +117,9 @@ class SceneFile:
     def load(cls, path: str | Path, pipeline: Pipeline) -> SceneFile:
         """Read and check a scene file, or a model file (rendered with a fitted camera)."""
         path = Path(path)
-        if path.suffix.lower() in supported_suffixes():
-            if not path.is_file():
-                raise SceneError("model file not found", path)
+        check_scene_path(path)
+        if is_model_path(path):
             return cls(path=None, model=path, config=FrameConfig.defaults(pipeline))
-        if path.suffix.lower() != ".toml":
-            raise SceneError(
-                "not a scene file (.toml) or a model file ("
-                + ", ".join(sorted(supported_suffixes())) + ")", path)
-        if not path.is_file():
-            raise SceneError("scene file not found", path)
         try:
             size = path.stat().st_size
             if size > MAX_SCENE_FILE_BYTES:

@@ -9,7 +9,12 @@ from pathlib import Path
 
 from kurv.engine.errors import KurvError
 from kurv.tools.demo.options import WINDOW_BACKENDS, DemoOptions
-from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.tools.options import (
+    add_frame_options,
+    default_scene,
+    parse_frame_options,
+    scene_argument,
+)
 
 DEFAULT_SHOT_DIR = Path("kurv-out")
 SCREENSHOT_FRAMES = 5  # frames before a --screenshot without --frames (the panel lays out)
@@ -46,6 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def options_from_args(args: argparse.Namespace) -> DemoOptions:
     """Check the arguments and build the DemoOptions (no window is opened)."""
+    scene = scene_argument(args.scene)
     frame = parse_frame_options(args)
     if args.frames is not None and args.frames < 1:
         raise KurvError(f"{args.frames} is not a positive number of frames", "--frames")
@@ -58,7 +64,7 @@ def options_from_args(args: argparse.Namespace) -> DemoOptions:
     if args.window == "headless" and frames is None:
         raise KurvError("a headless window cannot be closed: give --frames or --screenshot",
                         "--window")
-    return DemoOptions(scene=Path(args.scene) if args.scene else default_scene(),
+    return DemoOptions(scene=scene or default_scene(),
                        size=frame.settings.get("size"), effect=frame.settings.get("effect"),
                        view=frame.settings.get("view"), radius=frame.settings.get("radius"),
                        camera=frame.camera, overrides=list(frame.overrides),
