@@ -24,9 +24,15 @@ import sys
 import warnings
 from typing import Any
 
-import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
+
+with warnings.catch_warnings():  # known harmless, filtered here where it arises: moderngl-window
+    # imports PyGLM as `import glm`, which PyGLM 2.8 answers with a PendingDeprecationWarning
+    # (once: the module is cached); kurv itself imports `from pyglm import glm`
+    warnings.filterwarnings("ignore", message='Importing PyGLM via "import glm"',
+                            category=PendingDeprecationWarning)
+    import moderngl_window as mglw
 
 from kurv.effects import pipeline
 from kurv.engine.errors import KurvError
