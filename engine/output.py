@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -85,10 +85,81 @@ def write_text(path: str | os.PathLike, text: str) -> None:
         Path(tmp).write_text(text, encoding="utf-8")
 
 
-def write_gif(path: str | os.PathLike, frames: list[np.ndarray], frame_ms: float) -> None:
-    """Write (h, w, 3) uint8 frames as an animated GIF that loops (Pillow), atomically; each
-    frame shows for `frame_ms` milliseconds (GIF keeps hundredths of a second)."""
-    images = [Image.fromarray(f) for f in frames]
+def write_gif(path: str | os.PathLike, frames: Iterable[np.ndarray], frame_ms: float) -> int:
+    """Write (h, w, 3) uint8 frames as an animated GIF that loops, atomically, one frame at a
+    time: each is quantised (its own 256 colours, as Pillow's GIF writer does) and appended to
+    the file as it comes, so memory holds one frame whatever the count. Each frame shows for
+    `frame_ms` milliseconds (GIF keeps hundredths of a second). Returns the frame count.
+
+    Pillow's own ``save_all`` keeps every frame until the end (it compares neighbours), so the
+    file is written with its documented frame encoders, ``getheader`` and ``getdata``.
+    """
+    from PIL import GifImagePlugin
+
+    duration = max(20, round(frame_ms))
+    count, size = 0, None
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        for frame in frames:
+            image = Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE)
+            if size is None:
+                size = image.size
+                header, _ = GifImagePlugin.getheader(image, info={"loop": 0,
+                                                                  "duration": duration})
+                f.writelines(header)
+            elif image.size != size:
+                raise KurvError(f"frame {count} is {image.size[0]}x{image.size[1]}, the first "
+                                f"{size[0]}x{size[1]}: a GIF's frames share one size", path)
+            f.writelines(GifImagePlugin.getdata(image, duration=duration,
+                                                include_color_table=True))
+            f.flush()  # on disk, not in memory
+            count += 1
+        if count == 0:
+            raise KurvError("no frames to write", path)
+        f.write(b";")  # the GIF trailer
+    return count
+
+
+VIDEO_EXTRA = "pip install 'kurv[video]'"  # imageio and imageio-ffmpeg, pinned in pyproject.toml
+
+
+def video_problem() -> str | None:
+    """Why an MP4 cannot be written here (the optional video extra is missing), or None."""
+    import importlib.util
+
+    missing = [m for m in ("imageio", "imageio_ffmpeg") if importlib.util.find_spec(m) is None]
+    if missing:
+        return (f"writing MP4 needs {' and '.join(n.replace('_', '-') for n in missing)}, "
+                f"the optional video extra: {VIDEO_EXTRA}")
+    return None
+
+
+def write_mp4(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float) -> int:
+    """Write (h, w, 3) uint8 frames as an H.264 MP4 (yuv420p, what players and browsers take)
+    at `fps` frames per second, atomically, streamed to ffmpeg one frame at a time. yuv420p
+    needs even sides: an odd width or height is padded by one pixel (edge repeated), never
+    scaled. Returns the frame count.
+
+    Raises:
+        KurvError: the video extra is missing (`video_problem`), or ffmpeg fails.
+    """
+    problem = video_problem()
+    if problem:
+        raise KurvError(problem, path)
+    import imageio.v2 as imageio
+
+    count = 0
     with atomic_path(path) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=max(20, round(frame_ms)), loop=0)
+        writer = imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264",
+                                    pixelformat="yuv420p", quality=8, macro_block_size=1,
+                                    ffmpeg_log_level="error")
+        try:
+            for frame in frames:
+                h, w = frame.shape[:2]
+                frame = np.pad(frame[..., :3], ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+                writer.append_data(frame)
+                count += 1
+        finally:
+            writer.close()
+        if count == 0:
+            raise KurvError("no frames to write", path)
+    return count

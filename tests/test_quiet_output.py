@@ -28,3 +28,45 @@ def test_a_headless_demo_run_prints_nothing_on_stderr():
     run = _kurv("demo", "--frames", "2", "--window", "headless")
     assert run.returncode == 0, run.stderr
     assert run.stderr == ""
+
+
+def _on_a_terminal(*argv: str, cwd) -> tuple[int, str, str]:
+    """Run kurv with stderr on a pseudo-terminal (stdout a pipe); status, stdout and what the
+    terminal received."""
+    import pty
+
+    master, slave = pty.openpty()
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "PYTHONWARNINGS")}
+    env.update(TERM="xterm-256color", COLUMNS="120", LINES="40")
+    proc = subprocess.Popen([sys.executable, "-m", "kurv.tools", *argv], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    received = bytearray()
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:  # EIO: the child closed its end
+            break
+        if not chunk:
+            break
+        received += chunk
+    out = proc.stdout.read()
+    status = proc.wait(timeout=300)
+    os.close(master)
+    return status, out, received.decode("utf-8", "replace")
+
+
+@pytest.mark.parametrize("argv, shown", [
+    (["--turntable", "12", "-o", "turn.gif"], "default: views"),
+    (["--turntable", "4", "-o", "views"], "default: views"),
+    ([str(REPO / "scenes" / "cesium_man.toml"), "--frames", "6", "-o", "clip"],
+     "cesium_man: frames"),
+])
+def test_turntables_and_sequences_show_progress_on_a_terminal_only(tmp_path, argv, shown):
+    args = ["render", "--size", "96x72", *argv]
+    status, out, terminal = _on_a_terminal(*args, cwd=tmp_path)
+    assert status == 0 and "wrote" in out, terminal
+    assert shown in terminal and "/" in terminal.split(shown, 1)[1][:80], terminal
+    piped = _kurv(*args, cwd=tmp_path)  # the same command piped: results only
+    assert piped.returncode == 0 and piped.stderr == ""
+    assert piped.stdout.splitlines()[0].startswith("wrote")

@@ -102,5 +102,60 @@ def test_one_gif_holds_one_scene(tmp_path, capsys, gl_context):
     gif = tmp_path / "two.gif"
     assert main(["render", str(CORNER), str(SCENES / "plane.toml"), "--turntable", "2",
                  "-o", str(gif)]) == 2
-    assert "one animated GIF holds one scene" in capsys.readouterr().err
+    assert "one GIF holds one scene" in capsys.readouterr().err
     assert not gif.exists()
+
+
+def test_a_gif_is_written_frame_by_frame(tmp_path):
+    # Each frame is on disk before the next is made: the temporary file grows as frames are
+    # taken from the generator, which is what keeps memory at one frame (issue 22, item 3).
+    from kurv.engine.output import write_gif
+
+    gif, sizes = tmp_path / "grow.gif", []
+    frames = [np.full((24, 32, 3), (40 * i, 255 - 40 * i, 128), np.uint8) for i in range(5)]
+
+    def taken():
+        for frame in frames:
+            temps = [p for p in tmp_path.iterdir() if p.name.startswith(".grow.gif.")]
+            sizes.append(sum(p.stat().st_size for p in temps))
+            yield frame
+
+    assert write_gif(gif, taken(), 100) == 5
+    assert sizes[0] == 0 and all(b > a for a, b in zip(sizes, sizes[1:], strict=False))
+    with Image.open(gif) as image:
+        assert image.n_frames == 5 and image.info["loop"] == 0
+        for i, frame in enumerate(frames):
+            image.seek(i)
+            np.testing.assert_array_equal(np.asarray(image.convert("RGB")), frame)
+
+
+def test_turntable_as_an_mp4(tmp_path, capsys, gl_context):
+    iio = pytest.importorskip("imageio.v2")
+    pytest.importorskip("imageio_ffmpeg")
+    mp4 = tmp_path / "turn.mp4"
+    assert main(["render", str(CORNER), "--turntable", "6", "--size", "65x48", "-o",
+                 str(mp4)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {mp4} (6 views, none, radius ")
+    with iio.get_reader(mp4) as reader:
+        frames = list(reader.iter_data())  # list(reader) trusts its len, infinite here
+        assert reader.get_meta_data()["fps"] == 1.0  # 6 views in the 6 s of one turn
+    assert len(frames) == 6 and frames[0].shape == (48, 66, 3)  # odd width padded, not scaled
+    with kurv.open(CORNER, size=(65, 48)) as scene:
+        views = [v.array for v in scene.turntable(6)]
+    for frame, view in zip(frames, views, strict=True):  # H.264 is lossy: close, not equal
+        assert np.abs(frame[:, :65].astype(int) - view[..., :3]).mean() < 6
+
+
+def test_an_mp4_without_the_video_extra_is_one_line_before_rendering(tmp_path, capsys,
+                                                                     monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "imageio_ffmpeg" else real(name, *a))
+    mp4 = tmp_path / "turn.mp4"
+    assert main(["render", str(CORNER), "--turntable", "3", "-o", str(mp4)]) == 2
+    err = capsys.readouterr().err
+    assert err == ("kurv: -o: writing MP4 needs imageio-ffmpeg, the optional video extra: "
+                   "pip install 'kurv[video]'\n")
+    assert list(tmp_path.iterdir()) == []

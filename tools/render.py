@@ -17,7 +17,8 @@ DEFAULT_OUT_DIR = Path("kurv-out")
 MAX_FRAMES = 10_000
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
-TURNTABLE_SECONDS = 6  # one turn of a turntable GIF
+TURNTABLE_SECONDS = 6  # one turn of a turntable GIF or MP4
+MOVIE_SUFFIXES = (".gif", ".mp4")  # -o NAME.gif or NAME.mp4: one file holds every frame
 
 
 def exportable_buffers() -> list[str]:
@@ -46,15 +47,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--turntable", type=int, metavar="N",
                    help="render N views one turn around the model (about the camera's up axis "
                    f"through its target) into the folder -o names (default ./{DEFAULT_OUT_DIR}/)"
-                   f" as NAME_0000.png, ..., or into -o NAME.gif (one turn in "
-                   f"{TURNTABLE_SECONDS} s)")
+                   f" as NAME_0000.png, ..., or into -o NAME.gif or NAME.mp4 (one turn in "
+                   f"{TURNTABLE_SECONDS} s; MP4 needs the video extra)")
     p.add_argument("--time", type=float, metavar="T",
                    help="pose an animated glTF model at T seconds of its clip (the scene's "
                    "[animation] clip, else the first); default: the scene's [animation] time, "
                    "else the rest pose")
     p.add_argument("--frames", type=int, metavar="N",
                    help=f"render N frames of the animation (1 to {MAX_FRAMES}) into the folder "
-                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif")
+                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif or "
+                   "NAME.mp4 (the video extra)")
     p.add_argument("--fps", type=float, default=24.0, metavar="F",
                    help="frames per second of --frames (default 24): frame i is at "
                    "time + speed * i / F")
@@ -117,24 +119,24 @@ def run(args: argparse.Namespace) -> int:
     if not _any_scene_there(paths):  # said before GL, trimesh and the models are imported
         return 2
 
-    from rich.progress import Progress
-
     from kurv.tools.api import Session  # GL once the arguments are fine
+    from kurv.tools.progress import progress_bar, shows_progress
 
     failures = 0
-    with Session() as session, Progress(transient=True, disable=not several) as progress:
+    inner = shows_progress() and not several  # one bar at a time: the scenes', or the views'
+    with Session() as session, progress_bar("scenes", len(paths),
+                                            enabled=several and shows_progress()) as advance:
         session.set(time=timing.time, **options.session_args())
-        task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
                 with working_on(path):
                     session.open(path)
                     if turntable is not None:
                         _warn_if_the_camera_sees_nothing(session)
-                        written = _render_turntable(session, args.output, turntable)
+                        written = _render_turntable(session, args.output, turntable, inner)
                     elif timing.frames is not None:
                         _warn_if_the_camera_sees_nothing(session)
-                        written = _render_frames(session, args.output, timing)
+                        written = _render_frames(session, args.output, timing, inner)
                     else:  # warns from the frame's depth buffer, which knows exactly
                         written = _render_one(session, args.output, several, aovs,
                                               reference_options(args, several),
@@ -144,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
             except KurvError as err:
                 failures += 1
                 print(f"kurv: {err}", file=sys.stderr)
-            progress.advance(task)
+            advance()
     if several and failures:
         print(f"kurv: {failures} of {len(paths)} scenes failed", file=sys.stderr)
     return 2 if failures else 0
@@ -226,30 +228,58 @@ def _parse_timing(args: argparse.Namespace) -> _Timing:
             raise KurvError(f"{fps!r} is out of range (more than 0, up to 1000)", "--fps")
         if not args.output or Path(args.output).suffix.lower() == ".png":
             raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...) "
-                            "or -o NAME.gif", "--frames")
+                            "or -o NAME.gif or NAME.mp4", "--frames")
         if args.aov:
             raise KurvError("--aov cannot be combined with --frames", "--frames")
+        _check_movie(Path(args.output))
     return _Timing(time, frames, fps)
 
 
-def _render_frames(session, output: str | None, timing: _Timing) -> list[tuple[Path, str]]:
+def _check_movie(out: Path) -> None:
+    """-o NAME.mp4 without the video extra: refused before anything renders."""
+    if out.suffix.lower() == ".mp4":
+        from kurv.engine.output import video_problem
+
+        problem = video_problem()
+        if problem:
+            raise KurvError(problem, "-o")
+
+
+def _render_frames(session, output: str | None, timing: _Timing,
+                   progress: bool) -> list[tuple[Path, str]]:
     """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
     assert output is not None and timing.frames is not None  # _parse_timing checked both
     return _write_shots(session.animation_shots(timing.frames, timing.fps), Path(output),
-                        session.scene.name, f"{timing.frames} frames", 1000 / timing.fps)
+                        session.scene.name, timing.frames, "frames", 1000 / timing.fps,
+                        progress)
 
 
-def _write_shots(shots, out: Path, name: str, count: str,
-                 frame_ms: float) -> list[tuple[Path, str]]:
-    """Shots as one animated GIF at `out` (every frame first: the file appears complete or not
-    at all), or as NAME_0000.png, ... in the folder `out`; what was written, with a note."""
-    from kurv.engine.output import write_gif, write_png
+def _write_shots(shots, out: Path, name: str, count: int, unit: str, frame_ms: float,
+                 progress: bool) -> list[tuple[Path, str]]:
+    """Shots as one animated GIF or MP4 at `out`, or as NAME_0000.png, ... in the folder
+    `out`, each written as it is rendered (memory holds one frame, whatever the count; a GIF
+    or MP4 appears complete or not at all); a progress bar when `progress`. What was written,
+    with a note."""
+    from kurv.engine.output import write_gif, write_mp4, write_png
+    from kurv.tools.progress import tracked
 
-    if out.suffix.lower() == ".gif":
-        frames = list(shots)
+    shots = tracked(shots, f"{escape_controls(name)}: {unit}", count, enabled=progress)
+    first: list = []  # the first shot, for the note (its camera, effect and radius)
+
+    def images():
+        for shot in shots:
+            if not first:
+                first.append(shot)
+            yield shot.image.array
+
+    suffix = out.suffix.lower()
+    if suffix in MOVIE_SUFFIXES:
         _make_folders([out])
-        write_gif(out, [s.image.array for s in frames], frame_ms)
-        return [(out, f"{count}, {frames[0].describe()}")]
+        if suffix == ".gif":
+            write_gif(out, images(), frame_ms)
+        else:
+            write_mp4(out, images(), 1000 / frame_ms)
+        return [(out, f"{count} {unit}, {first[0].describe()}")]
     written = []
     for i, shot in enumerate(shots):
         target = out / f"{name}_{i:04d}.png"
@@ -273,18 +303,21 @@ def _parse_turntable(args: argparse.Namespace, several: bool) -> int | None:
     out = Path(args.output) if args.output else None
     if out is not None and out.suffix.lower() == ".png":
         raise KurvError("a turntable writes several images: give -o FOLDER (NAME_0000.png, "
-                        "...) or -o NAME.gif", "--turntable")
-    if out is not None and out.suffix.lower() == ".gif" and several:
-        raise KurvError("one animated GIF holds one scene: give a folder when rendering "
-                        "several scenes", "-o")
+                        "...) or -o NAME.gif or NAME.mp4", "--turntable")
+    if out is not None and out.suffix.lower() in MOVIE_SUFFIXES and several:
+        raise KurvError(f"one {out.suffix.lower()[1:].upper()} holds one scene: give a folder "
+                        "when rendering several scenes", "-o")
+    if out is not None:
+        _check_movie(out)
     return views
 
 
-def _render_turntable(session, output: str | None, views: int) -> list[tuple[Path, str]]:
-    """N views around the model: NAME_0000.png ... in a folder, or one animated GIF."""
+def _render_turntable(session, output: str | None, views: int,
+                      progress: bool) -> list[tuple[Path, str]]:
+    """N views around the model: NAME_0000.png ... in a folder, or one animated GIF or MP4."""
     out = Path(output) if output else DEFAULT_OUT_DIR
-    return _write_shots(session.turntable_shots(views), out, session.scene.name,
-                        f"{views} views", TURNTABLE_SECONDS * 1000 / views)
+    return _write_shots(session.turntable_shots(views), out, session.scene.name, views,
+                        "views", TURNTABLE_SECONDS * 1000 / views, progress)
 
 
 def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
