@@ -70,3 +70,27 @@ def test_turntables_and_sequences_show_progress_on_a_terminal_only(tmp_path, arg
     piped = _kurv(*args, cwd=tmp_path)  # the same command piped: results only
     assert piped.returncode == 0 and piped.stderr == ""
     assert piped.stdout.splitlines()[0].startswith("wrote")
+
+
+def test_profile_shows_its_round_on_a_terminal_and_prints_tables_of_80_columns(tmp_path):
+    # The longest default variant name, and every number of the JSON on the screen too.
+    effects = "curvature_ao[pipeline=two_pass],ssao,hbao[directions=4,steps=4]"
+    status, out, terminal = _on_a_terminal(
+        "profile", str(REPO / "scenes" / "sphere_outside.toml"), "--effects", effects,
+        "--frames", "3", "--warmup", "0", "--size", "64x48", "--timer", "fenced",
+        "--json", "p.json", cwd=tmp_path)
+    assert status == 0, terminal
+    assert "profile: round 3/3" in terminal or "profile: round 2/3" in terminal, terminal
+    lines = out.splitlines()
+    assert max(len(line) for line in lines) <= 80 and "…" not in out
+    import json
+
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert list(doc["effects"]) == ["none", *effects.replace(",hbao", ";hbao").replace(
+        ",ssao", ";ssao").split(";")]
+    for name, e in doc["effects"].items():
+        rows = [line for line in lines if line.startswith(f"│ {name} ")]
+        assert len(rows) == 4, (name, rows)  # the passes table and the three summary tables
+        for key in ("ao_cost_ms", "frame_ms", "ao_ms"):
+            assert f"{e[key]:.2f}" in out, (name, key)
+        assert f"{e['ao_ratio']:.2f}" in out and f"{e['pool_bytes'] / 2**20:.1f}" in out

@@ -383,12 +383,15 @@ class Session:
         run = self.profile_run(_variants(effects, "profile"), **options)
         return Profile(summarise(run), run)
 
-    def profile_run(self, variants: list[Any], *, frames: int = 100, warmup: int = 10,
-                    timer: str = "auto", baseline: str = "ssao") -> Any:
+    def profile_run(self, variants: list[Any], *, frames: int | None = None,
+                    warmup: int | None = None, timer: str = "auto", baseline: str = "ssao",
+                    progress: bool = False) -> Any:
         """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
         from kurv.effects import NO_AO
-        from kurv.tools.profile import TIMER_MODES, profile_scene
+        from kurv.tools.profile import DEFAULT_FRAMES, DEFAULT_WARMUP, TIMER_MODES, profile_scene
 
+        frames = DEFAULT_FRAMES if frames is None else frames
+        warmup = DEFAULT_WARMUP if warmup is None else warmup
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise KurvError("must be at least 1", "frames")
         if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
@@ -400,7 +403,8 @@ class Session:
         try:
             return profile_scene(self.offscreen, scene, variants,
                                  overrides=[*self._overrides, *self._params], frames=frames,
-                                 warmup=warmup, timer=timer, baseline=baseline)
+                                 warmup=warmup, timer=timer, baseline=baseline,
+                                 progress=progress)
         finally:
             self._configure(self._scene, warn=False)  # the next frames are the session's
 

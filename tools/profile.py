@@ -40,9 +40,14 @@ from kurv.tools.options import (
     scene_argument,
 )
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average, write_outputs
+from kurv.tools.progress import Advance, progress_bar, shows_progress
 from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants_or_defaults
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
+# The default run (the paper's ten variants, 1280x960) in about a minute on the 2-core llvmpipe
+# machine (docs/performance.md); medians of 20 paired rounds, intervals in the report.
+DEFAULT_FRAMES = 20
+DEFAULT_WARMUP = 2
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
 
 
@@ -66,10 +71,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    f"(default: {','.join(PROFILE_EFFECTS)})")
     add_size_option(p)
     add_radius_option(p)
-    p.add_argument("--frames", type=int, default=100, metavar="N",
-                   help="frames timed per effect, in rounds of one frame per effect (default 100)")
-    p.add_argument("--warmup", type=int, default=10, metavar="N",
-                   help="frames rendered and discarded first, per effect (default 10)")
+    p.add_argument("--frames", type=int, default=DEFAULT_FRAMES, metavar="N",
+                   help="frames timed per effect, in rounds of one frame per effect (default "
+                   f"{DEFAULT_FRAMES}: about a minute for the default run on a 2-core machine; "
+                   "more for tighter intervals)")
+    p.add_argument("--warmup", type=int, default=DEFAULT_WARMUP, metavar="N",
+                   help=f"frames rendered and discarded first, per effect (default "
+                   f"{DEFAULT_WARMUP})")
     p.add_argument("--timer", choices=TIMER_MODES, default="auto",
                    help="GPU timer: GL_TIME_ELAPSED queries, GL_TIMESTAMP counters with a "
                    "flush per pass, finish-fenced wall clock, or auto: calibrate and choose "
@@ -128,17 +136,20 @@ def run(args: argparse.Namespace) -> int:
         session.set(**options.session_args())
         session.open(scene)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
-                                     timer=args.timer, baseline=args.baseline)
+                                     timer=args.timer, baseline=args.baseline,
+                                     progress=shows_progress())
     write_outputs(result, args)
     return 0
 
 
 def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
-                  overrides: Sequence[Override] = (), frames: int = 100, warmup: int = 10,
-                  timer: str = "auto", baseline: str = "ssao") -> ProfileRun:
+                  overrides: Sequence[Override] = (), frames: int = DEFAULT_FRAMES,
+                  warmup: int = DEFAULT_WARMUP, timer: str = "auto", baseline: str = "ssao",
+                  progress: bool = False) -> ProfileRun:
     """Profile `variants` (the frame without AO is added first) on `scene` (a SceneFile, its
     configuration and camera as they are) with an `OffscreenRenderer`: what `kurv profile` and
-    the Python API run. The renderer's profiler is put back afterwards."""
+    the Python API run; `progress` shows a bar (the variant, the round, the time elapsed and
+    left). The renderer's profiler is put back afterwards."""
     from kurv.effects.frame import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
@@ -147,26 +158,28 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     overrides = list(overrides)
     load_before = load_average()
     previous = offscreen.renderer.profiler
-    profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
-    offscreen.renderer.profiler = profiler
-    try:
-        base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
-                                   overrides=overrides)
-        camera = offscreen.camera
-        size = offscreen.size
-        configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect,
-            overrides=overrides_for(v, overrides), camera=camera) for v in variants}
-        target = offscreen.ctx.texture(size, 4)
-        fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-        runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
-                             profiler, frames, warmup)
-        info = gl_info(offscreen.ctx)
-        fbo.release()
-        target.release()
-    finally:
-        profiler.close()
-        offscreen.renderer.profiler = previous
+    steps = len(variants) * (max(warmup, 1) + 1 + frames)  # warm-up, allocation, timed frames
+    with progress_bar("profile: calibrating the timer", steps, enabled=progress) as advance:
+        profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
+        offscreen.renderer.profiler = profiler
+        try:
+            base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
+                                       overrides=overrides)
+            camera = offscreen.camera
+            size = offscreen.size
+            configs = {v.name: offscreen.configure(
+                scene, config=base, effect=v.effect,
+                overrides=overrides_for(v, overrides), camera=camera) for v in variants}
+            target = offscreen.ctx.texture(size, 4)
+            fbo = offscreen.ctx.framebuffer(color_attachments=[target])
+            runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                                 profiler, frames, warmup, advance)
+            info = gl_info(offscreen.ctx)
+            fbo.release()
+            target.release()
+        finally:
+            profiler.close()
+            offscreen.renderer.profiler = previous
     for run in runs:  # the radius each effect ran with, in world units (its own or the frame's)
         run.params["radius"] = ao_radius(configs[run.name], offscreen.model.rest_radius, run.effect)
     return ProfileRun(
@@ -187,7 +200,8 @@ def _with_reference(variants: list[Variant]) -> list[Variant]:
 
 
 def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, size, camera,
-             profiler, frames: int, warmup: int) -> tuple[list[EffectRun], CpuShare | None]:
+             profiler, frames: int, warmup: int,
+             advance: Advance) -> tuple[list[EffectRun], CpuShare | None]:
     """Warm each variant up alone, then time them in turn, one frame each per round.
 
     Interleaving puts every variant's i-th frame next to the reference's i-th frame in time, so
@@ -199,8 +213,10 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     for variant in variants:
         renderer.pool.clear()  # so that the pool's bytes are this variant's alone
         for i in range(max(warmup, 1)):  # at least one untimed frame: its graph and pool
+            advance(0, f"profile: warming up {variant.name}")
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()
+            advance()
             if i == 0:
                 pool_bytes[variant.name] = renderer.pool.allocated_bytes
         graphs[variant.name] = renderer.last_graph.compile()
@@ -210,17 +226,20 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     for variant in variants:
         renderer.render(fbo, size, camera, configs[variant.name])
         profiler.resolve()
+        advance()
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
     before = cpu_times()
-    for _ in range(frames):
+    for round_ in range(frames):
         for variant in variants:
+            advance(0, f"profile: round {round_ + 1}/{frames}, {variant.name}")
             t0 = time.perf_counter()
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
             walls[variant.name].append((time.perf_counter() - t0) * 1e3)
             samples[variant.name].append(profiler.samples[-1])
+            advance()
     share = cpu_share(before, cpu_times())
     return [_effect_run(v, configs[v.name], graphs[v.name], renderer, size, samples[v.name],
                         walls[v.name], pool_bytes[v.name]) for v in variants], share

@@ -247,10 +247,15 @@ def honesty_warning(doc: dict[str, Any]) -> str | None:
             "machine")
 
 
+REPORT_WIDTH = 80  # columns the tables fit, on a terminal and in a file (every number shown)
+
+
 def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
-    """The per-pass table and the per-effect summary."""
-    # Wide enough for the tables when the output goes to a file or a CI log.
-    console = console or (Console() if sys.stdout.isatty() else Console(width=150))
+    """The per-pass table and the per-effect summary, each fitting `REPORT_WIDTH` columns: the
+    passes one effect at a time (a row naming the effect, its passes indented under it), the
+    summary split into three tables (AO cost, frame, texture memory). --json has it all."""
+    console = console or Console(width=min(Console().width, REPORT_WIDTH)
+                                 if sys.stdout.isatty() else REPORT_WIDTH)
     w, h = doc["size"]
     base, ref = doc["baseline"], doc["reference"]
     console.print(f"[bold]kurv profile[/bold] {escape(doc['scene'])} at {w}x{h}, {doc['frames']} "
@@ -263,48 +268,62 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
     if cpu:
         console.print(f"CPU during the timed frames: this process {cpu['own_share']:.0%}, "
                       f"other processes {cpu['other_share']:.0%} (of {cpu['cores']} cores)")
-    passes = Table(title="GPU time per pass (ms)", title_justify="left")
-    for col in ("effect", "pass", "median", "p95", "mean", "CPU"):
-        passes.add_column(col, justify="left" if col in ("effect", "pass") else "right",
-                          no_wrap=col in ("effect", "pass"))
+    console.print(_passes_table(doc))
+    for table in _summary_tables(doc):
+        console.print(table)
+    if ref:
+        console.print(escape(f"AO cost = own passes + changed passes - {ref}, paired per round"
+                             + (f"; base = {base}" if base else "")))
+
+
+def _table(title: str, columns: list[str]) -> Table:
+    """A report table: the first column left-aligned and never wrapped, numbers right."""
+    table = Table(title=title, title_justify="left")
+    for i, col in enumerate(columns):
+        table.add_column(col, justify="left" if i == 0 else "right", no_wrap=True)
+    return table
+
+
+def _passes_table(doc: dict[str, Any]) -> Table:
+    ref = doc["reference"]
+    passes = _table("GPU time per pass (ms)", ["effect / pass", "median", "p95", "mean", "CPU"])
     for name, e in doc["effects"].items():
-        for i, (pname, p) in enumerate(e["passes"].items()):
-            passes.add_row(escape(name) if i == 0 else "", pname, _ms(p["median_ms"]),
-                           _ms(p["p95_ms"]), _ms(p["mean_ms"]), _ms(p["cpu_ms"]))
-        passes.add_row("", "[bold]AO passes[/bold]", _ms(e["ao_ms"]), _ms(e["ao_p95_ms"]),
+        passes.add_row(f"[bold]{escape(name)}[/bold]", "", "", "", "")
+        for pname, p in e["passes"].items():
+            passes.add_row(f"  {escape(pname)}", _ms(p["median_ms"]), _ms(p["p95_ms"]),
+                           _ms(p["mean_ms"]), _ms(p["cpu_ms"]))
+        passes.add_row("  [bold]AO passes[/bold]", _ms(e["ao_ms"]), _ms(e["ao_p95_ms"]),
                        _ms(e["ao_mean_ms"]), "")
         for pname, delta in e["changed_passes"].items():
-            passes.add_row("", f"{pname} - {ref}", _ms(delta), "", "", "")
-        passes.add_row("", "[bold]AO cost[/bold]", _ms(e["ao_cost_ms"]), _ms(e["ao_cost_p95_ms"]),
+            passes.add_row(f"  {escape(pname)} - {escape(ref)}", _ms(delta), "", "", "")
+        passes.add_row("  [bold]AO cost[/bold]", _ms(e["ao_cost_ms"]), _ms(e["ao_cost_p95_ms"]),
                        _ms(e["ao_cost_mean_ms"]), "")
         for pname, delta in e["consumer_passes"].items():
-            passes.add_row("", f"{pname} - {ref} (reads AO)", _ms(delta), "", "", "")
+            passes.add_row(f"  {escape(pname)} - {escape(ref)} (reads AO)", _ms(delta), "", "",
+                           "")
         if e["frame_delta_ms"] is not None and ref != name:
-            passes.add_row("", f"frame - {ref}", _ms(e["frame_delta_ms"]), "", "", "")
-        passes.add_row("", "[bold]frame[/bold]", _ms(e["frame_ms"]), _ms(e["frame_p95_ms"]),
+            passes.add_row(f"  frame - {escape(ref)}", _ms(e["frame_delta_ms"]), "", "", "")
+        passes.add_row("  [bold]frame[/bold]", _ms(e["frame_ms"]), _ms(e["frame_p95_ms"]),
                        _ms(e["frame_mean_ms"]), _ms(e["cpu_frame_ms"]), end_section=True)
-    console.print(passes)
-    title = "per effect (medians, ms" + (f"; base = {escape(base)}" if base else "") + (
-        f"; AO cost = own passes + changed passes - {escape(ref)}, paired per round)" if ref
-        else ")")
-    summary = Table(title=title, title_justify="left")
-    columns = ["effect", "AO passes", "AO cost", "95% CI", "frame", "fps"]
-    if base:
-        columns += ["AO cost / base", "frame / base"]
-    columns += ["tex MiB", "AO tex MiB", "pool MiB"]
-    for col in columns:
-        summary.add_column(col, justify="left" if col == "effect" else "right",
-                           no_wrap=col == "effect")
+    return passes
+
+
+def _summary_tables(doc: dict[str, Any]) -> list[Table]:
+    base = doc["baseline"]
+    cost = _table("AO cost per effect (medians, ms)",
+                  ["effect", "AO cost", "95% CI", *([f"/ {base}"] if base else [])])
+    frame = _table("AO passes and frame per effect (medians)",
+                   ["effect", "AO passes ms", "frame ms", "fps", *([f"/ {base}"] if base else [])])
+    memory = _table("texture memory per effect (MiB)", ["effect", "textures", "AO", "pool"])
     for name, e in doc["effects"].items():
-        ratios = [_ms(e["ao_ratio"]), _ms(e["frame_ratio"])] if base else []
-        ci = e["ao_cost_ci_ms"]
-        summary.add_row(
-            escape(name), _ms(e["ao_ms"]), _ms(e["ao_cost_ms"]),
-            interval(ci), _ms(e["frame_ms"]),
-            f"{1000 / e['frame_ms']:.1f}", *ratios,
-            f"{e['texture_bytes'] / MIB:.1f}", f"{e['ao_texture_bytes'] / MIB:.1f}",
-            f"{e['pool_bytes'] / MIB:.1f}")
-    console.print(summary)
+        label = escape(name)
+        cost.add_row(label, _ms(e["ao_cost_ms"]), interval(e["ao_cost_ci_ms"]),
+                     *([_ms(e["ao_ratio"])] if base else []))
+        frame.add_row(label, _ms(e["ao_ms"]), _ms(e["frame_ms"]), f"{1000 / e['frame_ms']:.1f}",
+                      *([_ms(e["frame_ratio"])] if base else []))
+        memory.add_row(label, f"{e['texture_bytes'] / MIB:.1f}",
+                       f"{e['ao_texture_bytes'] / MIB:.1f}", f"{e['pool_bytes'] / MIB:.1f}")
+    return [cost, frame, memory]
 
 
 def csv_text(result: ProfileRun) -> str:
