@@ -16,7 +16,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.params import param
+from kurv.engine.params import Applies, param
 from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
@@ -24,13 +24,14 @@ NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the sa
 FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
 
 
-def radius_param() -> Any:
+def radius_param(applies: Applies | None = None) -> Any:
     """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
     (effects/frame.py) applies; a positive value, in world units, wins over it. One meaning for
     every effect and for the ray-traced reference."""
-    return param(FRAME_RADIUS, 0.0, None, unit="world units",
+    return param(FRAME_RADIUS, 0.0, None, unit="world units", applies=applies,
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
-                 "do not occlude; 0 (the default) uses the frame's radius")
+                 "do not occlude; 0 (the default) uses the frame-level radius (--radius, the "
+                 "scene file's radius)")
 
 
 def power_param() -> Any:
@@ -39,10 +40,10 @@ def power_param() -> Any:
                  doc="Contrast: A becomes 1 - (1 - A)^power (1 keeps the estimator)")
 
 
-def blur_param(default: bool = False) -> Any:
+def blur_param(default: bool = False, applies: Applies | None = None) -> Any:
     """Every AO effect's ``blur`` switch (the frame recipe, effects/frame.py, adds the blur)."""
     return param(
-        default,
+        default, applies=applies,
         doc="Follow with the shared depth-aware blur (blur_h, blur_v); off gives the raw "
         "estimator the paper compares against",
     )

@@ -42,7 +42,7 @@ from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
-from kurv.engine.params import param
+from kurv.engine.params import param, when
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.uniforms import set_uniforms, write_uniform
@@ -80,6 +80,7 @@ class CurvatureAOParams(AOParams):
     )
     quadrature: int = param(
         DEFAULT_QUADRATURE, 1, 32, define="QUADRATURE",
+        applies=when(mode="exact", estimator_scale="pixel"),
         doc="Nodes of the exact mode's Gauss–Chebyshev rule in cos²(azimuth) on the occluding arc",
     )
     pipeline: str = param(
@@ -103,6 +104,7 @@ class CurvatureAOParams(AOParams):
     )
     placement: str = param(
         "screen", choices=PLACEMENTS, define="PLACEMENT",
+        applies=when(estimator_scale=("radius", "multi")),
         doc="Where the radius scales sample: at that distance's footprint r f / d pixels along "
         "fixed screen directions (screen: cheap and smooth, but stretched along slanted "
         "surfaces), or at the screen positions of tangent-plane points that distance away "
@@ -110,6 +112,7 @@ class CurvatureAOParams(AOParams):
     )
     normal: str = param(
         "shading", choices=NORMALS, define="NORMAL",
+        applies=when(estimator_scale=("radius", "multi")),
         doc="Tangent plane of the radius scales: the G-buffer's shading normal, or the visible "
         "facet's normal from the neighbours' depths (4 more samples; better on coarse, flat-"
         "faceted models)",

@@ -41,7 +41,7 @@ import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
 from kurv.effects.base import AOEffect, AOParams
-from kurv.engine.params import param
+from kurv.engine.params import param, when
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
@@ -83,16 +83,16 @@ class GTAOParams(AOParams):
                            doc="Part of the multiplied radius over which a sample's weight falls "
                            "linearly to 0 (0: a hard cut at the multiplied radius)")
     thin_occluder_compensation: float = param(
-        0.0, 0.0, 0.7,
+        0.0, 0.0, 0.7, applies=when(mode="horizon"),
         doc="XeGTAO's thickness heuristic: stretches the depth part of a sample's falloff "
         "distance by 1 + this, so samples in front of the point fade sooner (horizon mode)")
-    thickness: float = param(0.1, 1e-4, 100.0, unit="world units",
+    thickness: float = param(0.1, 1e-4, 100.0, unit="world units", applies=when(mode="bitmask"),
                              doc="Assumed thickness behind the visible surface of every "
                              "sample (bitmask mode)")
     power: float = param(2.2, 0.1, 8.0,
                          doc="XeGTAO's final value power: visibility becomes visibility^power "
                          "(1 keeps the estimator)")
-    denoise_passes: int = param(2, 1, 3,
+    denoise_passes: int = param(2, 1, 3, applies=when(blur=True),
                                 doc="Passes of the edge-aware 3x3 denoiser when blur is on "
                                 "(XeGTAO's sharp 1, medium 2, soft 3)")
 

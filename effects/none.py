@@ -4,12 +4,23 @@ as every other (the composite, the views and the exports never ask whether AO ra
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
-from kurv.effects.ao_common import AO_TEXTURE
-from kurv.effects.base import AOEffect
+from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
+from kurv.effects.base import AOEffect, AOParams
+from kurv.engine.params import never
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import PassContext
+
+
+@dataclass(frozen=True)
+class NoAOParams(AOParams):
+    """Every AO effect's radius and blur, which no AO has no use for: kept so that a frame
+    without AO has the same shape, declared as never applying (not listed, not offered)."""
+
+    radius: float = radius_param(applies=never("no AO: nothing reaches"))
+    blur: bool = blur_param(applies=never("no AO: nothing to blur"))
 
 
 class NoAO(AOEffect):
@@ -17,6 +28,7 @@ class NoAO(AOEffect):
 
     name = "none"
     label = "No AO"
+    Params = NoAOParams
 
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         def run(pc: PassContext) -> None:

@@ -9,6 +9,9 @@ Supported value types, decided by the type of the default: bool, int, float, str
 ``choices``), fixed-length tuples of numbers (vectors of floats, or of ints such as a size), and
 "a keyword or a number": a str default with ``choices`` and ``number=True`` also takes any number
 in the range (the frame's ``radius``: ``"auto"`` or world units).
+A parameter may declare when it applies (``applies=when(mode="exact")``): the other values of
+its own set it has an effect under. The panel, ``kurv params`` and the JSON outputs show or mark
+only what applies, and setting one that does not is a one-line note (`inapplicable`).
 Parameter sets are frozen dataclasses: a change makes a new set (`replace`, `Override.apply`),
 so a configuration can be shared without anyone changing it behind another's back.
 """
@@ -23,6 +26,51 @@ from typing import Any
 from kurv.engine.errors import ParamError, quote
 
 _TRUE = {"true", "on", "yes", "1"}
+
+
+@dataclass(frozen=True)
+class Applies:
+    """When a parameter has an effect: each named value of its own set is one of the listed
+    ones. A name is a parameter, or a method of the set giving a value in force (curvature AO's
+    ``estimator_scale()``: its ``scale``, except where its pipeline overrides it)."""
+
+    conditions: tuple[tuple[str, tuple[Any, ...]], ...]
+    never: str = ""  # why it never applies (a field a subclass inherits but cannot use)
+
+    def holds(self, params: Any) -> bool:
+        """Whether the parameter has an effect in `params` (an instance of its set)."""
+        if self.never:
+            return False
+        for name, values in self.conditions:
+            value = getattr(params, name)
+            if callable(value):
+                value = value()
+            if value not in values:
+                return False
+        return True
+
+    def describe(self) -> str:
+        """The condition as text: ``mode = exact and estimator scale = pixel``."""
+        if self.never:
+            return f"never ({self.never})"
+        parts = []
+        for name, values in self.conditions:
+            shown = " or ".join(value_text(v) for v in values)
+            parts.append(f"{name.replace('_', ' ')} = {shown}")
+        return " and ".join(parts)
+
+
+def never(why: str) -> Applies:
+    """A parameter that has no effect in this set whatever the values (`why`, in words): not
+    listed by ``kurv params`` or the panel."""
+    return Applies((), never=why)
+
+
+def when(**conditions: Any) -> Applies:
+    """``when(mode="exact", estimator_scale=("radius", "multi"))``: an `Applies` (a value or a
+    tuple of the values each name may have)."""
+    return Applies(tuple((name, values if isinstance(values, tuple) else (values,))
+                         for name, values in conditions.items()))
 _FALSE = {"false", "off", "no", "0"}
 
 
@@ -37,6 +85,7 @@ def param(
     define: str | None = None,
     number: bool = False,
     lo_open: bool = False,
+    applies: Applies | None = None,
 ) -> Any:
     """Declare one parameter as a dataclass field.
 
@@ -52,9 +101,10 @@ def param(
         number: for a str parameter with `choices`: a number within [lo, hi] is accepted too
             (as a float), besides the keywords.
         lo_open: `lo` itself is excluded (a value must be greater than it: "any positive").
+        applies: when the parameter has an effect (`when`); None: always.
     """
     meta = {"lo": lo, "hi": hi, "unit": unit, "doc": doc, "choices": choices, "define": define,
-            "number": number, "lo_open": lo_open}
+            "number": number, "lo_open": lo_open, "applies": applies}
     return field(default=default, metadata=meta)
 
 
@@ -72,6 +122,11 @@ class ParamSpec:
     define: str | None
     number: bool = False  # a keyword parameter that takes numbers too
     lo_open: bool = False  # lo is excluded
+    applies: Applies | None = None  # when it has an effect; None: always
+
+    def applies_to(self, params: Any) -> bool:
+        """Whether this parameter has an effect in `params` (an instance of its set)."""
+        return self.applies is None or self.applies.holds(params)
 
     @property
     def kind(self) -> type:
@@ -120,9 +175,15 @@ def specs(params: Any) -> list[ParamSpec]:
                 define=meta.get("define"),
                 number=meta.get("number", False),
                 lo_open=meta.get("lo_open", False),
+                applies=meta.get("applies"),
             )
         )
     return out
+
+
+def inapplicable(params: Any) -> list[str]:
+    """The names of the parameters of `params` (an instance) that have no effect there."""
+    return [s.name for s in specs(params) if not s.applies_to(params)]
 
 
 def spec(params: Any, name: str, where: str = "") -> ParamSpec:

@@ -88,6 +88,10 @@ def test_profile_shows_its_round_on_a_terminal_and_prints_tables_of_80_columns(t
     doc = json.loads((tmp_path / "p.json").read_text())
     assert list(doc["effects"]) == ["none", *effects.replace(",hbao", ";hbao").replace(
         ",ssao", ";ssao").split(";")]
+    # the parameters without effect are marked (engine/params.py Applies)
+    assert doc["effects"]["none"]["inapplicable_params"] == ["radius", "blur"]
+    assert doc["effects"]["curvature_ao[pipeline=two_pass]"]["inapplicable_params"] == [
+        "placement", "normal"]
     for name, e in doc["effects"].items():
         rows = [line for line in lines if line.startswith(f"│ {name} ")]
         assert len(rows) == 4, (name, rows)  # the passes table and the three summary tables

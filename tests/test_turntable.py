@@ -49,7 +49,7 @@ def test_turntable_writes_n_views_and_the_first_is_the_scenes_view(tmp_path, cap
     names = [f"box_corner_{i:04d}.png" for i in range(4)]
     assert sorted(p.name for p in out.iterdir()) == names
     assert printed[0] == f"made folder {out}"  # -o named a folder that was not there
-    assert printed[1].startswith(f"wrote {out / names[0]} (none, radius ") and len(printed) == 5
+    assert printed[1].startswith(f"wrote {out / names[0]} (none: no AO)") and len(printed) == 5
     single = tmp_path / "single.png"
     assert main(["render", str(CORNER), "--size", "64x48", "-o", str(single)]) == 0
     np.testing.assert_array_equal(np.asarray(Image.open(out / names[0])),
@@ -62,7 +62,7 @@ def test_turntable_as_a_gif(tmp_path, capsys, gl_context):
     gif = tmp_path / "turn.gif"
     assert main(["render", str(CORNER), "--turntable", "6", "--size", "64x48", "-o",
                  str(gif)]) == 0
-    assert capsys.readouterr().out.startswith(f"wrote {gif} (6 views, none, radius ")
+    assert capsys.readouterr().out.startswith(f"wrote {gif} (6 views, none: no AO)")
     with Image.open(gif) as image:
         assert image.n_frames == 6 and image.size == (64, 48)
         assert image.info["loop"] == 0 and image.info["duration"] == 1000  # 6 s a turn
@@ -135,7 +135,7 @@ def test_turntable_as_an_mp4(tmp_path, capsys, gl_context):
     mp4 = tmp_path / "turn.mp4"
     assert main(["render", str(CORNER), "--turntable", "6", "--size", "65x48", "-o",
                  str(mp4)]) == 0
-    assert capsys.readouterr().out.startswith(f"wrote {mp4} (6 views, none, radius ")
+    assert capsys.readouterr().out.startswith(f"wrote {mp4} (6 views, none: no AO)")
     with iio.get_reader(mp4) as reader:
         frames = list(reader.iter_data())  # list(reader) trusts its len, infinite here
         assert reader.get_meta_data()["fps"] == 1.0  # 6 views in the 6 s of one turn

@@ -101,7 +101,11 @@ class Shot:
 
     def describe(self) -> str:
         """``ssao, radius 0.0473 world units (auto: 0.04 x bounding radius 1.18)``: the effect
-        and the radius it ran with, for log lines."""
+        and the radius it ran with, for log lines (``none``: no AO, no radius)."""
+        from kurv.effects import NO_AO
+
+        if self.effect == NO_AO:
+            return f"{self.effect}: no AO"
         return f"{self.effect}, radius {self.radius:.4g} world units ({self.radius_from})"
 
 
@@ -440,7 +444,9 @@ class Session:
             return f"{effect}.radius"
         if config.settings.radius == "auto":
             return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"
-        return "the frame's radius"
+        if "radius" in self._settings:
+            return "the radius given"  # --radius, or the API's radius=
+        return "the scene file's radius"
 
     def _require(self) -> Any:
         if self._scene is None:
@@ -466,6 +472,27 @@ class Session:
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:
             self.report(f"warning: {effective.source}: {warning}")
+        if warn:
+            for note in self._inapplicable_notes():
+                self.report(note)
+
+    def _inapplicable_notes(self) -> list[str]:
+        """One note per parameter set (--set, `set_params`) on the running effect that has no
+        effect in its configuration (engine/params.py `Applies`)."""
+        from kurv.engine.params import spec
+
+        config = self.offscreen.config
+        effect = config.settings.effect
+        params = config.of(effect)
+        notes = []
+        for name in dict.fromkeys(o.name for o in [*self._overrides, *self._params]
+                                  if o.owner == effect):
+            s = spec(params, name)
+            if not s.applies_to(params):
+                assert s.applies is not None
+                why = s.applies.never or f"it applies only when {s.applies.describe()}"
+                notes.append(f"note: {effect}.{name} has no effect here: {why}")
+        return notes
 
     def _check_running(self, running: Sequence[str], verb: str = "") -> None:
         """A parameter set for an AO effect that does not run is an error naming the one that

@@ -1,4 +1,8 @@
-"""`kurv params`: list every effect's declared parameters (default, range, unit, doc)."""
+"""`kurv params`: list every effect's declared parameters (default, range, unit, doc).
+
+A parameter that applies only under some values of its set (engine/params.py `when`) says so,
+with ``(not with the defaults)`` when the defaults leave it without effect; one that never
+applies (``none``'s inherited radius and blur) is not listed."""
 
 from __future__ import annotations
 
@@ -37,8 +41,14 @@ def run(args: argparse.Namespace) -> int:
     for name, params in owners:
         if args.effects and name not in args.effects:
             continue
+        defaults = params()
         for s in specs(params):
+            if s.applies is not None and s.applies.never:
+                continue
             note = f" (shader variant {s.define})" if s.define else ""
+            if s.applies is not None:
+                note += f"; applies only when {s.applies.describe()}" + (
+                    "" if s.applies_to(defaults) else " (not with the defaults)")
             table.add_row(f"{name}.{s.name}", repr(s.default), s.describe_range(), s.doc + note)
     Console(width=max(Console().width, 140)).print(table)
     return 0

@@ -28,7 +28,7 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.engine.errors import KurvError
-from kurv.engine.params import Override, to_dict
+from kurv.engine.params import Override, inapplicable, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
 from kurv.tools.options import (
@@ -266,4 +266,4 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,
         ao_textures=tuple(sorted(ao_resources & set(textures))), pool_bytes=pool_bytes,
-        changed_passes=changed, consumer_passes=consumers)
+        changed_passes=changed, consumer_passes=consumers, inapplicable=tuple(inapplicable(params)))

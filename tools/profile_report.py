@@ -61,6 +61,8 @@ class EffectRun:
         changed_passes: passes of the frame without AO that this variant declares differently
             (other reads, targets or program), other than the consumers: counted in the AO cost.
         consumer_passes: changed passes that read what the AO passes write (the composite).
+        inapplicable: the parameters in `params` that had no effect in this configuration
+            (engine/params.py `Applies`; none's radius and blur, ...).
     """
 
     name: str
@@ -74,6 +76,7 @@ class EffectRun:
     pool_bytes: int
     changed_passes: tuple[str, ...] = ()
     consumer_passes: tuple[str, ...] = ()
+    inapplicable: tuple[str, ...] = ()
 
 
 @dataclass
@@ -166,6 +169,7 @@ def _effect_summary(run: EffectRun, ref: EffectRun | None) -> dict[str, Any]:
     return {
         "effect": run.effect,
         "params": run.params,
+        "inapplicable_params": list(run.inapplicable),
         "passes": passes,
         "ao_passes": list(run.ao_passes),
         "ao_ms": ao_stats["median_ms"],

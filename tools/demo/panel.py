@@ -138,14 +138,23 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
 
 def draw_params(params: Any, owner: str, *, skip: Sequence[str] = (),
                 rects: dict[str, Rect] | None = None) -> dict[str, Any]:
-    """Widgets for every declared parameter of `params`; the changed values by name."""
+    """Widgets for every declared parameter of `params`; the changed values by name. One that
+    has no effect in `params` (engine/params.py `Applies`) is drawn greyed out, saying when it
+    applies; one that never applies is not drawn."""
     changes = {}
     for s in specs(params):
-        if s.name in skip:
+        if s.name in skip or (s.applies is not None and s.applies.never):
             continue
+        inert = not s.applies_to(params)
+        if inert:
+            imgui.begin_disabled()
         changed, value = param_widget(s, getattr(params, s.name), key=f"{owner}.{s.name}",
                                       rects=rects)
-        if changed:
+        if inert:
+            imgui.end_disabled()
+            assert s.applies is not None
+            imgui.set_item_tooltip(f"no effect now: applies only when {s.applies.describe()}")
+        if changed and not inert:
             changes[s.name] = value
     return changes
 
