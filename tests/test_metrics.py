@@ -12,7 +12,14 @@ from paths import SCENES
 from kurv.effects import pipeline
 from kurv.engine.reference.metrics import error_stats, evaluate, masked_ssim
 from kurv.engine.reference.raytrace import RayScene, primary_hits
-from kurv.engine.reference.regions import BORDER_CAP, REGIONS, classify, focal_pixels, scored_pixels
+from kurv.engine.reference.regions import (
+    BORDER_CAP,
+    REACH,
+    REGIONS,
+    classify,
+    focal_pixels,
+    scored_pixels,
+)
 from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
@@ -101,7 +108,7 @@ def test_box_corner_regions_follow_its_creases():
     # Floor y = 0 and walls x = 0, z = 0 of side 4 seen from outside: creases along the three
     # axes, and no surface in front of another (silhouettes against the background occlude
     # nothing), so no contact region.
-    size, radius = (160, 120), 0.4
+    size, radius = (160, 120), 0.8
     hits, camera = _hits("box_corner.toml", size)
     labels = classify(hits, camera, size, radius)
     p = hits.points
@@ -110,7 +117,8 @@ def test_box_corner_regions_follow_its_creases():
                                np.linalg.norm(p[..., [0, 1]], axis=-1)]), axis=0)
     scored = labels > 0
     margin = 0.1  # a pixel or two at this size
-    crease, smooth = scored & (to_axis < radius - margin), scored & (to_axis > radius + margin)
+    reach = REACH * radius
+    crease, smooth = scored & (to_axis < reach - margin), scored & (to_axis > reach + margin)
     assert min(crease.sum(), smooth.sum()) > 500
     assert np.mean(labels[crease] == CREASE) > 0.99
     assert np.mean(labels[smooth] == SMOOTH) > 0.99
@@ -144,10 +152,11 @@ def _step(gap: float, size=(96, 72)):
 
 @pytest.mark.parametrize("gap", [0.2, 2.0])
 def test_contact_lies_around_surfaces_in_front(gap):
-    # Around a panel in front of a wall, the wall behind the panel's edge is contact (within the
-    # radius of the edge); the panel is contact too only when the gap is smaller than the radius.
-    radius = 0.3
-    hits, camera, size = _step(gap)
+    # Around a panel in front of a wall, the wall behind the panel's edge is contact (within
+    # REACH radii of the edge); the panel is contact too only when the gap is under the radius.
+    radius, margin = 0.4, 0.05  # margin: two pixels at this size
+    reach = REACH * radius
+    hits, camera, size = _step(gap, (192, 144))
     labels = classify(hits, camera, size, radius)
     panel = hits.depth < 4.0
     x, y = np.abs(hits.points[..., 0]), np.abs(hits.points[..., 1])
@@ -162,11 +171,43 @@ def test_contact_lies_around_surfaces_in_front(gap):
         return np.minimum(half_x - x, half_y - y)
 
     scored = labels > 0
-    ring = scored & ~panel & (outside(wall_x, wall_y) < radius - 0.1)
-    far = scored & ~panel & (outside(wall_x, wall_y) > radius + 0.1)
-    inner = scored & panel & (inside(panel_x, panel_y) > radius + 0.1)
-    rim = scored & panel & (inside(panel_x, panel_y) < radius - 0.1)
+    ring = scored & ~panel & (outside(wall_x, wall_y) < reach - margin)
+    far = scored & ~panel & (outside(wall_x, wall_y) > reach + margin)
+    inner = scored & panel & (inside(panel_x, panel_y) > reach + margin)
+    rim = scored & panel & (inside(panel_x, panel_y) < reach - margin)
     assert min(ring.sum(), far.sum(), inner.sum(), rim.sum()) > 50
     assert np.all(labels[ring] == CONTACT) and np.all(labels[far] == SMOOTH)
     assert np.all(labels[inner] == SMOOTH)
     assert np.all(labels[rim] == (CONTACT if gap < radius else SMOOTH))
+
+
+def test_the_regions_do_not_change_with_the_scale_of_the_scene():
+    # Every threshold is relative to the radius or the pixel footprint: the same scene ten
+    # times larger, seen from ten times farther, with ten times the radius, is split the same.
+    from kurv.engine.reference.raytrace import SurfaceHits
+    from kurv.engine.scene.camera import Camera
+
+    size, radius = (160, 120), 0.4
+    hits, camera = _hits("box_corner.toml", size)
+    big = SurfaceHits(hits.mask, hits.points * 10, hits.normals, hits.depth * 10,
+                      hits.triangles)
+    far = Camera(eye=tuple(10 * np.asarray(camera.eye)), target=tuple(10 * np.asarray(
+        camera.target)), up=camera.up, fov=camera.fov, near=camera.near * 10,
+        far=camera.far * 10)
+    labels = classify(hits, camera, size, radius)
+    np.testing.assert_array_equal(classify(big, far, size, 10 * radius), labels)
+
+
+@pytest.mark.parametrize("size", [(320, 240), (640, 480)])
+def test_every_region_holds_pixels_on_the_dragon_at_its_default_radius(size):
+    # The check case of docs/quality.md (the thresholds were tuned on the bunny and armadillo):
+    # the default scene at its own radius has smooth, crease and contact pixels, none of them
+    # nearly all (it was 0 % smooth, 4 % crease, 96 % contact before the thresholds were made
+    # relative to the radius).
+    scene = SceneFile.load(SCENES / "default.toml", pipeline())
+    hits, camera = _hits("default.toml", size)
+    radius = float(scene.config.settings.radius)
+    counts = np.bincount(classify(hits, camera, size, radius).ravel(), minlength=4)[1:]
+    shares = counts / counts.sum()
+    assert counts.min() > 0.01 * counts.sum(), dict(zip(REGIONS, shares, strict=True))
+    assert shares.max() < 0.8, dict(zip(REGIONS, shares, strict=True))

@@ -13,18 +13,28 @@ effect is scored on the same pixels. Definitions (docs/quality.md explains the c
 * Depth edge between 4-neighbours p and q (both on geometry): their points are farther apart
   than a continuous surface allows, |Q - P| > `JUMP` * max over p, q of s / max(|N.V|,
   `GRAZING`), where s = d / f is a pixel's size at depth d and |N.V| the cosine between normal and
-  view ray (a surface seen at a grazing angle stretches a pixel's footprint by 1 / |N.V|). The
+  view ray (a surface seen at a grazing angle stretches a pixel's footprint by 1 / |N.V|), and
+  also |Q - P| > `STEP` * radius: a step much shorter than the radius is a bump at the AO's
+  scale, not a discontinuity (so a finer image does not find more of them). The
   edge marks its far pixel, whose neighbourhood on screen is partly covered by a surface in front
   of it (contact or a halo), and also its near pixel when the two points are closer than
   `radius` (two surfaces in contact occlude each other). Silhouettes against the background are
   not depth edges: nothing behind them occludes.
 * Crease edge: p and q are not a depth edge and their normals differ by more than `CREASE_DEG`
   (30 degrees, the usual feature-edge angle); it marks both pixels.
-* Regions of scored pixels, from the marked pixels' visible points within `radius` (world units,
-  in 3D) of the pixel's point P: *contact* (contact and discontinuity) when one of them is marked
-  by a depth edge, else *crease* when one is marked by a crease edge, else *smooth*: all of the
-  visible surface within the radius is one continuous piece without sharp features, the case a
-  curvature model is made for.
+* Regions of scored pixels, from the marked pixels' visible points within `REACH` * radius
+  (world units, in 3D) of the pixel's point P: *contact* (contact and discontinuity) when one of
+  them is marked by a depth edge, else *crease* when one is marked by a crease edge, else
+  *smooth*: the visible surface near P is one continuous piece without sharp features, the case
+  a curvature model is made for. Half the radius, not all of it: an edge at the rim of the ball
+  adds little occlusion, and counting it left almost nothing smooth on detailed models at their
+  default radius (98 % contact on the dragon).
+
+Every threshold is relative to the radius or to the pixel footprint, so the regions mean the
+same at any radius and resolution. `STEP` and `REACH` were chosen on the bunny and the armadillo
+(320x240 to 1280x960, their default radius) by the rule, written down first, that no region holds
+more than 80 % or less than 1 % of the scored pixels; checked on the dragon and Sponza
+(docs/quality.md).
 """
 
 from __future__ import annotations
@@ -40,8 +50,10 @@ from kurv.engine.scene.camera import Camera
 REGIONS = ("smooth", "crease", "contact")
 BORDER_CAP = 0.25
 JUMP = 2.0
+STEP = 0.25  # radii: a depth jump shorter than this is no depth edge
 GRAZING = 0.1
 CREASE_DEG = 30.0
+REACH = 0.5  # radii: a pixel is near an edge when an edge point lies within this distance
 
 
 def focal_pixels(camera: Camera, size: tuple[int, int]) -> float:
@@ -81,7 +93,7 @@ def edges(hits: SurfaceHits, camera: Camera, size: tuple[int, int], radius: floa
         a, b = _pairs(axis)
         both = hits.mask[a] & hits.mask[b]
         gap = np.linalg.norm(hits.points[a] - hits.points[b], axis=-1)
-        jump = both & (gap > JUMP * np.maximum(reach[a], reach[b]))
+        jump = both & (gap > np.maximum(JUMP * np.maximum(reach[a], reach[b]), STEP * radius))
         a_far = hits.depth[a] > hits.depth[b]
         contact = gap < radius
         depth_edge[a] |= jump & (a_far | contact)
@@ -104,8 +116,8 @@ def classify(hits: SurfaceHits, camera: Camera, size: tuple[int, int],
     """Region labels (h, w) uint8: 0 not scored, then 1 + the index in `REGIONS`."""
     scored = scored_pixels(hits, camera, size, radius)
     depth_edge, crease_edge = edges(hits, camera, size, radius)
-    near_jump = _within(hits.points, scored, depth_edge, radius)
-    near_crease = _within(hits.points, scored & ~near_jump, crease_edge, radius)
+    near_jump = _within(hits.points, scored, depth_edge, REACH * radius)
+    near_crease = _within(hits.points, scored & ~near_jump, crease_edge, REACH * radius)
     labels = np.zeros(hits.mask.shape, dtype=np.uint8)
     labels[scored] = 1 + REGIONS.index("smooth")
     labels[scored & near_crease] = 1 + REGIONS.index("crease")
