@@ -48,6 +48,8 @@ from kurv.tools.options import default_scene
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
 SETTINGS = ("size", "effect", "radius", "view")
+CLIP_FIT_POSES = 16  # poses a sequence's fitted camera frames (spread over its frames)
+CLIP_FIT_POINTS = 5_000  # vertices of each
 
 
 def _stderr(line: str) -> None:
@@ -358,7 +360,8 @@ class Session:
     def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
         """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed
         x i / `fps` (the scene's ``[animation]`` clip, time and speed, or the session's time),
-        from the camera as it is; the model is posed as before afterwards."""
+        all from one camera: a fitted camera frames every pose of the sequence (a single shot's
+        frames its own pose), an explicit one stays. The model is posed as before afterwards."""
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise KurvError(f"{frames!r} is not a number of frames (1 or more)")
         if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
@@ -370,12 +373,31 @@ class Session:
             raise KurvError("--frames needs an animated glTF model", scene.source)
         _, start = scene.pose(model, self._time)
         speed = scene.animation.speed if scene.animation is not None else 1.0
+        times = [start + speed * i / fps for i in range(frames)]
+        before = offscreen.camera
         try:
-            for i in range(frames):
-                offscreen.set_time(scene, start + speed * i / fps)
+            if scene.camera is None and scene.file_camera is None:  # fitted: the whole clip
+                offscreen.camera = self._clip_camera(scene, times)
+            for t in times:
+                offscreen.set_time(scene, t)
                 yield self.shot()
         finally:
             offscreen.set_time(scene, start)
+            offscreen.camera = before
+
+    def _clip_camera(self, scene: Any, times: list[float]) -> Any:
+        """The fitted camera that frames the model in every pose at `times` (up to
+        `CLIP_FIT_POSES` of them, evenly spread), so that nothing of it leaves the picture."""
+        offscreen = self.offscreen
+        model = offscreen.model
+        picks = sorted({round(i * (len(times) - 1) / max(CLIP_FIT_POSES - 1, 1))
+                        for i in range(min(len(times), CLIP_FIT_POSES))})
+        points = []
+        for i in picks:
+            offscreen.set_time(scene, times[i])
+            points.append(model.sample_points(limit=CLIP_FIT_POINTS))
+        w, h = offscreen.size
+        return scene.resolve_camera(model, w / h, np.concatenate(points))
 
     # -- measuring ---------------------------------------------------------------------------
 

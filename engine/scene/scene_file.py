@@ -191,8 +191,11 @@ class SceneFile:
 
     # -- using -----------------------------------------------------------------------------
 
-    def resolve_camera(self, model: Scene, aspect: float) -> Camera:
-        """The camera for `model` at image `aspect` (width / height)."""
+    def resolve_camera(self, model: Scene, aspect: float,
+                       points: np.ndarray | None = None) -> Camera:
+        """The camera for `model` at image `aspect` (width / height); a fitted camera frames
+        `points` (world units) instead of the model's vertices when given (every pose of a
+        clip, for a sequence)."""
         bounds = model.bounds
         if self.file_camera is not None:
             return file_camera(model, self.file_camera, self.source)
@@ -202,8 +205,8 @@ class SceneFile:
                                  "overflow)")
             if self.camera is None:
                 f = self.fit
-                camera = Camera.fit(model.sample_points(), aspect, fov=f.fov,
-                                    direction=f.direction, up=f.up)
+                camera = Camera.fit(model.sample_points() if points is None else points,
+                                    aspect, fov=f.fov, direction=f.direction, up=f.up)
             else:
                 values = dict(self.camera)
                 if "near" not in values or "far" not in values:
