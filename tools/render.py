@@ -28,10 +28,13 @@ def exportable_buffers() -> list[str]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of `kurv render`."""
+    from kurv.engine.scene.formats import supported_suffixes
+
     p.description = (
-        "Render scene files (.toml) or model files (.glb, .gltf, .obj, .ply) "
-        "headless. With no scene, renders the bundled default scene (the Stanford dragon with "
-        f"curvature AO) into ./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered."
+        "Render scene files (.toml) or model files ("
+        + ", ".join(sorted(supported_suffixes())) + ") headless. With no scene, renders the "
+        "bundled default scene (the Stanford dragon with curvature AO) into "
+        f"./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered."
     )
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files or model files (default: the bundled dragon scene)")

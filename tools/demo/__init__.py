@@ -80,7 +80,8 @@ def display_problem(window: str) -> str | None:
     if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
         return None
     return ("no display to open a window on (DISPLAY is not set): use 'kurv render' for "
-            "headless images, or run the demo under Xvfb, e.g. xvfb-run -s '-screen 0 "
+            "headless images, 'kurv demo --window headless --screenshot PATH.png' for a "
+            "scripted frame of the demo, or run it under Xvfb, e.g. xvfb-run -s '-screen 0 "
             "1600x1200x24' kurv demo")
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from imgui_bundle import imgui
@@ -169,7 +170,7 @@ class Panel:
     def __init__(self, session: DemoSession):
         self.session = session
         self.rects: dict[str, Rect] = {}
-        self.scene_path = str(session.scene.source)
+        self.scene_path = shown_path(session.scene.source)
         self.frame_ms: deque[float] = deque(maxlen=240)
 
     def draw(self, profiler: Any) -> None:
@@ -192,9 +193,9 @@ class Panel:
             self._effect_section(s)
             self._animation_section(s)
             self._camera_section(s)
+            self._keys_section()  # above the profiler's plot, so it is on screen at 960 px
             if imgui.collapsing_header("Profiler", imgui.TreeNodeFlags_.default_open):
                 draw_profiler(profiler, list(self.frame_ms))
-            self._keys_section()
             imgui.pop_item_width()
         imgui.end()
 
@@ -210,8 +211,12 @@ class Panel:
         model = s.model
         imgui.text(f"{s.scene.name}: {model.triangle_count:,} triangles, "
                    f"{s.size[0]}x{s.size[1]} px")
-        _, self.scene_path = imgui.input_text("scene file##path", self.scene_path)
+        imgui.text("scene file")  # its own line: the field gets the panel's whole width
+        imgui.push_item_width(-1)
+        _, self.scene_path = imgui.input_text("##path", self.scene_path)
+        imgui.pop_item_width()
         _record(self.rects, "scene_path")
+        imgui.set_item_tooltip(str(Path(self.scene_path).expanduser().absolute()))
         if imgui.button("Load"):
             s.load(self.scene_path)
         _record(self.rects, "load")
@@ -317,7 +322,7 @@ class Panel:
             imgui.text_disabled(s.status)
 
     def _keys_section(self) -> None:
-        if not imgui.collapsing_header("Keys", imgui.TreeNodeFlags_.default_open):
+        if not imgui.collapsing_header("Keys"):  # closed at first: one line until opened
             return
         for hk in HOTKEYS:
             imgui.text(hk.name)
@@ -329,6 +334,16 @@ class Panel:
             imgui.same_line(KEY_COLUMN)
             imgui.text_disabled(keys)
         imgui.pop_text_wrap_pos()
+
+
+def shown_path(path: Path) -> str:
+    """A scene path as the panel's field shows it: relative to the working folder when it lies
+    inside it (short enough to read whole), else absolute."""
+    absolute = Path(path).absolute()
+    try:
+        return str(absolute.relative_to(Path.cwd()))
+    except ValueError:
+        return str(absolute)
 
 
 def _effect_label(name: str) -> str:
