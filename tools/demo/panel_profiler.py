@@ -30,9 +30,23 @@ def timer_mode(profiler: Any) -> str:
 
 
 def pass_timings(profiler: Any) -> dict[str, Any]:
-    """Rolling per-pass timings by pass name, or {} when the profiler has none."""
+    """Rolling per-pass timings by pass name of the passes the latest timed frame ran, or {}
+    when the profiler has none: a pass that stopped running (the effect was switched) leaves
+    the table and its sum at once, though its rolling window still holds it."""
     rolling = getattr(profiler, "rolling", None)
-    return dict(rolling()) if callable(rolling) else {}
+    if not callable(rolling):
+        return {}
+    timings = dict(rolling())
+    running = current_passes(profiler)
+    return timings if running is None else {n: t for n, t in timings.items() if n in running}
+
+
+def current_passes(profiler: Any) -> set[str] | None:
+    """The passes of the latest timed frame (None when the profiler keeps no samples)."""
+    samples = getattr(profiler, "samples", None)
+    if not samples:
+        return None
+    return {p.name for p in samples[-1].passes}
 
 
 def time_series(profiler: Any, frame_ms: Sequence[float]) -> dict[str, np.ndarray]:
@@ -68,6 +82,8 @@ def draw_profiler(profiler: Any, frame_ms: Sequence[float]) -> None:
     series = time_series(profiler, frame_ms)
     colours = {name: implot.get_colormap_color(i % implot.get_colormap_size())
                for i, name in enumerate(series)}
+    running = current_passes(profiler)
+    stopped = set() if running is None else {n for n in series if n != "frame"} - running
     timings = pass_timings(profiler)
     if timings:
         frame = getattr(profiler, "frame_timing", None)
@@ -78,8 +94,13 @@ def draw_profiler(profiler: Any, frame_ms: Sequence[float]) -> None:
                                     implot.Flags_.no_legend):
         fit = implot.AxisFlags_.auto_fit
         implot.setup_axes("", "ms", fit | implot.AxisFlags_.no_tick_labels, fit)
-        for name, values in series.items():
-            implot.plot_line(name, values, spec=implot.Spec(line_color=colours[name]))
+        for name, values in series.items():  # a stopped pass: its history, faint and thin
+            colour = colours[name]
+            if name in stopped:
+                colour = imgui.ImVec4(colour.x, colour.y, colour.z, 0.3)
+            implot.plot_line(name, values, spec=implot.Spec(line_color=colour,
+                                                            line_weight=0.5 if name in stopped
+                                                            else 1.0))
         implot.end_plot()
     if "frame" in series and not timings:
         imgui.text_colored(colours["frame"], "frame")
