@@ -22,7 +22,8 @@ __version__ = "0.2.0"
 
 # name -> the module it comes from
 _API = {"open": "kurv.tools.api", "Session": "kurv.tools.api", "Image": "kurv.tools.api",
-        "Shot": "kurv.tools.api", "KurvError": "kurv.engine.errors"}
+        "Shot": "kurv.tools.api", "Frames": "kurv.tools.api",
+        "KurvError": "kurv.engine.errors"}
 __all__ = ["__version__", *_API]
 
 

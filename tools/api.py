@@ -59,9 +59,16 @@ def _stderr(line: str) -> None:
 @dataclass(frozen=True)
 class Image:
     """A rendered image: (h, w, 3) uint8 RGB, row 0 at the top. Jupyter shows it by itself
-    (`_repr_png_`); ``numpy.asarray(image)`` is the array."""
+    (`_repr_png_`); ``numpy.asarray(image)`` is the array; its repr is one line (size, effect,
+    radius)."""
 
     array: np.ndarray
+    effect: str = ""  # the AO effect it was rendered with, when known
+    radius: float | None = None  # its AO radius, world units
+
+    def __repr__(self) -> str:
+        w, h = self.size
+        return f"Image({w}x{h}{_what(self.effect, self.radius)})"
 
     @property
     def size(self) -> tuple[int, int]:
@@ -90,6 +97,41 @@ class Image:
         return Path(path)
 
 
+def _what(effect: str, radius: float | None) -> str:
+    """``, ssao, radius 0.2`` for a repr (``, none`` without AO; nothing when unknown)."""
+    from kurv.effects import NO_AO
+
+    if not effect:
+        return ""
+    if effect == NO_AO or radius is None:
+        return f", {effect}"
+    return f", {effect}, radius {radius:.4g}"
+
+
+class Frames(list):
+    """The images of a turntable or a clip (a list of `Image`): Jupyter shows them as an
+    animated GIF (`frame_ms` each); its repr is one line."""
+
+    def __init__(self, images: Any = (), frame_ms: float = 100.0):
+        super().__init__(images)
+        self.frame_ms = frame_ms
+
+    def __repr__(self) -> str:
+        if not self:
+            return "Frames(0)"
+        first = self[0]
+        w, h = first.size
+        return f"Frames({len(self)} x {w}x{h}{_what(first.effect, first.radius)})"
+
+    def _repr_html_(self) -> str:
+        from kurv.tools.notebook import gif_bytes, img_tag
+
+        if not self:
+            return "<p>no frames</p>"
+        return img_tag("image/gif", gif_bytes([i.array for i in self], self.frame_ms),
+                       repr(self))
+
+
 @dataclass
 class Shot:
     """One rendered frame: the image, the buffers asked for and what made them."""
@@ -114,10 +156,22 @@ class Shot:
 @dataclass
 class Profile:
     """A `Session.profile` result: `report` is the JSON document of ``kurv profile --json``
-    (docs/performance.md), `run` the measurements it was made from."""
+    (docs/performance.md), `run` the measurements it was made from. Jupyter shows its table and
+    plot; its repr is one line."""
 
     report: dict[str, Any]
     run: Any  # tools/profile_report.py ProfileRun
+
+    def __repr__(self) -> str:
+        doc = self.report
+        w, h = doc["size"]
+        return (f"Profile({Path(doc['scene']).name} {w}x{h}, {len(doc['effects'])} effects, "
+                f"{doc['frames']} frames)")
+
+    def _repr_html_(self) -> str:
+        from kurv.tools.notebook import profile_html
+
+        return profile_html(self.report)
 
 
 class Session:
@@ -318,12 +372,17 @@ class Session:
             settings.check()
             result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
                                                        progress=progress).ao
-        return Shot(Image(result.image), result.arrays, offscreen.camera,
+        effect = offscreen.config.settings.effect
+        return Shot(Image(result.image, effect, self.radius), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
-    def turntable(self, views: int) -> list[Image]:
-        """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
-        return [shot.image for shot in self.turntable_shots(views)]
+    def turntable(self, views: int) -> Frames:
+        """`views` images around the model, one turn about the up axis (`turntable_shots`);
+        a notebook shows them as an animated GIF."""
+        from kurv.tools.render import TURNTABLE_SECONDS
+
+        return Frames([shot.image for shot in self.turntable_shots(views)],
+                      TURNTABLE_SECONDS * 1000 / views)
 
     def turntable_shots(self, views: int) -> Iterator[Shot]:
         """`views` frames around the model, each rendered when it is taken: the camera turns
@@ -353,9 +412,10 @@ class Session:
         finally:
             offscreen.camera = start
 
-    def animation(self, frames: int, fps: float = 24.0) -> list[Image]:
-        """`frames` images of an animated glTF model's clip (`animation_shots`)."""
-        return [shot.image for shot in self.animation_shots(frames, fps)]
+    def animation(self, frames: int, fps: float = 24.0) -> Frames:
+        """`frames` images of an animated glTF model's clip (`animation_shots`); a notebook
+        shows them as an animated GIF."""
+        return Frames([shot.image for shot in self.animation_shots(frames, fps)], 1000 / fps)
 
     def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
         """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed

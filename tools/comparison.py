@@ -18,6 +18,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from rich.markup import escape
@@ -50,6 +51,18 @@ class Comparison:
     images: dict[str, np.ndarray] = field(default_factory=dict)  # variant label -> A
     scores: dict[str, dict] = field(default_factory=dict)  # variant label -> metrics
     orbit: int = 0  # views of the temporal error (0: not measured)
+
+    def __repr__(self) -> str:
+        s = self.reference.settings
+        w, h = self.size
+        return (f"Comparison({Path(self.scene).name} {w}x{h}, radius {s.radius:.4g}, {s.spp} "
+                f"spp, {len(self.scores)} effects)")
+
+    def _repr_html_(self) -> str:
+        """The score table and the error grid, for notebooks (tools/notebook.py)."""
+        from kurv.tools.notebook import comparison_html
+
+        return comparison_html(self)
 
     def to_json(self) -> dict:
         """The JSON document of `--json`."""
