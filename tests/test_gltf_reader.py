@@ -136,7 +136,8 @@ def test_strips_and_fans_make_the_spec_triangles_and_lines_are_skipped(tmp_path)
     model = read_gltf(b.write_gltf(tmp_path / "modes.gltf"))
     got = [w.primitive.triangles.tolist() for w in model.world_primitives()]
     assert got == [[[0, 1, 2], [1, 3, 2], [2, 3, 4]], [[1, 2, 0], [2, 3, 0], [3, 4, 0]]]
-    assert model.warnings == ["skipping point and line primitives (kurv draws triangles)"]
+    assert model.warnings == ["skipping LINES primitives (kurv draws triangles only)",
+                              "skipping POINTS primitives (kurv draws triangles only)"]
     # every strip triangle keeps the first one's winding (+z)
     for tri in got[0]:
         a, c, d = np.array(pts, float)[tri]

@@ -188,6 +188,26 @@ def _warn_if_the_camera_sees_nothing(session) -> None:
         print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
 
 
+def _blended_in_view(session) -> bool:
+    """Whether a vertex of the model's alpha BLEND surfaces projects into the picture: they are
+    drawn after the G-buffer, so the depth buffer (0 where no opaque surface was drawn) does not
+    see them (a model of glass alone covers pixels with an empty depth buffer)."""
+    import numpy as np
+
+    offscreen = session.offscreen
+    blended = [b.vertices[:, :3] for b in offscreen.model.batches if b.blend]
+    if not blended:
+        return False
+    w, h = offscreen.size
+    camera = offscreen.camera
+    points = np.concatenate(blended).astype(np.float64)
+    with np.errstate(all="ignore"):
+        clip = (np.c_[points, np.ones(len(points))]
+                @ (camera.projection64(w / h) @ camera.view_matrix64()).T)
+    inside = (clip[:, 3] > 0) & np.all(np.abs(clip[:, :3]) <= clip[:, 3:4], axis=1)
+    return bool(inside.any())
+
+
 def _empty_picture(session) -> KurvError:
     """The warning (one line) for a picture in which the model covers no pixel, with why."""
     why = ("the camera sees none of the model" if not _sees_model(session) else
@@ -330,7 +350,7 @@ def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
     scene = session.scene
     names = list(dict.fromkeys(a.name for a in aovs))
     shot = session.shot(*names, *([] if "depth" in names else ["depth"]), **reference)
-    if not shot.arrays["depth"].any():  # linear depth, 0 where no surface was drawn
+    if not shot.arrays["depth"].any() and not _blended_in_view(session):
         print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
     image = shot.image.array
     if legend:

@@ -35,7 +35,9 @@ from kurv.engine.scene import gltf_limits as limits
 # KHR_mesh_quantization only widens the component types attributes may use, which the accessor
 # decoder (engine/scene/gltf_accessors.py) reads anyway.
 IMPLEMENTED_EXTENSIONS = frozenset({"KHR_mesh_quantization", "KHR_texture_transform",
-                                    "KHR_materials_emissive_strength"})
+                                    "KHR_materials_emissive_strength",
+                                    # read as its diffuse colour (kurv draws no specular)
+                                    "KHR_materials_pbrSpecularGlossiness"})
 # Extensions that change what the file's data means for kurv's pictures if ignored are listed
 # with the reason the refusal gives; any other required extension is refused plainly.
 REFUSAL_HINTS = {
@@ -430,6 +432,10 @@ def _parse_json(text: bytes, path: Path) -> dict:
     version = document["asset"].get("version", "")
     if not isinstance(version, str) or not version.startswith("2."):
         raise SceneError(f"glTF version {quote(version)} is not supported (only 2.0)", path)
+    minimum = document["asset"].get("minVersion")
+    if minimum is not None and minimum != "2.0":  # the version a reader must at least know
+        raise SceneError(f"the file needs a glTF {quote(minimum)} reader (asset.minVersion); "
+                         "kurv reads glTF 2.0", path)
     for key in _ARRAYS:
         value = document.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):

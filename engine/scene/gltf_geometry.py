@@ -119,7 +119,7 @@ def read_mesh(doc: Document, accessors: Accessors, index: int) -> tuple[list[Pri
         # of a mesh have the same number of targets)
         targets = max(targets, len(prim.targets) if isinstance(prim.targets, list) else 0)
         if mode < TRIANGLES:
-            doc.warn("skipping point and line primitives (kurv draws triangles)")
+            doc.warn(f"skipping {MODE_NAMES[mode]} primitives (kurv draws triangles only)")
             continue
         primitive = read_primitive(doc, accessors, prim, mode, what)
         if primitive is not None:
@@ -150,7 +150,7 @@ def read_primitive(doc: Document, accessors: Accessors, prim: Any, mode: int,
     """One primitive's attributes and triangles; None (with a warning) without POSITION."""
     attributes = {k: v for k, v in _attributes(prim).items() if v is not None}
     if "POSITION" not in attributes:
-        doc.warn("skipping primitives without POSITION")
+        doc.warn(f"skipping {what}: it has no POSITION attribute")
         return None
     positions = accessors.floats(attributes["POSITION"], f"{what} POSITION", ("VEC3",))
     count = len(positions)
@@ -242,12 +242,27 @@ def triangle_count(doc: Document, accessors: Accessors, prim: Any) -> tuple[int,
     return triangles, vertices
 
 
+RESTART_VALUES = {5121: 0xFF, 5123: 0xFFFF, 5125: 0xFFFFFFFF}  # by index componentType
+
+
+def _warn_restart_values(doc: Document, accessors: Accessors, accessor: Any,
+                         index: np.ndarray, what: str) -> None:
+    """One warning when indices hold their type's primitive-restart value (all bits set),
+    which glTF 2.0 forbids: APIs that restart primitives there would draw the file otherwise."""
+    restart = RESTART_VALUES.get(accessors.info(accessor, f"{what} indices")[0])
+    hits = int(np.count_nonzero(index == restart)) if restart is not None else 0
+    if hits:
+        doc.warn(f"{what}: indices accessor {accessor} holds the primitive-restart value "
+                 f"{restart} {hits} times, which glTF forbids (read as an ordinary index)")
+
+
 def _triangles(doc: Document, accessors: Accessors, prim: Any, mode: int, count: int,
                what: str) -> np.ndarray:
     if prim.indices is None:
         index = np.arange(count, dtype=np.int64)
     else:
         index = accessors.integers(prim.indices, f"{what} indices")[:, 0]
+        _warn_restart_values(doc, accessors, prim.indices, index, what)
         if len(index) and int(index.max()) >= count:
             raise doc.error(f"{what} has index {int(index.max())}, past its {count} vertices")
     n = len(index)

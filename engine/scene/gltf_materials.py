@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -159,8 +160,13 @@ def read_texture_ref(doc: Document, info: Any, what: str, strength_key: str | No
                       strength=strength)
 
 
+SPECULAR_GLOSSINESS = "KHR_materials_pbrSpecularGlossiness"
+
+
 def read_materials(doc: Document) -> list[Material]:
-    """Every material of the file, checked."""
+    """Every material of the file, checked. A KHR_materials_pbrSpecularGlossiness material is
+    read as its diffuse colour (factor and texture), the base colour the other effects need:
+    kurv draws no specular, so its specular and glossiness are not used."""
     out = []
     for index, m in enumerate(doc.gltf.materials):
         what = f"material {index}"
@@ -171,6 +177,17 @@ def read_materials(doc: Document) -> list[Material]:
             base = _vector(doc, pbr.baseColorFactor, base, f"{what} baseColorFactor", 0, 1)
             base_texture = read_texture_ref(doc, pbr.baseColorTexture,
                                             f"{what} baseColorTexture")
+        extensions = m.extensions if isinstance(m.extensions, dict) else {}
+        gloss = extensions.get(SPECULAR_GLOSSINESS)
+        if gloss is not None:
+            if not isinstance(gloss, dict):
+                raise doc.error(f"{what}'s {SPECULAR_GLOSSINESS} must be an object")
+            base = _vector(doc, gloss.get("diffuseFactor"), (1.0, 1.0, 1.0, 1.0),
+                           f"{what} diffuseFactor", 0, 1)
+            texture = gloss.get("diffuseTexture")
+            base_texture = read_texture_ref(
+                doc, SimpleNamespace(**texture) if isinstance(texture, dict) else texture,
+                f"{what} diffuseTexture")
         mode = m.alphaMode or "OPAQUE"
         if mode not in ALPHA_MODES:
             raise doc.error(f"{what} has alphaMode {quote(mode)} (glTF allows "
@@ -181,7 +198,6 @@ def read_materials(doc: Document) -> list[Material]:
             raise doc.error(f"{what} doubleSided must be true or false")
         emissive = _vector(doc, m.emissiveFactor, (0.0, 0.0, 0.0), f"{what} emissiveFactor",
                            0, 1)
-        extensions = m.extensions if isinstance(m.extensions, dict) else {}
         strength = extensions.get("KHR_materials_emissive_strength")
         if isinstance(strength, dict):
             factor = _number(doc, strength.get("emissiveStrength"), 1.0,

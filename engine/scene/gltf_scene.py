@@ -153,6 +153,31 @@ class GltfAnimation:
         return out
 
 
+def _why_no_triangles(raw: dict) -> str:
+    """What the file's primitives are instead, for the refusal: their modes (points and lines
+    are not drawn) or their missing POSITION."""
+    from kurv.engine.scene.gltf_geometry import MODE_NAMES, TRIANGLES
+
+    modes, unplaced = set(), 0
+    for mesh in raw.get("meshes", []):
+        for prim in mesh.get("primitives", []) if isinstance(mesh, dict) else []:
+            if not isinstance(prim, dict):
+                continue
+            mode = prim.get("mode", TRIANGLES)
+            if mode in MODE_NAMES and mode < TRIANGLES:
+                modes.add(MODE_NAMES[mode])
+            elif "POSITION" not in (prim.get("attributes") or {}):
+                unplaced += 1
+    reasons = []
+    if modes:
+        reasons.append(f"its primitives are {', '.join(sorted(modes))}, which kurv does not "
+                       "draw (it draws triangles)")
+    if unplaced:
+        reasons.append(f"{unplaced} triangle primitive{'s' if unplaced > 1 else ''} without a "
+                       "POSITION attribute")
+    return ": " + "; ".join(reasons) if reasons else ""
+
+
 def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
                     time: float = 0.0) -> Scene:
     """The model posed at `time` in `clip` (the rest pose without one) as a Scene."""
@@ -167,7 +192,7 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     pose = model.pose(clip, time)
     items = model.world_primitives(pose)
     if not any(len(item.primitive.triangles) for item in items):
-        raise doc.error("the model contains no triangles")
+        raise doc.error("the model contains no triangles" + _why_no_triangles(doc.raw))
     rows: list[np.ndarray] = []
     faces: list[np.ndarray] = []
     uv1: list[np.ndarray | None] = []
