@@ -85,7 +85,7 @@ def write_text(path: str | os.PathLike, text: str) -> None:
         Path(tmp).write_text(text, encoding="utf-8")
 
 
-def write_gif(path: str | os.PathLike, frames: Iterable[np.ndarray], frame_ms: float) -> int:
+def write_gif(path: str | Path, frames: Iterable[np.ndarray], frame_ms: float) -> int:
     """Write (h, w, 3) uint8 frames as an animated GIF that loops, atomically, one frame at a
     time: each is quantised (its own 256 colours, as Pillow's GIF writer does) and appended to
     the file as it comes, so memory holds one frame whatever the count. Each frame shows for
@@ -133,7 +133,7 @@ def video_problem() -> str | None:
     return None
 
 
-def write_mp4(path: str | os.PathLike, frames: Iterable[np.ndarray], fps: float) -> int:
+def write_mp4(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> int:
     """Write (h, w, 3) uint8 frames as an H.264 MP4 (yuv420p, what players and browsers take)
     at `fps` frames per second, atomically, streamed to ffmpeg one frame at a time. yuv420p
     needs even sides: an odd width or height is padded by one pixel (edge repeated), never

@@ -168,8 +168,8 @@ def _any_scene_there(paths: list[Path]) -> bool:
             problems.append(err)
     if len(problems) < len(paths):
         return True  # the render loop reports the bad ones in their turn
-    for err in problems:
-        print(f"kurv: {err}", file=sys.stderr)
+    for problem in problems:
+        print(f"kurv: {problem}", file=sys.stderr)
     if len(paths) > 1:
         print(f"kurv: {len(paths)} of {len(paths)} scenes failed", file=sys.stderr)
     return False
