@@ -10,7 +10,8 @@ window, the profiler's calibration, end-to-end profiling, the soaks and the fuzz
 
 ``pytest -q`` runs the fast suite: slow tests are left out unless ``--slow`` is given (CI,
 .ci/run) or a ``-m`` expression chooses the tests (``-m slow``, ``-m fuzz``: that expression
-alone decides). ``pytest -m "not gl"`` is what runs without any OpenGL.
+alone decides), and a test named by its id (``tests/test_soak.py::test_...``) runs either way.
+``pytest -m "not gl"`` is what runs without any OpenGL.
 """
 
 from __future__ import annotations
@@ -42,7 +43,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.gl)
         if SLOW_FIXTURES & fixtures:
             item.add_marker(pytest.mark.slow)
-    if config.getoption("--slow") or config.getoption("markexpr"):
+    if config.getoption("--slow") or config.getoption("markexpr") or any(
+            "::" in arg for arg in config.args):  # a test named by its id runs, slow or not
         return
     slow = [item for item in items if item.get_closest_marker("slow")]
     if slow:
