@@ -87,9 +87,11 @@ def write_text(path: str | os.PathLike, text: str) -> None:
 
 def write_gif(path: str | Path, frames: Iterable[np.ndarray], frame_ms: float) -> int:
     """Write (h, w, 3) uint8 frames as an animated GIF that loops, atomically, one frame at a
-    time: each is quantised (its own 256 colours, as Pillow's GIF writer does) and appended to
-    the file as it comes, so memory holds one frame whatever the count. Each frame shows for
-    `frame_ms` milliseconds (GIF keeps hundredths of a second). Returns the frame count.
+    time: each is appended to the file as it comes, so memory holds two frames (this one and the
+    last) whatever the count. A frame after the first is cut to the rectangle that changed
+    since the last and quantised there (its own 256 colours, as Pillow's GIF writer does); the
+    rest of the picture stays. Each frame shows for `frame_ms` milliseconds (GIF keeps
+    hundredths of a second). Returns the frame count.
 
     Pillow's own ``save_all`` keeps every frame until the end (it compares neighbours), so the
     file is written with its documented frame encoders, ``getheader`` and ``getdata``.
@@ -97,21 +99,33 @@ def write_gif(path: str | Path, frames: Iterable[np.ndarray], frame_ms: float) -
     from PIL import GifImagePlugin
 
     duration = max(20, round(frame_ms))
-    count, size = 0, None
+    count, last = 0, None
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         for frame in frames:
-            image = Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE)
-            if size is None:
-                size = image.size
+            frame = np.ascontiguousarray(frame[..., :3])
+            if last is None:
+                image = Image.fromarray(frame).convert("P", palette=Image.Palette.ADAPTIVE)
                 header, _ = GifImagePlugin.getheader(image, info={"loop": 0,
                                                                   "duration": duration})
                 f.writelines(header)
-            elif image.size != size:
-                raise KurvError(f"frame {count} is {image.size[0]}x{image.size[1]}, the first "
-                                f"{size[0]}x{size[1]}: a GIF's frames share one size", path)
-            f.writelines(GifImagePlugin.getdata(image, duration=duration,
+                offset = (0, 0)
+            else:
+                if frame.shape != last.shape:
+                    raise KurvError(f"frame {count} is {frame.shape[1]}x{frame.shape[0]}, the "
+                                    f"first {last.shape[1]}x{last.shape[0]}: a GIF's frames "
+                                    "share one size", path)
+                rows, cols = np.nonzero(np.any(frame != last, axis=-1))
+                if len(rows):
+                    y0, y1, x0, x1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+                else:  # nothing changed: one pixel, so the frame still takes its time
+                    y0, y1, x0, x1 = 0, 1, 0, 1
+                image = Image.fromarray(frame[y0:y1, x0:x1]).convert(
+                    "P", palette=Image.Palette.ADAPTIVE)
+                offset = (int(x0), int(y0))
+            f.writelines(GifImagePlugin.getdata(image, offset, duration=duration,
                                                 include_color_table=True))
             f.flush()  # on disk, not in memory
+            last = frame
             count += 1
         if count == 0:
             raise KurvError("no frames to write", path)

@@ -112,7 +112,10 @@ def test_a_gif_is_written_frame_by_frame(tmp_path):
     from kurv.engine.output import write_gif
 
     gif, sizes = tmp_path / "grow.gif", []
-    frames = [np.full((24, 32, 3), (40 * i, 255 - 40 * i, 128), np.uint8) for i in range(5)]
+    frames = [np.full((24, 32, 3), (40 * i, 255 - 40 * i, 128), np.uint8) for i in range(4)]
+    patched = frames[-1].copy()
+    patched[5:9, 10:20] = (255, 255, 0)  # only this rectangle changes: the frame is cut to it
+    frames += [patched, patched.copy()]  # and then nothing changes
 
     def taken():
         for frame in frames:
@@ -120,10 +123,10 @@ def test_a_gif_is_written_frame_by_frame(tmp_path):
             sizes.append(sum(p.stat().st_size for p in temps))
             yield frame
 
-    assert write_gif(gif, taken(), 100) == 5
+    assert write_gif(gif, taken(), 100) == 6
     assert sizes[0] == 0 and all(b > a for a, b in zip(sizes, sizes[1:], strict=False))
     with Image.open(gif) as image:
-        assert image.n_frames == 5 and image.info["loop"] == 0
+        assert image.n_frames == 6 and image.info["loop"] == 0
         for i, frame in enumerate(frames):
             image.seek(i)
             np.testing.assert_array_equal(np.asarray(image.convert("RGB")), frame)

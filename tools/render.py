@@ -280,7 +280,7 @@ def _render_frames(session, output: str | None, timing: _Timing,
 def _write_shots(shots, out: Path, name: str, count: int, unit: str, frame_ms: float,
                  progress: bool) -> list[tuple[Path, str]]:
     """Shots as one animated GIF or MP4 at `out`, or as NAME_0000.png, ... in the folder
-    `out`, each written as it is rendered (memory holds one frame, whatever the count; a GIF
+    `out`, each written as it is rendered (memory holds a frame or two, whatever the count; a GIF
     or MP4 appears complete or not at all); a progress bar when `progress`. What was written,
     with a note."""
     from kurv.engine.output import write_gif, write_mp4, write_png
