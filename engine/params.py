@@ -55,7 +55,8 @@ class Applies:
             return f"never ({self.never})"
         parts = []
         for name, values in self.conditions:
-            shown = " or ".join(value_text(v) for v in values)
+            shown = " or ".join(str(v).lower() if isinstance(v, bool) else str(v)
+                                for v in values)
             parts.append(f"{name.replace('_', ' ')} = {shown}")
         return " and ".join(parts)
 
