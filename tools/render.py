@@ -39,8 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files or model files (default: the bundled dragon scene)")
     p.add_argument("-o", "--output", metavar="PATH",
-                   help="output PNG (one scene) or folder (any number of scenes); default: the "
-                   f"scene's 'output' key, else ./{DEFAULT_OUT_DIR}/NAME.png")
+                   help="output PNG (one scene) or folder (any number of scenes), or with "
+                   "--turntable and --frames NAME.gif or NAME.mp4; default: the scene's 'output' "
+                   f"key, else ./{DEFAULT_OUT_DIR}/NAME.png")
     add_frame_options(p)
     p.add_argument(
         "--aov", metavar="NAME=PATH.npy", action="append", default=[],
