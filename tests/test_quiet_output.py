@@ -80,7 +80,7 @@ def test_profile_shows_its_round_on_a_terminal_and_prints_tables_of_80_columns(t
         "--frames", "3", "--warmup", "0", "--size", "64x48", "--timer", "fenced",
         "--json", "p.json", cwd=tmp_path)
     assert status == 0, terminal
-    assert "profile: round 3/3" in terminal or "profile: round 2/3" in terminal, terminal
+    assert "profile: " in terminal, terminal  # the bar (which line it shows depends on timing)
     lines = out.splitlines()
     assert max(len(line) for line in lines) <= 80 and "…" not in out
     import json
@@ -98,3 +98,29 @@ def test_profile_shows_its_round_on_a_terminal_and_prints_tables_of_80_columns(t
         for key in ("ao_cost_ms", "frame_ms", "ao_ms"):
             assert f"{e[key]:.2f}" in out, (name, key)
         assert f"{e['ao_ratio']:.2f}" in out and f"{e['pool_bytes'] / 2**20:.1f}" in out
+
+
+def test_profile_progress_names_the_variant_and_the_round(gl_context, monkeypatch):
+    # What the bar is told, recorded in-process: every warm-up and every round, by variant.
+    import contextlib
+
+    import kurv
+    import kurv.tools.profile as profile
+
+    told: list[tuple[int, str | None]] = []
+
+    @contextlib.contextmanager
+    def recording(description, total, *, enabled=None):
+        told.append((total, description))
+        yield lambda steps=1, description=None: told.append((steps, description))
+
+    monkeypatch.setattr(profile, "progress_bar", recording)
+    with kurv.open(REPO / "scenes" / "sphere_outside.toml", ctx=gl_context,
+                   size=(32, 24)) as scene:
+        scene.profile(["ssao"], frames=2, warmup=1, timer="fenced", progress=True)
+    descriptions = [d for _, d in told if d]
+    assert descriptions[0] == "profile: calibrating the timer" and told[0][0] == 2 * (1 + 1 + 2)
+    assert descriptions[1:] == ["profile: warming up none", "profile: warming up ssao",
+                                "profile: round 1/2, none", "profile: round 1/2, ssao",
+                                "profile: round 2/2, none", "profile: round 2/2, ssao"]
+    assert sum(steps for steps, d in told[1:] if d is None) == 2 * (1 + 1 + 2)  # every frame
