@@ -24,6 +24,7 @@ CELLS = [
     "scene.turntable(3)",
     "scene.profile(['ssao'], frames=2, warmup=0, timer='fenced')",
     "scene.compare(['ssao'], spp=4, cache=False)",
+    "scene.shot('depth')",
 ]
 
 
@@ -77,3 +78,7 @@ def test_a_comparison_shows_its_table_and_error_grid(outputs):
     html = data["text/html"]
     assert "<td>ssao</td>" in html and "<th>MAE</th>" in html
     assert 'src="data:image/png;base64,' in html
+
+
+def test_a_shot_is_one_line(outputs):
+    assert _data(outputs, 5)["text/plain"] == "Shot(64x48, curvature_ao, radius 0.5, arrays depth)"

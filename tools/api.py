@@ -143,6 +143,11 @@ class Shot:
     radius: float = 0.0  # the AO radius used, world units
     radius_from: str = ""  # where it came from, e.g. "auto: 0.04 x bounding radius 1.18"
 
+    def __repr__(self) -> str:
+        w, h = self.image.size
+        arrays = f", arrays {', '.join(self.arrays)}" if self.arrays else ""
+        return f"Shot({w}x{h}{_what(self.effect, self.radius)}{arrays})"
+
     def describe(self) -> str:
         """``ssao, radius 0.0473 world units (auto: 0.04 x bounding radius 1.18)``: the effect
         and the radius it ran with, for log lines (``none``: no AO, no radius)."""
