@@ -10,7 +10,7 @@ from typing import Any
 from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import never
-from kurv.engine.render.frame import Frame
+from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 
 

@@ -13,7 +13,7 @@ from gltf_builder import GltfBuilder
 from refusal import refused
 from test_gltf_render import CAMERA, draw, quad
 
-from kurv.engine.scene.gltf_reader import read_gltf
+from kurv.engine.scene.gltf_model import read_gltf
 from kurv.tools.cli import main
 
 TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]

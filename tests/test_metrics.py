@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.reference.metrics import error_stats, evaluate, masked_ssim
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.regions import (
@@ -20,7 +20,7 @@ from kurv.engine.reference.regions import (
     focal_pixels,
     scored_pixels,
 )
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SMOOTH, CREASE, CONTACT = (1 + REGIONS.index(r) for r in ("smooth", "crease", "contact"))
@@ -28,7 +28,7 @@ SMOOTH, CREASE, CONTACT = (1 + REGIONS.index(r) for r in ("smooth", "crease", "c
 
 @cache
 def _hits(name: str, size: tuple[int, int]):
-    scene_file = SceneFile.load(SCENES / name, pipeline())
+    scene_file = SceneFile.load(SCENES / name, default_config())
     model = load_model(scene_file.model)
     camera = scene_file.resolve_camera(model, size[0] / size[1])
     return primary_hits(RayScene.from_scene(model), camera, size), camera
@@ -204,7 +204,7 @@ def test_every_region_holds_pixels_on_the_dragon_at_its_default_radius(size):
     # the default scene at its own radius has smooth, crease and contact pixels, none of them
     # nearly all (it was 0 % smooth, 4 % crease, 96 % contact before the thresholds were made
     # relative to the radius).
-    scene = SceneFile.load(SCENES / "default.toml", pipeline())
+    scene = SceneFile.load(SCENES / "default.toml", default_config())
     hits, camera = _hits("default.toml", size)
     radius = float(scene.config.settings.radius)
     counts = np.bincount(classify(hits, camera, size, radius).ravel(), minlength=4)[1:]

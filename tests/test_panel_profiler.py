@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.profiling.profiler import create_profiler
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.demo.panel_profiler import current_passes, pass_timings, time_series
@@ -20,7 +20,7 @@ pytestmark = pytest.mark.gl
 
 
 def test_a_pass_that_stopped_running_leaves_the_table_at_once(offscreen, gl):
-    scene = SceneFile.load(SCENES / "sphere_outside.toml", pipeline())
+    scene = SceneFile.load(SCENES / "sphere_outside.toml", default_config())
     previous = offscreen.renderer.profiler
     profiler = create_profiler(gl, "fenced")
     offscreen.renderer.profiler = profiler

@@ -105,7 +105,7 @@ def test_profile_progress_names_the_variant_and_the_round(gl_context, monkeypatc
     import contextlib
 
     import kurv
-    import kurv.tools.profile as profile
+    import kurv.tools.profile_run as profile
 
     told: list[tuple[int, str | None]] = []
 
