@@ -115,8 +115,10 @@ def test_profile_progress_names_the_variant_and_the_round(gl_context, monkeypatc
         yield lambda steps=1, description=None: told.append((steps, description))
 
     monkeypatch.setattr(profile, "progress_bar", recording)
-    with kurv.open(REPO / "scenes" / "sphere_outside.toml", ctx=gl_context,
-                   size=(32, 24)) as scene:
+    # A session of its own (its own context): a profile leaves the context's debug groups as
+    # issue 22 item 6 describes, which the shared test context must not inherit.
+    with kurv.open(REPO / "scenes" / "sphere_outside.toml", size=(32, 24)) as scene:
+        scene.render()
         scene.profile(["ssao"], frames=2, warmup=1, timer="fenced", progress=True)
     descriptions = [d for _, d in told if d]
     assert descriptions[0] == "profile: calibrating the timer" and told[0][0] == 2 * (1 + 1 + 2)

@@ -43,7 +43,7 @@ from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.scene.camera import Camera
-from kurv.tools.options import default_scene
+from kurv.tools.options import TURNTABLE_SECONDS, default_scene
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
@@ -384,8 +384,6 @@ class Session:
     def turntable(self, views: int) -> Frames:
         """`views` images around the model, one turn about the up axis (`turntable_shots`);
         a notebook shows them as an animated GIF."""
-        from kurv.tools.commands.render import TURNTABLE_SECONDS
-
         return Frames([shot.image for shot in self.turntable_shots(views)],
                       TURNTABLE_SECONDS * 1000 / views)
 

@@ -26,6 +26,7 @@ from kurv.engine.params import Override, parse_text, spec, specs
 SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
                    "view": "--view"}
 CAMERA_OPTION_KEYS = ("eye", "target", "up", "fov", "near", "far")  # --camera KEY=VALUE
+TURNTABLE_SECONDS = 6  # one turn of --turntable's GIF or MP4, and of Session.turntable's frames
 
 
 def bundled_scenes() -> Path:

@@ -11,13 +11,17 @@ from typing import Any
 from kurv.effects import pipeline
 from kurv.engine.errors import KurvError, escape_controls, working_on
 from kurv.engine.reference import DEFAULT_SPP
-from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.tools.options import (
+    TURNTABLE_SECONDS,
+    add_frame_options,
+    default_scene,
+    parse_frame_options,
+)
 
 DEFAULT_OUT_DIR = Path("kurv-out")
 MAX_FRAMES = 10_000
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
-TURNTABLE_SECONDS = 6  # one turn of a turntable GIF or MP4
 MOVIE_SUFFIXES = (".gif", ".mp4")  # -o NAME.gif or NAME.mp4: one file holds every frame
 
 
