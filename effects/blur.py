@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.ao_common import AO_TEXTURE, scaled_like
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
@@ -44,21 +44,22 @@ class Blur(Effect):
     label = "Depth-aware blur"
     Params = BlurParams
 
-    def add(self, frame: Frame, ao_raw: str, depth: str) -> str:
-        """Blur `ao_raw` guided by `depth` (resource names); the blurred resource, ``ao``."""
+    def add(self, frame: Frame, ao_raw: str, depth: str, depth_channel: str = "r") -> str:
+        """Blur `ao_raw` guided by `depth` (resource names; the depth in its `depth_channel`,
+        effects/gbuffer.py); the blurred resource, ``ao``."""
         params = frame.params(self)
-        program = self.program("blur.frag", params)
+        program = self.program("blur.frag", params, DEPTH_CHANNEL=depth_channel)
         passes = (("blur_h", ao_raw, INTERMEDIATE, (1, 0)),
                   ("blur_v", INTERMEDIATE, "ao", (0, 1)))
         for name, source, target, axis in passes:
             self.add_pass(frame, name, reads={"u_ao": source, "u_depth": depth},
-                          writes={target: AO_TEXTURE},
+                          writes={target: scaled_like(AO_TEXTURE, frame, ao_raw)},
                           run=self._runner(program, axis, params.sharpness), program=program)
         return "ao"
 
     def _runner(self, program: Any, axis: tuple[int, int], sharpness: float):
         def run(pc: PassContext) -> None:
             set_uniforms(program, {"u_axis": axis, "u_sharpness": sharpness})
-            self.rc.draw_fullscreen(program)
+            self.rc.draw_fullscreen(program, pc.size)
 
         return run

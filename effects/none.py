@@ -30,6 +30,9 @@ class NoAO(AOEffect):
     label = "No AO"
     Params = NoAOParams
 
+    def gbuffer_inputs(self, params: Any) -> tuple[str, ...]:
+        return ()
+
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)

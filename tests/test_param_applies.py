@@ -19,13 +19,19 @@ CURVATURE_AO = registry()["curvature_ao"].Params
 
 def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     q = spec(CURVATURE_AO, "quadrature")
-    assert not q.applies_to(CURVATURE_AO())  # default: scale = radius
+    assert not q.applies_to(CURVATURE_AO())  # default: scale = area
     assert q.applies_to(CURVATURE_AO(scale="pixel"))
     assert not q.applies_to(CURVATURE_AO(scale="pixel", mode="paper"))
     # two_pass carries curvature through a texture: the pixel-scale estimator, whatever scale
     assert q.applies_to(CURVATURE_AO(pipeline="two_pass"))
     assert q.applies.describe() == "mode = exact and estimator scale = pixel"
-    assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal"]
+    area = ["azimuths", "distances", "reach", "levels", "area", "interleave", "circle",
+            "direct", "cut", "falloff", "tolerance"]
+    assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal", *area]
+    # the default, the area estimator, has knobs of its own and none of the others'
+    assert inapplicable(CURVATURE_AO()) == ["mode", "quadrature", "surface", "placement",
+                                            "normal"]
+    assert "tolerance" in inapplicable(CURVATURE_AO(interleave="off"))
 
 
 def test_none_has_no_radius_or_blur_that_applies():

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from kurv.engine.errors import KurvError
 from kurv.tools.options import (
+    add_ao_resolution_option,
     add_camera_options,
     add_radius_option,
     add_set_option,
@@ -60,6 +61,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "defaults)")
     add_size_option(p)
     add_radius_option(p)
+    add_ao_resolution_option(p)
     p.add_argument("--frames", type=int, default=DEFAULT_FRAMES, metavar="N",
                    help="frames timed per effect, in rounds of one frame per effect (default "
                    f"{DEFAULT_FRAMES}: about a minute for the default run on a 2-core machine; "
