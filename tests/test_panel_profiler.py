@@ -29,16 +29,18 @@ def test_a_pass_that_stopped_running_leaves_the_table_at_once(offscreen, gl):
         for _ in range(3):
             offscreen.render()
         profiler.resolve()
-        assert "curvature_ao_radius" in pass_timings(profiler)
+        before = set(pass_timings(profiler))
         offscreen.configure(scene, effect="gtao", size=(48, 36))
         offscreen.render()
         profiler.resolve()
-        assert "curvature_ao_radius" in profiler.rolling()  # still in the rolling window ...
         table = pass_timings(profiler)
-        assert "curvature_ao_radius" not in table and "gtao" in table  # ... not in the table
-        assert set(table) == current_passes(profiler)
+        stopped = before - set(table)  # curvature AO's own passes
+        assert stopped and "gtao" in table and "gbuffer" in table  # the G-buffer runs on
+        assert stopped <= set(profiler.rolling())  # still in the rolling window ...
+        assert set(table) == current_passes(profiler)  # ... but not in the table
         series = time_series(profiler, [])  # the plot keeps its history, 0 since it stopped
-        assert series["curvature_ao_radius"][-1] == 0.0 and series["curvature_ao_radius"][0] > 0
+        for name in stopped:
+            assert series[name][-1] == 0.0 and series[name][0] > 0
     finally:
         offscreen.renderer.profiler = previous
         profiler.close()
