@@ -11,6 +11,7 @@ size). Values come from a fixed seed, so images are reproducible.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import moderngl
@@ -31,6 +32,31 @@ def radius_param() -> Any:
     return param(FRAME_RADIUS, 0.0, None, unit="world units",
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
                  "do not occlude; 0 (the default) uses the frame's radius")
+
+
+def accumulate_param() -> Any:
+    """Every AO effect's ``accumulate`` switch: temporal accumulation (effects/temporal.py)
+    after it, with its noise turned every frame."""
+    return param(False, doc="Accumulate over frames (effects/temporal.py: reprojected by the "
+                 "motion vectors, disocclusions rejected, clamped) with the noise turned every "
+                 "frame, as engines run the sampling effects; off: every frame on its own")
+
+
+def noise_frame(params: Any, frame_index: int) -> int:
+    """The frame index an effect's noise turns by: the frame's own with ``accumulate`` on,
+    else 0 (a frame on its own keeps the fixed noise: no flicker without accumulation)."""
+    return frame_index if getattr(params, "accumulate", False) else 0
+
+
+# Per-frame offsets of the noise (R1 / R2 sequences over the frame index, Roberts 2018): frame f
+# adds f x these to the tile's values, modulo 1. XeGTAO's GTAO noise has its own (gtao.py).
+R1 = 0.6180339887498949
+R2 = (0.7548776662466927, 0.5698402909980532)
+
+
+def frame_offsets(frame: int) -> tuple[float, float]:
+    """The noise offsets in [0, 1) of frame `frame` (R2 point f; (0, 0) for frame 0)."""
+    return (math.fmod(frame * R2[0], 1.0), math.fmod(frame * R2[1], 1.0))
 
 
 def power_param() -> Any:

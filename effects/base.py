@@ -15,7 +15,10 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     returns the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any
     other it computed on the way that the frame can show (``curvature``);
   * `add_blur(frame, params, buffers)` makes ``ao`` when its ``blur`` is on: the shared blur,
-    unless the effect has a denoiser of its own (GTAO's).
+    unless the effect has a denoiser of its own (GTAO's);
+  * ``accumulate`` (declared here for all) has the recipe add the temporal accumulation
+    (effects/temporal.py) between ``ao_raw`` and the blur, and the effect turn its noise by
+    the frame index (`ao_common.noise_frame`).
 
 "No AO" is an AO effect too (effects/none.py): every frame has the same shape.
 """
@@ -26,7 +29,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from kurv.effects.ao_common import blur_param, radius_param
+from kurv.effects.ao_common import accumulate_param, blur_param, radius_param
 from kurv.effects.blur import Blur
 from kurv.engine.render.effect import Effect
 
@@ -41,6 +44,7 @@ class AOParams:
 
     radius: float = radius_param()
     blur: bool = blur_param()
+    accumulate: bool = accumulate_param()
 
 
 class AOEffect(Effect):

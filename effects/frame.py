@@ -8,6 +8,7 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
 
     gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
+    temporal accumulation, if ``accumulate`` -> ao_raw (the accumulated A, and its history)
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
     curvature, if shown or exported and not made yet
@@ -26,7 +27,8 @@ from typing import Any
 from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite, view_names
 from kurv.effects.curvature import Curvature
-from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.gbuffer import GBuffer, motion_extra, surface_extra
+from kurv.effects.temporal import TemporalAccumulation
 from kurv.effects.transparent import Transparent
 from kurv.engine.params import param
 from kurv.engine.render.config import FrameConfig, size_param
@@ -35,7 +37,7 @@ from kurv.engine.render.frame import Frame
 DEFAULT_SIZE = (1280, 960)
 DEFAULT_EFFECT = "curvature_ao"  # the heart of kurv
 # What a frame can hand back for reading (``kurv render --aov NAME=...``, the Python API).
-EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
+EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao", "motion")
 # radius = "auto": this fraction of the scene's bounding-sphere radius (half the diagonal of its
 # bounding box). Chosen by looking at the shipped models and the Khronos samples rendered with
 # every effect at 2-10 %: docs/scene-format.md ("radius") says why 5 %.
@@ -113,9 +115,13 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
         extras.append(surface_extra(3 + len(extras)))
+    if ao_params.accumulate or "motion" in frame.exports:  # only when a pass reads them
+        extras.append(motion_extra(3 + len(extras)))
     buffers = frame.effect(GBuffer).add(frame, extras)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         buffers.update(ao.add(frame, ao_params, buffers))
+        if ao_params.accumulate:
+            buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(frame, ao.name, buffers)
         if ao_params.blur:
             buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
         else:

@@ -16,6 +16,13 @@ Outputs (docs/architecture.md conventions):
 The ``surface`` extra (`surface_extra`): the glTF material's emissive colour and baked
 occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
+The ``motion`` extra (`motion_extra`), written when a temporal pass reads it or it is exported:
+per pixel the screen motion of the surface point it shows since the previous frame, in pixels
+(x right, y up: this pixel's centre minus where the point was), in xy, and the point's linear
+depth in the previous frame in z (the temporal passes' disocclusion test); RGBA32F, 0 on the
+background. Both camera motion (the frame's previous view-projection) and the motion of the
+surface (an animated scene's previous vertex positions, ``in_prev_position``) are in it.
+
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
 (`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
 defines of the shaders/gbuffer.frag variant that writes it (fragment outputs after the three
@@ -38,6 +45,9 @@ DEPTH = TextureDesc(1, "f4")
 SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
 NORMAL = TextureDesc(4, "f4")
 ALBEDO = TextureDesc(4, "f1")
+# Full float: motion vectors of a few hundred pixels keep 1e-4 px, and the previous depth the
+# relative precision of ``depth`` (RGB32F is not colour-renderable in GL 3.3, hence RGBA).
+MOTION = TextureDesc(4, "f4")
 ZBUFFER = TextureDesc(depth=True)
 PLAIN = MaterialVariant()
 
@@ -55,6 +65,11 @@ class GBufferExtra:
 def surface_extra(location: int) -> GBufferExtra:
     """The ``surface`` target at fragment output `location` (after the other extras)."""
     return GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1, "SURFACE_LOCATION": location})
+
+
+def motion_extra(location: int) -> GBufferExtra:
+    """The ``motion`` target at fragment output `location` (after the other extras)."""
+    return GBufferExtra("motion", MOTION, {"WRITE_MOTION": 1, "MOTION_LOCATION": location})
 
 
 class GBuffer(Effect):

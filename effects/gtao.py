@@ -18,8 +18,9 @@ ray, clipped to the radius, and marks the sectors it covers, so thin occluders n
 everything behind them. The sectors are of equal cosine weight (not equal angle, as in the
 paper), so the sector count is the same cosine-weighted integral as the horizon mode's.
 
-Noise without temporal accumulation: XeGTAO's spatial noise with frame index 0, the R2 sequence
-along a 64x64 Hilbert curve (a fixed lookup tile; no random seed at all). The denoiser
+Noise: XeGTAO's spatio-temporal noise, the R2 sequence along a 64x64 Hilbert curve (a fixed
+lookup tile; no random seed at all) at index hilbert(x, y) + 288 (frame mod 64), with the frame
+index 0 unless ``accumulate`` is on (then 64 frames cover 64 different tiles: `frame_offset`). The denoiser
 (`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes` times (2, the
 5x5 footprint XeGTAO's README describes for its spatial filter, by default): edges come from
 the main pass (slope-adjusted depth differences against 1.1 % of the depth, per side).
@@ -39,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame
 from kurv.effects.base import AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.frame import Frame
@@ -55,6 +56,9 @@ HILBERT_LEVEL = 6  # XeGTAO's: a 2^6 = 64 pixel square noise tile
 # component 1 / g³ for the bitmask's sector-grid shift (not XeGTAO's: it has no bitmask).
 R2 = (0.7548776662466927, 0.5698402909980532, 0.4301597090019467)
 BETA = 1.2  # XeGTAO's DenoiseBlurBeta: the centre tap's weight in the last denoise pass
+# XeGTAO's SpatioTemporalNoise: the Hilbert index advances by 288 per frame, 64 frames a cycle.
+TEMPORAL_STEP = 288
+TEMPORAL_FRAMES = 64
 
 
 @dataclass(frozen=True)
@@ -133,6 +137,13 @@ def noise_tile(level: int = HILBERT_LEVEL) -> np.ndarray:
     return np.mod(0.5 + i * np.array(R2), 1.0).astype(np.float32)
 
 
+def frame_offset(frame: int) -> tuple[float, float, float]:
+    """What XeGTAO's frame index adds to every texel of the noise tile, modulo 1: the R2
+    step times 288 (frame mod 64), computed in double precision ((0, 0, 0) for frame 0)."""
+    index = TEMPORAL_STEP * (frame % TEMPORAL_FRAMES)
+    return tuple(float(np.mod(index * r, 1.0)) for r in R2)  # type: ignore[return-value]
+
+
 class GTAO(AOEffect):
     """Ground-truth-based AO (XeGTAO) or its visibility bitmask: writes ``ao_raw``; with blur
     on, its own denoiser writes ``ao``."""
@@ -161,6 +172,7 @@ class GTAO(AOEffect):
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
+        offset = frame_offset(noise_frame(p, frame.frame_index))
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {
@@ -171,6 +183,7 @@ class GTAO(AOEffect):
                 "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
                 "u_thickness": p.thickness,
                 "u_power": p.power,
+                "u_noise_offset": offset,
             })
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)

@@ -29,6 +29,8 @@ from kurv.effects.ao_common import (
     AO_TEXTURE,
     NoiseTexture,
     blur_param,
+    frame_offsets,
+    noise_frame,
     power_param,
     rotation_tile,
 )
@@ -79,6 +81,7 @@ class HBAO(AOEffect):
         program = self.program("hbao.frag", p)
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
+        offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {
@@ -86,6 +89,7 @@ class HBAO(AOEffect):
                 "u_bias": (math.cos(bias), math.sin(bias)),
                 "u_attenuation": float(p.attenuation),
                 "u_power": p.power,
+                "u_noise_offset": offsets,
             })
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)

@@ -32,6 +32,8 @@ from kurv.effects.ao_common import (
     AO_TEXTURE,
     NoiseTexture,
     blur_param,
+    frame_offsets,
+    noise_frame,
     power_param,
     rotation_tile,
 )
@@ -98,13 +100,16 @@ class SSAO(AOEffect):
         p = params
         program = self.program("ssao.frag", p)
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
+        # With accumulation, the tile's rotations turn by 2π x the frame's R2 offset.
+        turn = 2.0 * np.pi * frame_offsets(noise_frame(p, frame.frame_index))[0]
 
         def run(pc: PassContext) -> None:
             if program.glo not in self._has_kernel:  # one variant per sample count
                 write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
                 self._has_kernel.add(program.glo)
             set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias * p.radius,  # world
-                                   "u_power": p.power})
+                                   "u_power": p.power,
+                                   "u_frame_turn": (float(np.cos(turn)), float(np.sin(turn)))})
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 

@@ -12,6 +12,9 @@
 // With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
 // (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
 // 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
+// With WRITE_MOTION also, at location MOTION_LOCATION, the motion vector (effects/gbuffer.py):
+// xy = this pixel's centre minus the point's previous position, pixels; z = its previous linear
+// depth (the previous clip w, = -z of the previous view for a perspective projection).
 #include "lib/frame.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
@@ -55,6 +58,10 @@ uniform float u_occlusion_strength;  // 0 without an occlusion texture
 #ifdef NORMAL_MAP
 uniform ivec2 u_surface_uv;          // which uv column each map reads: 0 in_uv, 1 in_uv1
 #endif
+#endif
+#ifdef WRITE_MOTION
+in vec4 v_prev_clip;
+layout(location = MOTION_LOCATION) out vec4 out_motion;
 #endif
 
 void main() {
@@ -110,6 +117,10 @@ void main() {
 #endif
     float occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, uv_occlusion).r - 1.0);
     out_surface = vec4(u_emissive * texture(u_emissive_map, uv_emissive).rgb, occlusion);
+#endif
+#ifdef WRITE_MOTION
+    vec2 prev_px = (v_prev_clip.xy / v_prev_clip.w * 0.5 + 0.5) * u_viewport.xy;
+    out_motion = vec4(gl_FragCoord.xy - prev_px, v_prev_clip.w, 0.0);
 #endif
 #ifdef WRITE_CURVATURE
     out_curvature = shape_operator_curvatures(n, dFdx(v_view_position), dFdy(v_view_position),

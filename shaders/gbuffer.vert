@@ -1,7 +1,9 @@
 // G-buffer vertex stage. Inputs: world-space position, normal, uv, linear RGBA colour (the scene
 // is pre-transformed to world space, so there is no model matrix); with NORMAL_MAP also the
 // world-space tangent (xyz, bitangent sign in w) and the normal map's uv. Outputs: view-space
-// position and normal (and tangent) for gbuffer.frag.
+// position and normal (and tangent) for gbuffer.frag. With WRITE_MOTION also the previous
+// frame's world-space position (in_prev_position) and from it the clip position of the point in
+// the previous frame (u_prev_view_proj).
 #include "lib/frame.glsl"
 
 in vec3 in_position;
@@ -19,6 +21,10 @@ in vec2 in_uv1;
 out vec4 v_view_tangent;
 out vec2 v_uv1;
 #endif
+#ifdef WRITE_MOTION
+in vec3 in_prev_position;
+out vec4 v_prev_clip;
+#endif
 
 void main() {
     vec4 p = u_view * vec4(in_position, 1.0);
@@ -31,4 +37,9 @@ void main() {
     v_uv1 = in_uv1;
 #endif
     gl_Position = u_proj * p;
+#ifdef WRITE_MOTION
+    // Clip coordinates interpolate linearly with perspective correction, so the fragment's
+    // v_prev_clip is the previous clip position of the very surface point it shows.
+    v_prev_clip = u_prev_view_proj * vec4(in_prev_position, 1.0);
+#endif
 }

@@ -26,6 +26,7 @@
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
 uniform sampler2D u_noise;
+uniform vec3 u_noise_offset;  // XeGTAO's frame-indexed noise: the tile + this, modulo 1
 uniform float u_reach;
 uniform float u_inv_falloff;
 uniform float u_slab_radius;
@@ -246,7 +247,7 @@ void main() {
     float inv_len_p = inversesqrt(dot(g_p, g_p));
     g_v = -g_p * inv_len_p;
 
-    vec3 noise = texelFetch(u_noise, px % NOISE_TILE, 0).xyz;
+    vec3 noise = fract(texelFetch(u_noise, px % NOISE_TILE, 0).xyz + u_noise_offset);
     // The ball of radius u_reach around p subtends the half-angle asin(R / |p|) from the eye.
     float sin_ball = min(u_reach * inv_len_p, MAX_BALL_SIN);
     float cos_ball = sqrt(1.0 - sin_ball * sin_ball);

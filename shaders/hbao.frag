@@ -13,6 +13,7 @@
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
 uniform sampler2D u_noise;
+uniform vec2 u_noise_offset;  // the frame's offsets of rotation and jitter (0 on frame 0)
 uniform float u_radius;
 uniform vec2 u_bias;
 uniform float u_attenuation;
@@ -56,7 +57,7 @@ void main() {
     float inv_n_dot_v = 1.0 / max(dot(n, v), 1e-3);  // normals may face away at silhouettes
 
     vec4 noise = texture(u_noise, gl_FragCoord.xy / NOISE_TILE);
-    float angle = noise.z * DIRECTION_ANGLE;
+    float angle = fract(noise.z + u_noise_offset.x) * DIRECTION_ANGLE;
     vec2 dir = vec2(cos(angle), sin(angle));
     const vec2 turn = vec2(cos(DIRECTION_ANGLE), sin(DIRECTION_ANGLE));
 
@@ -81,7 +82,7 @@ void main() {
         float march = rim.z < -1e-6
             ? dot(project_to_uv_fast(rim) * u_viewport.xy - gl_FragCoord.xy, dir) : max_march;
         float step_px = max(min(march, max_march) / float(STEPS + 1), 1.0);
-        float jitter = fract(noise.w + float(k) / float(DIRECTIONS));
+        float jitter = fract(fract(noise.w + float(k) / float(DIRECTIONS)) + u_noise_offset.y);
 
         float above = 0.0;  // the horizon so far, as sin h - sin t
         float rise_sum = 0.0;

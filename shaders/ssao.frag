@@ -12,6 +12,7 @@
 uniform sampler2D u_depth;
 uniform sampler2D u_normal;
 uniform sampler2D u_noise;
+uniform vec2 u_frame_turn;  // (cos, sin) of the frame's turn of the tile (1, 0 on frame 0)
 uniform vec3 u_kernel[SAMPLES];
 uniform float u_radius;
 uniform float u_bias;
@@ -44,6 +45,9 @@ void main() {
     // The kernel's frame: the tangents turned about n by this pixel's tile angle, all scaled
     // by the radius, so a kernel point k lands at p + fx k.x + fy k.y + fz k.z.
     vec2 rot = texture(u_noise, gl_FragCoord.xy / NOISE_TILE).xy;
+    // The frame's turn (temporal accumulation): exactly the tile's rotation for (1, 0).
+    rot = vec2(rot.x * u_frame_turn.x - rot.y * u_frame_turn.y,
+               rot.x * u_frame_turn.y + rot.y * u_frame_turn.x);
     vec3 t, b;
     orthonormal_basis(n, t, b);
     vec3 fx = (rot.x * t + rot.y * b) * u_radius;

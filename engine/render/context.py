@@ -51,8 +51,9 @@ def gl_info(ctx: moderngl.Context) -> dict[str, str]:
     }
 
 
-# std140 layout of lib/frame.glsl's `Frame` block: 4 mat4 then 4 vec4.
-FRAME_UBO_SIZE = 4 * 64 + 4 * 16
+# std140 layout of lib/frame.glsl's `Frame` block: 4 mat4, 4 vec4, then the previous frame's
+# view-projection (mat4) and the frame index (vec4).
+FRAME_UBO_SIZE = 4 * 64 + 4 * 16 + 64 + 16
 
 
 class RenderContext:
@@ -82,8 +83,14 @@ class RenderContext:
         far: float,
         scene_radius: float,
         depth_range: tuple[float, float],
+        prev_view_proj: glm.mat4 | None = None,
+        frame_index: int = 0,
     ) -> None:
-        """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field)."""
+        """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field).
+
+        `prev_view_proj`: the previous frame's projection x view (None: this frame's, as on the
+        first frame after a history reset); `frame_index`: frames since the history began.
+        """
         w, h = size
         p00, p11 = proj[0][0], proj[1][1]
         p20, p21 = proj[2][0], proj[2][1]
@@ -98,7 +105,8 @@ class RenderContext:
             w, h, 1.0 / w, 1.0 / h,
             near, far, focal_px, scene_radius,
             depth_range[0], depth_range[1], 0.0, 0.0,
-        )
+        ) + (prev_view_proj if prev_view_proj is not None else proj * view).to_bytes() \
+            + struct.pack("4f", float(frame_index), 0.0, 0.0, 0.0)
         self.frame_ubo.write(data)
         self.frame_ubo.bind_to_uniform_block(FRAME_BINDING)
 

@@ -31,18 +31,21 @@ class Frame:
         camera: the camera of this frame.
         scene: the GpuScene the G-buffer draws (None: nothing to draw).
         exports: buffer names the caller reads back after the frame.
+        frame_index: frames since the renderer's history began (0 on the first frame and
+            after a reset; temporal effects turn their noise by it).
     """
 
     def __init__(self, graph: RenderGraph, rc: Any, effects: Mapping[str, Effect],
                  config: FrameConfig, camera: Camera, scene: Any,
                  exports: Sequence[str] = (),
-                 overlays: Sequence[Callable[[Frame], None]] = ()):
+                 overlays: Sequence[Callable[[Frame], None]] = (), frame_index: int = 0):
         self.graph = graph
         self.rc = rc
         self.config = config
         self.camera = camera
         self.scene = scene
         self.exports = tuple(exports)
+        self.frame_index = frame_index
         self._effects = effects
         self._overlays = tuple(overlays)
         self._owners: list[str] = []

@@ -14,6 +14,11 @@ A full-screen pass may also name a depth texture to test against (`depth_test`, 
 G-buffer's ``zbuffer``): it is attached read-only and only pixels with geometry are shaded.
 Because the frame is rebuilt every time, switching an effect, a view or the size needs no
 invalidation code.
+
+History resources (`add_history`, engine/render/history.py) are the one thing that outlives a
+frame: a pass writes one like a transient texture, and the next frame's passes read those
+contents under ``previous(name)``, from the `HistoryStore` handed to `execute` (which owns the
+textures and says in ``PassContext.history_valid`` whether last frame's contents survived).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from kurv.engine.profiling.profiler import NullProfiler  # also imported from here by the renderer
+from kurv.engine.render.history import HistoryStore, previous
 from kurv.engine.render.resources import TextureDesc, TexturePool
 
 
@@ -75,6 +81,9 @@ class PassContext:
     program: Any
     pass_name: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    # For each history the pass reads (by history name): whether last frame's contents are
+    # valid (False after a reset, a resize or a frame that did not write it).
+    history_valid: dict[str, bool] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -86,6 +95,7 @@ class CompiledGraph:
     last_use: dict[str, int]
     descs: dict[str, TextureDesc]
     exports: frozenset[str]
+    history: dict[str, TextureDesc] = field(default_factory=dict)  # history name -> desc
 
 
 class RenderGraph:
@@ -102,6 +112,7 @@ class RenderGraph:
         self._aliases: dict[str, str] = {}
         self._exports: set[str] = set()
         self._writer: dict[str, Pass] = {}
+        self._history: dict[str, TextureDesc] = {}  # history name -> its descriptor
         self._compiled: CompiledGraph | None = None
         # What the frame's recipe called its buffers: export name -> resource (the renderer
         # reads exported buffers back through it).
@@ -114,6 +125,24 @@ class RenderGraph:
         if name in self._imports or name in self._writer:
             raise GraphError(f"resource '{name}' is declared twice")
         self._imports[name] = ImportedTarget(name, framebuffer, (int(size[0]), int(size[1])))
+
+    def add_history(self, name: str, desc: TextureDesc) -> str:
+        """Declare `name` a history resource (module docstring): one pass of this frame writes
+        it with `desc`; passes read last frame's contents as the returned name (``previous``).
+        """
+        if name in self._history or name in self._writer or name in self._imports:
+            raise GraphError(f"resource '{name}' is declared twice")
+        if desc.depth:
+            raise GraphError(f"history '{name}' cannot be a depth texture")
+        self._history[name] = desc
+        return previous(name)
+
+    def history_of(self, resource: str) -> str | None:
+        """The history whose previous-frame contents `resource` names, or None."""
+        for name in self._history:
+            if previous(name) == resource:
+                return name
+        return None
 
     def add_pass(
         self,
@@ -151,7 +180,7 @@ class RenderGraph:
         if reads and program is None:
             raise GraphError(f"pass '{name}' reads textures but has no program to bind them to")
         for res in reads.values():
-            if res not in self._writer:
+            if res not in self._writer and self.history_of(res) is None:
                 raise GraphError(f"pass '{name}' reads '{res}', which no earlier pass writes")
         if depth_test is not None:
             depth_test = self.resolve(depth_test)
@@ -174,6 +203,9 @@ class RenderGraph:
                 )
             if res in self._aliases:
                 raise GraphError(f"pass '{name}' writes alias '{res}'")
+            if res in self._history and desc != self._history[res]:
+                raise GraphError(f"pass '{name}' writes history '{res}' with another "
+                                 "descriptor than it was declared with")
         p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner)
         self._passes.append(p)
         for res in writes:
@@ -229,10 +261,10 @@ class RenderGraph:
             for res in (*p.inputs, *p.writes):
                 last_use[res] = i
             for res, desc in p.writes.items():
-                if desc is not None:
+                if desc is not None and res not in self._history:
                     descs[res] = desc
         self._compiled = CompiledGraph(
-            tuple(live), culled, last_use, descs, frozenset(self._exports)
+            tuple(live), culled, last_use, descs, frozenset(self._exports), dict(self._history)
         )
         return self._compiled
 
@@ -244,6 +276,7 @@ class RenderGraph:
         pool: TexturePool,
         profiler: Any = None,
         extras: dict[str, Any] | None = None,
+        history: HistoryStore | None = None,
     ) -> dict[str, Any]:
         """Run the live passes in order.
 
@@ -252,19 +285,36 @@ class RenderGraph:
             pool: where transient textures and framebuffers come from.
             profiler: wraps each pass in ``profiler.scope(name)``; None means no profiling.
             extras: handed to every pass in ``PassContext.extras``.
+            history: the store of the history resources (needed when the frame has any); the
+                caller ends its frame (`HistoryStore.end_frame`) after reading the exports.
 
         Returns:
             The exported textures by name. They stay valid until the next frame is executed.
         """
         compiled = self.compile()
         profiler = profiler or NullProfiler()
+        if compiled.history and history is None:
+            raise GraphError("the frame has history resources but no history store")
         textures: dict[str, Any] = {}
+        valid: dict[str, bool] = {}
         for i, p in enumerate(compiled.live):
             for res, desc in p.writes.items():
-                if desc is not None:
+                if desc is not None and res in compiled.history:
+                    assert history is not None
+                    textures[res] = history.write(res, desc, desc.resolve(self.size))
+                elif desc is not None:
                     textures[res] = pool.acquire(desc, desc.resolve(self.size))
+            for res in p.reads.values():
+                name = self.history_of(res)
+                if name is not None and res not in textures:
+                    assert history is not None
+                    desc = compiled.history[name]
+                    textures[res], valid[name] = history.read(name, desc,
+                                                              desc.resolve(self.size))
             framebuffer, size = self._framebuffer_for(p, textures, pool)
             inputs = {res: textures[res] for res in p.reads.values()}
+            read_history = {n: valid[n] for n in map(self.history_of, p.reads.values())
+                            if n is not None}
             with _debug_scope(ctx, p.name), profiler.scope(p.name):
                 if ctx is not None:
                     ctx.enable_only(ctx.DEPTH_TEST if p.depth_test else 0)
@@ -278,15 +328,18 @@ class RenderGraph:
                     textures[res].use(unit)
                     if uniform in p.program:
                         p.program[uniform] = unit
-                p.run(PassContext(ctx, framebuffer, size, inputs, p.program, p.name, extras or {}))
+                p.run(PassContext(ctx, framebuffer, size, inputs, p.program, p.name,
+                                  extras or {}, read_history))
                 if ctx is not None and p.depth_test:
                     ctx.depth_func = "<"  # the GL default, which depth-writing passes expect
             for res, last in compiled.last_use.items():
-                if last == i and res in textures and res not in compiled.exports:
+                if (last == i and res in textures and res not in compiled.exports
+                        and res not in compiled.history and self.history_of(res) is None):
                     pool.release(textures[res])
         exported = {res: textures[res] for res in compiled.exports}
-        for tex in exported.values():
-            pool.release(tex)  # contents stay intact until the pool hands it out again
+        for res, tex in exported.items():
+            if res not in compiled.history:
+                pool.release(tex)  # contents stay intact until the pool hands it out again
         return exported
 
     def _framebuffer_for(self, p: Pass, textures: dict[str, Any], pool: TexturePool):
@@ -320,6 +373,9 @@ class RenderGraph:
                 for r, d in p.writes.items()
             )
             lines.append(f"  {i}. {p.name}: reads {reads}; writes {writes}")
+        for name, desc in self._history.items():
+            lines.append(f"  history: {name} ({desc.describe(self.size)}, kept for the next "
+                         "frame)")
         for p in compiled.culled:
             lines.append(f"  culled: {p.name}")
         for name, target in sorted(self._aliases.items()):

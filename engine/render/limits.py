@@ -5,8 +5,8 @@ machine can hold: at 16384x8192 a frame's targets take gigabytes and the framebu
 incomplete, and a texture wider than the driver allows fails later with a misleading debug-group
 error. So the driver's limits (`GL_MAX_TEXTURE_SIZE`, `GL_MAX_RENDERBUFFER_SIZE`,
 `GL_MAX_VIEWPORT_DIMS`) and a memory estimate (every transient texture the frame's graph
-declares, as if none shared memory, plus the output target and its read-back) are checked first,
-each with its own one-line error.
+declares, as if none shared memory, two per history resource, plus the output target and its
+read-back) are checked first, each with its own one-line error.
 """
 
 from __future__ import annotations
@@ -44,6 +44,9 @@ def frame_bytes(graph: Any) -> int:
     """GPU memory of a declared frame: its transient textures (none shared) and the target."""
     compiled = graph.compile()
     textures = sum(desc.nbytes(desc.resolve(graph.size)) for desc in compiled.descs.values())
+    # a history resource is two textures (last frame's, this frame's)
+    textures += sum(2 * desc.nbytes(desc.resolve(graph.size))
+                    for desc in compiled.history.values())
     return textures + TARGET_BYTES_PER_PIXEL * graph.size[0] * graph.size[1]
 
 

@@ -4,7 +4,12 @@ Used the same way by the headless tools (engine/render/offscreen.py) and the dem
 scene, then `render(target, size, camera, config)` once per frame with that frame's
 configuration. The frame's passes come from the pipeline's recipe; the renderer adds the
 imported target ``screen``, exports what the caller wants to read, and runs the graph with the
-texture pool and the profiler.
+texture pool, the history store and the profiler.
+
+Between frames the renderer keeps what temporal passes need: the history resources
+(engine/render/history.py), the frame index (frames since the history began) and the previous
+frame's camera (its view-projection), both in the frame's uniform block. `reset_history` starts
+them again (a camera cut); a new scene and a resize do too (the latter through the store).
 """
 
 from __future__ import annotations
@@ -20,13 +25,16 @@ from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.context import RenderContext
 from kurv.engine.render.frame import Frame
 from kurv.engine.render.graph import GraphError, RenderGraph
+from kurv.engine.render.history import HistoryStore
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.resources import GLAllocator, TexturePool
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import GpuScene, Scene
 
 # Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
-EXPORT_CHANNELS = {"normal": 3, "albedo": 3}
+# Motion is (dx, dy) pixels; its z (previous linear depth) is for the temporal passes. An AO
+# buffer from the temporal accumulation holds (A, frames accumulated): A is the export.
+EXPORT_CHANNELS = {"normal": 3, "albedo": 3, "motion": 2, "ao": 1, "ao_raw": 1}
 _DTYPES = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}
 TARGET = "screen"  # the imported output target every recipe draws its final image into
 
@@ -44,6 +52,10 @@ class Renderer:
         self.pipeline = pipeline
         self.effects = {name: cls(rc) for name, cls in pipeline.effects.items()}
         self.pool = TexturePool(GLAllocator(rc.ctx))
+        self.history = HistoryStore(self.pool)
+        self.frame_index = 0  # frames rendered since the history began
+        self._prev_view_proj: glm.mat4 | None = None  # the last frame's camera
+        self._prev_size: tuple[int, int] | None = None
         self.profiler: Any = NullProfiler()
         self.scene: GpuScene | None = None
         self.last_graph: RenderGraph | None = None
@@ -61,6 +73,14 @@ class Renderer:
         if self.scene is not None:
             self.scene.release()
         self.scene = uploaded
+        self.reset_history()  # nothing of the old scene's frames applies to the new one
+
+    def reset_history(self) -> None:
+        """Start the history again (a camera cut): the next frame is frame 0, its previous
+        camera is its own and no history resource holds a valid previous frame."""
+        self.history.reset()
+        self.frame_index = 0
+        self._prev_view_proj = None
 
     def declare(self, target: Any, size: tuple[int, int], camera: Camera, config: FrameConfig,
                 exports: Sequence[str] = ()) -> RenderGraph:
@@ -68,7 +88,7 @@ class Renderer:
         graph = RenderGraph(size)
         graph.import_target(TARGET, target, size)
         frame = Frame(graph, self.rc, self.effects, config, camera, self.scene, exports,
-                      self.overlays)
+                      self.overlays, self.frame_index)
         buffers = self.pipeline.declare(frame)
         for name in exports:
             if name not in buffers:
@@ -96,12 +116,23 @@ class Renderer:
         view = camera.view_matrix()
         proj = camera.projection(size[0] / size[1])
         radius, depth_range = self.scene_extent(camera)
+        if self._prev_size is not None and tuple(size) != self._prev_size:
+            self.reset_history()  # a resize: last frame's pixels are not this frame's
+        self._prev_size = tuple(size)
+        if self.scene is not None:
+            self.scene.begin_frame()  # the pose drawn last frame becomes the previous pose
+            if self.frame_index == 0:
+                self.scene.reset_motion()  # no previous frame: nothing moved
         self.rc.set_frame(view, proj, size, camera.fov, camera.near, camera.far, radius,
-                          depth_range)
+                          depth_range, self._prev_view_proj, self.frame_index)
         self.profiler.begin_frame()
-        textures = graph.execute(self.rc.ctx, self.pool, self.profiler, {"camera": camera})
+        textures = graph.execute(self.rc.ctx, self.pool, self.profiler, {"camera": camera},
+                                 self.history)
         self.profiler.end_frame()
         self.pool.end_frame()
+        self.history.end_frame()
+        self._prev_view_proj = proj * view
+        self.frame_index += 1
         self.last_graph = graph
         return {name: textures[graph.buffers[name]] for name in exports}
 
@@ -129,6 +160,7 @@ class Renderer:
         """Free the effects' GL objects, the texture pool and the scene. Idempotent."""
         for effect in self.effects.values():
             effect.release()
+        self.history.clear()
         self.pool.clear()
         self.set_scene(None)
         self.last_graph = None

@@ -168,13 +168,15 @@ class TexturePool:
                 continue
             e.idle_frames += 1
             if e.idle_frames > self.max_idle_frames:
-                self._drop_framebuffers(e.texture)
+                self.drop_framebuffers(e.texture)
                 self.allocator.free(e.texture)
             else:
                 keep.append(e)
         self._entries = keep
 
-    def _drop_framebuffers(self, texture: Any) -> None:
+    def drop_framebuffers(self, texture: Any) -> None:
+        """Free the cached framebuffers that use `texture` (before it is freed: its id may be
+        reused by a later texture)."""
         for key in [k for k in self._framebuffers if id(texture) in k]:
             self.allocator.free(self._framebuffers.pop(key))
 

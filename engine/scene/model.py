@@ -7,6 +7,11 @@ a handful of calls. An animated glTF scene keeps its `animation`: `Scene.set_pos
 the batches' positions and normals on the CPU for a time (skinning, morph targets, node
 animation), and `GpuScene` rewrites its vertex buffers when it sees the scene's `version`
 change, so every pass and the ray-traced reference see the same deformed surface.
+
+Motion vectors need where each vertex was in the previous frame: an animated scene's
+`GpuScene` keeps a second vertex stream, ``in_prev_position``, holding the positions drawn in
+the previous frame (`begin_frame` moves them along once per frame); a static scene's previous
+positions are its positions, read from the same buffer.
 """
 
 from __future__ import annotations
@@ -147,6 +152,11 @@ class GpuScene:
         self._version = scene.version
         self._textures: list[moderngl.Texture] = []
         self._vaos: dict[tuple[int, int], Any] = {}
+        # Animated scenes: per batch the positions drawn in the previous frame (a buffer of
+        # 3 floats per vertex) and their CPU copy (what the vertex buffer holds now).
+        self._prev: list[Any] = []
+        self._drawn: list[np.ndarray] = []
+        self._moving = False  # the previous positions differ from the current ones
         for batch in scene.batches:  # images the driver cannot hold are refused before upload
             for image in (batch.texture, batch.normal_texture, batch.emissive_texture,
                           batch.occlusion_texture):
@@ -189,11 +199,38 @@ class GpuScene:
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
                 texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
+            if scene.animation is not None:
+                positions = np.ascontiguousarray(batch.vertices[:, :3], dtype="f4")
+                self._prev.append(ctx.buffer(positions))
+                self._drawn.append(positions)
+
+    def begin_frame(self) -> None:
+        """Start a frame: the positions drawn in the last frame become the previous positions
+        (``in_prev_position``), and a re-posed scene's new vertices are uploaded. Call once per
+        frame, before drawing."""
+        if not self._prev:
+            return
+        if self._version != self.scene.version:
+            for prev, drawn in zip(self._prev, self._drawn, strict=True):
+                prev.write(drawn)
+            self._update()
+            self._moving = True
+        elif self._moving:  # the pose held still: no motion any more
+            self.reset_motion()
+
+    def reset_motion(self) -> None:
+        """Make the previous positions the current ones (after a camera cut: no motion)."""
+        for prev, drawn in zip(self._prev, self._drawn, strict=True):
+            prev.write(drawn)
+        self._moving = False
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
         for b in self._buffers:
             b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
+        if self._prev:
+            self._drawn = [np.ascontiguousarray(b.batch.vertices[:, :3], dtype="f4")
+                           for b in self._buffers]
         self._version = self.scene.version
 
     def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
@@ -204,9 +241,15 @@ class GpuScene:
                 attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
             else:
                 fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
+            content = [(b.vbo, fmt, *attributes)]
+            if "in_prev_position" in program:  # the motion-vector variant
+                if self._prev:
+                    content.append((self._prev[index], "3f", "in_prev_position"))
+                else:  # static: the previous position is the position
+                    stride = 4 * b.batch.vertices.shape[1]
+                    content.append((b.vbo, f"3f {stride - 12}x", "in_prev_position"))
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
-                                                    b.ibo, skip_errors=True)
+            self._vaos[key] = self.ctx.vertex_array(program, content, b.ibo, skip_errors=True)
         return self._vaos[key]
 
     def draw(self, program_for: Callable[[MaterialVariant], moderngl.Program],
@@ -313,6 +356,10 @@ class GpuScene:
         for b in self._buffers:
             b.vbo.release()
             b.ibo.release()
+        for prev in self._prev:
+            prev.release()
+        self._prev.clear()
+        self._drawn.clear()
         for tex in self._textures:
             tex.release()
         self._buffers.clear()

@@ -11,6 +11,8 @@ layout(std140) uniform Frame {
     vec4 u_viewport;      // (width, height, 1/width, 1/height) in pixels
     vec4 u_clip;          // (near, far, focal length in pixels, scene radius in world units)
     vec4 u_depth_range;   // (nearest, farthest) linear depth of the scene's bounding sphere
+    mat4 u_prev_view_proj;  // world -> clip of the previous frame (this frame's after a reset)
+    vec4 u_frame;         // (frame index since the history began, 0, 0, 0)
 };
 
 vec3 view_position(vec2 uv, float d) {
