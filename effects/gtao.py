@@ -20,10 +20,11 @@ paper), so the sector count is the same cosine-weighted integral as the horizon 
 
 Noise: XeGTAO's spatio-temporal noise, the R2 sequence along a 64x64 Hilbert curve (a fixed
 lookup tile; no random seed at all) at index hilbert(x, y) + 288 (frame mod 64), with the frame
-index 0 unless ``accumulate`` is on (then 64 frames cover 64 different tiles: `frame_offset`). The denoiser
-(`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes` times (2, the
-5x5 footprint XeGTAO's README describes for its spatial filter, by default): edges come from
-the main pass (slope-adjusted depth differences against 1.1 % of the depth, per side).
+index 0 unless ``accumulate`` is on (then 64 frames cover 64 different tiles: `frame_offset`).
+The denoiser (`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes`
+times (2, the 5x5 footprint XeGTAO's README describes for its spatial filter, by default):
+edges come from the main pass (slope-adjusted depth differences against 1.1 % of the depth,
+per side).
 
 Where this differs from XeGTAO, it is to measure the same integral more exactly (details in
 docs/baselines.md): each side marches to where the ball of radius R leaves the slice on the

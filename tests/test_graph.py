@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from kurv.engine.render.graph import GraphError, RenderGraph
+from kurv.engine.render.history import HistoryStore, previous
 from kurv.engine.render.resources import TextureDesc, TexturePool
 
 RGBA8 = TextureDesc(4, "f1")
@@ -205,3 +206,57 @@ def test_depth_test_attaches_a_depth_texture_read_only():
     assert fbo.depth is not None and fbo.depth.desc == zbuffer and fbo.depth_mask is False
     assert "(depth test: zbuffer)" in g.describe()
     assert '"zbuffer" -> "ao"' in g.to_dot()
+
+
+# -- history resources (engine/render/history.py) ---------------------------------------------
+
+def test_a_history_is_written_in_one_frame_and_read_in_the_next():
+    alloc = FakeAllocator()
+    pool = TexturePool(alloc)
+    store = HistoryStore(pool)
+    desc = TextureDesc(1, "f2")
+    seen = []
+
+    def frame(size):
+        graph = RenderGraph(size)
+        prev = graph.add_history("acc", desc)
+        graph.import_target("screen", FakeFramebuffer([], None), size)
+        graph.add_pass("make", writes={"x": desc}, run=lambda pc: None)
+        graph.add_pass("accumulate", reads={"u_x": "x", "u_prev": prev}, writes={"acc": desc},
+                       run=lambda pc: seen.append((pc.textures[prev], pc.history_valid)),
+                       program=FakeProgram())
+        graph.add_pass("show", reads={"u": "acc"}, writes={"screen": None},
+                       run=lambda pc: None, program=FakeProgram())
+        graph.execute(None, pool, history=store)
+        store.end_frame()
+        pool.end_frame()
+        return graph
+
+    frame((8, 8))
+    frame((8, 8))
+    frame((8, 8))
+    assert [v for _, v in seen] == [{"acc": False}, {"acc": True}, {"acc": True}]
+    assert seen[0][0] is not seen[1][0] and seen[0][0] is seen[2][0]  # ping-pong, no copy
+    store.reset()  # a camera cut
+    frame((8, 8))
+    assert seen[-1][1] == {"acc": False}
+    frame((8, 8))
+    assert seen[-1][1] == {"acc": True}
+    frame((16, 8))  # a resize: made again, invalid
+    assert seen[-1][1] == {"acc": False}
+    assert store.texture_count == 2
+    for _ in range(5):  # frames that never write it: freed after the idle frames
+        store.end_frame()
+    assert store.texture_count == 0
+    store.clear()
+    pool.clear()
+    freed = [o for o in alloc.freed if isinstance(o, FakeTexture)]
+    assert len(freed) == len(set(map(id, freed))) == len(alloc.created)  # each once
+
+
+def test_the_graph_refuses_a_history_written_with_another_format():
+    graph = RenderGraph((4, 4))
+    graph.add_history("acc", TextureDesc(1, "f2"))
+    with pytest.raises(GraphError, match="another descriptor"):
+        graph.add_pass("p", writes={"acc": TextureDesc(2, "f2")}, run=lambda pc: None)
+    assert previous("acc") == "acc@prev"

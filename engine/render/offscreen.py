@@ -4,7 +4,9 @@ An `OffscreenRenderer` owns one GL context (its own EGL context unless one is ha
 `Renderer` on it and everything they create; ``with OffscreenRenderer(pipeline) as r:`` frees it
 all on exit. `configure()` takes a scene file plus the command line's layers (``--set``
 overrides, settings such as the effect, view or size) into one checked `FrameConfig`;
-`render()` returns the image and any exported buffers as numpy arrays. Loaded models are cached
+`render()` returns the image and any exported buffers as numpy arrays; consecutive frames of
+one configuration (a camera or a pose changed in between) are a sequence, whose history temporal
+passes carry on (`reset_history` cuts it). Loaded models are cached
 by path and modification time, so rendering several scene files of one model loads it once.
 Every method makes the renderer's context current first: callers never juggle contexts.
 """
@@ -133,12 +135,18 @@ class OffscreenRenderer:
         except ParamError as err:
             raise SceneError(err.message, scene.source) from None
         if model is not self.model:
-            self.renderer.set_scene(model)
+            self.renderer.set_scene(model)  # a new scene starts a new history
             self.model = model
+        elif config != self.config:
+            self.renderer.reset_history()  # other settings: nothing accumulated applies
         self.config, self.camera = config, camera
         return config
 
     # -- frames ------------------------------------------------------------------------------
+
+    def reset_history(self) -> None:
+        """A camera cut: the next frame starts a new history (frame index 0, no motion)."""
+        self.renderer.reset_history()
 
     def set_time(self, scene: SceneFile, time: float) -> None:
         """Re-pose the configured model at clip time `time` (seconds); camera and settings
