@@ -123,6 +123,50 @@ def test_motion_vectors_of_a_morphed_surface_moved_by_a_known_amount(offscreen, 
     assert np.abs(still).max() < 1e-4
 
 
+def _skinned_plane(path, translation):
+    """A unit quad at z = 0 skinned wholly to one joint, whose translation is animated from 0
+    at t = 0 to `translation` at t = 1 (LINEAR); the bind pose is the identity."""
+    b = GltfBuilder()
+    quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    prim = {"attributes": {"POSITION": b.accessor(quad),
+                           "NORMAL": b.accessor(np.tile([0, 0, 1], (4, 1)).astype(np.float32)),
+                           "JOINTS_0": b.accessor(np.zeros((4, 4), np.uint8), "u1", "VEC4"),
+                           "WEIGHTS_0": b.accessor(np.tile([1, 0, 0, 0], (4, 1))
+                                                   .astype(np.float32))},
+            "indices": b.accessor(np.array([[0, 1, 2], [0, 2, 3]], np.uint32).reshape(-1, 1),
+                                  "u4")}
+    b.add("meshes", {"primitives": [prim]})
+    ibm = np.eye(4, dtype=np.float32).reshape(1, 16)
+    b.add("skins", {"joints": [1], "inverseBindMatrices": b.accessor(ibm, type_="MAT4")})
+    root = b.node(mesh=0, skin=0)
+    joint = b.node(translation=[0, 0, 0])
+    b.scene(root, joint)
+    keys = np.array([[0, 0, 0], translation], np.float32)
+    b.add("animations", {"samplers": [{"input": b.accessor(np.array([[0], [1]], np.float32)),
+                                       "output": b.accessor(keys)}],
+                         "channels": [{"sampler": 0,
+                                       "target": {"node": joint, "path": "translation"}}]})
+    return b.write_gltf(path)
+
+
+def test_motion_vectors_of_a_skinned_surface_moved_by_its_joint(offscreen, gl, tmp_path):
+    translation = np.array([-0.4, 0.3, 0.5])  # towards the camera too: depth changes
+    path = _skinned_plane(tmp_path / "skin.gltf", translation)
+    camera = Camera(eye=(0.3, 0.2, 3.0), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0)
+    config = FrameConfig.defaults(pipeline()).with_settings({"size": list(SIZE)})
+    scene = SceneFile(path=None, model=path, config=config, camera=None, animation=None)
+    offscreen.configure(scene, camera=camera, time=0.2)
+    offscreen.reset_history()
+    offscreen.render()
+    offscreen.model.set_pose(0, 0.6)  # the joint moves 0.4 x translation
+    now = offscreen.render(exports=("motion", "depth")).arrays
+    world, px = _world_points(camera, SIZE, now["depth"])
+    expected = px - _pixel_of(camera, SIZE, world - 0.4 * translation)
+    rows, cols = np.nonzero(now["depth"] > 0)
+    assert np.abs(expected).max() > 3
+    np.testing.assert_allclose(now["motion"][rows, cols], expected, atol=2e-3)
+
+
 # -- temporal accumulation ---------------------------------------------------------------------
 
 

@@ -315,6 +315,26 @@ class Session:
         return Shot(Image(result.image), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
+    def previous_frame(self, fps: float = 24.0) -> None:
+        """Render (and drop) the frame 1 / `fps` seconds before the current pose, from the
+        same camera, so that the next shot's ``motion`` buffer holds an animated model's motion
+        over one frame (a static scene's is 0: its camera did not move). The pose stays."""
+        scene = self._effective(self._require())
+        offscreen = self.offscreen
+        model = offscreen.model
+        offscreen.reset_history()
+        if model.animation is None:
+            return
+        clip, time = scene.pose(model, self._time)
+        if clip is None:  # the rest pose: no clip plays
+            return
+        speed = scene.animation.speed if scene.animation is not None else 1.0
+        try:
+            model.set_pose(clip, max(time - speed / fps, 0.0))
+            offscreen.render()
+        finally:
+            model.set_pose(clip, time)
+
     def turntable(self, views: int) -> list[Image]:
         """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
         return [shot.image for shot in self.turntable_shots(views)]

@@ -57,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif")
     p.add_argument("--fps", type=float, default=24.0, metavar="F",
                    help="frames per second of --frames (default 24): frame i is at "
-                   "time + speed * i / F")
+                   "time + speed * i / F; --aov motion runs from the frame 1 / F earlier")
     p.add_argument("--reference-radius", type=float, metavar="R",
                    help="ray length of --aov reference, world units (default: the radius the "
                    "AO effect runs with)")
@@ -134,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
                         _warn_if_the_camera_sees_nothing(session)
                         written = _render_frames(session, args.output, timing)
                     else:  # warns from the frame's depth buffer, which knows exactly
+                        if any(a.name == "motion" for a in aovs):
+                            session.previous_frame(args.fps)  # what the motion runs from
                         written = _render_one(session, args.output, several, aovs,
                                               reference_options(args, several),
                                               legend=getattr(args, "legend", True))
