@@ -68,16 +68,19 @@ def test_motion_vectors_of_a_plane_under_a_known_camera_move(offscreen, gl):
     offscreen.configure(scene, size=SIZE, camera=a)
     offscreen.reset_history()
     first = offscreen.render(exports=("motion", "depth")).arrays
-    assert np.abs(first["motion"]).max() < 1e-4  # frame 0: nothing moved (float rounding)
+    assert np.abs(first["motion"][..., :2]).max() < 1e-4  # frame 0: nothing moved (float rounding)
     offscreen.camera = b
     now = offscreen.render(exports=("motion", "depth")).arrays
     world, px = _world_points(b, SIZE, now["depth"])
     expected = px - _pixel_of(a, SIZE, world)
     rows, cols = np.nonzero(now["depth"] > 0)
-    got = now["motion"][rows, cols]
+    got = now["motion"][rows, cols, :2]
     assert len(got) > 0.9 * SIZE[0] * SIZE[1]
     assert np.abs(expected).max() > 5  # a real move, several pixels
     np.testing.assert_allclose(got, expected, atol=2e-3)
+    # z: the depth each point had in camera a
+    view_a = np.c_[world, np.ones(len(world))] @ a.view_matrix64().T
+    np.testing.assert_allclose(now["motion"][rows, cols, 2], -view_a[:, 2], rtol=1e-5)
 
 
 def _morph_plane(path, shift):
@@ -118,8 +121,9 @@ def test_motion_vectors_of_a_morphed_surface_moved_by_a_known_amount(offscreen, 
     focal = 0.5 * SIZE[1] / np.tan(np.radians(45.0) / 2)
     np.testing.assert_allclose(expected, np.tile(0.5 * shift[:2] * focal / 3, (len(rows), 1)),
                                atol=1e-6)
-    np.testing.assert_allclose(now["motion"][rows, cols], expected, atol=2e-3)
-    still = offscreen.render(exports=("motion",)).arrays["motion"]  # the pose held: no motion
+    np.testing.assert_allclose(now["motion"][rows, cols, :2], expected, atol=2e-3)
+    # the pose held: no motion
+    still = offscreen.render(exports=("motion",)).arrays["motion"][..., :2]
     assert np.abs(still).max() < 1e-4
 
 
@@ -164,7 +168,7 @@ def test_motion_vectors_of_a_skinned_surface_moved_by_its_joint(offscreen, gl, t
     expected = px - _pixel_of(camera, SIZE, world - 0.4 * translation)
     rows, cols = np.nonzero(now["depth"] > 0)
     assert np.abs(expected).max() > 3
-    np.testing.assert_allclose(now["motion"][rows, cols], expected, atol=2e-3)
+    np.testing.assert_allclose(now["motion"][rows, cols, :2], expected, atol=2e-3)
 
 
 # -- temporal accumulation ---------------------------------------------------------------------

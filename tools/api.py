@@ -446,6 +446,21 @@ class Session:
         finally:
             self._configure(self._scene, warn=False)
 
+    def compare_motion(self, variants: list[Any], sequence: Any, *,
+                       radius: float | None = None, **options: Any) -> Any:
+        """Score parsed variants in motion (``kurv compare --motion``; tools/motion_compare.py):
+        `sequence` a `MotionSequence`; `options`: spp, weighting, workers, cache, progress."""
+        from kurv.tools.motion_compare import compare_motion
+
+        scene = self._effective(self._require())
+        self._check_running([v.effect for v in variants], "compared")
+        options.setdefault("progress", False)
+        try:
+            return compare_motion(self.offscreen, scene, variants, sequence, radius=radius,
+                                  overrides=[*self._overrides, *self._params], **options)
+        finally:
+            self._configure(self._scene, warn=False)
+
     # -- inside ------------------------------------------------------------------------------
 
     def _radius_from(self) -> str:

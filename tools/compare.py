@@ -26,6 +26,9 @@ from kurv.tools.options import (
 )
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
+MOTION_SPP = 64  # a reference per frame: fewer rays than a still's by default
+MOTION_SIZE = (320, 240)
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of `kurv compare`."""
@@ -47,8 +50,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "length (default: the radius the scene's AO effect runs with: its own, else "
                    "the frame's radius, whose auto is a fraction of the model's bounding radius)")
     add_size_option(p)
-    p.add_argument("--spp", type=int, default=DEFAULT_SPP, metavar="N",
-                   help=f"reference rays per pixel (default {DEFAULT_SPP})")
+    p.add_argument("--spp", type=int, metavar="N",
+                   help=f"reference rays per pixel (default {DEFAULT_SPP}; with --motion "
+                   f"{MOTION_SPP})")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="cosine",
                    help="reference ray distribution: cosine (the ground truth, default) or "
                    "uniform (solid angle)")
@@ -58,6 +62,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also render and trace N views 1 degree apart around the scene's "
                    "target and report each effect's temporal error (N >= 2; each view traces "
                    "its own reference)")
+    p.add_argument("--motion", metavar="SEQUENCE",
+                   help="score AO in motion instead of a still: orbit:FRAMES[:DEGREES] (the "
+                   "camera turning DEGREES per frame, default 2) or clip:FRAMES[:FPS] (an "
+                   "animated model's clip, default 24 fps), frame by frame against each frame's "
+                   "reference: MAE over time, flicker, ghosting after disocclusions and the lag "
+                   "after the cut, each effect without and with temporal accumulation; default "
+                   f"size {MOTION_SIZE[0]}x{MOTION_SIZE[1]} (docs/motion.md)")
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -77,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError(f"'{args.json}' must end with .json", "--json")
     variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                        COMPARE_EFFECTS)
+    if args.motion is not None:
+        return _run_motion(args, options, variants)
+    spp = DEFAULT_SPP if args.spp is None else args.spp
     from rich.console import Console
 
     from kurv.engine.output import write_text
@@ -87,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
-            variants, radius=args.radius, spp=args.spp, weighting=args.weighting,
+            variants, radius=args.radius, spp=spp, weighting=args.weighting,
             workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),
             orbit=args.temporal)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
@@ -104,3 +118,30 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_motion(args: argparse.Namespace, options, variants) -> int:
+    """`kurv compare --motion`: the sequence's table, JSON and error GIF."""
+    from kurv.engine.output import write_text
+    from kurv.tools.api import Session
+    from kurv.tools.motion_compare import MotionSequence, report, write_error_gif
+
+    sequence = MotionSequence.parse(args.motion)
+    if args.temporal:
+        raise KurvError("--temporal cannot be combined with --motion (which measures the "
+                        "flicker itself)", "--motion")
+    settings = options.session_args()
+    if "size" not in options.settings:
+        settings["size"] = MOTION_SIZE
+    with Session() as session:
+        session.set(**settings)
+        session.open(Path(args.scene) if args.scene else None)
+        result = session.compare_motion(
+            variants, sequence, radius=args.radius,
+            spp=MOTION_SPP if args.spp is None else args.spp, weighting=args.weighting,
+            workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty())
+    report(result)
+    if args.json:
+        write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.out:
+        print(f"wrote {write_error_gif(result, Path(args.out) / 'motion_error.gif')}")
+    return 0

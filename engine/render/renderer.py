@@ -32,9 +32,9 @@ from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import GpuScene, Scene
 
 # Exported arrays keep these many channels (normal and albedo are RGB; their w/alpha is internal).
-# Motion is (dx, dy) pixels; its z (previous linear depth) is for the temporal passes. An AO
-# buffer from the temporal accumulation holds (A, frames accumulated): A is the export.
-EXPORT_CHANNELS = {"normal": 3, "albedo": 3, "motion": 2, "ao": 1, "ao_raw": 1}
+# Motion is (dx, dy) pixels and the previous linear depth (its w is unused). An AO buffer from
+# the temporal accumulation holds (A, frames accumulated): A is the export.
+EXPORT_CHANNELS = {"normal": 3, "albedo": 3, "motion": 3, "ao": 1, "ao_raw": 1}
 _DTYPES = {"f1": np.uint8, "f2": np.float16, "f4": np.float32}
 TARGET = "screen"  # the imported output target every recipe draws its final image into
 
