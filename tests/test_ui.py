@@ -434,8 +434,9 @@ def _use_effect_with(demo, attribute: str):
 
     def has(name):
         cls = registry()[name]
-        if attribute == "blur":  # every AO effect has one; "none" has nothing to blur
-            return name != "none" and any(s.name == "blur" for s in specs(cls.Params))
+        if attribute in ("blur", "accumulate"):  # every AO effect has them; "none" has
+            # nothing to blur or accumulate
+            return name != "none" and any(s.name == attribute for s in specs(cls.Params))
         return bool(getattr(cls, attribute))
 
     names = [n for n in ao_effect_names() if has(n)]
@@ -476,6 +477,31 @@ def test_blur_checkbox_and_hotkey(fresh):
     fresh.frame()
     assert s.renderer.last_graph.buffers["ao"] == "ao"
     assert {"blur_h", "blur_v"} <= {p.name for p in s.renderer.last_graph.passes}
+
+
+def test_accumulation_checkbox_hotkey_and_history_reset(fresh):
+    s = _use_effect_with(fresh, "accumulate")
+    assert s.active_params.accumulate is False
+    fresh.click("accumulate", 0.02)
+    assert s.active_params.accumulate is True
+    fresh.frame(3)
+    live = [p.name for p in s.renderer.last_graph.compile().live]
+    assert "temporal" in live
+    history = s.renderer.history
+    assert history.valid(f"{s.effect}_history") and history.allocated_bytes > 0
+    frames = s.renderer.frame_index
+    assert frames >= 3 and f"frame {frames} " in s.history_status
+    resets = history.resets
+    fresh.click("reset_history", 0.02)  # the button: a cut, the counter starts again
+    assert history.resets == resets + 1 and s.renderer.frame_index < frames
+    assert s.status == "history reset"
+    fresh.frame()
+    fresh.key("C")
+    assert history.resets == resets + 2
+    fresh.key("T")
+    assert s.active_params.accumulate is False
+    fresh.frame()
+    assert "temporal" not in [p.name for p in s.renderer.last_graph.passes]
 
 
 def test_presets_apply_their_values(fresh):

@@ -233,12 +233,24 @@ class Panel:
             _record(self.rects, "blur")
             if changed:
                 s.set_params(effect.name, blur=blur)
+            imgui.same_line()
+            changed, accumulate = imgui.checkbox("accumulate (T)", s.active_params.accumulate)
+            _record(self.rects, "accumulate")
+            if changed:
+                s.set_params(effect.name, accumulate=accumulate)
+            if imgui.button("Reset history (C)"):
+                s.reset_history()
+            _record(self.rects, "reset_history")
+            imgui.same_line()
+            imgui.text_disabled(s.history_status)
         chosen = combo("view (V)", s.view_names, s.view, key="view", rects=self.rects)
         if chosen:
             s.set_view(chosen)
         if occludes:
-            self._params(s, effect.name, f"{effect.name} parameters", skip=("blur",),
-                         open_=True)
+            self._params(s, effect.name, f"{effect.name} parameters",
+                         skip=("blur", "accumulate"), open_=True)
+            if s.active_params.accumulate:
+                self._params(s, "temporal", "temporal accumulation", open_=False)
         self._params(s, "composite", "composite lighting", open_=False)
 
     def _presets(self, s: DemoSession, effect: Any) -> None:

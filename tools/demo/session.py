@@ -62,6 +62,8 @@ HOTKEYS = (
     Hotkey("V", "next view", lambda s: s.cycle_view(1)),
     Hotkey("V", "previous view", lambda s: s.cycle_view(-1), shift=True),
     Hotkey("B", "blur on/off", lambda s: s.toggle_blur()),
+    Hotkey("T", "temporal accumulation on/off", lambda s: s.toggle_accumulate()),
+    Hotkey("C", "reset the history (a camera cut)", lambda s: s.reset_history()),
     Hotkey("F", "frame the scene", lambda s: s.frame_scene()),
     Hotkey("R", "reload the scene file", lambda s: s.reload()),
     Hotkey("P", "screenshot: PNG + scene file", lambda s: s.request_screenshot()),
@@ -159,8 +161,10 @@ class DemoSession:
         return [c for c in file_cameras(self.model) if c.camera is not None]
 
     def use_file_camera(self, index: int) -> None:
-        """Look through the file's camera `index` (of `file_cameras`); orbiting starts there."""
+        """Look through the file's camera `index` (of `file_cameras`); orbiting starts there.
+        A cut: the history starts again."""
         self.orbit = Orbit.from_camera(self.file_cameras()[index].camera)
+        self.renderer.reset_history()
 
     def advance(self, seconds: float) -> None:
         """Move the playing clip on by `seconds` of wall time (times the scene's speed),
@@ -285,6 +289,23 @@ class DemoSession:
         """Switch the selected effect's blur on or off."""
         self.set_params(self.effect, blur=not self.active_params.blur)
 
+    def toggle_accumulate(self) -> None:
+        """Switch the selected effect's temporal accumulation on or off."""
+        self.set_params(self.effect, accumulate=not self.active_params.accumulate)
+
+    def reset_history(self) -> None:
+        """A camera cut: the next frame starts the history again (frame 0)."""
+        self.renderer.reset_history()
+        self.status = "history reset"
+
+    @property
+    def history_status(self) -> str:
+        """The frame counter and the history's memory, as the panel shows them."""
+        r = self.renderer
+        kib = r.history.allocated_bytes / 1024
+        return (f"frame {r.frame_index} since the last reset ({r.history.resets} resets), "
+                f"history {kib:,.0f} KiB")
+
     # -- viewport and camera -----------------------------------------------------------------
 
     def viewport(self) -> tuple[int, int, int, int]:
@@ -307,6 +328,7 @@ class DemoSession:
                             fov=self.orbit.fov, direction=tuple(self.orbit.direction),
                             up=tuple(self.orbit.up))
         self.orbit = Orbit.from_camera(fitted)
+        self.renderer.reset_history()  # a cut
 
     def hotkey(self, key: str, shift: bool) -> bool:
         """Run the action bound to `key` (a moderngl-window key name); whether there was one."""
