@@ -180,15 +180,16 @@ def motion_table(result: MotionComparison) -> Table:
         title=f"{escape(result.scene)} {result.size[0]}x{result.size[1]} in motion: "
         f"{result.sequence.describe()} (radius {s.radius:g}, {s.spp} spp per frame)",
         caption="MAE: mean over the frames of each frame's MAE (last: the last frame's); "
-        "flicker: RMS change of the error at a surface point between frames (after the "
-        "first 8); ghosting: MAE on pixels disoccluded in the last 4 frames; lag: frames "
-        "after the cut until the MAE is within 10 % of its settled level.")
+        "flicker: RMS change of A at a surface point between frames (after the first 8; no "
+        "reference in it); temporal: the same of the error A - reference (its floor: the "
+        "reference's noise); ghosting: MAE on pixels disoccluded in the last 4 frames; lag: "
+        "frames after the cut until a frame's MAE is within 10 % of the later frames' mean.")
     table.add_column("effect", style="bold", no_wrap=True)
-    for column in ("MAE", "last", "flicker", "ghosting", "lag"):
+    for column in ("MAE", "last", "flicker", "temporal", "ghosting", "lag"):
         table.add_column(column, justify="right")
     for label, m in result.scores.items():
         table.add_row(escape(label), _fmt(m["mean_mae"]), _fmt(m["mae"][-1]),
-                      _fmt(m["flicker"]), _fmt(m["ghosting"]),
+                      _fmt(m["flicker"]), _fmt(m["temporal_error"]), _fmt(m["ghosting"]),
                       "-" if m["lag"] is None else str(m["lag"]))
     return table
 

@@ -10,15 +10,23 @@ the camera and skinned or morphed surfaces alike. With e = A - R:
 
   * ``mae``: the MAE of each frame over its scored pixels; ``mean_mae`` their mean.
   * ``flicker``: the RMS over frames k >= `settle` and their pixels visible in both frames (all
-    four bilinear neighbours of q scored and at the point's depth) of e_k(p) - bilinear(e_k-1, q):
-    the change of the error at a surface point from one frame to the next (0 for an error that
-    stays on the surface, a fixed bias; large for noise that changes every frame).
+    four bilinear neighbours of q scored and at the point's depth) of A_k(p) - bilinear(A_k-1, q):
+    how much the effect's value at a surface point changes from one frame to the next. The true
+    AO of a point does not depend on the view, so under camera motion all of it is the effect's
+    (noise that moves with the screen, a tile that crawls); a deforming model's own change over
+    one frame is in it too (small at 24 fps). No reference enters: no reference noise either.
+  * ``temporal_error``: the same with the error, e_k(p) - bilinear(e_k-1, q) (engine/reference/
+    temporal.py's measure, reprojected by the motion vectors): 0 for an error that stays on the
+    surface; it carries the per-frame reference's own noise (about √2 x its standard error) as
+    a floor common to every effect.
   * ``ghosting``: the MAE over the pixels disoccluded in this frame or the `GHOST_FRAMES` - 1
     frames before (a pixel not visible in the previous frame has age 0; a visible one its
     previous position's age + 1; frame 0, a cut, counts as old): where a temporal filter has no
     history yet, or smears an old surface's history over a new one.
-  * ``lag``: the frames after the cut (frame 0) until the MAE first comes within
-    `SETTLE_MARGIN` of its settled level (the mean over the last third of the frames).
+  * ``lag``: the frames after the cut (frame 0) until the MAE of a frame first comes within
+    `SETTLE_MARGIN` of the mean MAE of the frames after it: how long an effect needs to settle
+    after a cut (the view drifting along the sequence changes that mean slowly, a history
+    filling up quickly).
 """
 
 from __future__ import annotations
@@ -94,15 +102,16 @@ def bilinear(image: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndarray:
 
 def sequence_scores(frames: Sequence[Frame], settle: int = 8) -> dict:
     """The scores of the module docstring for one effect's frames: ``mae`` (per frame),
-    ``mean_mae``, ``flicker``, ``ghosting`` (and ``ghost_pixels``, how many it averages) and
-    ``lag``. `settle`: the first frame of the flicker (frames after the cut converge; the lag
-    measures that), lowered to 1 for short sequences."""
+    ``mean_mae``, ``flicker``, ``temporal_error``, ``ghosting`` (and ``ghost_pixels``, how many
+    it averages) and ``lag``. `settle`: the first frame of the flicker (frames after the cut
+    converge; the lag measures that), lowered to 1 for short sequences."""
     mae = []
     for f in frames:
         e = np.abs(f.estimate.astype(np.float64) - f.reference)[f.scored]
         mae.append(float(e.mean()) if e.size else float("nan"))
     settle = settle if len(frames) >= 2 * settle else 1
     flicker_sum, flicker_n = 0.0, 0
+    temporal_sum = 0.0
     ghost_sum, ghost_n = 0.0, 0
     age = np.full(frames[0].depth.shape, OLD, dtype=np.int64) if frames else None
     for k in range(1, len(frames)):
@@ -112,7 +121,10 @@ def sequence_scores(frames: Sequence[Frame], settle: int = 8) -> dict:
         if k >= settle and both.any():
             e_prev = prev.estimate.astype(np.float64) - prev.reference
             d = e_now[both] - bilinear(e_prev, row[both], col[both])
-            flicker_sum += float(np.sum(d * d))
+            temporal_sum += float(np.sum(d * d))
+            a = f.estimate[both].astype(np.float64) - bilinear(
+                prev.estimate.astype(np.float64), row[both], col[both])
+            flicker_sum += float(np.sum(a * a))
             flicker_n += d.size
         assert age is not None
         h, w = f.depth.shape
@@ -123,9 +135,10 @@ def sequence_scores(frames: Sequence[Frame], settle: int = 8) -> dict:
         ghost_sum += float(np.abs(e_now[ghost]).sum())
         ghost_n += int(ghost.sum())
     finite = [m for m in mae if math.isfinite(m)]
-    settled = float(np.mean(finite[-max(1, len(finite) // 3):])) if finite else float("nan")
-    lag = next((k for k, m in enumerate(mae) if m <= SETTLE_MARGIN * settled), None)
+    lag = next((k for k in range(len(mae) - 1)
+                if mae[k] <= SETTLE_MARGIN * float(np.mean(mae[k + 1:]))), None)
     return {"mae": mae, "mean_mae": float(np.mean(finite)) if finite else None,
             "flicker": math.sqrt(flicker_sum / flicker_n) if flicker_n else None,
+            "temporal_error": math.sqrt(temporal_sum / flicker_n) if flicker_n else None,
             "ghosting": ghost_sum / ghost_n if ghost_n else None, "ghost_pixels": ghost_n,
-            "lag": lag, "settled_mae": settled}
+            "lag": lag}

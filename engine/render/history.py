@@ -67,8 +67,8 @@ class HistoryStore:
             entry = None
         if entry is None:
             alloc = self.pool.allocator
-            entry = _History(desc, tuple(size),
-                             [alloc.create_texture(desc, tuple(size)) for _ in range(2)])
+            size = (int(size[0]), int(size[1]))
+            entry = _History(desc, size, [alloc.create_texture(desc, size) for _ in range(2)])
             self._entries[name] = entry
         return entry
 
