@@ -228,12 +228,15 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                 walls, pool_bytes: int) -> EffectRun:
     """What a variant's declarations say it costs: its own passes (with the blur and the
     curvature pass added on its behalf), the passes it changes (the G-buffer, when it asks for
-    extra targets) and the passes that consume its output (the composite)."""
+    extra targets or its accumulation for motion vectors) and the passes that consume its
+    output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
+    if getattr(params, "accumulate", False):  # the recipe has the G-buffer write its motion
+        extras.add("motion")
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
     ao_resources |= extras
@@ -241,6 +244,9 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                       and p.name not in changed and ao_resources & set(p.reads.values()))
     textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
                 for res, desc in compiled.descs.items()}
+    # a history resource (engine/render/history.py) is two textures: last frame's and this one's
+    textures.update({res: (f"2 x {desc.describe(size)}", 2 * desc.nbytes(desc.resolve(size)))
+                     for res, desc in compiled.history.items()})
     return EffectRun(
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,
