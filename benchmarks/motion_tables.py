@@ -36,7 +36,7 @@ def table(doc: dict, name: str) -> str:
     for label, m in doc["effects"].items():
         lag = "-" if m["lag"] is None else str(m["lag"])
         lines.append(f"| `{label}` | {_f(m['mean_mae'])} | {_f(m['mae'][-1])} | "
-                     f"{_f(m['flicker'])} | {_f(m['temporal_error'])} | {_f(m['ghosting'])} | "
+                     f"{_f(m['flicker'])} | {_f(m.get('temporal_error'))} | {_f(m['ghosting'])} | "
                      f"{lag} |")
     return "\n".join(lines)
 
