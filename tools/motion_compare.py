@@ -197,6 +197,8 @@ def motion_table(result: MotionComparison) -> Table:
 def write_error_gif(result: MotionComparison, path: Path, frame_ms: float = 125.0) -> Path:
     """An animated GIF of the signed error A - R, one column per variant, one GIF frame per
     frame (blue: too little occlusion, red: too much, ±0.25 at full colour)."""
+    from PIL import Image, ImageDraw
+
     from kurv.effects.colormaps import lookup
     from kurv.engine.output import write_gif
 
@@ -207,7 +209,9 @@ def write_error_gif(result: MotionComparison, path: Path, frame_ms: float = 125.
             e = result.errors[label][k]
             rgb = lookup("RdBu_r", np.clip(0.5 + 2.0 * e, 0.0, 1.0))
             rgb[~result.scored[k]] = 0.5
-            tiles.append((np.clip(rgb, 0, 1) * 255).astype(np.uint8))
+            tile = Image.fromarray((np.clip(rgb, 0, 1) * 255).astype(np.uint8))
+            ImageDraw.Draw(tile).text((4, 2), f"{label}  frame {k}", fill=(0, 0, 0))
+            tiles.append(np.asarray(tile))
             tiles.append(np.full((e.shape[0], 4, 3), 255, np.uint8))
         frames.append(np.concatenate(tiles[:-1], axis=1))
     path.parent.mkdir(parents=True, exist_ok=True)
