@@ -242,3 +242,35 @@ def test_compare_scores_raw_estimators_unless_asked(constant_ao, tmp_path, capsy
     assert not np.array_equal(rendered["default"], rendered["raw"])  # the blur changes it
     np.testing.assert_array_equal(np.load(folder / "ssao.npy"), rendered["raw"])
     np.testing.assert_array_equal(np.load(folder / "ssao_blur_true.npy"), rendered["default"])
+
+
+def test_compare_motion_scores_every_frame_with_and_without_accumulation(constant_ao, tmp_path,
+                                                                         capsys):
+    # A constant A on the plane (reference 0): every frame's MAE is the constant, and A does
+    # not change at any surface point, with accumulation or without.
+    out = tmp_path / "motion.json"
+    status = _compare(SCENES / "plane.toml", "--effects", "constant_ao", "--radius", "0.5",
+                      "--motion", "orbit:4:3", "--json", out, "--out", tmp_path / "gif")
+    assert status == 0
+    data = json.loads(out.read_text())
+    assert data["sequence"] == {"kind": "orbit", "frames": 4, "step": 3.0}
+    assert list(data["effects"]) == ["constant_ao", "constant_ao +acc"]
+    for scores in data["effects"].values():
+        assert scores["mae"] == pytest.approx([0.25] * 4, abs=1e-3)
+        assert scores["flicker"] == pytest.approx(0.0, abs=1e-3)
+        assert scores["temporal_error"] == pytest.approx(0.0, abs=1e-3)
+        assert scores["lag"] == 0
+    assert (tmp_path / "gif" / "motion_error.gif").exists()
+    assert "constant_ao +acc" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("orbit:1", "out of range"), ("spin:4", "orbit:FRAMES"), ("orbit:x", "whole number"),
+    ("clip:4", "needs an animated glTF model"), ("clip:4:0", "frames per second"),
+])
+def test_compare_motion_rejects_bad_sequences_in_one_line(constant_ao, tmp_path, capsys, spec,
+                                                          message):
+    out = tmp_path / "motion.json"
+    refused(_compare(SCENES / "plane.toml", "--effects", "constant_ao", "--motion", spec,
+                     "--json", out), capsys.readouterr().err, message)
+    assert not out.exists()
