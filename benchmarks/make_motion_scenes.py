@@ -6,7 +6,8 @@ The Khronos morph samples (AnimatedMorphCube, SimpleMorph) are convex or flat in
 their AO is 0 everywhere and scores nothing. `morph_fold.glb` is a square sheet (2 x 2, 48 x 48
 quads) whose one morph target folds it into a V along x = 0 (the height of each vertex rises by
 0.8 |x|) with a bump in each half, animated by a weight going 0 -> 1 -> 0 over 2 seconds
-(LINEAR): the crease's occlusion opens and closes as the sheet folds.
+(LINEAR): the crease's occlusion opens and closes as the sheet folds. `morph_fold.toml` beside
+it looks at it from above the crease, radius 0.25.
 """
 
 from __future__ import annotations
@@ -77,11 +78,29 @@ def write(path: Path) -> Path:
     return path
 
 
+SCENE = """model = "morph_fold.glb"
+size = [320, 240]
+radius = 0.25
+
+[camera]
+eye = [0.0, 2.2, 2.4]
+target = [0.0, 0.3, 0.0]
+fov = 45.0
+near = 0.05
+far = 20.0
+
+[animation]
+time = 0.0
+"""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("folder", type=Path)
     args = parser.parse_args()
     print(f"wrote {write(args.folder / 'morph_fold.glb')}")
+    (args.folder / "morph_fold.toml").write_text(SCENE)
+    print(f"wrote {args.folder / 'morph_fold.toml'}")
 
 
 if __name__ == "__main__":
