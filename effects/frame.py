@@ -9,6 +9,8 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
     gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
     temporal accumulation, if ``accumulate`` -> ao_raw (the accumulated A, and its history)
+                                             (the G-buffer writes ``motion`` for it when the
+                                             scene animates)
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
     curvature, if shown or exported and not made yet
@@ -115,7 +117,10 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
         extras.append(surface_extra(3 + len(extras)))
-    if ao_params.accumulate or "motion" in frame.exports:  # only when a pass reads them
+    # Motion vectors only when read: exported, or accumulated over a scene that moves (a
+    # static scene's accumulation computes the camera's motion from the depth itself).
+    if "motion" in frame.exports or (ao_params.accumulate and scene is not None
+                                     and scene.scene.animation is not None):
         extras.append(motion_extra(3 + len(extras)))
     buffers = frame.effect(GBuffer).add(frame, extras)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost

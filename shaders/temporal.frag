@@ -3,38 +3,41 @@
 // was not visible in the previous frame and clamped to the current neighbourhood.
 //
 // Reprojection: the point this pixel shows was at p' = gl_FragCoord.xy - motion.xy (pixels) in
-// the previous frame, at linear depth motion.z. The history is read bilinearly at p' from its
+// the previous frame, at linear depth motion.z. With MOTION_FROM_DEPTH (a static scene: only
+// the camera moves) the motion is not read from the G-buffer but computed here from the depth
+// and the previous view-projection, as engines do for static geometry; otherwise u_motion holds
+// it (camera and skinned or morphed surfaces). The history is read bilinearly at p' from its
 // four texels, each kept only if it shows the same surface: a previous depth within
-// u_depth_tolerance x the expected depth plus the depth change a pixel's step makes on a
-// surface at this slope, and a world-space normal within u_normal_cos. Kept taps are
-// renormalised; none kept (a disocclusion, or a point that was off the screen) means no history.
+// u_depth_tolerance x the expected depth plus the depth change 1.5 pixels' step makes on a
+// surface at this slope. Kept taps are renormalised; none kept (a disocclusion, or a point that
+// was off the screen) means no history.
 //
 // Blend: out = mix(history, A, alpha) with alpha = max(1 / frames, u_blend): the mean of the
 // frames so far until 1 / frames reaches the declared blend factor, then an exponential moving
 // average (the current frame's weight u_blend). frames (1 .. 255) is kept in the history's y.
 // Without a valid history alpha = 1: the output is the current A, bit for bit.
-// Clamping (CLAMP 1): the history is first clamped to [min, max] of the current A over the 3x3
-// neighbourhood (pixels with geometry), which bounds ghosting where the AO changed.
+// Clamping (CLAMP 1): the history is first clamped to [min, max] of the current A over the
+// 3x3 pixels around this one (the background's 0 included), which bounds ghosting where the AO
+// changed.
 //
-// Inputs: u_ao (current A), u_normal (view-space normal, linear depth in w), u_motion,
-//   u_history (previous (A, frames)), u_history_geometry (previous world normal, linear depth),
-//   u_history_valid (0: no previous frame), u_blend, u_depth_tolerance, u_normal_cos.
-// Outputs: 0 = (A, frames), the new history and this frame's AO; 1 = (world normal, linear
-//   depth), the next frame's u_history_geometry. Depth-tested: the background keeps 0.
+// Inputs: u_ao (current A), u_normal (view-space normal, linear depth in w), u_motion (unless
+//   MOTION_FROM_DEPTH), u_history (previous (A, frames, linear depth)), u_history_valid (0: no
+//   previous frame), u_blend, u_depth_tolerance.
+// Output: (A, frames, linear depth, 0): the new history and, in x, this frame's AO.
+//   Depth-tested: the background keeps 0.
 #include "lib/frame.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_normal;
+#if MOTION_FROM_DEPTH == 0
 uniform sampler2D u_motion;
+#endif
 uniform sampler2D u_history;
-uniform sampler2D u_history_geometry;
 uniform float u_history_valid;
 uniform float u_blend;
 uniform float u_depth_tolerance;
-uniform float u_normal_cos;
 
-layout(location = 0) out vec2 out_history;
-layout(location = 1) out vec4 out_geometry;
+out vec4 out_history;
 
 const float MAX_FRAMES = 255.0;
 const float MAX_SLOPE = 8.0;  // tan of the steepest slope whose depth change a tap may have
@@ -43,62 +46,64 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 normal_depth = texelFetch(u_normal, px, 0);
     float d = normal_depth.w;
-    vec3 n_view = normalize(normal_depth.xyz);
-    vec3 n_world = mat3(u_inv_view) * n_view;
     float a = texelFetch(u_ao, px, 0).r;
-    out_geometry = vec4(n_world, d);
 
     vec2 history = vec2(0.0);
     float weight = 0.0;
     if (u_history_valid > 0.5) {
+        vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, d);
+#if MOTION_FROM_DEPTH == 1
+        vec4 prev_clip = u_prev_view_proj * (u_inv_view * vec4(p, 1.0));
+        vec2 prev_px = (prev_clip.xy / prev_clip.w * 0.5 + 0.5) * u_viewport.xy;
+        float prev_d = prev_clip.w;
+#else
         vec4 motion = texelFetch(u_motion, px, 0);
-        vec2 prev = gl_FragCoord.xy - motion.xy - 0.5;  // in texel-index coordinates
+        vec2 prev_px = gl_FragCoord.xy - motion.xy;
         float prev_d = motion.z;
+#endif
+        vec2 prev = prev_px - 0.5;  // in texel-index coordinates
         // The depth change of one pixel's step on this surface: d / focal x tan(slope).
-        vec3 v = -normalize(view_position(gl_FragCoord.xy * u_viewport.zw, d));
-        float cos_v = clamp(abs(dot(n_view, v)), 1e-3, 1.0);
+        vec3 v = -normalize(p);
+        float cos_v = clamp(abs(dot(normalize(normal_depth.xyz), v)), 1e-3, 1.0);
         float tan_v = min(sqrt(1.0 - cos_v * cos_v) / cos_v, MAX_SLOPE);
         float tolerance = prev_d * (u_depth_tolerance + 1.5 * tan_v / u_clip.z);
         ivec2 base = ivec2(floor(prev));
         vec2 f = prev - vec2(base);
         for (int j = 0; j < 2; ++j) {
             for (int i = 0; i < 2; ++i) {
+                float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
                 ivec2 tap = base + ivec2(i, j);
-                if (any(lessThan(tap, ivec2(0))) || any(greaterThanEqual(tap, ivec2(u_viewport.xy)))) {
+                if (w <= 0.0 || any(lessThan(tap, ivec2(0)))
+                        || any(greaterThanEqual(tap, ivec2(u_viewport.xy)))) {
                     continue;
                 }
-                vec4 g = texelFetch(u_history_geometry, tap, 0);
-                bool same = g.w > 0.0 && abs(g.w - prev_d) <= tolerance
-                    && dot(g.xyz, n_world) >= u_normal_cos * length(g.xyz);
-                float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
-                if (same && w > 0.0) {
-                    history += w * texelFetch(u_history, tap, 0).rg;
+                vec3 h = texelFetch(u_history, tap, 0).xyz;
+                if (h.z > 0.0 && abs(h.z - prev_d) <= tolerance) {
+                    history += w * h.xy;
                     weight += w;
                 }
             }
         }
     }
     if (weight < 1e-3) {
-        out_history = vec2(a, 1.0);  // no history: this frame alone
+        out_history = vec4(a, 1.0, d, 0.0);  // no history: this frame alone
         return;
     }
     history /= weight;
     float h = history.x;
 #if CLAMP == 1
+    ivec2 last = ivec2(u_viewport.xy) - 1;
     float lo = a, hi = a;
     for (int j = -1; j <= 1; ++j) {
         for (int i = -1; i <= 1; ++i) {
-            ivec2 q = clamp(px + ivec2(i, j), ivec2(0), ivec2(u_viewport.xy) - 1);
-            if (texelFetch(u_normal, q, 0).w > 0.0) {
-                float aq = texelFetch(u_ao, q, 0).r;
-                lo = min(lo, aq);
-                hi = max(hi, aq);
-            }
+            float aq = texelFetch(u_ao, clamp(px + ivec2(i, j), ivec2(0), last), 0).r;
+            lo = min(lo, aq);
+            hi = max(hi, aq);
         }
     }
     h = clamp(h, lo, hi);
 #endif
     float frames = min(floor(history.y + 0.5) + 1.0, MAX_FRAMES);
     float alpha = max(1.0 / frames, u_blend);
-    out_history = vec2(mix(h, a, alpha), frames);
+    out_history = vec4(mix(h, a, alpha), frames, d, 0.0);
 }

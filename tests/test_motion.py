@@ -278,6 +278,30 @@ def test_a_static_scene_under_camera_motion_reprojects_the_previous_ao(offscreen
     np.testing.assert_allclose(history[mask], expected[mask], atol=3e-3)
 
 
+def test_the_cameras_motion_from_the_depth_is_the_g_buffers(offscreen, gl):
+    # A static scene's accumulation computes the camera's motion itself (MOTION_FROM_DEPTH);
+    # exporting the motion makes the G-buffer write it and the pass read it instead.
+    scene = _scene("default.toml")
+    effect = "gtao"
+    a = scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
+    results = []
+    for exports in ((), ("motion",)):
+        offscreen.configure(scene, size=SIZE, effect=effect, camera=a,
+                            overrides=_accumulating(effect, slices=1, steps=2))
+        offscreen.reset_history()
+        for k in range(4):
+            offscreen.camera = _turned(a, 2.0 * k)
+            out = offscreen.render(exports=("ao_raw", *exports)).arrays["ao_raw"]
+        passes = [p.name for p in offscreen.renderer.last_graph.passes]
+        results.append(out)
+        assert "temporal" in passes
+    # the two motions differ by float rounding only; a tap on the edge of the depth test may
+    # flip, so compare the bulk
+    differ = np.abs(results[0] - results[1]) > 2e-3
+    assert differ.mean() < 0.002
+    assert np.abs(results[0] - results[1]).max() < 0.5
+
+
 def test_a_newly_uncovered_pixel_takes_the_current_value(offscreen, gl, tmp_path):
     # The dragon turned 12 degrees: its nearer parts uncover farther ones.
     scene = _scene("default.toml")

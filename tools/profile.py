@@ -235,7 +235,7 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
-    if getattr(params, "accumulate", False):  # the recipe has the G-buffer write its motion
+    if getattr(params, "accumulate", False):  # an animated scene's G-buffer writes motion
         extras.add("motion")
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
