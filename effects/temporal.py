@@ -2,7 +2,7 @@
 sampling effects (XeGTAO, the GTAO paper and HBAO+ expect it, with the noise turned per frame).
 
 An AO effect with ``accumulate`` on (effects/base.AOParams) gets this pass after its own: it
-reads the effect's ``ao_raw``, the G-buffer's normal and depth, the motion vectors and one
+reads the effect's ``ao_raw``, the G-buffer's depth, the motion vectors and one
 history resource of the render graph (engine/render/history.py) kept per AO effect: the
 accumulated (A, frames) and the linear depth it was made at. What it writes is both this
 frame's AO (the new ``ao_raw``, which the blur or denoiser then smooths as before) and next
@@ -48,9 +48,9 @@ class TemporalParams:
                         "neighbourhood (bounds ghosting; off: the history is trusted)")
     depth_tolerance: float = param(0.01, 0.0, 1.0, unit="x depth",
                                    doc="How far the previous depth may differ from where the "
-                                   "point was, as a fraction of its depth (plus 1.5 pixels' "
-                                   "step on the slope), before the history counts as another "
-                                   "surface")
+                                   "point was, as a fraction of its depth (plus 1.5 x one "
+                                   "pixel's depth change there), before the history counts "
+                                   "as another surface")
 
 
 def history_name(effect: str) -> str:
@@ -68,14 +68,14 @@ class TemporalAccumulation(Effect):
 
     def add(self, frame: Frame, effect: str, buffers: Mapping[str, str]) -> str:
         """Accumulate `buffers["ao_raw"]` of AO effect `effect`, guided by the G-buffer's
-        ``normal`` and its ``motion`` when it wrote one (else the camera's motion from the
+        ``depth`` and its ``motion`` when it wrote one (else the camera's motion from the
         depth); the resource holding the result (A in its x)."""
         p = frame.params(self)
         name = history_name(effect)
         previous = frame.graph.add_history(name, HISTORY)
         from_depth = "motion" not in buffers
         program = self.program("temporal.frag", p, MOTION_FROM_DEPTH=int(from_depth))
-        reads = {"u_ao": buffers["ao_raw"], "u_normal": buffers["normal"],
+        reads = {"u_ao": buffers["ao_raw"], "u_depth": buffers["depth"],
                  "u_history": previous}
         if not from_depth:
             reads["u_motion"] = buffers["motion"]

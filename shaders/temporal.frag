@@ -8,9 +8,10 @@
 // and the previous view-projection, as engines do for static geometry; otherwise u_motion holds
 // it (camera and skinned or morphed surfaces). The history is read bilinearly at p' from its
 // four texels, each kept only if it shows the same surface: a previous depth within
-// u_depth_tolerance x the expected depth plus the depth change 1.5 pixels' step makes on a
-// surface at this slope. Kept taps are renormalised; none kept (a disocclusion, or a point that
-// was off the screen) means no history.
+// u_depth_tolerance x the expected depth plus 1.5 x the depth change of one pixel's step here
+// (the larger screen derivative of the depth, capped at a slope of MAX_SLOPE). Kept taps are
+// renormalised; none kept (a disocclusion, or a point that was off the screen) means no
+// history.
 //
 // Blend: out = mix(history, A, alpha) with alpha = max(1 / frames, u_blend): the mean of the
 // frames so far until 1 / frames reaches the declared blend factor, then an exponential moving
@@ -20,7 +21,7 @@
 // 3x3 pixels around this one (the background's 0 included), which bounds ghosting where the AO
 // changed.
 //
-// Inputs: u_ao (current A), u_normal (view-space normal, linear depth in w), u_motion (unless
+// Inputs: u_ao (current A), u_depth (linear depth), u_motion (unless
 //   MOTION_FROM_DEPTH), u_history (previous (A, frames, linear depth)), u_history_valid (0: no
 //   previous frame), u_blend, u_depth_tolerance.
 // Output: (A, frames, linear depth, 0): the new history and, in x, this frame's AO.
@@ -28,7 +29,7 @@
 #include "lib/frame.glsl"
 
 uniform sampler2D u_ao;
-uniform sampler2D u_normal;
+uniform sampler2D u_depth;
 #if MOTION_FROM_DEPTH == 0
 uniform sampler2D u_motion;
 #endif
@@ -44,9 +45,11 @@ const float MAX_SLOPE = 8.0;  // tan of the steepest slope whose depth change a 
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    vec4 normal_depth = texelFetch(u_normal, px, 0);
-    float d = normal_depth.w;
+    float d = texelFetch(u_depth, px, 0).r;
     float a = texelFetch(u_ao, px, 0).r;
+    // The depth change of one pixel's step on this surface (a 2x2 quad's derivative: on a
+    // silhouette it is that of the depth step, hence the cap).
+    float step_d = min(max(abs(dFdx(d)), abs(dFdy(d))), MAX_SLOPE * d / u_clip.z);
 
     vec2 history = vec2(0.0);
     float weight = 0.0;
@@ -62,11 +65,7 @@ void main() {
         float prev_d = motion.z;
 #endif
         vec2 prev = prev_px - 0.5;  // in texel-index coordinates
-        // The depth change of one pixel's step on this surface: d / focal x tan(slope).
-        vec3 v = -normalize(p);
-        float cos_v = clamp(abs(dot(normalize(normal_depth.xyz), v)), 1e-3, 1.0);
-        float tan_v = min(sqrt(1.0 - cos_v * cos_v) / cos_v, MAX_SLOPE);
-        float tolerance = prev_d * (u_depth_tolerance + 1.5 * tan_v / u_clip.z);
+        float tolerance = prev_d * u_depth_tolerance + 1.5 * step_d * prev_d / d;
         ivec2 base = ivec2(floor(prev));
         vec2 f = prev - vec2(base);
         for (int j = 0; j < 2; ++j) {
