@@ -13,9 +13,10 @@ and skinned or morphed surfaces alike); in a static one, as engines do for stati
 the camera's motion computed in this pass from the depth and the previous view-projection, so
 the G-buffer draws no extra target (the ``MOTION_FROM_DEPTH`` variant).
 
-Per pixel (shaders/temporal.frag has the maths): the history is reprojected, each of its four
-bilinear taps is kept only where the previous frame saw the same surface (a depth test with a
-slope allowance: a disoccluded pixel takes the current value alone), clamped to the range of
+Per pixel (shaders/temporal.frag has the maths): the history is reprojected and read through
+the bilinear filter, and kept only where the previous frame saw the same surface (a depth test
+with a slope allowance on the filtered depth: a disoccluded pixel takes the current value
+alone), clamped to the range of
 the current A over the 3x3 pixels around it (``clamp``), and blended with weight
 max(1 / frames, ``blend``) for the current frame. After a reset (a camera cut, a new scene, a
 resize) the output is the current frame's A unchanged.
@@ -33,7 +34,8 @@ from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 from kurv.engine.render.uniforms import set_uniforms
 
-HISTORY = TextureDesc(4, "f2")  # (A, frames accumulated, the linear depth it was made at, 0)
+# (A, frames accumulated, the linear depth it was made at, 0), read through the bilinear filter
+HISTORY = TextureDesc(4, "f2", filter="linear")
 
 
 @dataclass(frozen=True)

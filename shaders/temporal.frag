@@ -6,12 +6,13 @@
 // the previous frame, at linear depth motion.z. With MOTION_FROM_DEPTH (a static scene: only
 // the camera moves) the motion is not read from the G-buffer but computed here from the depth
 // and the previous view-projection, as engines do for static geometry; otherwise u_motion holds
-// it (camera and skinned or morphed surfaces). The history is read bilinearly at p' from its
-// four texels, each kept only if it shows the same surface: a previous depth within
+// it (camera and skinned or morphed surfaces). The history is read at p' with the texture
+// unit's bilinear filter (one fetch: A, frames and the depth they were made at, each filtered)
+// and kept only if it shows the same surface: the filtered previous depth within
 // u_depth_tolerance x the expected depth plus 1.5 x the depth change of one pixel's step here
-// (the larger screen derivative of the depth, capped at a slope of MAX_SLOPE). Kept taps are
-// renormalised; none kept (a disocclusion, or a point that was off the screen) means no
-// history.
+// (the larger screen derivative of the depth, capped at a slope of MAX_SLOPE). Next to a depth
+// step the filter mixes the two surfaces' depths, so the history is rejected there too; a
+// disocclusion, or a point that was off the screen, has none.
 //
 // Blend: out = mix(history, A, alpha) with alpha = max(1 / frames, u_blend): the mean of the
 // frames so far until 1 / frames reaches the declared blend factor, then an exponential moving
@@ -52,7 +53,7 @@ void main() {
     float step_d = min(max(abs(dFdx(d)), abs(dFdy(d))), MAX_SLOPE * d / u_clip.z);
 
     vec2 history = vec2(0.0);
-    float weight = 0.0;
+    bool kept = false;
     if (u_history_valid > 0.5) {
         vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, d);
 #if MOTION_FROM_DEPTH == 1
@@ -64,31 +65,19 @@ void main() {
         vec2 prev_px = gl_FragCoord.xy - motion.xy;
         float prev_d = motion.z;
 #endif
-        vec2 prev = prev_px - 0.5;  // in texel-index coordinates
         float tolerance = prev_d * u_depth_tolerance + 1.5 * step_d * prev_d / d;
-        ivec2 base = ivec2(floor(prev));
-        vec2 f = prev - vec2(base);
-        for (int j = 0; j < 2; ++j) {
-            for (int i = 0; i < 2; ++i) {
-                float w = (i == 1 ? f.x : 1.0 - f.x) * (j == 1 ? f.y : 1.0 - f.y);
-                ivec2 tap = base + ivec2(i, j);
-                if (w <= 0.0 || any(lessThan(tap, ivec2(0)))
-                        || any(greaterThanEqual(tap, ivec2(u_viewport.xy)))) {
-                    continue;
-                }
-                vec3 h = texelFetch(u_history, tap, 0).xyz;
-                if (h.z > 0.0 && abs(h.z - prev_d) <= tolerance) {
-                    history += w * h.xy;
-                    weight += w;
-                }
-            }
+        // on the screen: the centres of the border texels (the filter would clamp beyond)
+        if (all(greaterThanEqual(prev_px, vec2(0.5)))
+                && all(lessThanEqual(prev_px, u_viewport.xy - 0.5))) {
+            vec3 h = texture(u_history, prev_px * u_viewport.zw).xyz;
+            kept = abs(h.z - prev_d) <= tolerance;
+            history = h.xy;
         }
     }
-    if (weight < 1e-3) {
+    if (!kept) {
         out_history = vec4(a, 1.0, d, 0.0);  // no history: this frame alone
         return;
     }
-    history /= weight;
     float h = history.x;
 #if CLAMP == 1
     ivec2 last = ivec2(u_viewport.xy) - 1;
