@@ -241,7 +241,6 @@ class Panel:
             if imgui.button("Reset history (C)"):
                 s.reset_history()
             _record(self.rects, "reset_history")
-            imgui.same_line()
             imgui.text_disabled(s.history_status)
         chosen = combo("view (V)", s.view_names, s.view, key="view", rects=self.rects)
         if chosen:

@@ -302,9 +302,8 @@ class DemoSession:
     def history_status(self) -> str:
         """The frame counter and the history's memory, as the panel shows them."""
         r = self.renderer
-        kib = r.history.allocated_bytes / 1024
-        return (f"frame {r.frame_index} since the last reset ({r.history.resets} resets), "
-                f"history {kib:,.0f} KiB")
+        mib = r.history.allocated_bytes / 2**20
+        return f"frame {r.frame_index} since reset ({r.history.resets} resets), {mib:.1f} MiB"
 
     # -- viewport and camera -----------------------------------------------------------------
 
