@@ -116,9 +116,10 @@ class Renderer:
         view = camera.view_matrix()
         proj = camera.projection(size[0] / size[1])
         radius, depth_range = self.scene_extent(camera)
-        if self._prev_size is not None and tuple(size) != self._prev_size:
+        pixels = (int(size[0]), int(size[1]))
+        if self._prev_size is not None and pixels != self._prev_size:
             self.reset_history()  # a resize: last frame's pixels are not this frame's
-        self._prev_size = tuple(size)
+        self._prev_size = pixels
         if self.scene is not None:
             self.scene.begin_frame()  # the pose drawn last frame becomes the previous pose
             if self.frame_index == 0:
@@ -131,7 +132,7 @@ class Renderer:
         self.profiler.end_frame()
         self.pool.end_frame()
         self.history.end_frame()
-        self._prev_view_proj = proj * view
+        self._prev_view_proj = cast(glm.mat4, proj * view)  # pyglm's stub: a union
         self.frame_index += 1
         self.last_graph = graph
         return {name: textures[graph.buffers[name]] for name in exports}
