@@ -14,6 +14,9 @@ import argparse
 import json
 from pathlib import Path
 
+from kurv.engine.reference.sequence import relative_lag
+from kurv.tools.motion_compare import ACCUMULATED
+
 TARGET_FRAMES = 8  # the issue: within 10 % after at most 8 frames
 TARGET_MARGIN = 1.1
 HIGH = "gtao"  # GTAO's default preset is XeGTAO's high
@@ -33,8 +36,14 @@ def table(doc: dict, name: str) -> str:
              f"{doc['radius']:.3g}, reference {doc['spp']} spp per frame", "",
              "| effect | MAE | last frame | flicker | temporal error | ghosting | lag (frames) |",
              "|---|---|---|---|---|---|---|"]
-    for label, m in doc["effects"].items():
+    effects = doc["effects"]
+    for label, m in effects.items():
         lag = "-" if m["lag"] is None else str(m["lag"])
+        twin = effects.get(label.removesuffix(ACCUMULATED))
+        if label.endswith(ACCUMULATED) and twin is not None:  # as kurv compare reports it now
+            lag = str(relative_lag(m["mae"], twin["mae"]))
+        elif label + ACCUMULATED in effects:
+            lag = "0"
         lines.append(f"| `{label}` | {_f(m['mean_mae'])} | {_f(m['mae'][-1])} | "
                      f"{_f(m['flicker'])} | {_f(m.get('temporal_error'))} | {_f(m['ghosting'])} | "
                      f"{lag} |")

@@ -64,3 +64,12 @@ def test_lag_counts_the_frames_until_the_error_settles():
     scores = sequence_scores(_sliding(len(levels), lambda k: np.full((H, W), levels[k])))
     assert scores["mae"] == pytest.approx(levels)
     assert scores["lag"] == 3  # 0.12 is 20 % above the later frames' 0.1
+
+
+def test_an_accumulations_lag_is_net_of_the_views_drift():
+    from kurv.engine.reference.sequence import relative_lag
+
+    drift = [0.10 - 0.002 * k for k in range(12)]  # the view changes the error slowly
+    filling = [d * (1.0 if k == 0 else 0.8 if k == 1 else 0.6) for k, d in enumerate(drift)]
+    assert relative_lag(drift, drift) == 0
+    assert relative_lag(filling, drift) == 2  # 0.8 is a third above the later ratio 0.6

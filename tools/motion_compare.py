@@ -8,7 +8,9 @@ frame costs the rays of a still). Each variant renders the whole sequence after 
 history: frame 0 is what a camera cut shows), and is scored by engine/reference/sequence.py:
 MAE per frame and over time, flicker, ghosting after disocclusions and the lag after the cut.
 A variant that does not set ``accumulate`` runs twice, without and with temporal accumulation
-(labelled ``+acc``), so the table says for each effect what accumulation buys and costs.
+(labelled ``+acc``), so the table says for each effect what accumulation buys and costs; the
+``+acc`` run's lag is measured on its MAE relative to its twin's (the view and the pose change
+both alike), and the twin, which has no history, has lag 0.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from kurv.engine.errors import KurvError
 from kurv.engine.params import Override
 from kurv.engine.reference.reference_ao import ReferenceSettings
 from kurv.engine.reference.regions import classify
-from kurv.engine.reference.sequence import Frame, sequence_scores
+from kurv.engine.reference.sequence import Frame, relative_lag, sequence_scores
 from kurv.engine.reference.temporal import orbit_cameras
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
@@ -167,6 +169,12 @@ def compare_motion(offscreen: OffscreenRenderer, scene: SceneFile, variants: lis
                                     arrays["motion"]))
             result.scores[v.name] = sequence_scores(frames)
             result.errors[v.name] = [f.estimate - f.reference for f in frames]
+        for v in variants:  # an accumulating twin's lag, net of the view's and pose's drift
+            twin = result.scores.get(v.name.removesuffix(ACCUMULATED))
+            if v.name.endswith(ACCUMULATED) and twin is not None:
+                scores = result.scores[v.name]
+                scores["lag"] = relative_lag(scores["mae"], twin["mae"])
+                twin["lag"] = 0  # no history: nothing to fill after the cut
     finally:
         model.set_pose(*scene.pose(model, None))
         offscreen.camera = start
@@ -183,7 +191,8 @@ def motion_table(result: MotionComparison) -> Table:
         "flicker: RMS change of A at a surface point between frames (after the first 8; no "
         "reference in it); temporal: the same of the error A - reference (its floor: the "
         "reference's noise); ghosting: MAE on pixels disoccluded in the last 4 frames; lag: "
-        "frames after the cut until a frame's MAE is within 10 % of the later frames' mean.")
+        "frames after the cut until a frame's MAE (an accumulating one's: relative to the same "
+        "effect's without accumulation) is within 10 % of the later frames' mean.")
     table.add_column("effect", style="bold", no_wrap=True)
     for column in ("MAE", "last", "flicker", "temporal", "ghosting", "lag"):
         table.add_column(column, justify="right")

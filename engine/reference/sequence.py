@@ -25,8 +25,9 @@ the camera and skinned or morphed surfaces alike. With e = A - R:
     history yet, or smears an old surface's history over a new one.
   * ``lag``: the frames after the cut (frame 0) until the MAE of a frame first comes within
     `SETTLE_MARGIN` of the mean MAE of the frames after it: how long an effect needs to settle
-    after a cut (the view drifting along the sequence changes that mean slowly, a history
-    filling up quickly).
+    after a cut. Along a sequence the view or the pose changes the error too; `settling` takes
+    that out by measuring an accumulating effect's MAE relative to the same effect's without
+    accumulation, frame by frame.
 """
 
 from __future__ import annotations
@@ -100,6 +101,19 @@ def bilinear(image: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndarray:
     return top * (1 - fr) + bottom * fr
 
 
+def settling(mae: Sequence[float]) -> int | None:
+    """The first frame whose value is within `SETTLE_MARGIN` of the mean of the frames after it
+    (None for fewer than two frames or none such)."""
+    return next((k for k in range(len(mae) - 1)
+                 if mae[k] <= SETTLE_MARGIN * float(np.mean(mae[k + 1:]))), None)
+
+
+def relative_lag(mae: Sequence[float], without: Sequence[float]) -> int | None:
+    """The lag of an accumulating effect whose MAE per frame is `mae`, against the same
+    effect's MAE `without` accumulation on the same frames: `settling` of their ratio."""
+    return settling([m / w if w > 0 else 1.0 for m, w in zip(mae, without, strict=True)])
+
+
 def sequence_scores(frames: Sequence[Frame], settle: int = 8) -> dict:
     """The scores of the module docstring for one effect's frames: ``mae`` (per frame),
     ``mean_mae``, ``flicker``, ``temporal_error``, ``ghosting`` (and ``ghost_pixels``, how many
@@ -135,8 +149,7 @@ def sequence_scores(frames: Sequence[Frame], settle: int = 8) -> dict:
         ghost_sum += float(np.abs(e_now[ghost]).sum())
         ghost_n += int(ghost.sum())
     finite = [m for m in mae if math.isfinite(m)]
-    lag = next((k for k in range(len(mae) - 1)
-                if mae[k] <= SETTLE_MARGIN * float(np.mean(mae[k + 1:]))), None)
+    lag = settling(mae)
     return {"mae": mae, "mean_mae": float(np.mean(finite)) if finite else None,
             "flicker": math.sqrt(flicker_sum / flicker_n) if flicker_n else None,
             "temporal_error": math.sqrt(temporal_sum / flicker_n) if flicker_n else None,
