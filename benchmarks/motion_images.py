@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
 from kurv.engine.params import Override
 from kurv.engine.reference.reference_ao import ReferenceSettings
 from kurv.engine.reference.temporal import orbit_cameras
@@ -60,7 +60,7 @@ def side_by_side(images: list[np.ndarray]) -> np.ndarray:
 
 
 def cesium(r: OffscreenRenderer) -> np.ndarray:
-    scene = SceneFile.load(REPO / "scenes" / "cesium_man.toml", pipeline())
+    scene = SceneFile.load(REPO / "scenes" / "cesium_man.toml", default_config())
     r.configure(scene, size=SIZE, time=0.5 - 1 / 24)
     r.reset_history()
     r.render()
@@ -70,7 +70,7 @@ def cesium(r: OffscreenRenderer) -> np.ndarray:
 
 
 def accumulation(r: OffscreenRenderer) -> np.ndarray:
-    scene = SceneFile.load(REPO / "scenes" / "default.toml", pipeline())
+    scene = SceneFile.load(REPO / "scenes" / "default.toml", default_config())
     r.configure(scene, size=SIZE)
     cameras = orbit_cameras(r.camera, 9, 2.0)
     shown = []

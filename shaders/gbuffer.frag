@@ -15,7 +15,7 @@
 // With WRITE_MOTION also, at location MOTION_LOCATION, the motion vector (effects/gbuffer.py):
 // xy = this pixel's centre minus the point's previous position, pixels; z = its previous linear
 // depth (the previous clip w, = -z of the previous view for a perspective projection).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif

@@ -4,7 +4,7 @@
 // position and normal (and tangent) for gbuffer.frag. With WRITE_MOTION also the previous
 // frame's world-space position (in_prev_position) and from it the clip position of the point in
 // the previous frame (u_prev_view_proj).
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 in vec3 in_position;
 in vec3 in_normal;

@@ -27,7 +27,7 @@
 //   previous frame), u_blend, u_depth_tolerance.
 // Output: (A, frames, linear depth, 0): the new history and, in x, this frame's AO.
 //   Depth-tested: the background keeps 0.
-#include "lib/frame.glsl"
+#include "lib/frame_uniforms.glsl"
 
 uniform sampler2D u_ao;
 uniform sampler2D u_depth;

@@ -12,9 +12,9 @@ import numpy as np
 from gltf_builder import GltfBuilder
 from paths import SCENES
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
+from kurv.engine.config import FrameConfig
 from kurv.engine.params import Override
-from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 
@@ -22,7 +22,7 @@ SIZE = (160, 120)
 
 
 def _scene(name: str) -> SceneFile:
-    return SceneFile.load(SCENES / name, pipeline())
+    return SceneFile.load(SCENES / name, default_config())
 
 
 def _pixel_of(camera: Camera, size, points: np.ndarray) -> np.ndarray:

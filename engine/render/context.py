@@ -51,8 +51,8 @@ def gl_info(ctx: moderngl.Context) -> dict[str, str]:
     }
 
 
-# std140 layout of lib/frame.glsl's `Frame` block: 4 mat4, 4 vec4, then the previous frame's
-# view-projection (mat4) and the frame index (vec4).
+# std140 layout of lib/frame_uniforms.glsl's `Frame` block: 4 mat4, 4 vec4, then the previous
+# frame's view-projection (mat4) and the frame index (vec4).
 FRAME_UBO_SIZE = 4 * 64 + 4 * 16 + 64 + 16
 
 
@@ -73,7 +73,7 @@ class RenderContext:
         self._white: moderngl.Texture | None = None
         self._released = False
 
-    def set_frame(
+    def set_frame_uniforms(
         self,
         view: glm.mat4,
         proj: glm.mat4,
@@ -86,7 +86,7 @@ class RenderContext:
         prev_view_proj: glm.mat4 | None = None,
         frame_index: int = 0,
     ) -> None:
-        """Upload the frame's uniform block (see shaders/lib/frame.glsl for each field).
+        """Upload the frame's uniform block (see shaders/lib/frame_uniforms.glsl for each field).
 
         `prev_view_proj`: the previous frame's projection x view (None: this frame's, as on the
         first frame after a history reset); `frame_index`: frames since the history began.

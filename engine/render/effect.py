@@ -6,7 +6,7 @@ noise textures and samplers are its own and go in `release`), declares its param
 frozen dataclass (`Params`, see engine/params.py) and, every frame, adds its passes to the
 frame's graph with the parameters of that frame handed in. It holds no parameter state of its
 own: the frame's `FrameConfig` does. What an effect's `add` method takes and returns is between
-the effects and the recipe that calls them (kurv.effects.frame); the engine calls only
+the effects and the recipe that calls them (kurv.effects.recipe); the engine calls only
 `__init__` and `release`.
 """
 
@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     import moderngl
 
     from kurv.engine.render.context import RenderContext
-    from kurv.engine.render.frame import Frame
+    from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import Pass, PassContext
 
 
@@ -51,8 +51,13 @@ class Effect:
     def program(self, fragment: str, params: Any = None, *, vertex: str = "fullscreen.vert",
                 **defines: Any) -> moderngl.Program:
         """The program for `fragment` in the variant that `params`' define-parameters select,
-        plus `defines` (from the shared shader library, which owns and caches it)."""
+        plus `defines` (from the shared shader library, which owns and caches it). A define
+        that a parameter declares is not given again here (it would silently win): ValueError."""
         all_defines = shader_defines(params) if params is not None else {}
+        shadowed = sorted(all_defines.keys() & defines.keys())
+        if shadowed:
+            raise ValueError(f"{type(self).__name__}: {', '.join(shadowed)} is declared by a "
+                             "parameter and given again")
         all_defines.update({k: str(v) for k, v in defines.items()})
         return self.rc.shaders.program(fragment, vertex, all_defines)
 
