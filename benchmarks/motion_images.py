@@ -44,10 +44,10 @@ def motion_colours(motion: np.ndarray, full: float = 4.0) -> np.ndarray:
     return (rgb.reshape(*motion.shape[:2], 3) * 255).astype(np.uint8)
 
 
-def grey(values: np.ndarray) -> np.ndarray:
-    """Visibility 1 - A as an 8-bit grey image."""
-    v = (np.clip(1.0 - values, 0, 1) * 255).astype(np.uint8)
-    return np.repeat(v[..., None], 3, axis=-1)
+def grey(values: np.ndarray, covered: np.ndarray) -> np.ndarray:
+    """Visibility 1 - A as an 8-bit grey image, the background mid grey (as the ao view)."""
+    v = np.where(covered, np.clip(1.0 - values, 0, 1), 0.5)
+    return np.repeat((v * 255).astype(np.uint8)[..., None], 3, axis=-1)
 
 
 def side_by_side(images: list[np.ndarray]) -> np.ndarray:
@@ -83,11 +83,12 @@ def accumulation(r: OffscreenRenderer) -> np.ndarray:
         r.reset_history()
         for camera in cameras:
             r.camera = camera
-            ao = r.render(exports=("ao",)).arrays["ao"]
-        shown.append(grey(ao))
+            arrays = r.render(exports=("ao", "depth")).arrays
+        shown.append(grey(arrays["ao"], arrays["depth"] > 0))
     r.configure(scene, size=SIZE, effect="gtao", camera=cameras[-1])
     settings = ReferenceSettings(reference_radius(r), 64, "cosine")
-    shown.append(grey(trace_reference(r, settings, progress=False).ao))
+    reference = trace_reference(r, settings, progress=False)
+    shown.append(grey(reference.ao, reference.hits.mask))
     return side_by_side(shown)
 
 
