@@ -109,9 +109,17 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
+    # An accumulating variant is timed in its steady state, with last frame's history: the
+    # other variants' frames between its turns leave the history invalid (they do not write
+    # it), so an untimed frame of its own goes first.
+    primed = {v.name: bool(getattr(configs[v.name].of(v.effect), "accumulate", False))
+              for v in variants}
     before = cpu_times()
     for _ in range(frames):
         for variant in variants:
+            if primed[variant.name]:
+                renderer.render(fbo, size, camera, configs[variant.name])
+                profiler.resolve()
             t0 = time.perf_counter()
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
