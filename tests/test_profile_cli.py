@@ -233,7 +233,8 @@ def test_profile_writes_the_documented_json_csv_and_trace(gl_context, tmp_path):
     # bounding box's circumscribed sphere has radius sqrt(3).
     auto = AUTO_RADIUS * np.sqrt(3)
     assert none["ao_passes"] == ["no_ao"] and none["params"] == {"radius": pytest.approx(auto),
-                                                                 "blur": False}
+                                                                 "blur": False,
+                                                                 "accumulate": False}
     assert all(e["params"]["radius"] == pytest.approx(auto) for e in doc["effects"].values())
     assert none["ao_cost_ms"] == none["ao_ms"] >= 0 and none["changed_passes"] == {}
     assert list(none["consumer_passes"]) == ["composite"]

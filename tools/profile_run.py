@@ -17,6 +17,7 @@ from kurv.effects import NO_AO as NO_EFFECT
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
+from kurv.engine.render.history import previous
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average
 from kurv.tools.variants import Variant, blur_default
 
@@ -150,9 +151,10 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                       and p.name not in changed and ao_resources & set(p.reads.values()))
     textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
                 for res, desc in compiled.descs.items()}
-    # a history resource (engine/render/history.py) is two textures: last frame's and this one's
-    textures.update({res: (f"2 x {desc.describe(size)}", 2 * desc.nbytes(desc.resolve(size)))
-                     for res, desc in compiled.history.items()})
+    # a history resource (engine/render/history.py) is two textures: this frame's and last one's
+    for res, desc in compiled.history.items():
+        for name in (res, previous(res)):
+            textures[name] = (desc.describe(size), desc.nbytes(desc.resolve(size)))
     return EffectRun(
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,
