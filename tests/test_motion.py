@@ -9,6 +9,7 @@ the history again; accumulated GTAO converges toward the same effect with many m
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from gltf_builder import GltfBuilder
 from paths import SCENES
 
@@ -399,3 +400,31 @@ def test_no_gl_object_leaks_across_frames_with_history(offscreen, gl):
     run()
     run()
     assert count_gl_objects(gl) == before
+
+
+def test_a_clip_follows_the_files_animated_camera(offscreen, gl, tmp_path):
+    # A static quad seen through the file's camera, whose node the clip moves 0.5 along x per
+    # second: `kurv compare --motion clip:...` renders each frame from where the clip put it.
+    from kurv.tools.motion_compare import MotionSequence, sequence_views
+
+    b = GltfBuilder()
+    quad = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    b.mesh(quad, np.array([[0, 1, 2], [0, 2, 3]], np.uint32).reshape(-1, 1))
+    b.add("cameras", {"type": "perspective",
+                      "perspective": {"yfov": 0.8, "znear": 0.1, "zfar": 20.0}})
+    b.node(mesh=0)
+    b.node(camera=0, translation=[0, 0, 3])
+    b.scene(0, 1)
+    keys = np.array([[0, 0, 3], [0.5, 0, 3]], np.float32)
+    b.add("animations", {"samplers": [{"input": b.accessor(np.array([[0], [1]], np.float32)),
+                                       "output": b.accessor(keys)}],
+                         "channels": [{"sampler": 0, "target": {"node": 1,
+                                                                 "path": "translation"}}]})
+    path = b.write_gltf(tmp_path / "camera_path.gltf")
+    (tmp_path / "path.toml").write_text(f'model = "{path.name}"\nsize = [160, 120]\n\n'
+                                        "[camera]\nfrom_file = 0\n")
+    scene = SceneFile.load(tmp_path / "path.toml", default_config())
+    offscreen.configure(scene)
+    _, times, cameras = sequence_views(offscreen, scene, MotionSequence.parse("clip:3:4"))
+    assert times == pytest.approx([0.0, 0.25, 0.5])
+    assert [c.eye[0] for c in cameras] == pytest.approx([0.0, 0.125, 0.25])

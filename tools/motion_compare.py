@@ -2,7 +2,9 @@
 
 A sequence is an orbit of the scene's camera (``orbit:FRAMES[:DEGREES]``, DEGREES per frame
 about the camera's up axis through its target, 2 by default) or frames of an animated model's
-clip (``clip:FRAMES[:FPS]``, from the scene's pose on, 24 frames per second by default). Every
+clip (``clip:FRAMES[:FPS]``, from the scene's pose on, 24 frames per second by default). A
+scene that looks through one of the glTF file's cameras (``[camera] from_file``) follows that
+camera's node as the clip moves it: the camera path of the file. Every
 frame has its own ray-traced reference (cached; the sizes are kept small by default, since each
 frame costs the rays of a still). Each variant renders the whole sequence after a cut (a reset
 history: frame 0 is what a camera cut shows), and is scored by engine/reference/sequence.py:
@@ -34,6 +36,7 @@ from kurv.engine.reference.regions import classify
 from kurv.engine.reference.sequence import Frame, relative_lag, sequence_scores
 from kurv.engine.reference.temporal import orbit_cameras
 from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.comparison import _overrides
 from kurv.tools.reference import reference_radius, trace_reference
@@ -113,6 +116,29 @@ def expand(variants: Sequence[Variant]) -> list[Variant]:
     return out
 
 
+def sequence_views(offscreen: OffscreenRenderer, scene: SceneFile, sequence: MotionSequence
+                   ) -> tuple[int | str | None, list[float], list[Camera]]:
+    """The clip, the clip times and the camera of every frame of `sequence` for the renderer's
+    configured model and camera (the model is left posed at the last frame's time)."""
+    model, start = offscreen.model, offscreen.camera
+    assert model is not None and start is not None
+    clip, t0 = scene.pose(model, None)
+    if sequence.kind == "clip" and clip is None:
+        clip = 0
+    speed = scene.animation.speed if scene.animation is not None else 1.0
+    times = [t0 + speed * k / sequence.step for k in range(sequence.frames)]
+    if sequence.kind == "orbit":
+        return clip, times, orbit_cameras(start, sequence.frames, sequence.step)
+    if scene.file_camera is None:
+        return clip, times, [start] * sequence.frames
+    w, h = offscreen.size  # the file's camera, where the clip puts its node
+    cameras = []
+    for t in times:
+        model.set_pose(clip, t)
+        cameras.append(scene.resolve_camera(model, w / h))
+    return clip, times, cameras
+
+
 def compare_motion(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Variant],
                    sequence: MotionSequence, *, size: tuple[int, int] | None = None,
                    radius: float | None = None, spp: int = 64, weighting: str = "cosine",
@@ -131,13 +157,7 @@ def compare_motion(offscreen: OffscreenRenderer, scene: SceneFile, variants: lis
     if sequence.kind == "clip" and model.animation is None:
         raise KurvError("--motion clip needs an animated glTF model", scene.source)
     start = offscreen.camera
-    cameras = (orbit_cameras(start, sequence.frames, sequence.step) if sequence.kind == "orbit"
-               else [start] * sequence.frames)
-    clip, t0 = scene.pose(model, None)
-    if sequence.kind == "clip" and clip is None:
-        clip = 0
-    speed = scene.animation.speed if scene.animation is not None else 1.0
-    times = [t0 + speed * k / sequence.step for k in range(sequence.frames)]
+    clip, times, cameras = sequence_views(offscreen, scene, sequence)
 
     def pose(k: int) -> None:
         if sequence.kind == "clip":
