@@ -26,6 +26,16 @@ at a fraction of the radius on either side, the occluding side only, and the occ
 side's horizon (shaders/lib/radius_curvature.glsl, one pass; the pipelines
 two_pass and gbuffer carry two curvatures through a texture and so are always the pixel scale).
 docs/curvature-ao.md has the measurements behind the defaults.
+
+``scale = area`` (the default, issue 19) keeps the circle model of the radius scale, adds the
+samples' own elevations (separate parts within the radius), takes two distances per side and
+smooth weights instead of the hard cut-off, and turns its azimuths per pixel by a fixed 4x4
+pattern that a depth-aware resolve pass averages out (no silhouette echoes, no noise); optionally
+its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_area.frag,
+lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
+curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
+shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
+Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
 """
 
 from __future__ import annotations
@@ -37,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE
+from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
@@ -45,10 +55,11 @@ from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_node
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
+from kurv.engine.render.resources import TextureDesc
 from kurv.engine.render.uniforms import set_uniforms, write_uniform
 
 PIPELINES = ("fused", "two_pass", "gbuffer")
-SCALES = ("pixel", "radius", "multi")
+SCALES = ("pixel", "radius", "multi", "area")
 SURFACES = ("auto", "parabola", "circle")
 NORMALS = ("shading", "geometric")
 PLACEMENTS = ("tangent", "screen")
@@ -59,9 +70,13 @@ SCALE_FRACTIONS = {"radius": (0.75,), "multi": (0.5, 1.0)}
 AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
+INTERLEAVES = ("off", "2x2", "4x4")
+# Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
+# fetches, (A, linear depth) for the 4x4 filter's depth test.
+RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
 GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
-                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES})
+                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}, "CURVATURE_LOCATION")
 
 
 @dataclass(frozen=True)
@@ -89,11 +104,13 @@ class CurvatureAOParams(AOParams):
         "writes curvature from its own derivatives, then the occlusion pass",
     )
     scale: str = param(
-        "radius", choices=SCALES,
+        "area", choices=SCALES,
         doc="pixel: curvature from the one-pixel stencil (the paper's estimator); radius: "
         "curvature between each pixel and the visible surface 0.75 radius away in 4 azimuths, "
-        "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples). "
-        "The radius scales run in one pass: pipeline two_pass and gbuffer use the pixel scale",
+        "both sides (8 samples); multi: the mean occlusion of 0.5 and 1 radius (16 samples); "
+        "area: the circle and the samples' own elevations at two distances, azimuths turned per "
+        "pixel by a fixed 4x4 pattern and resolved (docs/curvature-ao.md). "
+        "Pipelines two_pass and gbuffer use the pixel scale",
     )
     # Not a define of its own: "auto" is resolved by the scale first (`surface_model`), and the
     # shaders' SURFACE is the model in force, 0 parabola, 1 circle (`_surface_define`).
@@ -116,6 +133,42 @@ class CurvatureAOParams(AOParams):
         "facet's normal from the neighbours' depths (4 more samples; better on coarse, flat-"
         "faceted models)",
     )
+    # The area estimator (scale = area; shaders/lib/area_horizon.glsl): its knobs, chosen by the
+    # study in docs/curvature-ao.md.
+    azimuths: int = param(2, 1, 8, define="AREA_AZIMUTHS",
+                          doc="scale = area: azimuths per pixel over a half turn, each sampled "
+                          "on both sides")
+    distances: int = param(2, 1, 4, define="DISTANCES",
+                           doc="scale = area: samples per side, evenly spaced out to reach")
+    reach: float = param(0.8, 0.1, 2.0, unit="radii",
+                         doc="scale = area: the farthest sample's distance (its footprint on "
+                         "the screen)")
+    levels: int = param(0, 0, 4, define="LEVELS",
+                        doc="scale = area: levels of the nearest-surface pyramid the samples "
+                        "read (0: single texels of the G-buffer, as the radius scale)")
+    area: float = param(0.25, 0.0, 1.0,
+                        doc="scale = area: the pyramid block a sample reads, as a fraction of "
+                        "its distance from the pixel")
+    interleave: str = param("4x4", choices=INTERLEAVES,
+                            doc="scale = area: turn the azimuths per pixel by a fixed 2x2 or 4x4 "
+                            "pattern and average it out in a resolve pass (no noise: the same "
+                            "image every frame); 2x2: a 3x3 tent in one pass, 4x4: a depth-aware "
+                            "[1 2 2 2 1] filter in two")
+    circle: str = param("far", choices=("mean", "far"), define="CIRCLE",
+                        doc="scale = area: the circle model from every sample of a side (the "
+                        "mean of their occlusions) or from its farthest only")
+    direct: bool = param(True, define="DIRECT",
+                         doc="scale = area: a side also occludes up to its samples' own "
+                         "elevation within the radius (separate parts, fine structure)")
+    cut: float = param(1.0, 0.5, 4.0, unit="radii",
+                       doc="scale = area: where a sample's weight in the circle model starts "
+                       "to fall (to 0 at cut + 0.5)")
+    falloff: float = param(1.0, 0.0, 4.0, unit="radii",
+                           doc="scale = area: where a sample's own elevation starts to fade "
+                           "(to 0 at falloff + 0.5)")
+    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints",
+                             doc="scale = area, interleave on: how far off the pixel's tangent "
+                             "plane, per pixel of offset, a resolve tap may lie")
 
     def estimator_scale(self) -> str:
         """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
@@ -151,10 +204,16 @@ class CurvatureAO(AOEffect):
     name = "curvature_ao"
     label = "Curvature AO"
     Params = CurvatureAOParams
-    # multi: the mean of two sample distances (16 samples instead of 8: more accurate on the
-    # dragon, twice the cost); paper: the paper's estimator and model, as before issue 11
-    # (docs/curvature-ao.md has both measured).
-    presets = {"multi": {"scale": "multi"}, "paper": {"scale": "pixel", "mode": "paper"}}
+    # radius: issue 11's radius scale (the default before issue 19, the same images bit for
+    # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
+    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
+    presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
+               "paper": {"scale": "pixel", "mode": "paper"}}
+
+    def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
+        """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
+        only the curvature the G-buffer pass wrote."""
+        return () if params.pipeline == "gbuffer" else ("normal_depth",)
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""
@@ -163,6 +222,8 @@ class CurvatureAO(AOEffect):
     def add(self, frame: Frame, params: CurvatureAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
+        if p.estimator_scale() == "area":
+            return self._add_area_scale(frame, p, gbuffer)
         if p.estimator_scale() != "pixel":
             return self._add_radius_scale(frame, p, gbuffer)
         out: dict[str, str] = {}
@@ -177,7 +238,10 @@ class CurvatureAO(AOEffect):
             reads = estimator.estimator_inputs(gbuffer)
         else:
             if p.pipeline == "two_pass":
-                out["curvature"] = frame.effect(Curvature).add(frame, gbuffer)
+                # at half size under its own name: the frame's curvature view is full size
+                full = frame.graph.desc(gbuffer["zbuffer"]).scale == 1.0
+                out["curvature"] = frame.effect(Curvature).add(
+                    frame, gbuffer, "curvature" if full else "curvature_half")
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
                 out["curvature"] = gbuffer["curvature"]
             pass_name = "curvature_ao"
@@ -194,8 +258,9 @@ class CurvatureAO(AOEffect):
             with estimating:
                 self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, pass_name, reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, pass_name, reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         out["ao_raw"] = "ao_raw"
         return out
 
@@ -223,6 +288,82 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
-                      writes={"ao_raw": AO_TEXTURE}, run=run, program=program,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
+        return {"ao_raw": "ao_raw"}
+
+    def _add_area_scale(self, frame: Frame, p: CurvatureAOParams,
+                        gbuffer: Mapping[str, str]) -> dict[str, str]:
+        """scale = area: the nearest-surface pyramid (shaders/curvature_ao_pyramid.frag, one pass
+        per level), the main pass (shaders/curvature_ao_area.frag) and, with interleave on, the
+        two resolve passes (shaders/curvature_ao_resolve.frag)."""
+        estimator = frame.effect(Curvature)  # its NEAREST, clamp-to-border-0 G-buffer sampler
+        estimator_params = frame.params(estimator)
+        levels: list[str] = []
+        base = frame.graph.desc(gbuffer["zbuffer"]).scale  # full or half (ao_resolution)
+        ao_desc = ao_texture(frame, gbuffer)
+        for level in range(1, p.levels + 1):
+            name = f"curvature_ao_level{level}"
+            build = self.program("curvature_ao_pyramid.frag", FROM_GBUFFER=int(level == 1))
+            source = gbuffer["normal"] if level == 1 else levels[-1]
+
+            def run_level(pc: PassContext, build: Any = build) -> None:
+                self.rc.draw_fullscreen(build)
+
+            self.add_pass(frame, name, reads={"u_source": source},
+                          writes={name: TextureDesc(4, "f4", scale=base * 0.5 ** level,
+                                                    filter="linear")},
+                          run=run_level, program=build)
+            levels.append(name)
+        tile = {"off": 1, "2x2": 2, "4x4": 4}[p.interleave]
+        program = self.program("curvature_ao_area.frag", p, TILE=tile)
+        reads = estimator.estimator_inputs(gbuffer)
+        reads.update({f"u_level{i + 1}": name for i, name in enumerate(levels)})
+        distances = (p.reach * np.arange(1, p.distances + 1) / p.distances).astype("f4")
+        phi = np.arange(p.azimuths) * np.pi / p.azimuths
+        azimuths = np.stack([np.cos(phi), np.sin(phi)], axis=1).astype("f4").tobytes()
+        main_out = "curvature_ao_interleaved" if tile > 1 else "ao_raw"
+
+        def run(pc: PassContext) -> None:
+            w, h = pc.size
+            set_uniforms(program, {"u_radius": p.radius,
+                                   "u_radius_scale": p.radius * p.curvature_scale,
+                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
+                                   "u_area": p.area,
+                                   "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
+                                   "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
+            write_uniform(program, "u_distances", distances.tobytes())
+            write_uniform(program, "u_azimuths", azimuths)
+            with estimator.estimating(program, estimator_params):
+                self.draw_on_geometry(pc, program)
+
+        main_desc = at_scale(RESOLVE_INPUT.get(p.interleave, AO_TEXTURE), base)
+        self.add_pass(frame, "curvature_ao_area", reads=reads, writes={main_out: main_desc},
+                      run=run, program=program, depth_test=gbuffer["zbuffer"])
+        if tile == 2:
+            tent = self.program("curvature_ao_tent.frag")
+
+            def run_tent(pc: PassContext) -> None:
+                self.draw_on_geometry(pc, tent)
+
+            self.add_pass(frame, "curvature_ao_resolve", reads={"u_ao": main_out},
+                          writes={"ao_raw": ao_desc}, run=run_tent, program=tent,
+                          depth_test=gbuffer["zbuffer"])
+        elif tile == 4:
+            source = main_out
+            for axis, final in (((1, 0), 0), ((0, 1), 1)):
+                resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
+                target = "ao_raw" if final else "curvature_ao_resolve_h"
+
+                def run_resolve(pc: PassContext, resolve: Any = resolve,
+                                axis: tuple[int, int] = axis) -> None:
+                    set_uniforms(resolve, {"u_axis": axis, "u_tolerance": p.tolerance})
+                    self.draw_on_geometry(pc, resolve)
+
+                self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
+                              reads={"u_ao": source, "u_normal": gbuffer["normal"]},
+                              writes={target: ao_desc if final
+                                      else at_scale(RESOLVE_INPUT["4x4"], base)},
+                              run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
+                source = target
         return {"ao_raw": "ao_raw"}

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
+    ao_texture,
     blur_param,
     frame_offsets,
     noise_frame,
@@ -38,6 +38,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -98,7 +99,7 @@ class SSAO(AOEffect):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p)
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         # With accumulation, the tile's rotations turn by 2π x the frame's R2 offset.
         turn = 2.0 * np.pi * frame_offsets(noise_frame(p, frame.frame_index))[0]
@@ -113,8 +114,9 @@ class SSAO(AOEffect):
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, "ssao", reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
     def release(self) -> None:

@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
@@ -76,7 +77,8 @@ class TemporalAccumulation(Effect):
         name = history_name(effect)
         previous = frame.graph.add_history(name, HISTORY)
         from_depth = "motion" not in buffers
-        program = self.program("temporal.frag", p, MOTION_FROM_DEPTH=int(from_depth))
+        program = self.program("temporal.frag", p, MOTION_FROM_DEPTH=int(from_depth),
+                               DEPTH_CHANNEL=depth_channel(buffers))
         reads = {"u_ao": buffers["ao_raw"], "u_depth": buffers["depth"],
                  "u_history": previous}
         if not from_depth:

@@ -1,29 +1,48 @@
-// G-buffer fragment stage.
-// Outputs: 0 = linear depth (R32F, world units), 1 = view-space normal (RGBA32F), 2 = albedo;
-// with the define WRITE_CURVATURE also 3 = principal curvatures (RG32F k_max, k_min, 1/world
-// units, positive = concave) from the screen-space derivatives of this fragment's own view
-// position and normal (lib/shape_operator.glsl; docs/curvature-ao.md, "The G-buffer pipeline").
-// A 2x2 quad's derivatives come from one primitive, so they never cross a silhouette; within a
-// triangle they see its plane and its interpolated vertex normals.
+// G-buffer fragment stage. It writes only the targets the frame asks for (effects/gbuffer.py),
+// each at the output location the pass gives it:
+//   WRITE_DEPTH (DEPTH_LOCATION): linear depth, R32F, world units;
+//   WRITE_NORMAL (NORMAL_LOCATION): view-space normal in xyz, linear depth in w (RGBA32F when
+//     the curvature estimators read it, RGBA16F otherwise);
+//   WRITE_ALBEDO (ALBEDO_LOCATION): base colour in rgb, (1 + max(0, n.l)) / 2 in a for the key
+//     light u_light_dir (0 is the cleared background);
+//   WRITE_CURVATURE (CURVATURE_LOCATION): principal curvatures (RG32F k_max, k_min, 1/world
+//     units, positive = concave) from the screen-space derivatives of this fragment's own view
+//     position and normal (lib/shape_operator.glsl; docs/curvature-ao.md, "The G-buffer
+//     pipeline"). A 2x2 quad's derivatives come from one primitive, so they never cross a
+//     silhouette; within a triangle they see its plane and its interpolated vertex normals;
+//   WRITE_SURFACE (SURFACE_LOCATION): the glTF material's emissive colour (linear RGB: factor x
+//     sRGB-decoded texture) and, in alpha, its baked occlusion 1 + strength *
+//     (occlusionTexture.r - 1) (1 = open), RGBA16F;
+//   WRITE_MOTION (MOTION_LOCATION): the motion vector (effects/gbuffer.py): xy = this pixel's
+//     centre minus the point's previous position, pixels; z = its previous linear depth (the
+//     previous clip w, = -z of the previous view for a perspective projection), RGBA32F.
 // Surfaces are two-sided: a back face gets the flipped normal, as glTF's doubleSided does.
-// With NORMAL_MAP the normal is the glTF normal texture's tangent-space normal
-// n_t = (2 t - 1) * (scale, scale, 1) turned into view space by the frame (T, B, N), with T the
-// vertex tangent made orthogonal to N and B = cross(N, T) * (bitangent sign).
-// With WRITE_SURFACE also, at location SURFACE_LOCATION, the glTF material's emissive colour
-// (linear RGB: factor x sRGB-decoded texture) and, in alpha, its baked occlusion
-// 1 + strength * (occlusionTexture.r - 1) (1 = open), both RGBA16F.
-// With WRITE_MOTION also, at location MOTION_LOCATION, the motion vector (effects/gbuffer.py):
-// xy = this pixel's centre minus the point's previous position, pixels; z = its previous linear
-// depth (the previous clip w, = -z of the previous view for a perspective projection).
+// Two normals: the geometric one (the interpolated vertex normal), which the normal target and
+// the curvature hold for the AO effects, and the shading one, which lights the surface: with
+// NORMAL_MAP the glTF normal texture's tangent-space normal n_t = (2 t - 1) * (scale, scale, 1)
+// turned into view space by the frame (T, B, N), with T the vertex tangent made orthogonal to N
+// and B = cross(N, T) * (bitangent sign). AO_NORMAL_MAP gives the AO the shading normal too.
+// BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
+// VERTEX_COLOR: the batch's vertex colours differ (without, u_color holds its one colour).
 #include "lib/frame_uniforms.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif
 
-in vec3 v_view_position;
 in vec3 v_view_normal;
+in float v_depth;  // linear depth, world units
+#ifdef WRITE_CURVATURE
+in vec3 v_view_position;
+#endif
+#if defined(BASE_TEXTURE) || defined(NORMAL_MAP) || defined(WRITE_SURFACE)
 in vec2 v_uv;
+#endif
+#ifdef VERTEX_COLOR
 in vec4 v_color;
+#else
+uniform vec4 u_color;  // the batch's one vertex colour (engine/scene/model.py)
+#define v_color u_color
+#endif
 #ifdef NORMAL_MAP
 in vec4 v_view_tangent;
 in vec2 v_uv1;
@@ -43,11 +62,18 @@ uniform float u_alpha_cutoff;
 uniform ivec2 u_mirror;
 #endif
 
-layout(location = 0) out float out_depth;
-layout(location = 1) out vec4 out_normal;
-layout(location = 2) out vec4 out_albedo;
+#ifdef WRITE_DEPTH
+layout(location = DEPTH_LOCATION) out float out_depth;
+#endif
+#ifdef WRITE_NORMAL
+layout(location = NORMAL_LOCATION) out vec4 out_normal;
+#endif
+#ifdef WRITE_ALBEDO
+layout(location = ALBEDO_LOCATION) out vec4 out_albedo;
+uniform vec3 u_light_dir;  // the composite's key light, view space, unit
+#endif
 #ifdef WRITE_CURVATURE
-layout(location = 3) out vec2 out_curvature;
+layout(location = CURVATURE_LOCATION) out vec2 out_curvature;
 #endif
 #ifdef WRITE_SURFACE
 layout(location = SURFACE_LOCATION) out vec4 out_surface;
@@ -68,11 +94,14 @@ void main() {
     vec3 n = v_view_normal;
     float len2 = dot(n, n);
     if (!(len2 > 1e-12)) {
-        // Degenerate vertex normals: fall back to the facet normal.
-        n = cross(dFdx(v_view_position), dFdy(v_view_position));
+        // Degenerate vertex normals: fall back to the facet normal, from the view position
+        // rebuilt from the pixel and its depth.
+        vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, v_depth);
+        n = cross(dFdx(p), dFdy(p));
         len2 = dot(n, n);
     }
     n *= inversesqrt(max(len2, 1e-30));
+    vec3 shading = n;
 #ifdef NORMAL_MAP
     vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);
     if (dot(t, t) > 1e-12) {
@@ -82,15 +111,26 @@ void main() {
         tn.xy *= u_normal_scale;
         vec3 mapped = t * tn.x + b * tn.y + n * tn.z;
         if (dot(mapped, mapped) > 1e-12) {
-            n = normalize(mapped);
+            shading = normalize(mapped);
         }
     }
 #endif
     if (!gl_FrontFacing) {
         n = -n;
+        shading = -shading;
     }
-    out_depth = -v_view_position.z;
-    out_normal = vec4(n, -v_view_position.z);  // w: the linear depth again (one fetch for both)
+#ifdef AO_NORMAL_MAP
+    n = shading;
+#endif
+#ifdef WRITE_DEPTH
+    out_depth = v_depth;
+#endif
+#ifdef WRITE_NORMAL
+    out_normal = vec4(n, v_depth);  // w: the linear depth (one fetch for both)
+#endif
+#ifndef BASE_TEXTURE
+    vec4 albedo = v_color;  // an untextured batch samples nothing (the texture would be white)
+#else
 #ifdef MIRRORED_REPEAT
     vec2 uv = v_uv;
     if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
@@ -101,6 +141,7 @@ void main() {
     vec4 texel = texture(u_base_color, v_uv);
 #endif
     vec4 albedo = v_color * texel;
+#endif
 #ifdef ALPHA_MASK
     // A discard turns off the early depth test for the whole draw: only alpha-MASK materials
     // get this variant (engine/scene/model.py, MaterialVariant).
@@ -108,7 +149,9 @@ void main() {
         discard;
     }
 #endif
-    out_albedo = albedo;
+#ifdef WRITE_ALBEDO
+    out_albedo = vec4(albedo.rgb, 0.5 + 0.5 * max(dot(shading, u_light_dir), 0.0));
+#endif
 #ifdef WRITE_SURFACE
     vec2 uv_emissive = v_uv, uv_occlusion = v_uv;
 #ifdef NORMAL_MAP

@@ -22,7 +22,7 @@
 // 3x3 pixels around this one (the background's 0 included), which bounds ghosting where the AO
 // changed.
 //
-// Inputs: u_ao (current A), u_depth (linear depth), u_motion (unless
+// Inputs: u_ao (current A), u_depth (linear depth in its DEPTH_CHANNEL), u_motion (unless
 //   MOTION_FROM_DEPTH), u_history (previous (A, frames, linear depth)), u_history_valid (0: no
 //   previous frame), u_blend, u_depth_tolerance.
 // Output: (A, frames, linear depth, 0): the new history and, in x, this frame's AO.
@@ -46,7 +46,7 @@ const float MAX_SLOPE = 8.0;  // tan of the steepest slope whose depth change a 
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).r;
+    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
     float a = texelFetch(u_ao, px, 0).r;
     // The depth change of one pixel's step on this surface (a 2x2 quad's derivative: on a
     // silhouette it is that of the depth step, hence the cap).

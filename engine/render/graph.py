@@ -250,6 +250,14 @@ class RenderGraph:
         self._compiled = None
         return p
 
+    def desc(self, name: str) -> TextureDesc:
+        """The descriptor of transient resource `name`, as its writer declared it."""
+        writer = self._writer.get(name)
+        desc = writer.writes.get(name) if writer is not None else None
+        if desc is None:
+            raise GraphError(f"'{name}' is not a transient resource of this frame")
+        return desc
+
     def export(self, name: str) -> None:
         """Keep `name` alive to the end of the frame so it can be read back; its writers run."""
         if name not in self._writer:
