@@ -5,6 +5,11 @@
 when it sees the scene's `version` change (an animated model re-posed); an instanced batch also
 gets a buffer of per-instance matrices and is drawn in one instanced call. `MaterialVariant`
 names the shader features a batch's material needs.
+
+Motion vectors need where each vertex was in the previous frame: an animated scene's
+`GpuScene` keeps a second vertex stream, ``in_prev_position``, holding the positions drawn in
+the previous frame (`begin_frame` moves them along once per frame); a static scene's previous
+positions are its positions, read from the same buffer.
 """
 
 from __future__ import annotations
@@ -52,6 +57,11 @@ class GpuScene:
         self._version = scene.version
         self._textures: list[moderngl.Texture] = []
         self._vaos: dict[tuple[int, int], Any] = {}
+        # Animated scenes: per batch the positions drawn in the previous frame (a buffer of
+        # 3 floats per vertex) and their CPU copy (what the vertex buffer holds now).
+        self._prev: list[Any] = []
+        self._drawn: list[np.ndarray] = []
+        self._moving = False  # the previous positions differ from the current ones
         for batch in scene.batches:  # images the driver cannot hold are refused before upload
             for image in (batch.texture, batch.normal_texture, batch.emissive_texture,
                           batch.occlusion_texture):
@@ -97,11 +107,38 @@ class GpuScene:
                 texture(batch.emissive_texture, batch.emissive_sampler),
                 texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False),
                 _uniform_color(batch.vertices), instances))
+            if scene.animation is not None:
+                positions = np.ascontiguousarray(batch.vertices[:, :3], dtype="f4")
+                self._prev.append(ctx.buffer(positions))
+                self._drawn.append(positions)
+
+    def begin_frame(self) -> None:
+        """Start a frame: the positions drawn in the last frame become the previous positions
+        (``in_prev_position``), and a re-posed scene's new vertices are uploaded. Call once per
+        frame, before drawing."""
+        if not self._prev:
+            return
+        if self._version != self.model.version:
+            for prev, drawn in zip(self._prev, self._drawn, strict=True):
+                prev.write(drawn)
+            self._update()
+            self._moving = True
+        elif self._moving:  # the pose held still: no motion any more
+            self.reset_motion()
+
+    def reset_motion(self) -> None:
+        """Make the previous positions the current ones (after a camera cut: no motion)."""
+        for prev, drawn in zip(self._prev, self._drawn, strict=True):
+            prev.write(drawn)
+        self._moving = False
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
         for b in self._buffers:
             b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
+        if self._prev:
+            self._drawn = [np.ascontiguousarray(b.batch.vertices[:, :3], dtype="f4")
+                           for b in self._buffers]
         self._version = self.model.version
 
     def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
@@ -115,6 +152,12 @@ class GpuScene:
             content = [(b.vbo, fmt, *attributes)]
             if b.instances is not None:
                 content.append((b.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES))
+            if "in_prev_position" in program:  # the motion-vector variant
+                if self._prev:
+                    content.append((self._prev[index], "3f", "in_prev_position"))
+                else:  # static: the previous position is the position
+                    stride = 4 * b.batch.vertices.shape[1]
+                    content.append((b.vbo, f"3f {stride - 12}x", "in_prev_position"))
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
             self._vaos[key] = self.ctx.vertex_array(program, content, b.ibo, skip_errors=True)
         return self._vaos[key]
@@ -224,6 +267,10 @@ class GpuScene:
             b.ibo.release()
             if b.instances is not None:
                 b.instances.release()
+        for prev in self._prev:
+            prev.release()
+        self._prev.clear()
+        self._drawn.clear()
         for tex in self._textures:
             tex.release()
         self._buffers.clear()

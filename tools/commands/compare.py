@@ -26,6 +26,9 @@ from kurv.tools.options import (
 )
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
+MOTION_SPP = 64  # a reference per frame: fewer rays than a still's by default
+MOTION_SIZE = (320, 240)
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of `kurv compare`."""
@@ -49,8 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "the frame's radius, whose auto is a fraction of the model's bounding "
                    "radius); several radii are one case each")
     add_size_option(p)
-    p.add_argument("--spp", type=int, default=DEFAULT_SPP, metavar="N",
-                   help=f"reference rays per pixel (default {DEFAULT_SPP})")
+    p.add_argument("--spp", type=int, metavar="N",
+                   help=f"reference rays per pixel (default {DEFAULT_SPP}; with --motion "
+                   f"{MOTION_SPP})")
     p.add_argument("--weighting", choices=WEIGHTINGS, default="cosine",
                    help="reference ray distribution: cosine (the ground truth, default) or "
                    "uniform (solid angle)")
@@ -60,6 +64,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also render and trace N views 1 degree apart around the scene's "
                    "target and report each effect's temporal error (N >= 2; each view traces "
                    "its own reference)")
+    p.add_argument("--motion", metavar="SEQUENCE",
+                   help="score AO in motion instead of a still: orbit:FRAMES[:DEGREES] (the "
+                   "camera turning DEGREES per frame, default 2) or clip:FRAMES[:FPS] (an "
+                   "animated model's clip, default 24 fps), frame by frame against each frame's "
+                   "reference: MAE over time, flicker, ghosting after disocclusions and the lag "
+                   "after the cut, each effect without and with temporal accumulation; default "
+                   f"size {MOTION_SIZE[0]}x{MOTION_SIZE[1]} (docs/motion.md)")
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -90,9 +101,15 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError(f"{args.jobs} is not a number of processes (1 or more)", "--jobs")
     variants = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                     COMPARE_EFFECTS)
-    if len(args.scenes) > 1 or len(radii) > 1 or args.scheduler:
-        return _run_cases(args, options, [v.name for v in variants], radii)
+    spp = DEFAULT_SPP if args.spp is None else args.spp
+    several = len(args.scenes) > 1 or len(radii) > 1 or args.scheduler
+    if args.motion is not None and several:
+        raise KurvError("takes one scene and one radius (not several cases)", "--motion")
+    if several:
+        return _run_cases(args, options, [v.name for v in variants], radii, spp)
     args.scene = args.scenes[0] if args.scenes else None
+    if args.motion is not None:
+        return _run_motion(args, options, variants)
     from rich.console import Console
 
     from kurv.engine.output import write_text
@@ -103,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
-            variants, radius=radii[0], spp=args.spp, weighting=args.weighting,
+            variants, radius=radii[0], spp=spp, weighting=args.weighting,
             workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty(),
             orbit=args.temporal)
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
@@ -121,9 +138,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 
-
 def _run_cases(args: argparse.Namespace, options, effects: list[str],
-               radii: list[float | None]) -> int:
+               radii: list[float | None], spp: int) -> int:
     """Several scenes or radii: one case each (tools/cases.py), in local processes or on a
     Dask cluster; one summary table, and ``--json`` as ``{"cases": [...]}``."""
     from rich.console import Console
@@ -141,10 +157,10 @@ def _run_cases(args: argparse.Namespace, options, effects: list[str],
         if not Path(scene).is_file():
             raise KurvError("no such scene or model file", scene)
     for radius in radii:  # every case's settings checked before any task starts
-        ReferenceSettings(radius or 1.0, args.spp, args.weighting).check()
+        ReferenceSettings(radius or 1.0, spp, args.weighting).check()
     camera = tuple((k, tuple(v) if isinstance(v, list) else v)
                    for k, v in options.camera.items())
-    cases = [Case(scene, tuple(effects), radius, options.settings.get("size"), args.spp,
+    cases = [Case(scene, tuple(effects), radius, options.settings.get("size"), spp,
                   args.weighting, tuple(args.overrides), camera, args.workers,
                   not args.no_cache)
              for scene in (args.scenes or [None]) for radius in radii]
@@ -156,7 +172,7 @@ def _run_cases(args: argparse.Namespace, options, effects: list[str],
     results = run_cases(cases, jobs=args.jobs, scheduler=args.scheduler,
                         cache=not args.no_cache, on_result=progress)
     table = Table(title=f"AO error against the reference, {len(cases)} cases "
-                  f"({args.spp} spp, {args.weighting})")
+                  f"({spp} spp, {args.weighting})")
     for column in ("scene", "radius", "effect", "MAE", "RMSE", "bias", "SSIM"):
         table.add_column(column, justify="left" if column in ("scene", "effect") else "right")
     for result in results:
@@ -176,3 +192,32 @@ def _cell(value: float | None, signed: bool = False) -> str:
     if value is None:
         return "-"
     return f"{value:+.4f}" if signed else f"{value:.4f}"
+
+
+def _run_motion(args: argparse.Namespace, options, variants) -> int:
+    """`kurv compare --motion`: the sequence's table, JSON and error GIF."""
+    from kurv.engine.output import write_text
+    from kurv.tools.api import Session
+    from kurv.tools.motion_compare import MotionSequence, report, write_error_gif
+
+    sequence = MotionSequence.parse(args.motion)
+    if args.temporal:
+        raise KurvError("--temporal cannot be combined with --motion (which measures the "
+                        "flicker itself)", "--motion")
+    settings = options.session_args()
+    if "size" not in options.settings:
+        settings["size"] = MOTION_SIZE
+    with Session() as session:
+        session.set(**settings)
+        session.open(Path(args.scene) if args.scene else None)
+        result = session.compare_motion(
+            variants, sequence, radius=args.radius,
+            spp=MOTION_SPP if args.spp is None else args.spp, weighting=args.weighting,
+            workers=args.workers, cache=not args.no_cache, progress=sys.stderr.isatty())
+    report(result)
+    if args.json:
+        write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    if args.out:
+        print(f"wrote {write_error_gif(result, Path(args.out) / 'motion_error.gif')}")
+    return 0
