@@ -3,9 +3,9 @@
 `Switcher` draws, from a seeded generator, the next frame's effect, view, parameters and size:
 every numeric parameter of the chosen effect, the blur and the composite is drawn from its
 declared range; parameters that may select a shader variant (ints with ``define=``, bools)
-take one of two values,
-so the number of programs is bounded; the first frames go through all of them, after which it
-must not grow.
+take one of the combinations the sweep runs (all at their defaults, or one of them at its other
+value), so the number of programs is bounded; the first frames go through all of them, after
+which it must not grow.
 
 `Usage` samples what must stay bounded: the GL objects alive as the driver counts them
 (tests/gl_objects.py), wrappers dropped without a release (the context's ``gc_mode =
@@ -102,8 +102,9 @@ class Switcher:
         self.effects = list(settings["effect"].choices)
         self.views = list(settings["view"].choices)
         self.specs = {name: specs(cls.Params) for name, cls in pipeline.effects.items()}
+        self.combos = {effect: self._variants(effect) for effect in self.effects}
         self.plan = [(effect, view, overrides, SIZES[0]) for effect in self.effects
-                     for overrides in self._variants(effect) for view in self.views]
+                     for overrides in self.combos[effect] for view in self.views]
         self.warm_up = WARM_UP + len(self.plan)
 
     @staticmethod
@@ -122,13 +123,26 @@ class Switcher:
         return s.kind is bool or (s.kind is int and bool(getattr(s, "define", None)))
 
     def _variants(self, effect: str) -> list[list[str]]:
-        """Every combination of the two values of `effect`'s and the blur's variant params."""
-        combos: list[list[str]] = [[]]
-        for owner in (effect, "blur"):
-            for s in self.specs.get(owner, ()):
-                if self._is_variant(s):
-                    combos = [c + [f"{owner}.{s.name}={v}"] for c in combos for v in self._two(s)]
+        """The variant combinations of `effect` the soak runs: every variant parameter of the
+        effect and the blur at its default, and each one in turn at its other value (the full
+        product grew past the run's frames: 2^12 combinations with temporal accumulation and
+        the geometric-normal switch). The random phase picks among these, so after the sweep
+        no new program or target can appear."""
+        params = [(owner, s) for owner in (effect, "blur") for s in self.specs.get(owner, ())
+                  if self._is_variant(s)]
+        base = [f"{owner}.{s.name}={self._default(s)}" for owner, s in params]
+        combos = [base]
+        for i, (owner, s) in enumerate(params):
+            for value in self._two(s):
+                if value != self._default(s):
+                    combos.append(base[:i] + [f"{owner}.{s.name}={value}"] + base[i + 1:])
         return combos
+
+    def _default(self, s) -> str:
+        """`s`'s default as one of the two values `_two` gives (its lower one otherwise)."""
+        two = self._two(s)
+        text = str(s.default).lower() if s.kind is bool else str(s.default)
+        return text if text in two else two[0]
 
     def _value(self, s):
         if s.kind is str:
@@ -148,11 +162,11 @@ class Switcher:
             return None
         effect = self.effects[self.rng.integers(len(self.effects))]
         view = self.views[self.rng.integers(len(self.views))]
-        overrides = []
+        combos = self.combos[effect]
+        overrides = list(combos[self.rng.integers(len(combos))])  # one the sweep ran
         for owner in (effect, "composite", "blur"):
             for s in self.specs.get(owner, ()):
-                # variant parameters always take one of their two values (the sweep's)
-                if (self._is_variant(s) or self.rng.random() < 0.5) and \
+                if not self._is_variant(s) and self.rng.random() < 0.5 and \
                         (value := self._value(s)) is not None:
                     overrides.append(f"{owner}.{s.name}={value}")
         size = SIZES[self.rng.integers(len(SIZES))]

@@ -566,6 +566,7 @@ def test_a_shader_variant_parameter_selects_a_cached_variant(fresh):
     s = fresh.session
     assert fresh.load(SCENES / "cylinder_inside.toml"), s.error  # k = (1, 0): not umbilic
     fresh.choose("effect", "curvature_ao")
+    fresh.choose("curvature_ao.scale", "pixel")  # the estimator that reads `mode`
     fresh.app.exports = ("ao",)
     fresh.frame()
     exact = fresh.read("ao")
