@@ -383,6 +383,26 @@ class Session:
         return Shot(Image(result.image, effect, self.radius), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
+    def previous_frame(self, fps: float = 24.0) -> None:
+        """Render (and drop) the frame 1 / `fps` seconds before the current pose, from the
+        same camera, so that the next shot's ``motion`` buffer holds an animated model's motion
+        over one frame (a static scene's is 0: its camera did not move). The pose stays."""
+        scene = self._effective(self._require())
+        offscreen = self.offscreen
+        model = offscreen.model
+        offscreen.reset_history()
+        if model.animation is None:
+            return
+        clip, time = scene.pose(model, self._time)
+        if clip is None:  # the rest pose: no clip plays
+            return
+        speed = scene.animation.speed if scene.animation is not None else 1.0
+        try:
+            model.set_pose(clip, max(time - speed / fps, 0.0))
+            offscreen.render()
+        finally:
+            model.set_pose(clip, time)
+
     def turntable(self, views: int) -> Frames:
         """`views` images around the model, one turn about the up axis (`turntable_shots`);
         a notebook shows them as an animated GIF."""
@@ -523,6 +543,21 @@ class Session:
         try:
             return compare(self.offscreen, scene, variants, radius=radius,
                            overrides=[*self._overrides, *self._params], **options)
+        finally:
+            self._configure(self._scene, warn=False)
+
+    def compare_motion(self, variants: list[Any], sequence: Any, *,
+                       radius: float | None = None, **options: Any) -> Any:
+        """Score parsed variants in motion (``kurv compare --motion``; tools/motion_compare.py):
+        `sequence` a `MotionSequence`; `options`: spp, weighting, workers, cache, progress."""
+        from kurv.tools.motion_compare import compare_motion
+
+        scene = self._effective(self._require())
+        self._check_running([v.effect for v in variants], "compared")
+        options.setdefault("progress", False)
+        try:
+            return compare_motion(self.offscreen, scene, variants, sequence, radius=radius,
+                                  overrides=[*self._overrides, *self._params], **options)
         finally:
             self._configure(self._scene, warn=False)
 

@@ -51,11 +51,28 @@ class Batch:
     occlusion_sampler: Any = None
     occlusion_strength: float = 0.0  # 0 without an occlusion texture
     surface_uv: tuple[int, int] = (0, 0)  # uv column of the emissive and occlusion maps
+    # (k, 4, 4) float32 world matrices of an instanced batch, whose vertices are then in its
+    # mesh's own space: the vertex shader places each of the k copies (None: world space)
+    instances: np.ndarray | None = None
+
+    @property
+    def instance_count(self) -> int:
+        """Copies drawn (1 unless the batch is instanced)."""
+        return 1 if self.instances is None else len(self.instances)
 
     @property
     def triangle_count(self) -> int:
-        """Number of triangles."""
-        return len(self.indices)
+        """Number of triangles drawn, every instance counted."""
+        return len(self.indices) * self.instance_count
+
+    def world_positions(self, instance: int = 0) -> np.ndarray:
+        """(n, 3) float32 world-space positions of one instance's vertices: the position
+        column itself for a batch in world space, else the instance's matrix applied in
+        float32, as the vertex shader applies it."""
+        if self.instances is None:
+            return self.vertices[:, :3]
+        m = self.instances[instance]
+        return self.vertices[:, :3] @ m[:3, :3].T + m[:3, 3]
 
 
 @dataclass
@@ -69,8 +86,8 @@ class Scene:
     mesh_count: int = 0
     info: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)  # what the loader ignored or skipped
-    animation: Any = None  # gltf_scene.GltfAnimation of an animated glTF scene, else None
-    gltf: Any = None  # the gltf_reader.GltfModel it came from (cameras, clips), else None
+    animation: Any = None  # gltf_batches.GltfAnimation of an animated glTF scene, else None
+    gltf: Any = None  # the gltf_model.GltfModel it came from (cameras, clips), else None
     pose_clip: int | str | None = None  # the pose the batches hold
     pose_time: float = 0.0
     version: int = 0  # bumped whenever the batches' vertices change
@@ -102,7 +119,8 @@ class Scene:
 
     def sample_points(self, limit: int = 50_000) -> np.ndarray:
         """Up to `limit` vertex positions spread over the whole model, world units (for framing)."""
-        positions = np.concatenate([b.vertices[:, :3] for b in self.batches])
+        positions = np.concatenate([b.world_positions(i) for b in self.batches
+                                    for i in range(b.instance_count)])
         step = max(1, len(positions) // limit)
         return np.concatenate([positions[::step], self.bounds]).astype(np.float64)
 
