@@ -52,7 +52,7 @@ from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
-from kurv.engine.params import param
+from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
@@ -71,6 +71,8 @@ AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 INTERLEAVES = ("off", "2x2", "4x4")
+AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
+AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
 # fetches, (A, linear depth) for the 4x4 filter's depth test.
 RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
@@ -90,11 +92,13 @@ class CurvatureAOParams(AOParams):
     )
     mode: str = param(
         "exact", choices=MODES, define="MODE",
+        applies=when(estimator_scale=("pixel", "radius", "multi")),
         doc="exact: the anisotropic azimuth integral (saddles occlude along their concave "
         "directions); paper: the paper's isotropic Eq. 8 from k_max + k_min",
     )
     quadrature: int = param(
         DEFAULT_QUADRATURE, 1, 32, define="QUADRATURE",
+        applies=when(mode="exact", estimator_scale="pixel"),
         doc="Nodes of the exact mode's Gauss–Chebyshev rule in cos²(azimuth) on the occluding arc",
     )
     pipeline: str = param(
@@ -115,13 +119,14 @@ class CurvatureAOParams(AOParams):
     # Not a define of its own: "auto" is resolved by the scale first (`surface_model`), and the
     # shaders' SURFACE is the model in force, 0 parabola, 1 circle (`_surface_define`).
     surface: str = param(
-        "auto", choices=SURFACES,
+        "auto", choices=SURFACES, applies=when(estimator_scale=("pixel", "radius", "multi")),
         doc="The surface along each azimuth: parabola (horizon c*(r k)), circle (sin h = "
         "min(r k / 2, 1), exact inside spheres); auto: parabola at the pixel scale, circle at "
         "the radius scales",
     )
     placement: str = param(
         "screen", choices=PLACEMENTS, define="PLACEMENT",
+        applies=when(estimator_scale=("radius", "multi")),
         doc="Where the radius scales sample: at that distance's footprint r f / d pixels along "
         "fixed screen directions (screen: cheap and smooth, but stretched along slanted "
         "surfaces), or at the screen positions of tangent-plane points that distance away "
@@ -129,44 +134,45 @@ class CurvatureAOParams(AOParams):
     )
     normal: str = param(
         "shading", choices=NORMALS, define="NORMAL",
+        applies=when(estimator_scale=("radius", "multi")),
         doc="Tangent plane of the radius scales: the G-buffer's shading normal, or the visible "
         "facet's normal from the neighbours' depths (4 more samples; better on coarse, flat-"
         "faceted models)",
     )
     # The area estimator (scale = area; shaders/lib/area_horizon.glsl): its knobs, chosen by the
     # study in docs/curvature-ao.md.
-    azimuths: int = param(2, 1, 8, define="AREA_AZIMUTHS",
+    azimuths: int = param(2, 1, 8, define="AREA_AZIMUTHS", applies=AREA_ONLY,
                           doc="scale = area: azimuths per pixel over a half turn, each sampled "
                           "on both sides")
-    distances: int = param(2, 1, 4, define="DISTANCES",
+    distances: int = param(2, 1, 4, define="DISTANCES", applies=AREA_ONLY,
                            doc="scale = area: samples per side, evenly spaced out to reach")
-    reach: float = param(0.8, 0.1, 2.0, unit="radii",
+    reach: float = param(0.8, 0.1, 2.0, unit="radii", applies=AREA_ONLY,
                          doc="scale = area: the farthest sample's distance (its footprint on "
                          "the screen)")
-    levels: int = param(0, 0, 4, define="LEVELS",
+    levels: int = param(0, 0, 4, define="LEVELS", applies=AREA_ONLY,
                         doc="scale = area: levels of the nearest-surface pyramid the samples "
                         "read (0: single texels of the G-buffer, as the radius scale)")
-    area: float = param(0.25, 0.0, 1.0,
+    area: float = param(0.25, 0.0, 1.0, applies=AREA_ONLY,
                         doc="scale = area: the pyramid block a sample reads, as a fraction of "
                         "its distance from the pixel")
-    interleave: str = param("4x4", choices=INTERLEAVES,
+    interleave: str = param("4x4", choices=INTERLEAVES, applies=AREA_ONLY,
                             doc="scale = area: turn the azimuths per pixel by a fixed 2x2 or 4x4 "
                             "pattern and average it out in a resolve pass (no noise: the same "
                             "image every frame); 2x2: a 3x3 tent in one pass, 4x4: a depth-aware "
                             "[1 2 2 2 1] filter in two")
-    circle: str = param("far", choices=("mean", "far"), define="CIRCLE",
+    circle: str = param("far", choices=("mean", "far"), define="CIRCLE", applies=AREA_ONLY,
                         doc="scale = area: the circle model from every sample of a side (the "
                         "mean of their occlusions) or from its farthest only")
-    direct: bool = param(True, define="DIRECT",
+    direct: bool = param(True, define="DIRECT", applies=AREA_ONLY,
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
-    cut: float = param(1.0, 0.5, 4.0, unit="radii",
+    cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
-    falloff: float = param(1.0, 0.0, 4.0, unit="radii",
+    falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
-    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints",
+    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie")
 

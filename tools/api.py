@@ -43,11 +43,13 @@ from kurv.engine.config import FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.scene.camera import Camera
-from kurv.tools.options import default_scene
+from kurv.tools.options import TURNTABLE_SECONDS, default_scene
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
 SETTINGS = ("size", "effect", "radius", "view", "ao_resolution")
+CLIP_FIT_POSES = 16  # poses a sequence's fitted camera frames (spread over its frames)
+CLIP_FIT_POINTS = 5_000  # vertices of each
 
 
 def _stderr(line: str) -> None:
@@ -57,9 +59,16 @@ def _stderr(line: str) -> None:
 @dataclass(frozen=True)
 class Image:
     """A rendered image: (h, w, 3) uint8 RGB, row 0 at the top. Jupyter shows it by itself
-    (`_repr_png_`); ``numpy.asarray(image)`` is the array."""
+    (`_repr_png_`); ``numpy.asarray(image)`` is the array; its repr is one line (size, effect,
+    radius)."""
 
     array: np.ndarray
+    effect: str = ""  # the AO effect it was rendered with, when known
+    radius: float | None = None  # its AO radius, world units
+
+    def __repr__(self) -> str:
+        w, h = self.size
+        return f"Image({w}x{h}{_what(self.effect, self.radius)})"
 
     @property
     def size(self) -> tuple[int, int]:
@@ -88,6 +97,41 @@ class Image:
         return Path(path)
 
 
+def _what(effect: str, radius: float | None) -> str:
+    """``, ssao, radius 0.2`` for a repr (``, none`` without AO; nothing when unknown)."""
+    from kurv.effects import NO_AO
+
+    if not effect:
+        return ""
+    if effect == NO_AO or radius is None:
+        return f", {effect}"
+    return f", {effect}, radius {radius:.4g}"
+
+
+class Frames(list):
+    """The images of a turntable or a clip (a list of `Image`): Jupyter shows them as an
+    animated GIF (`frame_ms` each); its repr is one line."""
+
+    def __init__(self, images: Any = (), frame_ms: float = 100.0):
+        super().__init__(images)
+        self.frame_ms = frame_ms
+
+    def __repr__(self) -> str:
+        if not self:
+            return "Frames(0)"
+        first = self[0]
+        w, h = first.size
+        return f"Frames({len(self)} x {w}x{h}{_what(first.effect, first.radius)})"
+
+    def _repr_html_(self) -> str:
+        from kurv.tools.notebook import gif_bytes, img_tag
+
+        if not self:
+            return "<p>no frames</p>"
+        return img_tag("image/gif", gif_bytes([i.array for i in self], self.frame_ms),
+                       repr(self))
+
+
 @dataclass
 class Shot:
     """One rendered frame: the image, the buffers asked for and what made them."""
@@ -99,19 +143,40 @@ class Shot:
     radius: float = 0.0  # the AO radius used, world units
     radius_from: str = ""  # where it came from, e.g. "auto: 0.04 x bounding radius 1.18"
 
+    def __repr__(self) -> str:
+        w, h = self.image.size
+        arrays = f", arrays {', '.join(self.arrays)}" if self.arrays else ""
+        return f"Shot({w}x{h}{_what(self.effect, self.radius)}{arrays})"
+
     def describe(self) -> str:
         """``ssao, radius 0.0473 world units (auto: 0.04 x bounding radius 1.18)``: the effect
-        and the radius it ran with, for log lines."""
+        and the radius it ran with, for log lines (``none``: no AO, no radius)."""
+        from kurv.effects import NO_AO
+
+        if self.effect == NO_AO:
+            return f"{self.effect}: no AO"
         return f"{self.effect}, radius {self.radius:.4g} world units ({self.radius_from})"
 
 
 @dataclass
 class Profile:
     """A `Session.profile` result: `report` is the JSON document of ``kurv profile --json``
-    (docs/performance.md), `run` the measurements it was made from."""
+    (docs/performance.md), `run` the measurements it was made from. Jupyter shows its table and
+    plot; its repr is one line."""
 
     report: dict[str, Any]
     run: Any  # tools/profile_report.py ProfileRun
+
+    def __repr__(self) -> str:
+        doc = self.report
+        w, h = doc["size"]
+        return (f"Profile({Path(doc['scene']).name} {w}x{h}, {len(doc['effects'])} effects, "
+                f"{doc['frames']} frames)")
+
+    def _repr_html_(self) -> str:
+        from kurv.tools.notebook import profile_html
+
+        return profile_html(self.report)
 
 
 class Session:
@@ -314,7 +379,8 @@ class Session:
             settings.check()
             result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
                                                        progress=progress).ao
-        return Shot(Image(result.image), result.arrays, offscreen.camera,
+        effect = offscreen.config.settings.effect
+        return Shot(Image(result.image, effect, self.radius), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
     def previous_frame(self, fps: float = 24.0) -> None:
@@ -337,9 +403,11 @@ class Session:
         finally:
             model.set_pose(clip, time)
 
-    def turntable(self, views: int) -> list[Image]:
-        """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
-        return [shot.image for shot in self.turntable_shots(views)]
+    def turntable(self, views: int) -> Frames:
+        """`views` images around the model, one turn about the up axis (`turntable_shots`);
+        a notebook shows them as an animated GIF."""
+        return Frames([shot.image for shot in self.turntable_shots(views)],
+                      TURNTABLE_SECONDS * 1000 / views)
 
     def turntable_shots(self, views: int) -> Iterator[Shot]:
         """`views` frames around the model, each rendered when it is taken: the camera turns
@@ -369,14 +437,16 @@ class Session:
         finally:
             offscreen.camera = start
 
-    def animation(self, frames: int, fps: float = 24.0) -> list[Image]:
-        """`frames` images of an animated glTF model's clip (`animation_shots`)."""
-        return [shot.image for shot in self.animation_shots(frames, fps)]
+    def animation(self, frames: int, fps: float = 24.0) -> Frames:
+        """`frames` images of an animated glTF model's clip (`animation_shots`); a notebook
+        shows them as an animated GIF."""
+        return Frames([shot.image for shot in self.animation_shots(frames, fps)], 1000 / fps)
 
     def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
         """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed
         x i / `fps` (the scene's ``[animation]`` clip, time and speed, or the session's time),
-        from the camera as it is; the model is posed as before afterwards."""
+        all from one camera: a fitted camera frames every pose of the sequence (a single shot's
+        frames its own pose), an explicit one stays. The model is posed as before afterwards."""
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise KurvError(f"{frames!r} is not a number of frames (1 or more)")
         if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
@@ -388,12 +458,31 @@ class Session:
             raise KurvError("--frames needs an animated glTF model", scene.source)
         _, start = scene.pose(model, self._time)
         speed = scene.animation.speed if scene.animation is not None else 1.0
+        times = [start + speed * i / fps for i in range(frames)]
+        before = offscreen.camera
         try:
-            for i in range(frames):
-                offscreen.set_time(scene, start + speed * i / fps)
+            if scene.camera is None and scene.file_camera is None:  # fitted: the whole clip
+                offscreen.camera = self._clip_camera(scene, times)
+            for t in times:
+                offscreen.set_time(scene, t)
                 yield self.shot()
         finally:
             offscreen.set_time(scene, start)
+            offscreen.camera = before
+
+    def _clip_camera(self, scene: Any, times: list[float]) -> Any:
+        """The fitted camera that frames the model in every pose at `times` (up to
+        `CLIP_FIT_POSES` of them, evenly spread), so that nothing of it leaves the picture."""
+        offscreen = self.offscreen
+        model = offscreen.model
+        picks = sorted({round(i * (len(times) - 1) / max(CLIP_FIT_POSES - 1, 1))
+                        for i in range(min(len(times), CLIP_FIT_POSES))})
+        points = []
+        for i in picks:
+            offscreen.set_time(scene, times[i])
+            points.append(model.sample_points(limit=CLIP_FIT_POINTS))
+        w, h = offscreen.size
+        return scene.resolve_camera(model, w / h, np.concatenate(points))
 
     # -- measuring ---------------------------------------------------------------------------
 
@@ -405,12 +494,20 @@ class Session:
         run = self.profile_run(_variants(effects, "profile"), **options)
         return Profile(summarise(run), run)
 
-    def profile_run(self, variants: list[Any], *, frames: int = 100, warmup: int = 10,
-                    timer: str = "auto", baseline: str = "ssao") -> Any:
+    def profile_run(self, variants: list[Any], *, frames: int | None = None,
+                    warmup: int | None = None, timer: str = "auto", baseline: str = "ssao",
+                    progress: bool = False) -> Any:
         """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
         from kurv.effects import NO_AO
-        from kurv.tools.profile_run import TIMER_MODES, profile_scene
+        from kurv.tools.profile_run import (
+            DEFAULT_FRAMES,
+            DEFAULT_WARMUP,
+            TIMER_MODES,
+            profile_scene,
+        )
 
+        frames = DEFAULT_FRAMES if frames is None else frames
+        warmup = DEFAULT_WARMUP if warmup is None else warmup
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise KurvError("must be at least 1", "frames")
         if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
@@ -422,7 +519,8 @@ class Session:
         try:
             return profile_scene(self.offscreen, scene, variants,
                                  overrides=[*self._overrides, *self._params], frames=frames,
-                                 warmup=warmup, timer=timer, baseline=baseline)
+                                 warmup=warmup, timer=timer, baseline=baseline,
+                                 progress=progress)
         finally:
             self._configure(self._scene, warn=False)  # the next frames are the session's
 
@@ -473,7 +571,9 @@ class Session:
             return f"{effect}.radius"
         if config.settings.radius == "auto":
             return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"
-        return "the frame's radius"
+        if "radius" in self._settings:
+            return "the radius given"  # --radius, or the API's radius=
+        return "the scene file's radius"
 
     def _require(self) -> Any:
         if self._scene is None:
@@ -499,6 +599,27 @@ class Session:
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:
             self.report(f"warning: {effective.source}: {warning}")
+        if warn:
+            for note in self._inapplicable_notes():
+                self.report(note)
+
+    def _inapplicable_notes(self) -> list[str]:
+        """One note per parameter set (--set, `set_params`) on the running effect that has no
+        effect in its configuration (engine/params.py `Applies`)."""
+        from kurv.engine.params import spec
+
+        config = self.offscreen.config
+        effect = config.settings.effect
+        params = config.of(effect)
+        notes = []
+        for name in dict.fromkeys(o.name for o in [*self._overrides, *self._params]
+                                  if o.owner == effect):
+            s = spec(params, name)
+            if not s.applies_to(params):
+                assert s.applies is not None
+                why = s.applies.never or f"it applies only when {s.applies.describe()}"
+                notes.append(f"note: {effect}.{name} has no effect here: {why}")
+        return notes
 
     def _check_running(self, running: Sequence[str], verb: str = "") -> None:
         """A parameter set for an AO effect that does not run is an error naming the one that

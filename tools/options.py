@@ -26,6 +26,7 @@ from kurv.engine.params import Override, parse_text, spec, specs
 SETTING_OPTIONS = {"size": "--size", "effect": "--effect", "radius": "--radius",
                    "view": "--view", "ao_resolution": "--ao-resolution"}
 CAMERA_OPTION_KEYS = ("eye", "target", "up", "fov", "near", "far")  # --camera KEY=VALUE
+TURNTABLE_SECONDS = 6  # one turn of --turntable's GIF or MP4, and of Session.turntable's frames
 
 
 def bundled_scenes() -> Path:
@@ -36,6 +37,18 @@ def bundled_scenes() -> Path:
 def default_scene() -> Path:
     """The bundled default scene: the Stanford dragon with curvature AO."""
     return bundled_scenes() / "default.toml"
+
+
+def scene_argument(text: str | None) -> Path | None:
+    """A command's SCENE argument, checked (a scene or model file that exists) before anything
+    heavy is imported; None when it is not given (the bundled default scene)."""
+    from kurv.engine.scene.formats import check_scene_path
+
+    if text is None:
+        return None
+    path = Path(text)
+    check_scene_path(path)
+    return path
 
 
 @dataclass(frozen=True)

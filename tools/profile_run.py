@@ -14,14 +14,19 @@ from collections.abc import Sequence
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.engine.params import Override, to_dict
+from kurv.engine.params import Override, inapplicable, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
 from kurv.engine.render.history import previous
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average
+from kurv.tools.progress import Advance, progress_bar
 from kurv.tools.variants import Variant, blur_default
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
+# The default run (the paper's ten variants, 1280x960) in about a minute on the 2-core llvmpipe
+# machine (docs/performance.md); medians of 20 paired rounds, intervals in the report.
+DEFAULT_FRAMES = 20
+DEFAULT_WARMUP = 2
 
 
 def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
@@ -31,11 +36,13 @@ def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]
 
 
 def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
-                  overrides: Sequence[Override] = (), frames: int = 100, warmup: int = 10,
-                  timer: str = "auto", baseline: str = "ssao") -> ProfileRun:
+                  overrides: Sequence[Override] = (), frames: int = DEFAULT_FRAMES,
+                  warmup: int = DEFAULT_WARMUP, timer: str = "auto", baseline: str = "ssao",
+                  progress: bool = False) -> ProfileRun:
     """Profile `variants` (the frame without AO is added first) on `scene` (a SceneFile, its
     configuration and camera as they are) with an `OffscreenRenderer`: what `kurv profile` and
-    the Python API run. The renderer's profiler is put back afterwards."""
+    the Python API run; `progress` shows a bar (the variant, the round, the time elapsed and
+    left). The renderer's profiler is put back afterwards."""
     from kurv.effects.frame_settings import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
@@ -45,26 +52,28 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     overrides = list(overrides)
     load_before = load_average()
     previous = offscreen.renderer.profiler
-    profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
-    offscreen.renderer.profiler = profiler
-    try:
-        base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
-                                   overrides=overrides)
-        camera = offscreen.camera
-        size = offscreen.size
-        configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect, **dict(v.settings),
-            overrides=overrides_for(v, overrides), camera=camera) for v in variants}
-        target = offscreen.ctx.texture(size, 4)
-        fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-        runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
-                             profiler, frames, warmup)
-        info = gl_info(offscreen.ctx)
-        release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
-        target.release()
-    finally:
-        profiler.close()
-        offscreen.renderer.profiler = previous
+    steps = len(variants) * (max(warmup, 1) + 1 + frames)  # warm-up, allocation, timed frames
+    with progress_bar("profile: calibrating the timer", steps, enabled=progress) as advance:
+        profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
+        offscreen.renderer.profiler = profiler
+        try:
+            base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
+                                       overrides=overrides)
+            camera = offscreen.camera
+            size = offscreen.size
+            configs = {v.name: offscreen.configure(
+                scene, config=base, effect=v.effect, **dict(v.settings),
+                overrides=overrides_for(v, overrides), camera=camera) for v in variants}
+            target = offscreen.ctx.texture(size, 4)
+            fbo = offscreen.ctx.framebuffer(color_attachments=[target])
+            runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                                 profiler, frames, warmup, advance)
+            info = gl_info(offscreen.ctx)
+            release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
+            target.release()
+        finally:
+            profiler.close()
+            offscreen.renderer.profiler = previous
     for run in runs:  # the radius each effect ran with, in world units (its own or the frame's)
         run.params["radius"] = ao_radius(configs[run.name], offscreen.model.rest_radius, run.effect)
     return ProfileRun(
@@ -85,7 +94,8 @@ def with_reference(variants: list[Variant]) -> list[Variant]:
 
 
 def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, size, camera,
-             profiler, frames: int, warmup: int) -> tuple[list[EffectRun], CpuShare | None]:
+             profiler, frames: int, warmup: int,
+             advance: Advance) -> tuple[list[EffectRun], CpuShare | None]:
     """Warm each variant up alone, then time them in turn, one frame each per round.
 
     Interleaving puts every variant's i-th frame next to the reference's i-th frame in time, so
@@ -97,8 +107,10 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     for variant in variants:
         renderer.pool.clear()  # so that the pool's bytes are this variant's alone
         for i in range(max(warmup, 1)):  # at least one untimed frame: its graph and pool
+            advance(0, f"profile: warming up {variant.name}")
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()
+            advance()
             if i == 0:
                 pool_bytes[variant.name] = renderer.pool.allocated_bytes
         graphs[variant.name] = renderer.last_graph.compile()
@@ -108,6 +120,7 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     for variant in variants:
         renderer.render(fbo, size, camera, configs[variant.name])
         profiler.resolve()
+        advance()
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
@@ -117,16 +130,18 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     primed = {v.name: bool(getattr(configs[v.name].of(v.effect), "accumulate", False))
               for v in variants}
     before = cpu_times()
-    for _ in range(frames):
+    for round_ in range(frames):
         for variant in variants:
             if primed[variant.name]:
                 renderer.render(fbo, size, camera, configs[variant.name])
                 profiler.resolve()
+            advance(0, f"profile: round {round_ + 1}/{frames}, {variant.name}")
             t0 = time.perf_counter()
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
             walls[variant.name].append((time.perf_counter() - t0) * 1e3)
             samples[variant.name].append(profiler.samples[-1])
+            advance()
     share = cpu_share(before, cpu_times())
     return [_effect_run(v, configs[v.name], graphs[v.name], renderer, size, samples[v.name],
                         walls[v.name], pool_bytes[v.name]) for v in variants], share
@@ -167,4 +182,4 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,
         ao_textures=tuple(sorted(ao_resources & set(textures))), pool_bytes=pool_bytes,
-        changed_passes=changed, consumer_passes=consumers)
+        changed_passes=changed, consumer_passes=consumers, inapplicable=tuple(inapplicable(params)))

@@ -26,8 +26,8 @@ from kurv.engine.config import FrameConfig
 from kurv.engine.errors import ParamError, SceneError, quote
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
+from kurv.engine.scene.formats import check_scene_path, is_model_path, supported_suffixes
 from kurv.engine.scene.gltf_batches import file_cameras
-from kurv.engine.scene.loader import supported_suffixes
 from kurv.engine.scene.model import Scene
 
 FILE_KEYS = ("model", "output", "camera", "params", "animation")  # besides the settings
@@ -117,16 +117,9 @@ class SceneFile:
         """Read and check a scene file, or a model file (rendered with a fitted camera), over
         `defaults` (a pipeline's: `kurv.effects.default_config()`)."""
         path = Path(path)
-        if path.suffix.lower() in supported_suffixes():
-            if not path.is_file():
-                raise SceneError("model file not found", path)
+        check_scene_path(path)
+        if is_model_path(path):
             return cls(path=None, model=path, config=defaults)
-        if path.suffix.lower() != ".toml":
-            raise SceneError(
-                "not a scene file (.toml) or a model file ("
-                + ", ".join(sorted(supported_suffixes())) + ")", path)
-        if not path.is_file():
-            raise SceneError("scene file not found", path)
         try:
             size = path.stat().st_size
             if size > MAX_SCENE_FILE_BYTES:
@@ -198,8 +191,11 @@ class SceneFile:
 
     # -- using -----------------------------------------------------------------------------
 
-    def resolve_camera(self, model: Scene, aspect: float) -> Camera:
-        """The camera for `model` at image `aspect` (width / height)."""
+    def resolve_camera(self, model: Scene, aspect: float,
+                       points: np.ndarray | None = None) -> Camera:
+        """The camera for `model` at image `aspect` (width / height); a fitted camera frames
+        `points` (world units) instead of the model's vertices when given (every pose of a
+        clip, for a sequence)."""
         bounds = model.bounds
         if self.file_camera is not None:
             return file_camera(model, self.file_camera, self.source)
@@ -209,8 +205,8 @@ class SceneFile:
                                  "overflow)")
             if self.camera is None:
                 f = self.fit
-                camera = Camera.fit(model.sample_points(), aspect, fov=f.fov,
-                                    direction=f.direction, up=f.up)
+                camera = Camera.fit(model.sample_points() if points is None else points,
+                                    aspect, fov=f.fov, direction=f.direction, up=f.up)
             else:
                 values = dict(self.camera)
                 if "near" not in values or "far" not in values:

@@ -30,9 +30,11 @@ from kurv.tools.options import (
     add_set_option,
     add_size_option,
     parse_frame_options,
+    scene_argument,
 )
 from kurv.tools.profile_report import write_outputs
-from kurv.tools.profile_run import TIMER_MODES, with_reference
+from kurv.tools.profile_run import DEFAULT_FRAMES, DEFAULT_WARMUP, TIMER_MODES, with_reference
+from kurv.tools.progress import shows_progress
 from kurv.tools.variants import PROFILE_EFFECTS, variants_or_defaults
 
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
@@ -60,10 +62,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_size_option(p)
     add_radius_option(p)
     add_ao_resolution_option(p)
-    p.add_argument("--frames", type=int, default=100, metavar="N",
-                   help="frames timed per effect, in rounds of one frame per effect (default 100)")
-    p.add_argument("--warmup", type=int, default=10, metavar="N",
-                   help="frames rendered and discarded first, per effect (default 10)")
+    p.add_argument("--frames", type=int, default=DEFAULT_FRAMES, metavar="N",
+                   help="frames timed per effect, in rounds of one frame per effect (default "
+                   f"{DEFAULT_FRAMES}: about a minute for the default run on a 2-core machine; "
+                   "more for tighter intervals)")
+    p.add_argument("--warmup", type=int, default=DEFAULT_WARMUP, metavar="N",
+                   help=f"frames rendered and discarded first, per effect (default "
+                   f"{DEFAULT_WARMUP})")
     p.add_argument("--timer", choices=TIMER_MODES, default="auto",
                    help="GPU timer: GL_TIME_ELAPSED queries, GL_TIMESTAMP counters with a "
                    "flush per pass, finish-fenced wall clock, or auto: calibrate and choose "
@@ -94,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         raise KurvError("must be at least 1", "--frames")
     if args.warmup < 0:
         raise KurvError("must be 0 or more", "--warmup")
+    scene = scene_argument(args.scene)
     _check_outputs(args)
     variants = variants_or_defaults(args.effects, PROFILE_EFFECTS)
     if args.effects is not None and args.baseline != "ssao" and not any(
@@ -105,9 +111,10 @@ def run(args: argparse.Namespace) -> int:
 
     with Session() as session:
         session.set(**options.session_args())
-        session.open(Path(args.scene) if args.scene else None)
+        session.open(scene)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
-                                     timer=args.timer, baseline=args.baseline)
+                                     timer=args.timer, baseline=args.baseline,
+                                     progress=shows_progress())
     write_outputs(result, args)
     return 0
 
