@@ -47,6 +47,8 @@ from kurv.benchmarks.quality_cases import RADIUS_SCALES, SETS, Case, cases
 SUITE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
                  "hbao[directions=4,steps=4]", "gtao[low]", "gtao", "gtao[mode=bitmask]", "none")
 BASELINES = ("gtao", "hbao")  # what the summary compares every effect with: GTAO high, HBAO 8x4
+# The summary's groups of cases: each set, then each set's stress and model cases apart.
+GROUPS = ("tune", "check", "all", "tune/stress", "tune/model", "check/stress", "check/model")
 TRIVIAL_MAE = 1e-3  # a case where every effect's MAE is below this is left out of the summary
 RATIO_EPSILON = 1e-3  # MAE ratios are (a + eps) / (b + eps): cases both get right are 1, not 0/0
 ERROR_LIMIT = 0.3  # the contact sheet's colour scale: error -0.3 (blue) to +0.3 (red)
@@ -212,8 +214,8 @@ def summarise(entries: list[dict[str, Any]], effects: list[str]) -> dict[str, An
     """Per set and effect: mean MAE, wins and MAE ratios against the baselines, mean ꟻLIP and
     echo (as used), the worst case; over the informative cases (`informative`)."""
     summary: dict[str, Any] = {}
-    for which in (*SETS, "all"):
-        chosen = [e for e in entries if which in ("all", e["set"]) and informative(e)]
+    for which in GROUPS:
+        chosen = [e for e in entries if _in_group(e, which) and informative(e)]
         if not chosen:
             continue
         per: dict[str, Any] = {}
@@ -279,6 +281,13 @@ def headline(document: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _in_group(entry: dict[str, Any], group: str) -> bool:
+    """Whether a case belongs to a summary group: "tune", "check", "all", or a set and a kind
+    ("check/stress", "tune/model")."""
+    which, _, kind = group.partition("/")
+    return which in ("all", entry["set"]) and kind in ("", entry["kind"])
+
+
 def informative(entry: dict[str, Any]) -> bool:
     """Whether a case can tell effects apart: it ran, has scored pixels, and some effect's MAE
     reaches TRIVIAL_MAE (on a convex or open scene every effect is exact, and every effect
@@ -320,7 +329,7 @@ def _mean(values) -> float | None:
 def summary_markdown(summary: dict[str, Any], effects: list[str]) -> str:
     """The summary as Markdown tables, one per set."""
     lines = []
-    for which in (*SETS, "all"):
+    for which in GROUPS:
         if which not in summary:
             continue
         per = summary[which]
