@@ -13,16 +13,19 @@ projected into the slice, and weighted by that projection's length: the cosine-w
 visibility the ray-traced reference measures (docs/baselines.md has the formulas).
 
 ``mode = bitmask`` keeps the slices and the samples but replaces the two horizons by 32 sectors
-per slice: each sample is a slab of depth `thickness` behind the visible surface along its view
-ray, clipped to the radius, and marks the sectors it covers, so thin occluders no longer hide
-everything behind them. The sectors are of equal cosine weight (not equal angle, as in the
-paper), so the sector count is the same cosine-weighted integral as the horizon mode's.
+per slice: each sample is a slab of depth `thickness` (a fraction of the radius) behind the
+visible surface along its view ray, clipped to the radius, and marks the sectors it covers, so
+thin occluders no longer hide everything behind them. The sectors are of equal cosine weight
+(not equal angle, as in the paper), so the sector count is the same cosine-weighted integral as
+the horizon mode's.
 
-Noise without temporal accumulation: XeGTAO's spatial noise with frame index 0, the R2 sequence
-along a 64x64 Hilbert curve (a fixed lookup tile; no random seed at all). The denoiser
-(`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes` times (2, the
-5x5 footprint XeGTAO's README describes for its spatial filter, by default): edges come from
-the main pass (slope-adjusted depth differences against 1.1 % of the depth, per side).
+Noise: XeGTAO's spatio-temporal noise, the R2 sequence along a 64x64 Hilbert curve (a fixed
+lookup tile; no random seed at all) at index hilbert(x, y) + 288 (frame mod 64), with the frame
+index 0 unless ``accumulate`` is on (then 64 frames cover 64 different tiles: `frame_offset`).
+The denoiser (`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes`
+times (2, the 5x5 footprint XeGTAO's README describes for its spatial filter, by default):
+edges come from the main pass (slope-adjusted depth differences against 1.1 % of the depth,
+per side).
 
 Where this differs from XeGTAO, it is to measure the same integral more exactly (details in
 docs/baselines.md): each side marches to where the ball of radius R leaves the slice on the
@@ -39,8 +42,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -54,7 +58,13 @@ HILBERT_LEVEL = 6  # XeGTAO's: a 2^6 = 64 pixel square noise tile
 # The R2 sequence's step (Roberts 2018), 1 / g and 1 / g² for the plastic number g, and a third
 # component 1 / g³ for the bitmask's sector-grid shift (not XeGTAO's: it has no bitmask).
 R2 = (0.7548776662466927, 0.5698402909980532, 0.4301597090019467)
+# The bitmask's slab depth behind every sample, as a fraction of the radius (so that it follows
+# the model's units; chosen on the quality suite's tuning set, docs/baselines.md).
+THICKNESS = 0.3
 BETA = 1.2  # XeGTAO's DenoiseBlurBeta: the centre tap's weight in the last denoise pass
+# XeGTAO's SpatioTemporalNoise: the Hilbert index advances by 288 per frame, 64 frames a cycle.
+TEMPORAL_STEP = 288
+TEMPORAL_FRAMES = 64
 
 
 @dataclass(frozen=True)
@@ -86,7 +96,7 @@ class GTAOParams(AOParams):
         0.0, 0.0, 0.7,
         doc="XeGTAO's thickness heuristic: stretches the depth part of a sample's falloff "
         "distance by 1 + this, so samples in front of the point fade sooner (horizon mode)")
-    thickness: float = param(0.1, 1e-4, 100.0, unit="world units",
+    thickness: float = param(THICKNESS, 1e-4, 100.0, unit="radii",
                              doc="Assumed thickness behind the visible surface of every "
                              "sample (bitmask mode)")
     power: float = param(2.2, 0.1, 8.0,
@@ -133,6 +143,13 @@ def noise_tile(level: int = HILBERT_LEVEL) -> np.ndarray:
     return np.mod(0.5 + i * np.array(R2), 1.0).astype(np.float32)
 
 
+def frame_offset(frame: int) -> tuple[float, float, float]:
+    """What XeGTAO's frame index adds to every texel of the noise tile, modulo 1: the R2
+    step times 288 (frame mod 64), computed in double precision ((0, 0, 0) for frame 0)."""
+    index = TEMPORAL_STEP * (frame % TEMPORAL_FRAMES)
+    return tuple(float(np.mod(index * r, 1.0)) for r in R2)  # type: ignore[return-value]
+
+
 class GTAO(AOEffect):
     """Ground-truth-based AO (XeGTAO) or its visibility bitmask: writes ``ao_raw``; with blur
     on, its own denoiser writes ``ao``."""
@@ -150,17 +167,25 @@ class GTAO(AOEffect):
         super().__init__(rc)
         self.noise = NoiseTexture(noise_tile())
 
+    def gbuffer_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """Depth, and the normal unless it is rebuilt from the depths (``normals = depth``)."""
+        return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
+
     def add(self, frame: Frame, params: GTAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur))
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
-        writes = {"ao_raw": AO_TEXTURE}
+        program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
+                               DEPTH_CHANNEL=depth_channel(gbuffer))
+        reads = {"u_depth": gbuffer["depth"]}
+        if p.normals == "gbuffer":
+            reads["u_normal"] = gbuffer["normal"]
+        writes = {"ao_raw": ao_texture(frame, gbuffer)}
         if p.blur:  # the denoiser's edges, from the depths of the four neighbours
-            writes["gtao_edges"] = EDGES
+            writes["gtao_edges"] = scaled_like(EDGES, frame, gbuffer["zbuffer"])
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
+        offset = frame_offset(noise_frame(p, frame.frame_index))
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {
@@ -169,8 +194,9 @@ class GTAO(AOEffect):
                 # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
                 "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
                 "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
-                "u_thickness": p.thickness,
+                "u_thickness": p.thickness * p.radius,  # world units
                 "u_power": p.power,
+                "u_noise_offset": offset,
             })
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
@@ -178,6 +204,10 @@ class GTAO(AOEffect):
         self.add_pass(frame, "gtao", reads=reads, writes=writes, run=run, program=program,
                       depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
+
+    def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+        """The denoiser reads the main pass's edges, nothing of the G-buffer."""
+        return ()
 
     def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;
@@ -196,7 +226,8 @@ class GTAO(AOEffect):
 
             self.add_pass(frame, f"gtao_denoise_{i + 1}",
                           reads={"u_ao": source, "u_edges": "gtao_edges"},
-                          writes={target: AO_TEXTURE}, run=run, program=program,
+                          writes={target: scaled_like(AO_TEXTURE, frame, buffers["ao_raw"])},
+                          run=run, program=program,
                           depth_test=buffers["zbuffer"])
             source = target
         return "ao"

@@ -7,10 +7,16 @@ frame's graph and returning the names of what it wrote, and the next step is han
 Nothing is pulled on demand: the order below is the order of the frame, and the graph culls
 what no later pass, export or output reads (an AO effect behind the ``normal`` view, say).
 
-    gbuffer(extras the AO effect asks for)  -> depth, normal, albedo, zbuffer [, extras]
+    gbuffer(what the later passes read,     -> zbuffer [, depth, normal, albedo, extras]
+            extras the AO effect asks for)
+    [ao_resolution = half: ao_downsample     -> the same at half size]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
+    temporal accumulation, if ``accumulate`` -> ao_raw (the accumulated A, and its history;
+                                                full resolution only; the G-buffer writes
+                                                ``motion`` for it when the scene animates)
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
+    [ao_resolution = half: ao_upsample       -> ao (and ao_raw, if read) at full size]
     curvature, if shown or exported and not made yet
     transparent, if the view is composite and the scene has glTF alpha BLEND surfaces
     composite(view)                          -> screen
@@ -23,15 +29,49 @@ import dataclasses
 from typing import Any
 
 from kurv.effects.base import AOEffect
-from kurv.effects.composite import VIEW_BY_NAME, Composite
+from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light
 from kurv.effects.curvature import Curvature
 from kurv.effects.frame_settings import ao_radius
-from kurv.effects.gbuffer import GBuffer, surface_extra
+from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, GBufferExtra
+from kurv.effects.half_resolution import HalfResolution
+from kurv.effects.none import NoAO
+from kurv.effects.temporal import TemporalAccumulation
 from kurv.effects.transparent import Transparent
 from kurv.engine.render.frame_declaration import Frame
 
 # What a frame can hand back for reading (``kurv render --aov NAME=...``, the Python API).
-EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
+EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao", "motion")
+
+
+def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
+                   extras: list[GBufferExtra]) -> set[str]:
+    """What the frame's passes read of the G-buffer (effects/gbuffer.py `INPUTS`): the AO
+    effect's and its blur's, the view's and the exports' (`wanted`: buffer names), and the
+    curvature pass's when the curvature is wanted and no extra writes it."""
+    inputs = set(ao.gbuffer_inputs(ao_params))
+    if ao_params.blur:
+        inputs.update(ao.blur_inputs(ao_params))
+    inputs.update(wanted & {"depth", "normal", "albedo"})
+    if "curvature" in wanted and not any(e.name == "curvature" for e in extras):
+        inputs.add("normal_depth")  # the curvature pass's estimator
+    return inputs
+
+
+def _add_half_resolution(frame: Frame, ao: AOEffect, ao_params: Any, buffers: dict[str, str],
+                         wanted: set[str]) -> dict[str, str]:
+    """The AO effect and its blur at half size between the downsample and the upsamples
+    (effects/half_resolution.py); the full-size buffers made, by name."""
+    resolution = frame.effect(HalfResolution)
+    small = resolution.downsample(frame, buffers, ao.gbuffer_inputs(ao_params))
+    made = dict(ao.add(frame, ao_params, small))
+    out: dict[str, str] = {}  # what the effect made besides the AO is half size: not shown
+    raw = made["ao_raw"]
+    blurred = ao.add_blur(frame, ao_params, {**small, **made}) if ao_params.blur else raw
+    out["ao"] = resolution.upsample(frame, blurred, small, buffers, "ao_full")
+    # The raw AO's own upsample, only when shown or exported (else the graph culls it).
+    out["ao_raw"] = (resolution.upsample(frame, raw, small, buffers, "ao_raw_full")
+                     if ao_params.blur else out["ao"])
+    return out
 
 
 def declare_frame(frame: Frame) -> dict[str, str]:
@@ -51,20 +91,40 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     composite = frame.params(frame.effect(Composite))
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
-        extras.append(surface_extra(3 + len(extras)))
-    buffers = frame.effect(GBuffer).add(frame, extras)
-    with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
-        buffers.update(ao.add(frame, ao_params, buffers))
-        if ao_params.blur:
-            buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
-        else:
-            buffers["ao"] = buffers["ao_raw"]
+        extras.append(SURFACE_EXTRA)
+    # Motion vectors only when read: exported, or accumulated over a scene that moves (a
+    # static scene's accumulation computes the camera's motion from the depth itself).
+    if "motion" in frame.exports or (ao_params.accumulate and scene is not None
+                                     and scene.model.animation is not None):
+        extras.append(MOTION_EXTRA)
     wanted = {*view.inputs, *frame.exports}
+    # Half resolution: every AO effect but "none" (which only clears), without G-buffer extras
+    # (they are made while rasterising, at full size).
+    # The temporal accumulation runs at full resolution (its history is the frame's size).
+    half = (settings.ao_resolution == "half" and not isinstance(ao, NoAO) and not extras
+            and not ao_params.accumulate)
+    inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
+    if half or ao_params.accumulate:
+        inputs.add("depth")  # the upsample's guide; the accumulation's disocclusion test
+    buffers = frame.effect(GBuffer).add(frame, inputs, extras, light_dir=key_light(composite),
+                                        ao_normal_map=ao_params.normal_map)
+    with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
+        if half:
+            buffers.update(_add_half_resolution(frame, ao, ao_params, buffers, wanted))
+        else:
+            buffers.update(ao.add(frame, ao_params, buffers))
+            if ao_params.accumulate:
+                buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(frame, ao.name,
+                                                                           buffers)
+            if ao_params.blur:
+                buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
+            else:
+                buffers["ao"] = buffers["ao_raw"]
     if "curvature" in wanted and "curvature" not in buffers:
         buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
     if view.name == "composite" and scene is not None and scene.has_blended:
         # glTF alpha BLEND surfaces: after the opaque ones, sorted, over the lit image
         buffers["transparent"] = frame.effect(Transparent).add(frame, buffers, composite)
-    frame.effect(Composite).add(frame, view, buffers)
+    frame.effect(Composite).add(frame, view, buffers, occluded=not isinstance(ao, NoAO))
     frame.add_overlays()
     return buffers

@@ -29,13 +29,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import (
-    AO_TEXTURE,
     NoiseTexture,
+    ao_texture,
     blur_param,
+    frame_offsets,
+    noise_frame,
     power_param,
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -96,20 +99,24 @@ class SSAO(AOEffect):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p)
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
+        # With accumulation, the tile's rotations turn by 2π x the frame's R2 offset.
+        turn = 2.0 * np.pi * frame_offsets(noise_frame(p, frame.frame_index))[0]
 
         def run(pc: PassContext) -> None:
             if program.glo not in self._has_kernel:  # one variant per sample count
                 write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
                 self._has_kernel.add(program.glo)
             set_uniforms(program, {"u_radius": p.radius, "u_bias": p.bias * p.radius,  # world
-                                   "u_power": p.power})
+                                   "u_power": p.power,
+                                   "u_frame_turn": (float(np.cos(turn)), float(np.sin(turn)))})
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)
 
-        self.add_pass(frame, "ssao", reads=reads, writes={"ao_raw": AO_TEXTURE}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"])
+        self.add_pass(frame, "ssao", reads=reads,
+                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
+                      depth_test=gbuffer["zbuffer"])
         return {"ao_raw": "ao_raw"}
 
     def release(self) -> None:

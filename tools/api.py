@@ -47,7 +47,7 @@ from kurv.tools.options import default_scene
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
-SETTINGS = ("size", "effect", "radius", "view")
+SETTINGS = ("size", "effect", "radius", "view", "ao_resolution")
 
 
 def _stderr(line: str) -> None:
@@ -185,6 +185,7 @@ class Session:
 
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
             radius: float | str | None = None, view: str | None = None,
+            ao_resolution: str | None = None,
             params: Mapping[str, Mapping[str, Any]] | None = None,
             overrides: Iterable[str | Override] = (),
             camera: Mapping[str, Any] | Camera | None = None,
@@ -199,6 +200,7 @@ class Session:
             effect: the AO effect ("none", "curvature_ao", "ssao", "hbao", ...).
             radius: the frame's AO radius: "auto" or world units.
             view: the buffer the image shows ("composite", "ao", "depth", ...).
+            ao_resolution: "full" or "half": the AO effect's resolution.
             params: effect name -> {parameter: value}, e.g. ``{"ssao": {"samples": 32}}``.
             overrides: ``"effect.param=value"`` texts, as ``--set`` takes them.
             camera: ``[camera]`` keys (eye, target, up, fov, near, far; or fit, direction,
@@ -211,7 +213,7 @@ class Session:
         """
         settings = dict(self._settings)
         for key, value in (("size", size), ("effect", effect), ("radius", radius),
-                           ("view", view)):
+                           ("view", view), ("ao_resolution", ao_resolution)):
             if value is not None:
                 settings[key] = value
         defaults = FrameConfig.defaults(pipeline())
@@ -314,6 +316,26 @@ class Session:
                                                        progress=progress).ao
         return Shot(Image(result.image), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
+
+    def previous_frame(self, fps: float = 24.0) -> None:
+        """Render (and drop) the frame 1 / `fps` seconds before the current pose, from the
+        same camera, so that the next shot's ``motion`` buffer holds an animated model's motion
+        over one frame (a static scene's is 0: its camera did not move). The pose stays."""
+        scene = self._effective(self._require())
+        offscreen = self.offscreen
+        model = offscreen.model
+        offscreen.reset_history()
+        if model.animation is None:
+            return
+        clip, time = scene.pose(model, self._time)
+        if clip is None:  # the rest pose: no clip plays
+            return
+        speed = scene.animation.speed if scene.animation is not None else 1.0
+        try:
+            model.set_pose(clip, max(time - speed / fps, 0.0))
+            offscreen.render()
+        finally:
+            model.set_pose(clip, time)
 
     def turntable(self, views: int) -> list[Image]:
         """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
@@ -423,6 +445,21 @@ class Session:
         try:
             return compare(self.offscreen, scene, variants, radius=radius,
                            overrides=[*self._overrides, *self._params], **options)
+        finally:
+            self._configure(self._scene, warn=False)
+
+    def compare_motion(self, variants: list[Any], sequence: Any, *,
+                       radius: float | None = None, **options: Any) -> Any:
+        """Score parsed variants in motion (``kurv compare --motion``; tools/motion_compare.py):
+        `sequence` a `MotionSequence`; `options`: spp, weighting, workers, cache, progress."""
+        from kurv.tools.motion_compare import compare_motion
+
+        scene = self._effective(self._require())
+        self._check_running([v.effect for v in variants], "compared")
+        options.setdefault("progress", False)
+        try:
+            return compare_motion(self.offscreen, scene, variants, sequence, radius=radius,
+                                  overrides=[*self._overrides, *self._params], **options)
         finally:
             self._configure(self._scene, warn=False)
 

@@ -17,6 +17,7 @@ from kurv.effects import NO_AO as NO_EFFECT
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
+from kurv.engine.render.history import previous
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average
 from kurv.tools.variants import Variant, blur_default
 
@@ -38,6 +39,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     from kurv.effects.frame_settings import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
+    from kurv.engine.render.resources import release_framebuffer
 
     variants = with_reference(variants)
     overrides = list(overrides)
@@ -51,14 +53,14 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         camera = offscreen.camera
         size = offscreen.size
         configs = {v.name: offscreen.configure(
-            scene, config=base, effect=v.effect,
+            scene, config=base, effect=v.effect, **dict(v.settings),
             overrides=overrides_for(v, overrides), camera=camera) for v in variants}
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])
         runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
                              profiler, frames, warmup)
         info = gl_info(offscreen.ctx)
-        fbo.release()
+        release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
         target.release()
     finally:
         profiler.close()
@@ -109,9 +111,17 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
+    # An accumulating variant is timed in its steady state, with last frame's history: the
+    # other variants' frames between its turns leave the history invalid (they do not write
+    # it), so an untimed frame of its own goes first.
+    primed = {v.name: bool(getattr(configs[v.name].of(v.effect), "accumulate", False))
+              for v in variants}
     before = cpu_times()
     for _ in range(frames):
         for variant in variants:
+            if primed[variant.name]:
+                renderer.render(fbo, size, camera, configs[variant.name])
+                profiler.resolve()
             t0 = time.perf_counter()
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
@@ -125,13 +135,23 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
 def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, size, samples,
                 walls, pool_bytes: int) -> EffectRun:
     """What a variant's declarations say it costs: its own passes (with the blur and the
-    curvature pass added on its behalf), the passes it changes (the G-buffer, when it asks for
-    extra targets) and the passes that consume its output (the composite)."""
+    curvature pass added on its behalf), the passes it changes (the G-buffer, which writes the
+    depth and normal targets only for the effects that read them, its extras and, for an
+    accumulating effect over an animated scene, its motion vectors) and the passes that consume
+    its output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
     ao_resources = {r for p in compiled.live if p.name in ao_passes for r in p.writes}
     extras = {extra.name for extra in effect.gbuffer_extras(params)}
+    # The G-buffer targets the frame without AO does not write (effects/gbuffer.py): "depth"
+    # and "normal" ("normal_depth" is the RGBA32F "normal").
+    inputs = {*effect.gbuffer_inputs(params), *(effect.blur_inputs(params) if params.blur
+                                                 else ())}
+    extras |= {"normal" if name == "normal_depth" else name for name in inputs} & {"depth",
+                                                                                 "normal"}
+    if getattr(params, "accumulate", False):  # an animated scene's G-buffer writes motion
+        extras.add("motion")
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
     ao_resources |= extras
@@ -139,6 +159,10 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                       and p.name not in changed and ao_resources & set(p.reads.values()))
     textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
                 for res, desc in compiled.descs.items()}
+    # a history resource (engine/render/history.py) is two textures: this frame's and last one's
+    for res, desc in compiled.history.items():
+        for name in (res, previous(res)):
+            textures[name] = (desc.describe(size), desc.nbytes(desc.resolve(size)))
     return EffectRun(
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,

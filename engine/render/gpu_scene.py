@@ -2,8 +2,14 @@
 
 `GpuScene` holds the vertex and index buffers and the textures of a CPU `Scene`
 (engine/scene/model.py), one vertex array per program and batch, and rewrites the vertex buffers
-when it sees the scene's `version` change (an animated model re-posed). `MaterialVariant` names
-the shader features a batch's material needs.
+when it sees the scene's `version` change (an animated model re-posed); an instanced batch also
+gets a buffer of per-instance matrices and is drawn in one instanced call. `MaterialVariant`
+names the shader features a batch's material needs.
+
+Motion vectors need where each vertex was in the previous frame: an animated scene's
+`GpuScene` keeps a second vertex stream, ``in_prev_position``, holding the positions drawn in
+the previous frame (`begin_frame` moves them along once per frame); a static scene's previous
+positions are its positions, read from the same buffer.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from kurv.engine.scene.model import (
     Scene,
 )
 
+# Per instance of an instanced batch: its world matrix and normal matrix (`instance_rows`).
+INSTANCE_FORMAT = "16f 9f/i"
+INSTANCE_ATTRIBUTES = ("in_model", "in_normal_matrix")
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
 REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
@@ -48,6 +57,11 @@ class GpuScene:
         self._version = scene.version
         self._textures: list[moderngl.Texture] = []
         self._vaos: dict[tuple[int, int], Any] = {}
+        # Animated scenes: per batch the positions drawn in the previous frame (a buffer of
+        # 3 floats per vertex) and their CPU copy (what the vertex buffer holds now).
+        self._prev: list[Any] = []
+        self._drawn: list[np.ndarray] = []
+        self._moving = False  # the previous positions differ from the current ones
         for batch in scene.batches:  # images the driver cannot hold are refused before upload
             for image in (batch.texture, batch.normal_texture, batch.emissive_texture,
                           batch.occlusion_texture):
@@ -79,6 +93,8 @@ class GpuScene:
         for batch in scene.batches:
             vbo = ctx.buffer(np.ascontiguousarray(batch.vertices, dtype="f4"))
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
+            instances = None if batch.instances is None else ctx.buffer(
+                instance_rows(batch.instances))
             mirror = (False, False)
             if batch.texture is not None and batch.sampler is not None:
                 mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
@@ -86,15 +102,43 @@ class GpuScene:
             normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
                           if batch.normal_texture is not None else None)
             self._buffers.append(_GpuBatch(
-                vbo, ibo, texture(batch.texture, batch.sampler), batch.triangle_count * 3,
+                vbo, ibo, texture(batch.texture, batch.sampler), len(batch.indices) * 3,
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
-                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False)))
+                texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False),
+                _uniform_color(batch.vertices), instances))
+            if scene.animation is not None:
+                positions = np.ascontiguousarray(batch.vertices[:, :3], dtype="f4")
+                self._prev.append(ctx.buffer(positions))
+                self._drawn.append(positions)
+
+    def begin_frame(self) -> None:
+        """Start a frame: the positions drawn in the last frame become the previous positions
+        (``in_prev_position``), and a re-posed scene's new vertices are uploaded. Call once per
+        frame, before drawing."""
+        if not self._prev:
+            return
+        if self._version != self.model.version:
+            for prev, drawn in zip(self._prev, self._drawn, strict=True):
+                prev.write(drawn)
+            self._update()
+            self._moving = True
+        elif self._moving:  # the pose held still: no motion any more
+            self.reset_motion()
+
+    def reset_motion(self) -> None:
+        """Make the previous positions the current ones (after a camera cut: no motion)."""
+        for prev, drawn in zip(self._prev, self._drawn, strict=True):
+            prev.write(drawn)
+        self._moving = False
 
     def _update(self) -> None:
         """Rewrite the vertex buffers after the scene was re-posed (same sizes)."""
         for b in self._buffers:
             b.vbo.write(np.ascontiguousarray(b.batch.vertices, dtype="f4"))
+        if self._prev:
+            self._drawn = [np.ascontiguousarray(b.batch.vertices[:, :3], dtype="f4")
+                           for b in self._buffers]
         self._version = self.model.version
 
     def _vao(self, program: moderngl.Program, index: int, b: _GpuBatch, mapped: bool):
@@ -105,9 +149,17 @@ class GpuScene:
                 attributes = NORMAL_MAPPED_ATTRIBUTES if mapped else VERTEX_ATTRIBUTES
             else:
                 fmt, attributes = VERTEX_FORMAT, VERTEX_ATTRIBUTES
+            content = [(b.vbo, fmt, *attributes)]
+            if b.instances is not None:
+                content.append((b.instances, INSTANCE_FORMAT, *INSTANCE_ATTRIBUTES))
+            if "in_prev_position" in program:  # the motion-vector variant
+                if self._prev:
+                    content.append((self._prev[index], "3f", "in_prev_position"))
+                else:  # static: the previous position is the position
+                    stride = 4 * b.batch.vertices.shape[1]
+                    content.append((b.vbo, f"3f {stride - 12}x", "in_prev_position"))
             # skip_errors: a program may not use every attribute (a depth-only variant, say).
-            self._vaos[key] = self.ctx.vertex_array(program, [(b.vbo, fmt, *attributes)],
-                                                    b.ibo, skip_errors=True)
+            self._vaos[key] = self.ctx.vertex_array(program, content, b.ibo, skip_errors=True)
         return self._vaos[key]
 
     def draw(self, program_for: Callable[[MaterialVariant], moderngl.Program],
@@ -134,8 +186,10 @@ class GpuScene:
             b.texture.use(unit)
             if mapped:
                 b.normal_map.use(unit + 1)
-                prog["u_normal_map"] = unit + 1
-                prog["u_normal_scale"] = b.batch.normal_scale
+                # (optimised out of a G-buffer variant that writes no shading normal)
+                if "u_normal_map" in prog:
+                    prog["u_normal_map"] = unit + 1
+                    prog["u_normal_scale"] = b.batch.normal_scale
             if "u_emissive" in prog:
                 b.emissive_map.use(unit + 2)
                 b.occlusion_map.use(unit + 3)
@@ -145,6 +199,8 @@ class GpuScene:
                 prog["u_occlusion_strength"] = b.batch.occlusion_strength
                 if "u_surface_uv" in prog:
                     prog["u_surface_uv"] = b.batch.surface_uv
+            if b.color is not None and "u_color" in prog:
+                prog["u_color"] = b.color
             if "u_alpha_cutoff" in prog:
                 prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
             if "u_mirror" in prog:
@@ -155,7 +211,8 @@ class GpuScene:
                     self.ctx.enable(moderngl.CULL_FACE)
                 else:
                     self.ctx.disable(moderngl.CULL_FACE)
-            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count)
+            self._vao(prog, index, b, mapped).render(moderngl.TRIANGLES, vertices=b.count,
+                                                     instances=b.batch.instance_count)
         if culling:
             self.ctx.disable(moderngl.CULL_FACE)
 
@@ -208,6 +265,12 @@ class GpuScene:
         for b in self._buffers:
             b.vbo.release()
             b.ibo.release()
+            if b.instances is not None:
+                b.instances.release()
+        for prev in self._prev:
+            prev.release()
+        self._prev.clear()
+        self._drawn.clear()
         for tex in self._textures:
             tex.release()
         self._buffers.clear()
@@ -226,13 +289,17 @@ class _GpuBatch:
     normal_map: Any = None
     emissive_map: Any = None
     occlusion_map: Any = None
+    color: tuple[float, ...] | None = None  # the one vertex colour of the batch, if one
+    instances: Any = None  # the per-instance buffer of an instanced batch (instance_rows)
 
     @property
     def variant(self) -> MaterialVariant:
         """The shader features this batch's material needs."""
-        return MaterialVariant(normal_map=self.normal_map is not None,
+        return MaterialVariant(base_texture=self.batch.texture is not None,
+                               vertex_color=self.color is None,
+                               normal_map=self.normal_map is not None,
                                alpha_mask=bool(self.batch.alpha_cutoff),
-                               mirror=any(self.mirror))
+                               mirror=any(self.mirror), instanced=self.instances is not None)
 
 
 @dataclass(frozen=True)
@@ -242,15 +309,44 @@ class MaterialVariant:
     ``discard`` (alpha MASK) alone turns off a rasteriser's early depth test for every fragment
     of the draw."""
 
+    base_texture: bool = False  # BASE_TEXTURE: a base-colour texture is sampled
+    vertex_color: bool = False  # VERTEX_COLOR: colours vary per vertex (else one uniform)
     normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
     alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
     mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
+    instanced: bool = False  # INSTANCED: vertices in mesh space, a matrix per instance
 
     def defines(self) -> dict[str, int]:
         r"""The ``#define``\ s that select this variant."""
-        names = {"normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
-                 "mirror": "MIRRORED_REPEAT"}
+        names = {"base_texture": "BASE_TEXTURE", "vertex_color": "VERTEX_COLOR",
+                 "normal_map": "NORMAL_MAP", "alpha_mask": "ALPHA_MASK",
+                 "mirror": "MIRRORED_REPEAT", "instanced": "INSTANCED"}
         return {define: 1 for field, define in names.items() if getattr(self, field)}
+
+
+def _uniform_color(vertices: np.ndarray) -> tuple[float, ...] | None:
+    """The batch's vertex colour (RGBA, the VERTEX_FORMAT columns 8-11) when every vertex has
+    the same, else None: the G-buffer then takes it as a uniform, not a per-vertex output."""
+    colors = vertices[:, 8:12]
+    if len(colors) and np.all(colors == colors[0]):
+        return tuple(float(c) for c in colors[0])
+    return None
+
+
+def instance_rows(matrices: np.ndarray) -> np.ndarray:
+    """The per-instance attributes of `INSTANCE_FORMAT` for (k, 4, 4) world matrices M: M's
+    columns (GLSL reads a mat4 attribute column by column), then the columns of the normal
+    matrix, the cofactor matrix of M's linear part times the sign of its determinant (L^-T up
+    to a positive factor, which the shader's normalize removes; the same matrix the CPU path
+    uses, engine/scene/gltf_geometry.py transform_normals), (k, 25) float32."""
+    m = np.asarray(matrices, dtype=np.float64)
+    linear = m[:, :3, :3]
+    cof = np.stack([np.cross(linear[:, 1], linear[:, 2]), np.cross(linear[:, 2], linear[:, 0]),
+                    np.cross(linear[:, 0], linear[:, 1])], axis=1)
+    cof *= np.sign(np.einsum("ki,ki->k", linear[:, 0], cof[:, 0]))[:, None, None]
+    rows = np.concatenate([m.transpose(0, 2, 1).reshape(-1, 16),
+                           cof.transpose(0, 2, 1).reshape(-1, 9)], axis=1)
+    return np.ascontiguousarray(rows, dtype=np.float32)
 
 
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,

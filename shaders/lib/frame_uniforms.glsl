@@ -11,7 +11,15 @@ layout(std140) uniform Frame {
     vec4 u_viewport;      // (width, height, 1/width, 1/height) in pixels
     vec4 u_clip;          // (near, far, focal length in pixels, scene radius in world units)
     vec4 u_depth_range;   // (nearest, farthest) linear depth of the scene's bounding sphere
+    mat4 u_prev_view_proj;  // world -> clip of the previous frame (this frame's after a reset)
+    vec4 u_frame;         // (frame index since the history began, 0, 0, 0)
 };
+
+// The channel of a pass's u_depth that holds the linear depth: r of the G-buffer's R32F depth,
+// or w when the depth lives in its RGBA32F normal target (effects/gbuffer.py depth_channel).
+#ifndef DEPTH_CHANNEL
+#define DEPTH_CHANNEL r
+#endif
 
 vec3 view_position(vec2 uv, float d) {
     return vec3((uv * u_proj_info.xy + u_proj_info.zw) * d, -d);
