@@ -42,10 +42,12 @@ import numpy as np
 
 from kurv.benchmarks.quality_cases import RADIUS_SCALES, SETS, Case, cases
 
-# The ten variants of issue 19: the compare list, GTAO's low preset and its visibility
-# bitmask, and no AO at all (whose MAE is the reference's mean).
-SUITE_EFFECTS = ("curvature_ao", "curvature_ao[multi]", "curvature_ao[paper]", "ssao", "hbao",
-                 "hbao[directions=4,steps=4]", "gtao[low]", "gtao", "gtao[mode=bitmask]", "none")
+# The ten variants of issue 19 (the compare list, GTAO's low preset and its visibility bitmask,
+# and no AO at all, whose MAE is the reference's mean), and the radius-scale curvature AO, the
+# default when benchmarks/results/'s baseline was made (its curvature_ao rows).
+SUITE_EFFECTS = ("curvature_ao", "curvature_ao[radius]", "curvature_ao[multi]",
+                 "curvature_ao[paper]", "ssao", "hbao", "hbao[directions=4,steps=4]", "gtao[low]",
+                 "gtao", "gtao[mode=bitmask]", "none")
 BASELINES = ("gtao", "hbao")  # what the summary compares every effect with: GTAO high, HBAO 8x4
 # The summary's groups of cases: each set, then each set's stress and model cases apart.
 GROUPS = ("tune", "check", "all", "tune/stress", "tune/model", "check/stress", "check/model")
