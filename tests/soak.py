@@ -28,6 +28,10 @@ import numpy as np
 
 SIZES = ((64, 48), (96, 72), (80, 60), (50, 38), (128, 96), (72, 72))
 SWITCH_EVERY = 4  # frames between switches
+# Float parameters whose value, not only a uniform, picks the frame's passes: with baked_ao above
+# 0 the G-buffer writes the surface target (effects/recipe.py). The soak sweeps both states (0
+# and the value here) like a bool's and keeps the random phase to them.
+PASS_SELECTING = {("composite", "baked_ao"): ("0", "0.5")}
 WARM_UP = 200  # random frames after the variant sweep before the samples that count
 
 
@@ -108,8 +112,10 @@ class Switcher:
         self.warm_up = WARM_UP + len(self.plan)
 
     @staticmethod
-    def _two(s) -> list[str]:
+    def _two(s, owner: str = "") -> list[str]:
         """The two values a variant parameter takes: false and true, or its lowest two."""
+        if (owner, s.name) in PASS_SELECTING:
+            return list(PASS_SELECTING[owner, s.name])
         if s.kind is bool:
             return ["false", "true"]
         lo = s.lo if s.lo is not None else 0
@@ -117,10 +123,12 @@ class Switcher:
         return [str(int(lo)), str(int(min(hi, lo + 1)))]
 
     @staticmethod
-    def _is_variant(s) -> bool:
-        """Parameters that may select a shader variant or other passes: ints with a define
-        and every bool (blur on or off, say); strings (modes) stay at their defaults."""
-        return s.kind is bool or (s.kind is int and bool(getattr(s, "define", None)))
+    def _is_variant(s, owner: str = "") -> bool:
+        """Parameters that may select a shader variant or other passes: ints with a define,
+        every bool (blur on or off, say) and PASS_SELECTING; strings (modes) stay at their
+        defaults."""
+        return (s.kind is bool or (s.kind is int and bool(getattr(s, "define", None)))
+                or (owner, s.name) in PASS_SELECTING)
 
     def _variants(self, effect: str) -> list[list[str]]:
         """The variant combinations of `effect` the soak runs: every variant parameter of the
@@ -128,19 +136,19 @@ class Switcher:
         product grew past the run's frames: 2^12 combinations with temporal accumulation and
         the geometric-normal switch). The random phase picks among these, so after the sweep
         no new program or target can appear."""
-        params = [(owner, s) for owner in (effect, "blur") for s in self.specs.get(owner, ())
-                  if self._is_variant(s)]
-        base = [f"{owner}.{s.name}={self._default(s)}" for owner, s in params]
+        params = [(owner, s) for owner in (effect, "blur", "composite")
+                  for s in self.specs.get(owner, ()) if self._is_variant(s, owner)]
+        base = [f"{owner}.{s.name}={self._default(s, owner)}" for owner, s in params]
         combos = [base]
         for i, (owner, s) in enumerate(params):
-            for value in self._two(s):
-                if value != self._default(s):
+            for value in self._two(s, owner):
+                if value != self._default(s, owner):
                     combos.append(base[:i] + [f"{owner}.{s.name}={value}"] + base[i + 1:])
         return combos
 
-    def _default(self, s) -> str:
+    def _default(self, s, owner: str = "") -> str:
         """`s`'s default as one of the two values `_two` gives (its lower one otherwise)."""
-        two = self._two(s)
+        two = self._two(s, owner)
         text = str(s.default).lower() if s.kind is bool else str(s.default)
         return text if text in two else two[0]
 
@@ -166,7 +174,7 @@ class Switcher:
         overrides = list(combos[self.rng.integers(len(combos))])  # one the sweep ran
         for owner in (effect, "composite", "blur"):
             for s in self.specs.get(owner, ()):
-                if not self._is_variant(s) and self.rng.random() < 0.5 and \
+                if not self._is_variant(s, owner) and self.rng.random() < 0.5 and \
                         (value := self._value(s)) is not None:
                     overrides.append(f"{owner}.{s.name}={value}")
         size = SIZES[self.rng.integers(len(SIZES))]
