@@ -356,20 +356,29 @@ class CurvatureAO(AOEffect):
                           writes={"ao_raw": ao_desc}, run=run_tent, program=tent,
                           depth_test=gbuffer["zbuffer"])
         elif tile == 4:
-            source = main_out
-            for axis, final in (((1, 0), 0), ((0, 1), 1)):
-                resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
-                target = "ao_raw" if final else "curvature_ao_resolve_h"
-
-                def run_resolve(pc: PassContext, resolve: Any = resolve,
-                                axis: tuple[int, int] = axis) -> None:
-                    set_uniforms(resolve, {"u_axis": axis, "u_tolerance": p.tolerance})
-                    self.draw_on_geometry(pc, resolve)
-
-                self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
-                              reads={"u_ao": source, "u_normal": gbuffer["normal"]},
-                              writes={target: ao_desc if final
-                                      else at_scale(RESOLVE_INPUT["4x4"], base)},
-                              run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
-                source = target
+            self.add_resolve(frame, p, main_out, gbuffer)
         return {"ao_raw": "ao_raw"}
+
+    def add_resolve(self, frame: Frame, p: CurvatureAOParams, source: str,
+                    gbuffer: Mapping[str, str]) -> str:
+        """The 4x4 pattern's two resolve passes (shaders/curvature_ao_resolve.frag) from
+        `source`, the main pass's RG32F (A, linear depth), guided by the G-buffer's ``normal``
+        (RGBA32F, linear depth in w) and depth-tested against its ``zbuffer``; they write
+        ``ao_raw``, whose name this returns."""
+        base = frame.graph.desc(gbuffer["zbuffer"]).scale  # full or half (ao_resolution)
+        for axis, final in (((1, 0), 0), ((0, 1), 1)):
+            resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
+            target = "ao_raw" if final else "curvature_ao_resolve_h"
+
+            def run_resolve(pc: PassContext, resolve: Any = resolve,
+                            axis: tuple[int, int] = axis) -> None:
+                set_uniforms(resolve, {"u_axis": axis, "u_tolerance": p.tolerance})
+                self.draw_on_geometry(pc, resolve)
+
+            self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
+                          reads={"u_ao": source, "u_normal": gbuffer["normal"]},
+                          writes={target: ao_texture(frame, gbuffer) if final
+                                  else at_scale(RESOLVE_INPUT["4x4"], base)},
+                          run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
+            source = target
+        return "ao_raw"

@@ -146,3 +146,106 @@ def test_no_occlusion_on_a_wall_from_a_rod_beyond_the_radius(render, tmp_path):
     assert wall.sum() > 10000
     assert ao[wall].max() < 0.02
     assert ao[wall].mean() < 1e-3
+
+
+# The 4x4 resolve on its own (CurvatureAO.add_resolve): chosen (A, depth) and normals uploaded,
+# then its two passes, as tests/test_blur.py checks the blur.
+RESOLVE_SIZE = (64, 48)
+BAYER = np.array([0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5]).reshape(4, 4)
+
+
+def _run_resolve(offscreen, ao, depth, normal):
+    """The resolve of `ao` over the surface of `depth` (linear, rows from the top) and its
+    view-space `normal` (h, w, 3): every pixel has geometry."""
+    from kurv.effects.curvature_ao import RESOLVE_INPUT
+    from kurv.effects.gbuffer import NORMAL_DEPTH, ZBUFFER
+    from kurv.engine.render.frame_declaration import Frame
+    from kurv.engine.render.graph import RenderGraph
+    from kurv.engine.render.renderer import texture_to_array
+    from kurv.engine.scene.camera import Camera
+
+    rc, renderer = offscreen.rc, offscreen.renderer
+    h, w = depth.shape
+    graph = RenderGraph((w, h))
+
+    def upload(pc):
+        normal_texture, ao_texture = pc.framebuffer.color_attachments
+        nd = np.concatenate([normal, depth[..., None]], axis=-1)[::-1]
+        normal_texture.write(np.ascontiguousarray(nd, dtype=np.float32).tobytes())
+        ad = np.stack([ao, depth], axis=-1)[::-1]
+        ao_texture.write(np.ascontiguousarray(ad, dtype=np.float32).tobytes())
+        pc.framebuffer.depth_attachment.write(np.full((h, w), 0.5, np.float32).tobytes())
+
+    graph.add_pass("upload", writes={"normal": NORMAL_DEPTH, "main": RESOLVE_INPUT["4x4"],
+                                     "zbuffer": ZBUFFER}, run=upload)
+    config = default_config()
+    camera = Camera()
+    frame = Frame(graph, rc, renderer.effects, config, camera, None)
+    effect = frame.effect(CurvatureAO)
+    graph.export(effect.add_resolve(frame, CurvatureAO.Params(), "main",
+                                    {"normal": "normal", "zbuffer": "zbuffer"}))
+    rc.set_frame_uniforms(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
+                          camera.near, camera.far, 1.0, (camera.near, camera.far))
+    textures = graph.execute(rc.ctx, renderer.pool)
+    return texture_to_array(textures["ao_raw"]).astype(np.float64), camera
+
+
+def _pattern(shape, amplitude=0.1):
+    """A 4x4-periodic pattern of mean 0, as the per-pixel azimuth turns leave on a smooth A, and
+    a ramp along each axis with that period (the Bayer matrix's columns have equal sums, so
+    without them the pattern would vanish in one pass and leave the other unchecked)."""
+    h, w = shape
+    y, x = np.mgrid[0:h, 0:w]
+    return amplitude * ((BAYER[y % 4, x % 4] + 0.5) / 16 - 0.5
+                        + (x % 4 - 1.5) / 4 + (y % 4 - 1.5) / 4)
+
+
+def _two_planes():
+    """Fronto-parallel planes: depth 2 on the left half, 2.6 on the right; normals +z."""
+    w, h = RESOLVE_SIZE
+    x = np.arange(w)[None, :].repeat(h, axis=0)
+    near = x < w // 2
+    depth = np.where(near, 2.0, 2.6).astype(np.float32)
+    normal = np.zeros((h, w, 3), np.float32)
+    normal[..., 2] = 1.0
+    return depth, normal, near
+
+
+def test_the_resolve_keeps_a_constant_and_removes_the_pattern(offscreen, gl):
+    depth, normal, _ = _two_planes()
+    out, _ = _run_resolve(offscreen, np.full(depth.shape, 0.37), depth, normal)
+    np.testing.assert_allclose(out, 0.37, atol=5e-4)  # an R16F step
+    # The 4x4 pattern over a constant: [1 2 2 2 1] x [1 2 2 2 1] / 64 gives every residue
+    # mod 4 the same weight, so each pixel away from the edge and the border gets the mean.
+    out, _ = _run_resolve(offscreen, 0.37 + _pattern(depth.shape), depth, normal)
+    inner = np.ones(depth.shape, bool)
+    inner[:2], inner[-2:], inner[:, :2], inner[:, -2:] = False, False, False, False
+    inner[:, RESOLVE_SIZE[0] // 2 - 2: RESOLVE_SIZE[0] // 2 + 2] = False
+    np.testing.assert_allclose(out[inner], 0.37, atol=5e-4)
+
+
+def test_the_resolve_does_not_bleed_across_a_depth_edge(offscreen, gl):
+    depth, normal, near = _two_planes()
+    out, _ = _run_resolve(offscreen, np.where(near, 0.8, 0.1), depth, normal)
+    np.testing.assert_allclose(out[near], 0.8, atol=5e-4)
+    np.testing.assert_allclose(out[~near], 0.1, atol=5e-4)
+
+
+def test_the_resolve_keeps_taps_on_a_slanted_plane(offscreen, gl):
+    # A plane turned 60 degrees about the vertical (its depth changes across the image): its
+    # taps lie on the centre's tangent plane, so the pattern averages out there too. (A depth-only
+    # test, which treats the change of depth from pixel to pixel as an edge, leaves 0.027 of it.)
+    w, h = RESOLVE_SIZE
+    _, camera = _run_resolve(offscreen, *(np.zeros((h, w)), *_two_planes()[:2]))
+    proj = camera.projection(w / h)
+    info = (2.0 / proj[0][0], 2.0 / proj[1][1], (proj[2][0] - 1.0) / proj[0][0],
+            (proj[2][1] - 1.0) / proj[1][1])
+    y, x = np.mgrid[0:h, 0:w]
+    u, v = (x + 0.5) / w, 1.0 - (y + 0.5) / h  # rows from the top
+    ray = np.stack([u * info[0] + info[2], v * info[1] + info[3], -np.ones_like(u)], axis=-1)
+    n = np.array([np.sin(np.radians(60)), 0.0, np.cos(np.radians(60))])
+    depth = (-3.0 / (ray @ n)).astype(np.float32)  # n . (d ray) = -3
+    assert depth.min() > 0 and depth.max() / depth.min() > 1.3
+    normal = np.broadcast_to(n, (h, w, 3)).astype(np.float32)
+    out, _ = _run_resolve(offscreen, 0.37 + _pattern(depth.shape), depth, normal)
+    np.testing.assert_allclose(out[2:-2, 2:-2], 0.37, atol=5e-4)
