@@ -11,13 +11,14 @@ size). Values come from a fixed seed, so images are reproducible.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 import moderngl
 import numpy as np
 
-from kurv.engine.params import param
+from kurv.engine.params import Applies, param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.resources import TextureDesc
 
@@ -39,13 +40,38 @@ def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
     return scaled_like(AO_TEXTURE, frame, gbuffer["zbuffer"])
 
 
-def radius_param() -> Any:
+def radius_param(applies: Applies | None = None) -> Any:
     """An AO effect's own ``radius``: unset (absent, None) by default, so the frame-level
     ``radius`` (effects/frame_settings.py) applies; a positive value, in world units, wins over
     it. One meaning for every effect and for the ray-traced reference."""
-    return param(None, 0.0, None, lo_open=True, kind=float, unit="world units",
+    return param(None, 0.0, None, lo_open=True, kind=float, unit="world units", applies=applies,
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
-                 "do not occlude; unset (the default): the frame's radius")
+                 "do not occlude; unset (the default): the frame-level radius (--radius, the "
+                 "scene file's radius)")
+
+def accumulate_param() -> Any:
+    """Every AO effect's ``accumulate`` switch: temporal accumulation (effects/temporal.py)
+    after it, with its noise turned every frame."""
+    return param(False, doc="Accumulate over frames (effects/temporal.py: reprojected by the "
+                 "motion vectors, disocclusions rejected, clamped) with the noise turned every "
+                 "frame, as engines run the sampling effects; off: every frame on its own")
+
+
+def noise_frame(params: Any, frame_index: int) -> int:
+    """The frame index an effect's noise turns by: the frame's own with ``accumulate`` on,
+    else 0 (a frame on its own keeps the fixed noise: no flicker without accumulation)."""
+    return frame_index if getattr(params, "accumulate", False) else 0
+
+
+# Per-frame offsets of the noise (R1 / R2 sequences over the frame index, Roberts 2018): frame f
+# adds f x these to the tile's values, modulo 1. XeGTAO's GTAO noise has its own (gtao.py).
+R1 = 0.6180339887498949
+R2 = (0.7548776662466927, 0.5698402909980532)
+
+
+def frame_offsets(frame: int) -> tuple[float, float]:
+    """The noise offsets in [0, 1) of frame `frame` (R2 point f; (0, 0) for frame 0)."""
+    return (math.fmod(frame * R2[0], 1.0), math.fmod(frame * R2[1], 1.0))
 
 
 def normal_map_param() -> Any:
@@ -63,10 +89,10 @@ def power_param() -> Any:
                  doc="Contrast: A becomes 1 - (1 - A)^power (1 keeps the estimator)")
 
 
-def blur_param(default: bool = False) -> Any:
+def blur_param(default: bool = False, applies: Applies | None = None) -> Any:
     """Every AO effect's ``blur`` switch (the frame recipe, effects/recipe.py, adds the blur)."""
     return param(
-        default,
+        default, applies=applies,
         doc="Follow with the shared depth-aware blur (blur_h, blur_v); off gives the raw "
         "estimator the paper compares against",
     )

@@ -31,6 +31,14 @@ the AO effect's ``normal_map`` parameter asks for the mapped one (``ao_normal_ma
 The ``surface`` extra (`SURFACE_EXTRA`): the glTF material's emissive colour and baked
 occlusion (its occlusionTexture), written when the frame shows or lights with them.
 
+The ``motion`` extra (`MOTION_EXTRA`), written when it is exported or an AO effect accumulates
+over an animated scene: per pixel the screen motion of the surface point it shows since the
+previous frame, in pixels (x right, y up: this pixel's centre minus where the point was), in
+xy, and the point's linear depth in the previous frame in z (the temporal pass's disocclusion
+test); RGBA32F, 0 on the background. Both camera motion (the frame's previous view-projection)
+and the motion of the surface (an animated scene's previous vertex positions,
+``in_prev_position``) are in it.
+
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
 (`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor, the
 defines of the shaders/gbuffer.frag variant that writes it and the define that receives its
@@ -56,6 +64,9 @@ NORMAL_DEPTH = TextureDesc(4, "f4")  # normal xyz, linear depth w
 NORMAL = TextureDesc(4, "f2")  # normal xyz
 ALBEDO = TextureDesc(4, "f2")  # base colour rgb, (1 + key light cosine) / 2 in a, 0 = background
 SURFACE = TextureDesc(4, "f2")  # glTF emissive RGB (linear, may exceed 1) and baked occlusion
+# Full float: motion vectors of a few hundred pixels keep 1e-4 px, and the previous depth the
+# relative precision of ``depth`` (RGB32F is not colour-renderable in GL 3.3, hence RGBA).
+MOTION = TextureDesc(4, "f4")
 ZBUFFER = TextureDesc(depth=True)
 PLAIN = MaterialVariant()
 
@@ -72,6 +83,7 @@ class GBufferExtra:
 
 
 SURFACE_EXTRA = GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1}, "SURFACE_LOCATION")
+MOTION_EXTRA = GBufferExtra("motion", MOTION, {"WRITE_MOTION": 1}, "MOTION_LOCATION")
 
 
 def depth_channel(buffers: Mapping[str, str]) -> str:

@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from kurv.effects.ao_common import (
     NoiseTexture,
     blur_param,
+    frame_offsets,
+    noise_frame,
     power_param,
     rotation_tile,
 )
@@ -75,8 +77,10 @@ class HBAO(AOEffect):
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
         bias = math.radians(p.bias)
+        offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation
         uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
-                    "u_attenuation": float(p.attenuation), "u_power": p.power}
+                    "u_attenuation": float(p.attenuation), "u_power": p.power,
+                    "u_noise_offset": offsets}
         program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         return self.add_ao_pass(frame, program, gbuffer,
                                 textures={"u_noise": self.noise.texture},

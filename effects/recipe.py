@@ -11,6 +11,9 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
             extras the AO effect asks for)
     [ao_resolution = half: ao_downsample     -> the same at half size]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
+    temporal accumulation, if ``accumulate`` -> ao_raw (the accumulated A, and its history;
+                                                full resolution only; the G-buffer writes
+                                                ``motion`` for it when the scene animates)
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
     [ao_resolution = half: ao_upsample       -> ao (and ao_raw, if read) at full size]
@@ -29,14 +32,15 @@ from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light
 from kurv.effects.curvature import Curvature
 from kurv.effects.frame_settings import ao_radius
-from kurv.effects.gbuffer import SURFACE_EXTRA, GBuffer, GBufferExtra
+from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, GBufferExtra
 from kurv.effects.half_resolution import HalfResolution
 from kurv.effects.none import NoAO
+from kurv.effects.temporal import TemporalAccumulation
 from kurv.effects.transparent import Transparent
 from kurv.engine.render.frame_declaration import Frame
 
 # What a frame can hand back for reading (``kurv render --aov NAME=...``, the Python API).
-EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao")
+EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao", "motion")
 
 
 def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
@@ -88,13 +92,20 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     if "surface" in view.inputs or (view.name == "composite" and scene is not None and (
             scene.has_emissive or composite.baked_ao > 0)):
         extras.append(SURFACE_EXTRA)
+    # Motion vectors only when read: exported, or accumulated over a scene that moves (a
+    # static scene's accumulation computes the camera's motion from the depth itself).
+    if "motion" in frame.exports or (ao_params.accumulate and scene is not None
+                                     and scene.model.animation is not None):
+        extras.append(MOTION_EXTRA)
     wanted = {*view.inputs, *frame.exports}
     # Half resolution: every AO effect but "none" (which only clears), without G-buffer extras
     # (they are made while rasterising, at full size).
-    half = settings.ao_resolution == "half" and not isinstance(ao, NoAO) and not extras
+    # The temporal accumulation runs at full resolution (its history is the frame's size).
+    half = (settings.ao_resolution == "half" and not isinstance(ao, NoAO) and not extras
+            and not ao_params.accumulate)
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
-    if half:
-        inputs.add("depth")  # the upsample's guide
+    if half or ao_params.accumulate:
+        inputs.add("depth")  # the upsample's guide; the accumulation's disocclusion test
     buffers = frame.effect(GBuffer).add(frame, inputs, extras, light_dir=key_light(composite),
                                         ao_normal_map=ao_params.normal_map)
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
@@ -102,6 +113,9 @@ def declare_frame(frame: Frame) -> dict[str, str]:
             buffers.update(_add_half_resolution(frame, ao, ao_params, buffers, wanted))
         else:
             buffers.update(ao.add(frame, ao_params, buffers))
+            if ao_params.accumulate:
+                buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(frame, ao.name,
+                                                                           buffers)
             if ao_params.blur:
                 buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
             else:

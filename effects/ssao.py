@@ -31,6 +31,8 @@ import numpy as np
 from kurv.effects.ao_common import (
     NoiseTexture,
     blur_param,
+    frame_offsets,
+    noise_frame,
     power_param,
     rotation_tile,
 )
@@ -99,11 +101,14 @@ class SSAO(AOEffect):
         if program.glo not in self._has_kernel:  # one variant per sample count, written once
             write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
             self._has_kernel.add(program.glo)
+        # With accumulation, the tile's rotations turn by 2π x the frame's R2 offset.
+        turn = 2.0 * np.pi * frame_offsets(noise_frame(p, frame.frame_index))[0]
         r = p.world_radius
+        uniforms = {"u_radius": r, "u_bias": p.bias * r,  # world units
+                    "u_power": p.power,
+                    "u_frame_turn": (float(np.cos(turn)), float(np.sin(turn)))}
         return self.add_ao_pass(frame, program, gbuffer, textures={"u_noise": self.noise.texture},
-                                uniforms=lambda pc: {"u_radius": r,
-                                                     "u_bias": p.bias * r,  # world units
-                                                     "u_power": p.power})
+                                uniforms=lambda pc: uniforms)
 
     def release(self) -> None:
         self.noise.release()

@@ -9,7 +9,10 @@
 // position for the G-buffer curvature (WRITE_CURVATURE). ALL_OUTPUTS: every one (the
 // transparent pass). With INSTANCED the position, normal and tangent are in the mesh's own space
 // and each instance brings its world matrix and normal matrix (the cofactors of its linear part,
-// engine/render/gpu_scene.py instance_rows).
+// engine/render/gpu_scene.py instance_rows). WRITE_MOTION: also the previous frame's position
+// (in_prev_position, in the same space as in_position: instanced meshes are static, so their
+// instance matrix serves both frames) and from it the clip position of the point in the
+// previous frame (u_prev_view_proj).
 #include "lib/frame_uniforms.glsl"
 
 #if defined(BASE_TEXTURE) || defined(NORMAL_MAP) || defined(WRITE_SURFACE) || defined(ALL_OUTPUTS)
@@ -48,6 +51,10 @@ in vec2 in_uv1;
 out vec4 v_view_tangent;
 out vec2 v_uv1;
 #endif
+#ifdef WRITE_MOTION
+in vec3 in_prev_position;
+out vec4 v_prev_clip;
+#endif
 
 void main() {
 #ifdef INSTANCED
@@ -77,4 +84,13 @@ void main() {
     v_uv1 = in_uv1;
 #endif
     gl_Position = u_proj * p;
+#ifdef WRITE_MOTION
+    // Clip coordinates interpolate linearly with perspective correction, so the fragment's
+    // v_prev_clip is the previous clip position of the very surface point it shows.
+#ifdef INSTANCED
+    v_prev_clip = u_prev_view_proj * (in_model * vec4(in_prev_position, 1.0));
+#else
+    v_prev_clip = u_prev_view_proj * vec4(in_prev_position, 1.0);
+#endif
+#endif
 }

@@ -60,12 +60,15 @@ def test_every_declared_define_is_read_and_never_shadowed(gl, monkeypatch):
     effects = registry()
     ao_effects = ao_effect_names()
     for name, cls in effects.items():
-        # An AO effect runs itself; the others run inside SSAO's frame (which blurs), with the
-        # curvature view (the curvature pass is declared).
+        # An AO effect runs itself; the others run inside SSAO's frame (which blurs and
+        # accumulates), with the curvature view (the curvature pass is declared).
         ao = name if name in ao_effects else "ssao"
         for change in _changes(cls):
+            params = {name: change} if change else {}
+            if ao != name:  # SSAO accumulating: the temporal pass is declared too
+                params[ao] = {"accumulate": True}
             with kurv.open(SCENES / "box_corner.toml", ctx=gl, size=(64, 48), effect=ao,
-                           params={name: change} if change else None, view="curvature",
+                           params=params or None, view="curvature",
                            report=lambda line: None) as session:
                 session.shot("ao")
     assert compiled, "no program was compiled"

@@ -14,6 +14,11 @@ A full-screen pass may also name a depth texture to test against (`depth_test`, 
 G-buffer's ``zbuffer``): it is attached read-only and only pixels with geometry are shaded.
 Because the frame is rebuilt every time, switching an effect, a view or the size needs no
 invalidation code.
+
+History resources (`add_history`, engine/render/history.py) are the one thing that outlives a
+frame: a pass writes one like a transient texture, and the next frame's passes read those
+contents under ``previous(name)``, from the `HistoryStore` handed to `execute` (which owns the
+textures and says in ``PassContext.history_valid`` whether last frame's contents survived).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from kurv.engine.render.history import HistoryStore, previous
 from kurv.engine.render.resources import TextureDesc, TexturePool
 
 
@@ -119,6 +125,9 @@ class PassContext:
     ctx: Any
     framebuffer: Any
     size: tuple[int, int]
+    # For each history the pass reads (by history name): whether last frame's contents are
+    # valid (False after a reset, a resize or a frame that did not write it).
+    history_valid: dict[str, bool] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -130,6 +139,7 @@ class CompiledGraph:
     last_use: dict[str, int]
     descs: dict[str, TextureDesc]
     exports: frozenset[str]
+    history: dict[str, TextureDesc] = field(default_factory=dict)  # history name -> desc
 
 
 class RenderGraph:
@@ -145,6 +155,7 @@ class RenderGraph:
         self._imports: dict[str, ImportedTarget] = {}
         self._exports: set[str] = set()
         self._writer: dict[str, Pass] = {}
+        self._history: dict[str, TextureDesc] = {}  # history name -> its descriptor
         self._compiled: CompiledGraph | None = None
         # What the frame's recipe called its buffers: export name -> resource (the renderer
         # reads exported buffers back through it).
@@ -157,6 +168,24 @@ class RenderGraph:
         if name in self._imports or name in self._writer:
             raise GraphError(f"resource '{name}' is declared twice")
         self._imports[name] = ImportedTarget(name, framebuffer, (int(size[0]), int(size[1])))
+
+    def add_history(self, name: str, desc: TextureDesc) -> str:
+        """Declare `name` a history resource (module docstring): one pass of this frame writes
+        it with `desc`; passes read last frame's contents as the returned name (``previous``).
+        """
+        if name in self._history or name in self._writer or name in self._imports:
+            raise GraphError(f"resource '{name}' is declared twice")
+        if desc.depth:
+            raise GraphError(f"history '{name}' cannot be a depth texture")
+        self._history[name] = desc
+        return previous(name)
+
+    def history_of(self, resource: str) -> str | None:
+        """The history whose previous-frame contents `resource` names, or None."""
+        for name in self._history:
+            if previous(name) == resource:
+                return name
+        return None
 
     def add_pass(
         self,
@@ -198,7 +227,7 @@ class RenderGraph:
         if (reads or textures) and program is None:
             raise GraphError(f"pass '{name}' reads textures but has no program to bind them to")
         for res in reads.values():
-            if res not in self._writer:
+            if res not in self._writer and self.history_of(res) is None:
                 raise GraphError(f"pass '{name}' reads '{res}', which no earlier pass writes")
         if depth_test is not None:
             writer = self._writer.get(depth_test)
@@ -218,6 +247,9 @@ class RenderGraph:
                 raise GraphError(
                     f"'{res}' is written by both '{self._writer[res].name}' and '{name}'"
                 )
+            if res in self._history and desc != self._history[res]:
+                raise GraphError(f"pass '{name}' writes history '{res}' with another "
+                                 "descriptor than it was declared with")
         p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner,
                  textures=dict(textures or {}))
         self._passes.append(p)
@@ -267,10 +299,10 @@ class RenderGraph:
             for res in (*p.inputs, *p.writes):
                 last_use[res] = i
             for res, desc in p.writes.items():
-                if desc is not None:
+                if desc is not None and res not in self._history:
                     descs[res] = desc
         self._compiled = CompiledGraph(
-            tuple(live), culled, last_use, descs, frozenset(self._exports)
+            tuple(live), culled, last_use, descs, frozenset(self._exports), dict(self._history)
         )
         return self._compiled
 
@@ -281,6 +313,7 @@ class RenderGraph:
         ctx: Any,
         pool: TexturePool,
         profiler: Any = None,
+        history: HistoryStore | None = None,
     ) -> dict[str, Any]:
         """Run the live passes in order.
 
@@ -288,18 +321,35 @@ class RenderGraph:
             ctx: the moderngl context (None is allowed for tests with fake resources).
             pool: where transient textures and framebuffers come from.
             profiler: wraps each pass in ``profiler.scope(name)``; None means no profiling.
+            history: the store of the history resources (needed when the frame has any); the
+                caller ends its frame (`HistoryStore.end_frame`) after reading the exports.
 
         Returns:
             The exported textures by name. They stay valid until the next frame is executed.
         """
         compiled = self.compile()
         profiler = profiler or NullProfiler()
+        if compiled.history and history is None:
+            raise GraphError("the frame has history resources but no history store")
         textures: dict[str, Any] = {}
+        valid: dict[str, bool] = {}
         for i, p in enumerate(compiled.live):
             for res, desc in p.writes.items():
-                if desc is not None:
+                if desc is not None and res in compiled.history:
+                    assert history is not None
+                    textures[res] = history.write(res, desc, desc.resolve(self.size))
+                elif desc is not None:
                     textures[res] = pool.acquire(desc, desc.resolve(self.size))
+            for res in p.reads.values():
+                name = self.history_of(res)
+                if name is not None and res not in textures:
+                    assert history is not None
+                    desc = compiled.history[name]
+                    textures[res], valid[name] = history.read(name, desc,
+                                                              desc.resolve(self.size))
             framebuffer, size = self._framebuffer_for(p, textures, pool)
+            read_history = {n: valid[n] for n in map(self.history_of, p.reads.values())
+                            if n is not None}
             with _debug_scope(ctx, p.name), profiler.scope(p.name):
                 if ctx is not None:
                     ctx.enable_only(ctx.DEPTH_TEST if p.depth_test else 0)
@@ -317,15 +367,17 @@ class RenderGraph:
                     own(ctx).use(unit)
                     if uniform in p.program:
                         p.program[uniform] = unit
-                p.run(PassContext(ctx, framebuffer, size))
+                p.run(PassContext(ctx, framebuffer, size, read_history))
                 if ctx is not None and p.depth_test:
                     ctx.depth_func = "<"  # the GL default, which depth-writing passes expect
             for res, last in compiled.last_use.items():
-                if last == i and res in textures and res not in compiled.exports:
+                if (last == i and res in textures and res not in compiled.exports
+                        and res not in compiled.history and self.history_of(res) is None):
                     pool.release(textures[res])
         exported = {res: textures[res] for res in compiled.exports}
-        for tex in exported.values():
-            pool.release(tex)  # contents stay intact until the pool hands it out again
+        for res, tex in exported.items():
+            if res not in compiled.history:
+                pool.release(tex)  # contents stay intact until the pool hands it out again
         return exported
 
     def _framebuffer_for(self, p: Pass, textures: dict[str, Any], pool: TexturePool):
@@ -359,6 +411,9 @@ class RenderGraph:
                 for r, d in p.writes.items()
             )
             lines.append(f"  {i}. {p.name}: reads {reads}; writes {writes}")
+        for name, desc in self._history.items():
+            lines.append(f"  history: {name} ({desc.describe(self.size)}, kept for the next "
+                         "frame)")
         for p in compiled.culled:
             lines.append(f"  culled: {p.name}")
         return "\n".join(lines)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from imgui_bundle import imgui
@@ -140,14 +141,23 @@ def param_widget(s: ParamSpec, value: Any, *, key: str = "",
 
 def draw_params(params: Any, owner: str, *, skip: Sequence[str] = (),
                 rects: dict[str, Rect] | None = None) -> dict[str, Any]:
-    """Widgets for every declared parameter of `params`; the changed values by name."""
+    """Widgets for every declared parameter of `params`; the changed values by name. One that
+    has no effect in `params` (engine/params.py `Applies`) is drawn greyed out, saying when it
+    applies; one that never applies is not drawn."""
     changes = {}
     for s in specs(params):
-        if s.name in skip:
+        if s.name in skip or (s.applies is not None and s.applies.never):
             continue
+        inert = not s.applies_to(params)
+        if inert:
+            imgui.begin_disabled()
         changed, value = param_widget(s, getattr(params, s.name), key=f"{owner}.{s.name}",
                                       rects=rects)
-        if changed:
+        if inert:
+            imgui.end_disabled()
+            assert s.applies is not None
+            imgui.set_item_tooltip(f"no effect now: applies only when {s.applies.describe()}")
+        if changed and not inert:
             changes[s.name] = value
     return changes
 
@@ -162,7 +172,7 @@ class Panel:
     def __init__(self, session: DemoSession):
         self.session = session
         self.rects: dict[str, Rect] = {}
-        self.scene_path = str(session.scene.source)
+        self.scene_path = shown_path(session.scene.source)
         self.frame_ms: deque[float] = deque(maxlen=240)
 
     def draw(self, profiler: Any) -> None:
@@ -185,9 +195,9 @@ class Panel:
             self._effect_section(s)
             self._animation_section(s)
             self._camera_section(s)
+            self._keys_section()  # above the profiler's plot, so it is on screen at 960 px
             if imgui.collapsing_header("Profiler", imgui.TreeNodeFlags_.default_open):
                 draw_profiler(profiler, list(self.frame_ms))
-            self._keys_section()
             imgui.pop_item_width()
         imgui.end()
 
@@ -203,8 +213,12 @@ class Panel:
         model = s.model
         imgui.text(f"{s.scene.name}: {model.triangle_count:,} triangles, "
                    f"{s.size[0]}x{s.size[1]} px")
-        _, self.scene_path = imgui.input_text("scene file##path", self.scene_path)
+        imgui.text("scene file")  # its own line: the field gets the panel's whole width
+        imgui.push_item_width(-1)
+        _, self.scene_path = imgui.input_text("##path", self.scene_path)
+        imgui.pop_item_width()
         _record(self.rects, "scene_path")
+        imgui.set_item_tooltip(str(Path(self.scene_path).expanduser().absolute()))
         if imgui.button("Load"):
             s.load(self.scene_path)
         _record(self.rects, "load")
@@ -235,6 +249,15 @@ class Panel:
             _record(self.rects, "blur")
             if changed:
                 s.set_params(effect.name, blur=blur)
+            imgui.same_line()
+            changed, accumulate = imgui.checkbox("accumulate (T)", s.active_params.accumulate)
+            _record(self.rects, "accumulate")
+            if changed:
+                s.set_params(effect.name, accumulate=accumulate)
+            if imgui.button("Reset history (C)"):
+                s.reset_history()
+            _record(self.rects, "reset_history")
+            imgui.text_disabled(s.history_status)
         chosen = combo("view (V)", s.view_names, s.view, key="view", rects=self.rects)
         if chosen:
             s.set_view(chosen)
@@ -244,8 +267,10 @@ class Panel:
             if chosen:
                 s.set_ao_resolution(chosen)
         if occludes:
-            self._params(s, effect.name, f"{effect.name} parameters", skip=("blur",),
-                         open_=True)
+            self._params(s, effect.name, f"{effect.name} parameters",
+                         skip=("blur", "accumulate"), open_=True)
+            if s.active_params.accumulate:
+                self._params(s, "temporal", "temporal accumulation", open_=False)
         self._params(s, "composite", "composite lighting", open_=False)
 
     def _presets(self, s: DemoSession, effect: Any) -> None:
@@ -315,7 +340,7 @@ class Panel:
             imgui.text_disabled(s.status)
 
     def _keys_section(self) -> None:
-        if not imgui.collapsing_header("Keys", imgui.TreeNodeFlags_.default_open):
+        if not imgui.collapsing_header("Keys"):  # closed at first: one line until opened
             return
         for hk in HOTKEYS:
             imgui.text(hk.name)
@@ -327,6 +352,16 @@ class Panel:
             imgui.same_line(KEY_COLUMN)
             imgui.text_disabled(keys)
         imgui.pop_text_wrap_pos()
+
+
+def shown_path(path: Path) -> str:
+    """A scene path as the panel's field shows it: relative to the working folder when it lies
+    inside it (short enough to read whole), else absolute."""
+    absolute = Path(path).absolute()
+    try:
+        return str(absolute.relative_to(Path.cwd()))
+    except ValueError:
+        return str(absolute)
 
 
 def _effect_label(name: str) -> str:
