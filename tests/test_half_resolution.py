@@ -124,4 +124,7 @@ def test_profile_times_a_half_resolution_variant_beside_full_resolution(gl):
         # The downsample and the upsample are the effect's work: in its AO passes and cost.
         assert half["ao_passes"] == ["ao_downsample", "ssao", "upsample_ao_full"]
         assert half["textures"]["ao_raw"]["format"] == "32x24 R f2"
-        assert half["ao_cost_ms"] > 0 and full["ao_cost_ms"] > 0
+        # The cost is paired frame by frame against the frame without AO: two frames of a
+        # 64x48 image on a busy machine can come out below it, so only its presence and
+        # finiteness are checked here (its size belongs in benchmarks, not in a unit test).
+        assert np.isfinite(half["ao_cost_ms"]) and np.isfinite(full["ao_cost_ms"])
