@@ -76,9 +76,9 @@ def accumulation(r: OffscreenRenderer) -> np.ndarray:
     shown = []
     for preset, accumulate in (("low", False), ("low", True), ("high", False)):
         values = {"slices": {"low": 1, "high": 3}[preset], "steps": {"low": 2, "high": 3}[preset]}
-        overrides = [Override("gtao", "blur", "false"),
-                     Override("gtao", "accumulate", str(accumulate).lower()),
-                     *(Override("gtao", k, str(v)) for k, v in values.items())]
+        overrides = [Override("gtao", "blur", False),
+                     Override("gtao", "accumulate", accumulate),
+                     *(Override("gtao", k, v) for k, v in values.items())]
         r.configure(scene, size=SIZE, effect="gtao", overrides=overrides, camera=cameras[0])
         r.reset_history()
         for camera in cameras:

@@ -102,7 +102,7 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
             used = raw
         else:
             offscreen.configure(scene, size=size, effect=v.effect, overrides=[
-                *v.overrides, Override(v.effect, "radius", repr(radius))])
+                *v.overrides, Override(v.effect, "radius", radius)])
             used = offscreen.render(exports=("ao",)).arrays["ao"]
         used_images[v.name] = used
         scores = dict(result.scores[v.name])  # the raw estimator's, echo included

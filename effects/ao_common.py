@@ -1,6 +1,6 @@
 """What the AO effects share: the AO texture format, the ``radius`` (an effect's own, over the
-frame's), ``power``, ``blur`` and ``normal_map`` declarations, the 4x4 rotation-noise tile and
-the binding of effect-owned textures.
+frame's), ``power``, ``blur`` and ``normal_map`` declarations, and the 4x4 rotation-noise
+tile.
 
 The noise tile follows the 4x4 rotation texture of Chapman's SSAO tutorial, LearnOpenGL and
 gl_ssao, with two fixes of common copies: the rotations are unit vectors spread evenly over the
@@ -24,9 +24,6 @@ from kurv.engine.render.resources import TextureDesc
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
-FRAME_RADIUS = 0.0  # an AO effect's ``radius`` when unset: the frame's ``radius`` applies
-
-
 def at_scale(desc: TextureDesc, scale: float) -> TextureDesc:
     """`desc` at `scale` of the frame's size."""
     return TextureDesc(desc.components, desc.dtype, scale, desc.depth, desc.filter)
@@ -44,14 +41,13 @@ def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
 
 
 def radius_param(applies: Applies | None = None) -> Any:
-    """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
-    (effects/frame_settings.py) applies; a positive value, in world units, wins over it. One
-    meaning for every effect and for the ray-traced reference."""
-    return param(FRAME_RADIUS, 0.0, None, unit="world units", applies=applies,
+    """An AO effect's own ``radius``: unset (absent, None) by default, so the frame-level
+    ``radius`` (effects/frame_settings.py) applies; a positive value, in world units, wins over
+    it. One meaning for every effect and for the ray-traced reference."""
+    return param(None, 0.0, None, lo_open=True, kind=float, unit="world units", applies=applies,
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
-                 "do not occlude; 0 (the default) uses the frame-level radius (--radius, the "
+                 "do not occlude; unset (the default): the frame-level radius (--radius, the "
                  "scene file's radius)")
-
 
 def accumulate_param() -> Any:
     """Every AO effect's ``accumulate`` switch: temporal accumulation (effects/temporal.py)
@@ -141,16 +137,16 @@ class NoiseTexture:
         self.values = np.ascontiguousarray(values, dtype=np.float32)
         self._texture: moderngl.Texture | None = None
 
-    def bind(self, ctx: moderngl.Context, program: moderngl.Program, uniform: str,
-             unit: int) -> None:
-        """Bind the tile to texture `unit` and point sampler `uniform` of `program` at it."""
+    def texture(self, ctx: moderngl.Context) -> moderngl.Texture:
+        """The tile's texture in `ctx` (made on first use); a pass's own texture, which the
+        graph binds (``add_pass(textures={"u_noise": noise.texture})``)."""
         if self._texture is None:
             height, width, channels = self.values.shape
             tex = ctx.texture((width, height), channels, self.values.tobytes(), dtype="f4")
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
             tex.repeat_x = tex.repeat_y = True
             self._texture = tex
-        bind_texture(program, uniform, self._texture, unit)
+        return self._texture
 
     def release(self) -> None:
         """Free the texture (it is made again on the next `bind`)."""
@@ -158,13 +154,3 @@ class NoiseTexture:
             self._texture.release()
             self._texture = None
 
-
-def bind_texture(program: moderngl.Program, uniform: str, texture: Any, unit: int) -> None:
-    """Bind an effect-owned `texture` to `unit` for sampler `uniform`.
-
-    The graph binds a pass's resources to units 0 .. len(reads) - 1, so effect-owned textures
-    take the units after those.
-    """
-    texture.use(unit)
-    if uniform in program:
-        program[uniform] = unit

@@ -257,7 +257,7 @@ class CurvatureAO(AOEffect):
         nodes = np.stack([s, weights], axis=1).astype("f4").tobytes()
 
         def run(pc: PassContext) -> None:
-            program["u_radius_scale"] = p.radius * p.curvature_scale
+            program["u_radius_scale"] = p.world_radius * p.curvature_scale
             write_uniform(program, "u_nodes", nodes)  # optimised out in paper mode
             estimating = (estimator.estimating(program, estimator_params) if estimator
                           else contextlib.nullcontext())
@@ -284,10 +284,10 @@ class CurvatureAO(AOEffect):
 
         def run(pc: PassContext) -> None:
             w, h = pc.size
-            set_uniforms(program, {"u_radius": p.radius,
-                                   "u_radius_scale": p.radius * p.curvature_scale,
+            set_uniforms(program, {"u_radius": p.world_radius,
+                                   "u_radius_scale": p.world_radius * p.curvature_scale,
                                    "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
-                                   "u_cutoff2": (CUTOFF * p.radius) ** 2})
+                                   "u_cutoff2": (CUTOFF * p.world_radius) ** 2})
             write_uniform(program, "u_scales", scales)
             write_uniform(program, "u_azimuths", azimuths)
             with estimator.estimating(program, estimator_params):
@@ -332,8 +332,8 @@ class CurvatureAO(AOEffect):
 
         def run(pc: PassContext) -> None:
             w, h = pc.size
-            set_uniforms(program, {"u_radius": p.radius,
-                                   "u_radius_scale": p.radius * p.curvature_scale,
+            set_uniforms(program, {"u_radius": p.world_radius,
+                                   "u_radius_scale": p.world_radius * p.curvature_scale,
                                    "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
                                    "u_area": p.area,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, noise_frame, scaled_like
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param, when
@@ -180,31 +180,25 @@ class GTAO(AOEffect):
         reads = {"u_depth": gbuffer["depth"]}
         if p.normals == "gbuffer":
             reads["u_normal"] = gbuffer["normal"]
-        writes = {"ao_raw": ao_texture(frame, gbuffer)}
-        if p.blur:  # the denoiser's edges, from the depths of the four neighbours
-            writes["gtao_edges"] = scaled_like(EDGES, frame, gbuffer["zbuffer"])
-        reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
+        # the denoiser's edges, from the depths of the four neighbours
+        writes = {"gtao_edges": scaled_like(EDGES, frame, gbuffer["zbuffer"])} if p.blur else {}
+        reach = p.world_radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
         offset = frame_offset(noise_frame(p, frame.frame_index))
-
-        def run(pc: PassContext) -> None:
-            set_uniforms(program, {
-                "u_reach": reach,
-                "u_inv_falloff": inv_falloff,
-                # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
-                "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
-                "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
-                "u_thickness": p.thickness * p.radius,  # world units
-                "u_power": p.power,
-                "u_noise_offset": offset,
-            })
-            self.noise.bind(pc.ctx, program, "u_noise", len(reads))
-            self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, "gtao", reads=reads, writes=writes, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        uniforms = {
+            "u_reach": reach,
+            "u_inv_falloff": inv_falloff,
+            # the bitmask's hard radius: the middle of the horizon mode's falloff ramp
+            "u_slab_radius": reach * (1.0 - 0.5 * p.falloff),
+            "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
+            "u_thickness": p.thickness * p.world_radius,  # world units
+            "u_power": p.power,
+            "u_noise_offset": offset,
+        }
+        return self.add_ao_pass(frame, program, gbuffer, reads=reads, writes=writes,
+                                textures={"u_noise": self.noise.texture},
+                                uniforms=lambda pc: uniforms)
 
     def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
         """The denoiser reads the main pass's edges, nothing of the G-buffer."""

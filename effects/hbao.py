@@ -27,7 +27,6 @@ from dataclasses import dataclass
 
 from kurv.effects.ao_common import (
     NoiseTexture,
-    ao_texture,
     blur_param,
     frame_offsets,
     noise_frame,
@@ -38,8 +37,6 @@ from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
-from kurv.engine.render.graph import PassContext
-from kurv.engine.render.uniforms import set_uniforms
 
 NOISE_SEED = 8  # fixed: images are reproducible
 
@@ -79,26 +76,15 @@ class HBAO(AOEffect):
     def add(self, frame: Frame, params: HBAOParams,
             gbuffer: Mapping[str, str]) -> dict[str, str]:
         p = params
-        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
-        reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
         bias = math.radians(p.bias)
         offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation
-
-        def run(pc: PassContext) -> None:
-            set_uniforms(program, {
-                "u_radius": p.radius,
-                "u_bias": (math.cos(bias), math.sin(bias)),
-                "u_attenuation": float(p.attenuation),
-                "u_power": p.power,
-                "u_noise_offset": offsets,
-            })
-            self.noise.bind(pc.ctx, program, "u_noise", len(reads))
-            self.draw_on_geometry(pc, program)
-
-        self.add_pass(frame, "hbao", reads=reads,
-                      writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
-        return {"ao_raw": "ao_raw"}
+        uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
+                    "u_attenuation": float(p.attenuation), "u_power": p.power,
+                    "u_noise_offset": offsets}
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
+        return self.add_ao_pass(frame, program, gbuffer,
+                                textures={"u_noise": self.noise.texture},
+                                uniforms=lambda pc: uniforms)
 
     def release(self) -> None:
         self.noise.release()

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -86,6 +87,7 @@ def param(
     define: str | None = None,
     number: bool = False,
     lo_open: bool = False,
+    kind: type | None = None,
     applies: Applies | None = None,
 ) -> Any:
     """Declare one parameter as a dataclass field.
@@ -102,10 +104,12 @@ def param(
         number: for a str parameter with `choices`: a number within [lo, hi] is accepted too
             (as a float), besides the keywords.
         lo_open: `lo` itself is excluded (a value must be greater than it: "any positive").
+        kind: the value type of an optional parameter, whose default is None (unset: absent,
+            not a special value; an AO effect's own ``radius``).
         applies: when the parameter has an effect (`when`); None: always.
     """
     meta = {"lo": lo, "hi": hi, "unit": unit, "doc": doc, "choices": choices, "define": define,
-            "number": number, "lo_open": lo_open, "applies": applies}
+            "number": number, "lo_open": lo_open, "kind": kind, "applies": applies}
     return field(default=default, metadata=meta)
 
 
@@ -123,7 +127,13 @@ class ParamSpec:
     define: str | None
     number: bool = False  # a keyword parameter that takes numbers too
     lo_open: bool = False  # lo is excluded
+    value_type: type | None = None  # an optional parameter's type (its default is None)
     applies: Applies | None = None  # when it has an effect; None: always
+
+    @property
+    def optional(self) -> bool:
+        """Whether the parameter may be unset (None, its default)."""
+        return self.default is None
 
     def applies_to(self, params: Any) -> bool:
         """Whether this parameter has an effect in `params` (an instance of its set)."""
@@ -132,7 +142,7 @@ class ParamSpec:
     @property
     def kind(self) -> type:
         """The value type: bool, int, float, str or tuple."""
-        return type(self.default)
+        return self.value_type if self.default is None and self.value_type else type(self.default)
 
     @property
     def element(self) -> type:
@@ -142,6 +152,8 @@ class ParamSpec:
 
     def describe_range(self) -> str:
         """The allowed values as text, e.g. ``[0.05, 4] world units`` or ``one of exact, paper``."""
+        if self.optional:
+            return f"unset or {self.numeric_range()}"
         if self.choices and not self.number:
             return "one of " + ", ".join(self.choices)
         if self.kind is bool:
@@ -176,6 +188,7 @@ def specs(params: Any) -> list[ParamSpec]:
                 define=meta.get("define"),
                 number=meta.get("number", False),
                 lo_open=meta.get("lo_open", False),
+                value_type=meta.get("kind"),
                 applies=meta.get("applies"),
             )
         )
@@ -206,6 +219,8 @@ def coerce(s: ParamSpec, value: Any, where: str = "") -> Any:
     def fail(problem: str) -> ParamError:
         return ParamError(f"{label}: {problem}")
 
+    if value is None and s.optional:
+        return None  # unset
     kind = s.kind
     if kind is bool:
         if not isinstance(value, bool):
@@ -288,10 +303,12 @@ def from_dict(cls: type, table: dict[str, Any], where: str = "") -> Any:
 
 
 def to_dict(params: Any) -> dict[str, Any]:
-    """The parameters as plain TOML/JSON values (tuples become lists)."""
+    """The parameters as plain TOML/JSON values (tuples become lists; an unset one is absent)."""
     out = {}
     for s in specs(params):
         value = getattr(params, s.name)
+        if value is None:
+            continue
         out[s.name] = list(value) if isinstance(value, tuple) else value
     return out
 
@@ -312,40 +329,20 @@ def shader_defines(params: Any) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class Override:
-    """One ``--set owner.param=value`` from the command line, not yet applied."""
+    """One parameter value, typed: effect `owner`'s parameter `name` (or, with owner
+    ``"frame"``, a frame-level setting) set to `value`, checked against its declaration when
+    applied. Text (``--set``, a variant's brackets) is parsed into one at the edge."""
 
     owner: str
     name: str
-    text: str
+    value: Any
 
     @classmethod
-    def of(cls, owner: str, name: str, value: Any) -> Override:
-        """The override that sets `value` (a declared value, e.g. from the Python API)."""
-        return cls(owner, name, value_text(value))
+    def each(cls, owner: str, values: Mapping[str, Any]) -> tuple[Override, ...]:
+        """One override per item of `values` (a ``[params.x]`` table, a preset)."""
+        return tuple(cls(owner, name, value) for name, value in values.items())
 
-    @classmethod
-    def parse(cls, text: str) -> Override:
-        """Split ``owner.param=value``; raises ParamError when the form is wrong."""
-        key, sep, value = text.partition("=")
-        owner, dot, name = key.strip().partition(".")
-        if not sep or not dot or not owner or not name or not value.strip():
-            raise ParamError(f"'{text}' is not of the form effect.param=value", "--set")
-        return cls(owner, name.strip(), value)
-
-    def apply(self, params: Any) -> Any:
-        """A copy of `params` with this override applied (checked)."""
-        where = f"{self.owner}."
-        try:
-            value = parse_text(spec(params, self.name, where), self.text, where)
-        except ParamError as err:
-            raise ParamError(err.message, "--set") from None
+    def apply(self, params: Any, where: str = "") -> Any:
+        """A copy of `params` with this value, checked (`coerce`; `where` prefixes messages)."""
+        value = coerce(spec(params, self.name, where), self.value, where)
         return dataclasses.replace(params, **{self.name: value})
-
-
-def value_text(value: Any) -> str:
-    """A declared value as ``--set`` would write it (`parse_text` reads it back exactly)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return ",".join(value_text(v) for v in value)
-    return repr(value) if isinstance(value, float) else str(value)

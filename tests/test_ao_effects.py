@@ -14,8 +14,8 @@ from gltf_builder import GltfBuilder
 from PIL import Image
 
 from kurv.effects import ao_effect_names, pipeline, registry
-from kurv.engine.config import FrameConfig
-from kurv.engine.params import specs
+from kurv.engine.config import SETTINGS, FrameConfig
+from kurv.engine.params import Override, specs
 from kurv.engine.scene.scene_file import SceneFile
 
 AO_EFFECTS = ao_effect_names()
@@ -69,7 +69,7 @@ def _normal_mapped_quad(tmp_path) -> SceneFile:
     b.add("meshes", {"primitives": [prim]})
     b.scene(b.node(mesh=0))
     path = b.write_gltf(tmp_path / "bumps.gltf")
-    config = FrameConfig.defaults(pipeline()).with_settings({"size": [96, 96]})
+    config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", (96, 96))])
     return SceneFile(path=None, model=path, config=config, camera=dict(
         eye=(0.0, 0.0, 2.2), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0),
         animation=None)

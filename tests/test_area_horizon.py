@@ -11,20 +11,20 @@ from paths import SCENES
 
 from kurv.effects import default_config
 from kurv.effects.curvature_ao import MAX_OFFSET, CurvatureAO
-from kurv.engine.params import Override
 from kurv.engine.reference import perceptual
 from kurv.engine.reference.raytrace import RayScene, primary_hits
 from kurv.engine.reference.reference_ao import ReferenceSettings, trace_occlusion
 from kurv.engine.scene import stress
 from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 
 SIZE = (320, 240)
 INTERLEAVES = ("off", "2x2", "4x4")
 
 
 def _render(render, scene, *settings, size=SIZE):
-    overrides = [Override.parse(s) for s in ("curvature_ao.scale=area", *settings)]
+    overrides = [parse_override(s) for s in ("curvature_ao.scale=area", *settings)]
     if not isinstance(scene, SceneFile):
         scene = SceneFile.load(scene, default_config())
     result = render(scene, exports=("ao_raw",), size=size, effect="curvature_ao",
@@ -65,9 +65,9 @@ def test_the_area_knobs_leave_the_presets_untouched(render, preset):
              "curvature_ao.levels=2", "curvature_ao.interleave=off", "curvature_ao.circle=mean",
              "curvature_ao.direct=false", "curvature_ao.cut=2", "curvature_ao.falloff=0.5"]
     plain = render(scene, exports=("ao_raw",), effect="curvature_ao",
-                   overrides=[Override.parse(o) for o in settings])
+                   overrides=[parse_override(o) for o in settings])
     turned = render(scene, exports=("ao_raw",), effect="curvature_ao",
-                    overrides=[Override.parse(o) for o in settings + knobs])
+                    overrides=[parse_override(o) for o in settings + knobs])
     assert plain.arrays["ao_raw"].max() > 0.05
     np.testing.assert_array_equal(plain.arrays["ao_raw"], turned.arrays["ao_raw"])
 

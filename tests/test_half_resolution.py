@@ -10,10 +10,11 @@ from ao_helpers import render_ao
 from paths import SCENES
 
 from kurv.effects import ao_effect_names, default_config, pipeline, registry
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.options import parse_override
 from kurv.tools.variants import parse_variants
 
 AO_EFFECTS = [name for name in ao_effect_names() if name != "none"]
@@ -28,7 +29,7 @@ def test_ao_resolution_is_declared_once_for_every_layer(tmp_path):
     defaults = FrameConfig.defaults(pipeline())
     assert defaults.settings.ao_resolution == "full"
     with pytest.raises(ParamError, match="ao_resolution"):
-        defaults.with_settings({"ao_resolution": "quarter"})
+        defaults.with_layer([Override(SETTINGS, "ao_resolution", "quarter")])
     variant, = parse_variants("ssao[ao_resolution=half,samples=8]", registry())
     assert variant.settings == (("ao_resolution", "half"),)
     assert [o.name for o in variant.overrides] == ["samples"]
@@ -39,7 +40,7 @@ def test_ao_resolution_is_declared_once_for_every_layer(tmp_path):
 def _live(offscreen, effect, *settings, exports=()):
     config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
                                  effect=effect, size=(64, 48), ao_resolution="half",
-                                 overrides=[Override.parse(s) for s in settings])
+                                 overrides=[parse_override(s) for s in settings])
     graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config, exports)
     return graph, {p.name: p for p in graph.compile().live}
 

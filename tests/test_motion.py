@@ -14,7 +14,7 @@ from gltf_builder import GltfBuilder
 from paths import SCENES
 
 from kurv.effects import default_config, pipeline
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.params import Override
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
@@ -106,7 +106,7 @@ def test_motion_vectors_of_a_morphed_surface_moved_by_a_known_amount(offscreen, 
     shift = np.array([0.3, -0.2, 0.0])
     path = _morph_plane(tmp_path / "morph.gltf", shift)
     camera = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0)
-    config = FrameConfig.defaults(pipeline()).with_settings({"size": list(SIZE)})
+    config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", tuple(SIZE))])
     scene = SceneFile(path=None, model=path, config=config, camera=None,
                       animation=None)
     offscreen.configure(scene, camera=camera, time=0.25)
@@ -158,7 +158,7 @@ def test_motion_vectors_of_a_skinned_surface_moved_by_its_joint(offscreen, gl, t
     translation = np.array([-0.4, 0.3, 0.5])  # towards the camera too: depth changes
     path = _skinned_plane(tmp_path / "skin.gltf", translation)
     camera = Camera(eye=(0.3, 0.2, 3.0), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0)
-    config = FrameConfig.defaults(pipeline()).with_settings({"size": list(SIZE)})
+    config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", tuple(SIZE))])
     scene = SceneFile(path=None, model=path, config=config, camera=None, animation=None)
     offscreen.configure(scene, camera=camera, time=0.2)
     offscreen.reset_history()
@@ -176,15 +176,15 @@ def test_motion_vectors_of_a_skinned_surface_moved_by_its_joint(offscreen, gl, t
 
 
 def _accumulating(effect: str, **params) -> list[Override]:
-    return [Override(effect, "accumulate", "true"), Override(effect, "blur", "false"),
-            *(Override(effect, k, str(v)) for k, v in params.items())]
+    return [Override(effect, "accumulate", True), Override(effect, "blur", False),
+            *(Override(effect, k, v) for k, v in params.items())]
 
 
 def test_frame_zero_of_an_accumulation_is_the_effect_itself(offscreen, gl):
     scene = _scene("default.toml")
     for effect in ("ssao", "hbao", "gtao", "curvature_ao"):
         offscreen.configure(scene, size=SIZE, effect=effect,
-                            overrides=[Override(effect, "blur", "false")])
+                            overrides=[Override(effect, "blur", False)])
         plain = offscreen.render(exports=("ao",)).arrays["ao"]
         offscreen.configure(scene, size=SIZE, effect=effect, overrides=_accumulating(effect))
         offscreen.reset_history()
@@ -266,7 +266,7 @@ def test_a_static_scene_under_camera_motion_reprojects_the_previous_ao(offscreen
         offscreen.configure(scene, size=SIZE, effect=effect, camera=camera)
         plain[name] = offscreen.render(exports=("ao_raw", "depth", "normal")).arrays
     offscreen.configure(scene, size=SIZE, effect=effect, camera=a,
-                        overrides=[*_accumulating(effect), Override("temporal", "clamp", "false")])
+                        overrides=[*_accumulating(effect), Override("temporal", "clamp", False)])
     offscreen.reset_history()
     offscreen.render(exports=("ao_raw",))
     offscreen.camera = b
@@ -363,13 +363,13 @@ def test_accumulated_gtao_converges_toward_many_slices(offscreen, gl):
     scene = _scene("default.toml")
     effect = "gtao"
     offscreen.configure(scene, size=SIZE, effect=effect,
-                        overrides=[Override(effect, "blur", "false"),
-                                   Override(effect, "slices", "16"),
-                                   Override(effect, "steps", "2")])
+                        overrides=[Override(effect, "blur", False),
+                                   Override(effect, "slices", 16),
+                                   Override(effect, "steps", 2)])
     many = offscreen.render(exports=("ao_raw",)).arrays["ao_raw"]
     offscreen.configure(scene, size=SIZE, effect=effect,
                         overrides=[*_accumulating(effect, slices=1, steps=2),
-                                   Override("temporal", "blend", "0.02")])
+                                   Override("temporal", "blend", 0.02)])
     offscreen.reset_history()
     frames = [offscreen.render(exports=("ao_raw",)).arrays["ao_raw"] for _ in range(32)]
     covered = many > 0
@@ -392,7 +392,7 @@ def test_no_gl_object_leaks_across_frames_with_history(offscreen, gl):
             for _ in range(3):
                 offscreen.render(exports=("ao", "motion"))
             offscreen.configure(scene, size=size, effect=effect,
-                                overrides=[Override(effect, "accumulate", "false")])
+                                overrides=[Override(effect, "accumulate", False)])
             offscreen.render()
 
     run()

@@ -112,7 +112,7 @@ def expand(variants: Sequence[Variant]) -> list[Variant]:
         out.append(v)
         if v.effect != NO_AO and not v.sets("accumulate"):
             out.append(Variant(v.name + ACCUMULATED, v.effect,
-                               (*v.overrides, Override(v.effect, "accumulate", "true"))))
+                               (*v.overrides, Override(v.effect, "accumulate", True))))
     return out
 
 

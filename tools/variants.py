@@ -17,8 +17,9 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects.base import AOEffect
+from kurv.engine.config import SETTINGS
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override
+from kurv.engine.params import Override, parse_text, spec
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 # Frame settings a variant may set for its own frames (effects/frame_settings.py FrameSettings).
@@ -42,7 +43,7 @@ class Variant:
     Attributes:
         name: the label, e.g. ``hbao[directions=4,steps=4]``.
         effect: the registry name of the AO effect, or "none".
-        overrides: the variant's parameter values, as `Override` objects for the renderer.
+        overrides: the variant's parameter values, typed (`Override`), checked when parsed.
     """
 
     name: str
@@ -62,7 +63,7 @@ def blur_default(variant: Variant, overrides: Sequence[Override]) -> list[Overri
     if variant.sets("blur") or any(o.owner == variant.effect and o.name == "blur"
                                    for o in overrides):
         return []
-    return [Override(variant.effect, "blur", "false")]
+    return [Override(variant.effect, "blur", False)]
 
 
 def parse_variants(text: str, effects: dict[str, Any], option: str = "--effects") -> list[Variant]:
@@ -135,38 +136,39 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
     cls = effects[name]
     overrides: list[Override] = []
     settings: list[tuple[str, Any]] = []
-    for part in (inside or "").split(","):
-        if not part:
-            continue
-        key, sep, value = part.partition("=")
-        if sep and key in VARIANT_SETTINGS:
-            settings.append((key, _setting(key, value, item, option)))
-        elif sep:
-            overrides.append(Override(name, key, value))
-        elif part in cls.presets:
-            overrides += [Override.of(name, k, v) for k, v in cls.presets[part].items()]
-        else:
-            presets = ", ".join(cls.presets) or "none"
-            raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
-                            f"{name} (presets: {presets})", option)
-    params = cls.Params()
-    for o in overrides:
-        try:
-            params = o.apply(params)  # checks the name, type and range
-        except ParamError as err:
-            raise KurvError(f"{item}: {err.message}", option) from None
+    try:
+        for part in (inside or "").split(","):
+            if not part:
+                continue
+            key, sep, value = part.partition("=")
+            if sep and key in VARIANT_SETTINGS:
+                settings.append((key, _setting(key, value, item, option)))
+            elif sep:  # text, parsed here once by its declaration (name, type and range)
+                where = f"{name}."
+                overrides.append(Override(name, key, parse_text(spec(cls.Params, key, where),
+                                                                value, where)))
+            elif part in cls.presets:  # typed values, checked below
+                overrides += Override.each(name, cls.presets[part])
+            else:
+                presets = ", ".join(cls.presets) or "none"
+                raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
+                                f"{name} (presets: {presets})", option)
+        params = cls.Params()
+        for o in overrides:
+            params = o.apply(params, f"{name}.")
+    except ParamError as err:
+        raise KurvError(f"{item}: {err.message}", option) from None
     return Variant(item, name, tuple(overrides), tuple(settings))
 
 
 def _setting(key: str, text: str, item: str, option: str) -> Any:
     """A frame setting's value in a variant, parsed and checked by its declaration."""
     from kurv.effects import default_config
-    from kurv.engine.params import parse_text, spec
 
     defaults = default_config()
     try:
         value = parse_text(spec(defaults.settings, key), text)
-        return getattr(defaults.with_settings({key: value}).settings, key)
+        return getattr(defaults.with_layer([Override(SETTINGS, key, value)]).settings, key)
     except ParamError as err:
         raise KurvError(f"{item}: {err.message}", option) from None
 

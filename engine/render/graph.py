@@ -107,6 +107,9 @@ class Pass:
     program: Any = None
     depth_test: str | None = None
     owner: str = ""
+    # sampler uniform -> the pass's own texture (not a resource of the graph): a callable
+    # given the context, bound on the units after `reads`
+    textures: dict[str, Callable[[Any], Any]] = field(default_factory=dict)
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -194,6 +197,7 @@ class RenderGraph:
         program: Any = None,
         depth_test: str | None = None,
         owner: str = "",
+        textures: dict[str, Callable[[Any], Any]] | None = None,
     ) -> Pass:
         """Declare a pass.
 
@@ -211,13 +215,16 @@ class RenderGraph:
                 still owns its colour targets: pixels it does not shade keep what was there.
             owner: the effect that declared the pass (`Effect.add_pass` fills it in); the
                 profiler groups passes by it.
+            textures: sampler uniform -> a texture the effect owns (a noise tile, a colour
+                map), as a callable given the context; bound to `program` after `reads`, so no
+                pass counts texture units.
         """
         if any(p.name == name for p in self._passes):
             raise GraphError(f"pass '{name}' is declared twice")
         if not writes:
             raise GraphError(f"pass '{name}' writes nothing")
         reads = dict(reads or {})
-        if reads and program is None:
+        if (reads or textures) and program is None:
             raise GraphError(f"pass '{name}' reads textures but has no program to bind them to")
         for res in reads.values():
             if res not in self._writer and self.history_of(res) is None:
@@ -243,7 +250,8 @@ class RenderGraph:
             if res in self._history and desc != self._history[res]:
                 raise GraphError(f"pass '{name}' writes history '{res}' with another "
                                  "descriptor than it was declared with")
-        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner)
+        p = Pass(name, reads, dict(writes), run, program, depth_test=depth_test, owner=owner,
+                 textures=dict(textures or {}))
         self._passes.append(p)
         for res in writes:
             self._writer.setdefault(res, p)
@@ -353,6 +361,10 @@ class RenderGraph:
                     framebuffer.use()
                 for unit, (uniform, res) in enumerate(p.reads.items()):
                     textures[res].use(unit)
+                    if uniform in p.program:
+                        p.program[uniform] = unit
+                for unit, (uniform, own) in enumerate(p.textures.items(), len(p.reads)):
+                    own(ctx).use(unit)
                     if uniform in p.program:
                         p.program[uniform] = unit
                 p.run(PassContext(ctx, framebuffer, size, read_history))

@@ -22,7 +22,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError, ParamError, SceneError
 from kurv.engine.params import Override
 from kurv.engine.render.context import RenderContext, create_headless_context
@@ -123,23 +123,31 @@ class OffscreenRenderer:
         """
         base = config if config is not None else scene.config
         given = {k: v for k, v in settings.items() if v is not None}
-        config = base.with_overrides(overrides).with_settings(given)
+        config = base.with_layer(overrides, source="--set").with_layer(
+            Override.each(SETTINGS, given))
         model = self.load_model(scene.model)
         model.set_pose(*scene.pose(model, time))
         w, h = config.settings.size
         camera = camera or scene.resolve_camera(model, w / h)
-        self.activate()
-        try:  # before anything of this size is allocated
-            check_frame_size(self.ctx, (w, h))
-            check_frame_memory(self.renderer.declare(None, (w, h), camera, config))
-        except ParamError as err:
-            raise SceneError(err.message, scene.source) from None
+        self.check(config, camera, scene.source)
         if model is not self.model:
             self.renderer.set_scene(model)  # a new scene starts a new history
             self.model = model
         elif config != self.config:
             self.renderer.reset_history()  # other settings: nothing accumulated applies
         self.config, self.camera = config, camera
+        return config
+
+    def check(self, config: FrameConfig, camera: Camera, source: Any = None) -> FrameConfig:
+        """`config`, once a frame of it from `camera` is known to fit the driver's limits and
+        the memory (before anything of its size is allocated); SceneError naming `source`."""
+        self.activate()
+        size = tuple(config.settings.size)
+        try:
+            check_frame_size(self.ctx, size)
+            check_frame_memory(self.renderer.declare(None, size, camera, config))
+        except ParamError as err:
+            raise SceneError(err.message, source) from None
         return config
 
     # -- frames ------------------------------------------------------------------------------
@@ -154,19 +162,24 @@ class OffscreenRenderer:
         if self.model is not None:
             self.model.set_pose(*scene.pose(self.model, time))
 
-    def render(self, exports: Iterable[str] = ()) -> RenderResult:
-        """Render one frame as configured; `exports` are buffer names to return as arrays."""
-        if self.camera is None:
+    def render(self, exports: Iterable[str] = (), *, config: FrameConfig | None = None,
+               camera: Camera | None = None) -> RenderResult:
+        """Render one frame of the configured model; `exports` are buffer names to return as
+        arrays. `config` and `camera` (default: the configured ones) are this frame's values:
+        a variant's configuration (`check`ed first) renders without reconfiguring."""
+        camera = camera or self.camera
+        config = config or self.config
+        if camera is None:
             raise KurvError("nothing to render: configure() a scene first")
         self.activate()
         exports = tuple(dict.fromkeys(exports))
-        texture, fbo = self._target_for(self.size)
-        textures = self.renderer.render(fbo, self.size, self.camera, self.config, exports)
+        size = tuple(config.settings.size)
+        texture, fbo = self._target_for(size)
+        textures = self.renderer.render(fbo, size, camera, config, exports)
         arrays = {name: self.renderer.read(name, textures) for name in exports}
-        w, h = self.size
+        w, h = size
         raw = np.frombuffer(texture.read(), dtype=np.uint8).reshape(h, w, 4)
-        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, self.camera,
-                            self.config)
+        return RenderResult(np.ascontiguousarray(raw[::-1, :, :3]), arrays, camera, config)
 
     def _target_for(self, size: tuple[int, int]) -> tuple[Any, Any]:
         if self._target is None or self._target[0].size != size:

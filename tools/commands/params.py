@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
             if s.applies is not None:
                 note += f"; applies only when {s.applies.describe()}" + (
                     "" if s.applies_to(defaults) else " (not with the defaults)")
-            table.add_row(f"{name}.{s.name}", repr(s.default), s.describe_range(), s.doc + note)
+            default = "unset" if s.optional else repr(s.default)
+            table.add_row(f"{name}.{s.name}", default, s.describe_range(), s.doc + note)
     Console(width=max(Console().width, 140)).print(table)
     return 0

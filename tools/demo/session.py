@@ -27,10 +27,10 @@ from kurv.effects import ao_effect_names, default_config, pipeline, registry
 from kurv.effects.base import AOEffect
 from kurv.effects.composite import view_names
 from kurv.effects.frame_settings import ao_radius
-from kurv.engine.config import FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
-from kurv.engine.params import specs
+from kurv.engine.params import Override, specs
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
@@ -116,7 +116,6 @@ class DemoSession:
         self.offscreen.configure(shown, overrides=opts.overrides, effect=opts.effect,
                                  view=opts.view, radius=opts.radius)
         assert self.offscreen.camera is not None and self.offscreen.model is not None
-        self._show_radius()
         model = self.offscreen.model
         w, h = self.viewport()[2:]  # a fitted camera frames the model in the viewport
         orbit = Orbit.from_camera(scene.resolve_camera(model, w / max(h, 1)))
@@ -247,18 +246,7 @@ class DemoSession:
 
     def set_effect(self, name: str) -> None:
         """Select an AO effect by name; the next frame uses it. Raises KurvError if unknown."""
-        self.config = self.config.with_settings({"effect": name})
-        self._show_radius()
-
-    def _show_radius(self) -> None:
-        """Give the selected AO effect the radius it runs with as its own, when it has none
-        (0: the frame's, "auto" a fraction of the model's size): the panel then shows the
-        number, in world units, and its widget drags it from there in steps of its size. The
-        same radius, so the same frame (effects/frame_settings.py `ao_radius`)."""
-        if float(self.active_params.radius) > 0 or self.offscreen.model is None:
-            return
-        radius = ao_radius(self.config, self.offscreen.model.rest_radius)
-        self.config = self.config.with_params(self.effect, {"radius": radius})
+        self.config = self.config.with_layer([Override(SETTINGS, "effect", name)])
 
     @property
     def view_names(self) -> list[str]:
@@ -272,11 +260,11 @@ class DemoSession:
 
     def set_ao_resolution(self, value: str) -> None:
         """Run the AO at "full" or "half" resolution from the next frame."""
-        self.config = self.config.with_settings({"ao_resolution": value})
+        self.config = self.config.with_layer([Override(SETTINGS, "ao_resolution", value)])
 
     def set_view(self, name: str) -> None:
         """Select a view by name; the next frame shows it. Raises KurvError if unknown."""
-        self.config = self.config.with_settings({"view": name})
+        self.config = self.config.with_layer([Override(SETTINGS, "view", name)])
 
     def cycle_effect(self, step: int) -> None:
         """Select the next (step 1) or previous (-1) AO effect."""
@@ -290,9 +278,20 @@ class DemoSession:
         """The current parameters of `effect`."""
         return self.config.of(effect)
 
+    def shown_params(self, effect: str) -> Any:
+        """`params(effect)` as the panel shows them: an AO effect's unset radius as the radius
+        it runs with (effects/frame_settings.py `ao_radius`: the frame's, "auto" a fraction of
+        the model's size), in world units, so that its widget drags from there in steps of its
+        size. Nothing is written back: the effect's own radius is set only when it is changed."""
+        params = self.params(effect)
+        if getattr(params, "radius", 0) is None and self.offscreen.model is not None:
+            shown = ao_radius(self.config, self.offscreen.model.rest_radius, effect)
+            return dataclasses.replace(params, radius=shown)
+        return params
+
     def set_params(self, effect: str, **changes: Any) -> None:
         """Change parameters of `effect` (checked against their declarations)."""
-        self.config = self.config.with_params(effect, changes)
+        self.config = self.config.with_layer(Override.each(effect, changes))
 
     def toggle_blur(self) -> None:
         """Switch the selected effect's blur on or off."""
@@ -355,7 +354,7 @@ class DemoSession:
 
     def scene_file(self) -> SceneFile:
         """The current settings as a scene file: size, effect, view and every parameter."""
-        config = self.config.with_settings({"size": tuple(self.size)})
+        config = self.config.with_layer([Override(SETTINGS, "size", tuple(self.size))])
         tables = tuple(name for name, cls in registry().items() if specs(cls.Params))
         return dataclasses.replace(self.scene.with_config(config, tables), output=None)
 
