@@ -140,6 +140,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     from kurv.effects.frame import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
+    from kurv.engine.render.resources import release_framebuffer
 
     variants = _with_reference(variants)
     overrides = list(overrides)
@@ -157,11 +158,14 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
             overrides=overrides_for(v, overrides), camera=camera) for v in variants}
         target = offscreen.ctx.texture(size, 4)
         fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-        runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
-                             profiler, frames, warmup)
-        info = gl_info(offscreen.ctx)
-        fbo.release()
-        target.release()
+        try:
+            runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                                 profiler, frames, warmup)
+            info = gl_info(offscreen.ctx)
+        finally:  # fbo is the bound framebuffer: fbo.release() alone made the next one
+            # created re-bind a deleted name (glPushDebugGroup then failed with 0x502)
+            release_framebuffer(offscreen.ctx, fbo)
+            target.release()
     finally:
         profiler.close()
         offscreen.renderer.profiler = previous
