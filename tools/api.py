@@ -44,6 +44,7 @@ from kurv.engine.params import Override, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.camera import Camera
 from kurv.tools.options import default_scene
+from kurv.tools.session_guard import ThreadBinding, finalize, guarded, guarded_iter
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
@@ -135,6 +136,10 @@ class Session:
         self._scene: Any = None  # the SceneFile as read
         self._offscreen: Any = None
         self._closed = False
+        self._thread = ThreadBinding()  # tools/session_guard.py: every call checks it
+
+    def __del__(self) -> None:
+        finalize(self)  # an unclosed session: released, with a ResourceWarning
 
     # -- ownership ---------------------------------------------------------------------------
 
@@ -144,6 +149,7 @@ class Session:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @guarded
     def close(self) -> None:
         """Free every GL object of this session (and its context). Idempotent; a closed
         session renders no more."""
@@ -158,6 +164,7 @@ class Session:
         return self._closed
 
     @property
+    @guarded
     def offscreen(self) -> Any:
         """The `OffscreenRenderer` (made on first use: a headless EGL context)."""
         if self._closed:
@@ -170,6 +177,7 @@ class Session:
 
     # -- what to render ----------------------------------------------------------------------
 
+    @guarded
     def open(self, scene: str | Path | None = None) -> Session:
         """Show a scene file (``.toml``) or a model file (fitted camera); None: the bundled
         default scene. The session's settings, parameters and camera stay on top."""
@@ -183,6 +191,7 @@ class Session:
             self.report(f"warning: {KurvError(warning, loaded.model)}")  # escaped, cut
         return self
 
+    @guarded
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
             radius: float | str | None = None, view: str | None = None,
             params: Mapping[str, Mapping[str, Any]] | None = None,
@@ -251,23 +260,27 @@ class Session:
     # -- state -------------------------------------------------------------------------------
 
     @property
+    @guarded
     def scene(self) -> Any:
         """The scene as it is rendered: the file with the session's layers (a SceneFile)."""
         return self._effective(self._require())
 
     @property
+    @guarded
     def config(self) -> FrameConfig:
         """The frame configuration the next frame renders with."""
         self._require()
         return self.offscreen.config
 
     @property
+    @guarded
     def camera(self) -> Camera:
         """The camera of the next frame."""
         self._require()
         return self.offscreen.camera
 
     @property
+    @guarded
     def radius(self) -> float:
         """The AO radius the next frame's effect runs with, world units."""
         self._require()
@@ -275,6 +288,7 @@ class Session:
 
     # -- rendering ---------------------------------------------------------------------------
 
+    @guarded
     def render(self, aov: str | None = None, **reference: Any) -> Image | np.ndarray:
         """The image (no `aov`), or buffer `aov` as a float32 array: depth, normal, albedo,
         curvature, ao_raw, ao (exported arrays, docs/architecture.md) or reference (the
@@ -283,6 +297,7 @@ class Session:
             return self.shot().image
         return self.shot(aov, **reference).arrays[aov]
 
+    @guarded
     def shot(self, *aovs: str, spp: int | None = None, reference_radius: float | None = None,
              workers: int | None = None, progress: bool = False,
              camera: Camera | None = None) -> Shot:
@@ -315,10 +330,12 @@ class Session:
         return Shot(Image(result.image), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
+    @guarded
     def turntable(self, views: int) -> list[Image]:
         """`views` images around the model, one turn about the up axis (`turntable_shots`)."""
         return [shot.image for shot in self.turntable_shots(views)]
 
+    @guarded_iter
     def turntable_shots(self, views: int) -> Iterator[Shot]:
         """`views` frames around the model, each rendered when it is taken: the camera turns
         about its up axis through its target in equal steps, starting where it is, at one
@@ -347,10 +364,12 @@ class Session:
         finally:
             offscreen.camera = start
 
+    @guarded
     def animation(self, frames: int, fps: float = 24.0) -> list[Image]:
         """`frames` images of an animated glTF model's clip (`animation_shots`)."""
         return [shot.image for shot in self.animation_shots(frames, fps)]
 
+    @guarded_iter
     def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
         """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed
         x i / `fps` (the scene's ``[animation]`` clip, time and speed, or the session's time),
@@ -375,6 +394,7 @@ class Session:
 
     # -- measuring ---------------------------------------------------------------------------
 
+    @guarded
     def profile(self, effects: str | Sequence[str] | None = None, **options: Any) -> Profile:
         """Time each AO effect (or variant, e.g. ``"hbao[4x4]"``) as ``kurv profile`` does;
         `options`: frames, warmup, timer, baseline. The report is its JSON document."""
@@ -383,6 +403,7 @@ class Session:
         run = self.profile_run(_variants(effects, "profile"), **options)
         return Profile(summarise(run), run)
 
+    @guarded
     def profile_run(self, variants: list[Any], *, frames: int = 100, warmup: int = 10,
                     timer: str = "auto", baseline: str = "ssao") -> Any:
         """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
@@ -404,6 +425,7 @@ class Session:
         finally:
             self._configure(self._scene, warn=False)  # the next frames are the session's
 
+    @guarded
     def compare(self, effects: str | Sequence[str] | None = None, *,
                 radius: float | None = None, **options: Any) -> Any:
         """Score AO effects against the ray-traced reference as ``kurv compare`` does; every
@@ -412,6 +434,7 @@ class Session:
         `images`, `to_json()`."""
         return self.compare_variants(_variants(effects, "compare"), radius=radius, **options)
 
+    @guarded
     def compare_variants(self, variants: list[Any], *, radius: float | None = None,
                          **options: Any) -> Any:
         """`compare` for parsed variants (tools/variants.py)."""

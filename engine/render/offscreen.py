@@ -33,6 +33,8 @@ from kurv.engine.scene.gltf import load_model
 from kurv.engine.scene.model import Scene
 from kurv.engine.scene.scene_file import SceneFile
 
+MAX_ERROR_FLAGS = 16  # glGetError calls that clear every recorded error (GL has a handful)
+
 
 @dataclass
 class RenderResult:
@@ -90,6 +92,21 @@ class OffscreenRenderer:
         if self.owns_context:
             self.ctx.release()
         self._closed = True
+
+    def recover(self) -> None:
+        """Put the context back in order after a GL error: the output target and every pooled
+        texture are freed (a failed allocation may have left one half made), the default
+        framebuffer is bound and the error flags are read until clear. The scene, the
+        configuration and the camera stay, so the next frame renders as if nothing happened."""
+        if self._closed:
+            return
+        self.activate()
+        self._release_target()
+        self.renderer.pool.clear()
+        self.ctx.detect_framebuffer(0).use()
+        for _ in range(MAX_ERROR_FLAGS):  # GL keeps one flag per kind of error
+            if self.ctx.error == "GL_NO_ERROR":
+                break
 
     # -- configuration -----------------------------------------------------------------------
 
