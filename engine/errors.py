@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import unicodedata
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 MAX_LINE_CHARS = 400  # an error line is cut to this many characters (its length is said)
@@ -110,6 +110,18 @@ def working_on(source: str | Path) -> Iterator[None]:
     except Exception as err:
         if not isinstance(err, KurvError) and source_of(err) is None:
             err.kurv_source = str(source)  # type: ignore[attr-defined]
+        raise
+
+
+@contextlib.contextmanager
+def named_as(names: Mapping[str, str]) -> Iterator[None]:
+    """A KurvError escaping this block whose source is a key of `names` names its value
+    instead: the API's keyword (``spp``) as the command-line option that gave it (``--spp``)."""
+    try:
+        yield
+    except KurvError as err:
+        if err.source in names:
+            err.source = names[err.source]
         raise
 
 

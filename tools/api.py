@@ -27,6 +27,7 @@ tools/profile.py, tools/compare.py parse their options and call it).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
 import sys
@@ -39,7 +40,7 @@ import numpy as np
 
 from kurv.effects import ao_effect_names, pipeline
 from kurv.effects.frame import AUTO_RADIUS, ao_radius, radius_warning
-from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.errors import KurvError, ParamError, named_as
 from kurv.engine.params import Override, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.camera import Camera
@@ -315,16 +316,24 @@ class Session:
         self._require()
         self._check_running([self.offscreen.config.settings.effect])
         offscreen = self.offscreen
+        settings = None
+        if REFERENCE in aovs:  # checked before anything renders: its rays and memory too
+            from kurv.engine.reference.budget import check_memory, check_rays
+            from kurv.tools.reference import reference_radius as reference_ray_length
+
+            with named_as({"radius": "reference_radius"}):
+                settings = ReferenceSettings(reference_ray_length(offscreen, reference_radius),
+                                             DEFAULT_SPP if spp is None else spp)
+                settings.check()
+            check_rays(offscreen.size, settings.spp, workers=workers)
+            with self._size_named():
+                check_memory(offscreen.size, source="size")
         if camera is not None:
             offscreen.camera = camera
         result = offscreen.render(exports=[a for a in aovs if a != REFERENCE])
-        if REFERENCE in aovs:
-            from kurv.tools.reference import reference_radius as reference_ray_length
+        if settings is not None:
             from kurv.tools.reference import trace_reference
 
-            settings = ReferenceSettings(
-                reference_ray_length(offscreen, reference_radius), spp or DEFAULT_SPP)
-            settings.check()
             result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
                                                        progress=progress).ao
         return Shot(Image(result.image), result.arrays, offscreen.camera,
@@ -408,12 +417,9 @@ class Session:
                     timer: str = "auto", baseline: str = "ssao") -> Any:
         """`profile` for parsed variants (tools/variants.py): the ProfileRun."""
         from kurv.effects import NO_AO
-        from kurv.tools.profile import TIMER_MODES, profile_scene
+        from kurv.tools.profile import TIMER_MODES, check_frame_counts, profile_scene
 
-        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
-            raise KurvError("must be at least 1", "frames")
-        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
-            raise KurvError("must be 0 or more", "warmup")
+        check_frame_counts(frames, warmup)
         if timer not in TIMER_MODES:
             raise KurvError(f"'{timer}' is not one of {', '.join(TIMER_MODES)}", "timer")
         scene = self._effective(self._require())
@@ -444,8 +450,9 @@ class Session:
         self._check_running([v.effect for v in variants], "compared")
         options.setdefault("progress", False)
         try:
-            return compare(self.offscreen, scene, variants, radius=radius,
-                           overrides=[*self._overrides, *self._params], **options)
+            with self._size_named():
+                return compare(self.offscreen, scene, variants, radius=radius,
+                               overrides=[*self._overrides, *self._params], **options)
         finally:
             self._configure(self._scene, warn=False)
 
@@ -476,11 +483,26 @@ class Session:
                 from None
         return scene.with_config(scene.config.with_settings(self._settings))
 
+    @contextlib.contextmanager
+    def _size_named(self, scene: Any = None) -> Iterator[None]:
+        """A size refused (a frame or a reference too large: FrameSizeError, or a ParamError
+        of source ``size``) names ``size`` when the session set it, else the scene file."""
+        from kurv.engine.render.limits import FrameSizeError
+
+        try:
+            yield
+        except (FrameSizeError, ParamError) as err:
+            if not isinstance(err, FrameSizeError) and err.source != "size":
+                raise
+            source = "size" if "size" in self._settings else (scene or self._scene).source
+            raise ParamError(err.message, source) from None
+
     def _configure(self, scene: Any, warn: bool = True) -> None:
         """Configure the renderer for `scene` with every layer (raises before changing it)."""
         effective = self._effective(scene)
-        self.offscreen.configure(effective, overrides=[*self._overrides, *self._params],
-                                 time=self._time)
+        with self._size_named(scene):
+            self.offscreen.configure(effective, overrides=[*self._overrides, *self._params],
+                                     time=self._time)
         radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:

@@ -16,8 +16,8 @@ import math
 import sys
 from pathlib import Path
 
-from kurv.engine.errors import KurvError
-from kurv.engine.reference import DEFAULT_SPP, WEIGHTINGS
+from kurv.engine.errors import KurvError, named_as
+from kurv.engine.reference import DEFAULT_SPP, MAX_TEMPORAL_VIEWS, WEIGHTINGS
 from kurv.tools.options import (
     add_camera_options,
     add_set_option,
@@ -25,6 +25,10 @@ from kurv.tools.options import (
     parse_frame_options,
 )
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
+
+# The API's names of what the command line's options give (errors name the option).
+OPTION_NAMES = {"spp": "--spp", "orbit": "--temporal", "radius": "--radius",
+                "weighting": "--weighting", "size": "--size"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -57,7 +61,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--temporal", type=int, default=0, metavar="N",
                    help="also render and trace N views 1 degree apart around the scene's "
                    "target and report each effect's temporal error (N >= 2; each view traces "
-                   "its own reference)")
+                   f"its own reference; at most {MAX_TEMPORAL_VIEWS})")
     p.add_argument("--json", metavar="PATH", help="write the scores as JSON")
     p.add_argument("--out", metavar="DIR",
                    help="write a picture grid (compare.png) and the arrays (.npy) into DIR")
@@ -75,6 +79,13 @@ def run(args: argparse.Namespace) -> int:
                         "units", "--radius")
     if args.json and Path(args.json).suffix.lower() != ".json":
         raise KurvError(f"'{args.json}' must end with .json", "--json")
+    from kurv.engine.reference.reference_ao import ReferenceSettings
+
+    with named_as(OPTION_NAMES):  # what needs no scene, checked before GL starts
+        ReferenceSettings(1.0, args.spp, args.weighting).check()
+        if args.temporal and not 2 <= args.temporal <= MAX_TEMPORAL_VIEWS:
+            raise KurvError(f"{args.temporal} is out of range (2 to {MAX_TEMPORAL_VIEWS} views, "
+                            "MAX_TEMPORAL_VIEWS)", "orbit")
     variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                        COMPARE_EFFECTS)
     from rich.console import Console
@@ -83,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     from kurv.tools.api import Session
     from kurv.tools.comparison import score_tables
 
-    with Session() as session:
+    with Session() as session, named_as(OPTION_NAMES):
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(

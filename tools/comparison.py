@@ -26,6 +26,8 @@ from rich.table import Table
 from kurv.effects import NO_AO, registry
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
+from kurv.engine.reference import MAX_TEMPORAL_VIEWS
+from kurv.engine.reference.budget import check_memory, check_rays
 from kurv.engine.reference.metrics import evaluate
 from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
 from kurv.engine.reference.regions import REGIONS, classify
@@ -88,13 +90,21 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
     radius = reference_radius(offscreen, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
-    if orbit < 0 or orbit == 1:
-        raise KurvError(f"the temporal error needs at least 2 views, not {orbit}",
-                        "--temporal")
+    if isinstance(orbit, bool) or not isinstance(orbit, int) or orbit < 0 or orbit == 1:
+        raise KurvError(f"the temporal error needs at least 2 views, not {orbit!r}", "orbit")
+    if orbit > MAX_TEMPORAL_VIEWS:
+        raise KurvError(f"{orbit} views are more than the {MAX_TEMPORAL_VIEWS} the temporal "
+                        "error takes (MAX_TEMPORAL_VIEWS; each view traces and keeps its own "
+                        "reference)", "orbit")
+    views = max(orbit, 1)
+    check_rays(offscreen.size, spp, views, workers)  # before anything renders or traces
+    # Kept per view besides the reference: each variant's A, the labels, the scored mask and
+    # the depth read back.
+    check_memory(offscreen.size, views, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
     offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
     assert offscreen.camera is not None  # configured above
-    cameras = orbit_cameras(offscreen.camera, max(orbit, 1))
+    cameras = orbit_cameras(offscreen.camera, views)
     views = []  # per view: (reference, labels, geometry, {variant label: A})
     for camera in cameras:
         offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides, camera=camera)

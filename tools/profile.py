@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.engine.errors import KurvError
+from kurv.engine.errors import KurvError, named_as
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
@@ -43,6 +43,20 @@ from kurv.tools.variants import PROFILE_EFFECTS, Variant, blur_default, variants
 
 TIMER_MODES = tuple(m for m in MODES if m != "off")
 OUTPUTS = {"json": ".json", "csv": ".csv", "plot": ".png", "trace": ".json"}
+MAX_PROFILE_FRAMES = 10_000  # timed frames per effect (the samples are kept, per pass)
+MAX_PROFILE_WARMUP = 1_000  # untimed frames per effect
+
+
+def check_frame_counts(frames: object, warmup: object,
+                       sources: tuple[str, str] = ("frames", "warmup")) -> None:
+    """Raise KurvError (naming `sources`) unless 1 <= frames <= `MAX_PROFILE_FRAMES` and
+    0 <= warmup <= `MAX_PROFILE_WARMUP`, both integers."""
+    for value, low, high, name, source in ((frames, 1, MAX_PROFILE_FRAMES, "MAX_PROFILE_FRAMES",
+                                            sources[0]),
+                                           (warmup, 0, MAX_PROFILE_WARMUP, "MAX_PROFILE_WARMUP",
+                                            sources[1])):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise KurvError(f"{value!r} is out of range ({low} to {high} frames, {name})", source)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -109,10 +123,7 @@ def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]
 
 def run(args: argparse.Namespace) -> int:
     """Profile every variant, print the tables and write the requested files."""
-    if args.frames < 1:
-        raise KurvError("must be at least 1", "--frames")
-    if args.warmup < 0:
-        raise KurvError("must be 0 or more", "--warmup")
+    check_frame_counts(args.frames, args.warmup, ("--frames", "--warmup"))
     _check_outputs(args)
     variants = _variants(args.effects)
     if args.effects is not None and args.baseline != "ssao" and not any(
@@ -122,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
 
     from kurv.tools.api import Session  # GL once the arguments are fine
 
-    with Session() as session:
+    with Session() as session, named_as({"size": "--size"}):
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,

@@ -11,20 +11,40 @@ effect (``none``) the frame's ``radius`` alone decides.
 
 from __future__ import annotations
 
+import math
+
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from kurv.effects.frame import ao_radius
-from kurv.engine.errors import KurvError
+from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
 from kurv.engine.render.offscreen import OffscreenRenderer
 
+MAX_RADIUS_SCALE = 1e6  # a given radius, at most this many times the model's bounding radius
+
 
 def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -> float:
-    """The radius to trace with, world units: `given`, else the rule in the module docstring."""
-    if given is not None:
-        return given
-    return ao_radius(offscreen.config, offscreen.model.rest_radius if offscreen.model else 1.0)
+    """The radius to trace with, world units: `given`, else the rule in the module docstring.
+
+    Raises:
+        ParamError: (source ``radius``) for a given radius that is not a positive number or is
+            more than `MAX_RADIUS_SCALE` times the model's bounding radius: a ray that long
+            already reaches everything, and 1e300 overflowed the float32 arithmetic of the
+            effects and the rays.
+    """
+    bound = offscreen.model.rest_radius if offscreen.model else 1.0
+    if given is None:
+        return ao_radius(offscreen.config, bound)
+    if not (math.isfinite(given) and given > 0):
+        raise ParamError(f"{given:g} is not a radius: give a positive number of world units",
+                         "radius")
+    if given > MAX_RADIUS_SCALE * bound:
+        raise ParamError(f"{given:g} is more than {MAX_RADIUS_SCALE:g} times the model's "
+                         f"bounding radius ({bound:.4g}, MAX_RADIUS_SCALE): every ray that long "
+                         "reaches the whole model; give a radius on the model's scale",
+                         "radius")
+    return given
 
 
 def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,

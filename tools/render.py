@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError, escape_controls, working_on
+from kurv.engine.errors import KurvError, escape_controls, named_as, working_on
 from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
@@ -18,6 +18,9 @@ MAX_FRAMES = 10_000
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
 TURNTABLE_SECONDS = 6  # one turn of a turntable GIF
+# The API's names of what the command line's options give (errors name the option).
+OPTION_NAMES = {"spp": "--reference-spp", "reference_radius": "--reference-radius",
+                "size": "--size"}
 
 
 def exportable_buffers() -> list[str]:
@@ -125,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
         task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
-                with working_on(path):
+                with working_on(path), named_as(OPTION_NAMES):
                     session.open(path)
                     if turntable is not None:
                         _warn_if_the_camera_sees_nothing(session)

@@ -2,3 +2,4 @@
 
 DEFAULT_SPP = 256  # reference rays per pixel (here so that command-line help need not load Embree)
 WEIGHTINGS = ("cosine", "uniform")  # how reference rays are distributed (hemisphere.py)
+MAX_TEMPORAL_VIEWS = 16  # views of one temporal error (each traces and keeps a reference)

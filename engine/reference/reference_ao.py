@@ -30,6 +30,7 @@ import numpy as np
 
 from kurv.engine.errors import ParamError
 from kurv.engine.reference import DEFAULT_SPP
+from kurv.engine.reference.budget import check_memory, check_rays
 from kurv.engine.reference.hemisphere import WEIGHTINGS, hemisphere_directions, sobol_net
 from kurv.engine.reference.raytrace import (
     RayScene,
@@ -65,13 +66,13 @@ class ReferenceSettings:
         """Raise ParamError for settings that cannot be computed."""
         if not (math.isfinite(self.radius) and self.radius > 0):
             raise ParamError(f"the reference radius must be a positive number of world units, "
-                             f"got {self.radius:g}")
+                             f"got {self.radius:g}", "radius")
         if not 1 <= self.spp <= MAX_SPP:
             raise ParamError(f"the reference spp must be 1 to {MAX_SPP}, got "
-                             f"{self.spp}")
+                             f"{self.spp}", "spp")
         if self.weighting not in WEIGHTINGS:
             raise ParamError(f"weighting must be one of {', '.join(WEIGHTINGS)}, "
-                             f"not '{self.weighting}'")
+                             f"not '{self.weighting}'", "weighting")
 
 
 @dataclass
@@ -190,6 +191,8 @@ def compute_reference(
         on_chunk: progress callback, (pixels done, pixels in all).
     """
     settings.check()
+    check_rays(size, settings.spp, workers=workers)  # before any work: rays and memory
+    check_memory(size)
     start = time.perf_counter()
     triangles = scene if isinstance(scene, Triangles) else Triangles.from_scene(scene)
     key = None

@@ -15,6 +15,11 @@ from typing import Any
 
 from kurv.engine.errors import ParamError, SceneError
 
+
+class FrameSizeError(SceneError):
+    """A frame size the driver or `MAX_FRAME_BYTES` refuses (the session names the size's
+    origin: the scene file, ``--size`` or the window)."""
+
 MAX_FRAME_BYTES = 1 << 30  # GPU memory one frame's textures may take, at most (1 GiB)
 TARGET_BYTES_PER_PIXEL = 4 + 4  # the RGBA8 output target, and its copy read back to the CPU
 

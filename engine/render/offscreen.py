@@ -20,11 +20,11 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.errors import KurvError, ParamError, SceneError
+from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.context import RenderContext, create_headless_context
-from kurv.engine.render.limits import check_frame_memory, check_frame_size
+from kurv.engine.render.limits import FrameSizeError, check_frame_memory, check_frame_size
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.renderer import Renderer
 from kurv.engine.render.resources import release_framebuffer
@@ -148,7 +148,7 @@ class OffscreenRenderer:
             check_frame_size(self.ctx, (w, h))
             check_frame_memory(self.renderer.declare(None, (w, h), camera, config))
         except ParamError as err:
-            raise SceneError(err.message, scene.source) from None
+            raise FrameSizeError(err.message, scene.source) from None
         if model is not self.model:
             self.renderer.set_scene(model)
             self.model = model
