@@ -14,12 +14,14 @@ value inside a message, cut shorter.
 from __future__ import annotations
 
 import contextlib
+import sys
 import unicodedata
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 MAX_LINE_CHARS = 400  # an error line is cut to this many characters (its length is said)
 MAX_QUOTED_CHARS = 80  # a quoted value inside a message is cut to this many
+MAX_OUTPUT_CHARS = 8192  # a line of normal output (``wrote PATH``): a path of PATH_MAX and more
 
 
 def escape_controls(text: str) -> str:
@@ -59,6 +61,14 @@ def printable(text: str, limit: int) -> str:
     if len(text) <= limit and len(escaped) <= limit:
         return escaped
     return f"{escaped[:max(limit - 24, 8)]}... ({len(text)} characters)"
+
+
+def say(line: object, *, stderr: bool = False) -> None:
+    """Print one line of kurv's output through `printable`: whatever it holds (a file name
+    from anywhere, a scene's name) prints as one line and cannot drive the terminal. Every
+    line kurv prints goes through here, or is a `KurvError`'s (printable already), or is rich
+    markup built with tools/printing.py `markup`."""
+    print(printable(str(line), MAX_OUTPUT_CHARS), file=sys.stderr if stderr else sys.stdout)
 
 
 def quote(value: object, limit: int = MAX_QUOTED_CHARS) -> str:

@@ -132,7 +132,7 @@ def test_a_huge_size_is_refused_before_anything_is_allocated(tmp_path):
     start = time.monotonic()
     proc, peak = _kurv("render", PLANE, "--size", "16384x8192", "-o", tmp_path / "x.png")
     line = _one_line(proc.stderr)
-    assert proc.returncode == 2 and "MiB of GPU memory" in line and str(PLANE) in line
+    assert proc.returncode == 2 and "MiB of GPU memory" in line and "--size" in line
     assert time.monotonic() - start < 30 and peak < 600  # imports included (about 200 MiB)
     assert not list(tmp_path.iterdir())
 

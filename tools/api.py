@@ -30,7 +30,6 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
-import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +39,7 @@ import numpy as np
 
 from kurv.effects import ao_effect_names, pipeline
 from kurv.effects.frame import AUTO_RADIUS, ao_radius, radius_warning
-from kurv.engine.errors import KurvError, ParamError, named_as
+from kurv.engine.errors import KurvError, ParamError, named_as, say
 from kurv.engine.params import Override, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.scene.camera import Camera
@@ -53,7 +52,7 @@ SETTINGS = ("size", "effect", "radius", "view")
 
 
 def _stderr(line: str) -> None:
-    print(f"kurv: {line}", file=sys.stderr)
+    say(f"kurv: {line}", stderr=True)
 
 
 @dataclass(frozen=True)
@@ -506,7 +505,7 @@ class Session:
         radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:
-            self.report(f"warning: {effective.source}: {warning}")
+            self.report(f"warning: {KurvError(warning, effective.source)}")  # escaped, cut
 
     def _check_running(self, running: Sequence[str], verb: str = "") -> None:
         """A parameter set for an AO effect that does not run is an error naming the one that

@@ -35,10 +35,10 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line (``kurv: --size: expected one argument``)."""
 
     def error(self, message: str):
-        from kurv.engine.errors import printable
+        from kurv.engine.errors import printable, say
 
         message = message.removeprefix("argument ")
-        print(f"{PROG}: {printable(message, 300)} (see '{self.prog} --help')", file=sys.stderr)
+        say(f"{PROG}: {printable(message, 300)} (see '{self.prog} --help')", stderr=True)
         sys.exit(2)
 
 
@@ -85,7 +85,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `kurv` console script; returns the exit status."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
-    from kurv.engine.errors import KurvError, printable, source_of  # after parsing
+    from kurv.engine.errors import KurvError, printable, say, source_of  # after parsing
 
     debug = getattr(args, "debug", False)
     previous = {name: signal.signal(getattr(signal, name), _terminate)
@@ -94,21 +94,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         with _library_warnings(debug) as caught:
             status = args.func(args)
         if caught and not status:  # a failure's own error line says what went wrong
-            print(f"{PROG}: warning: {_warning_line(caught)}", file=sys.stderr)
+            say(f"{PROG}: warning: {_warning_line(caught)}", stderr=True)
     except KurvError as err:
-        print(f"{PROG}: {err}", file=sys.stderr)
+        say(f"{PROG}: {err}", stderr=True)
         return 2
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
+        say(f"{PROG}: interrupted", stderr=True)
         return 130
     except Exception as err:  # the last resort: a bug, still reported as one line
         if debug:
             traceback.print_exc()
         where = source_of(err)
         reason = printable(f"{type(err).__name__}: {err}", 200)
-        print(f"{PROG}: {where + ': ' if where else ''}internal error ({reason}); please "
-              f"report it to the kurv developers with this file and this line (run with "
-              f"--debug for the traceback)", file=sys.stderr)
+        say(f"{PROG}: {printable(where, 200) + ': ' if where else ''}internal error ({reason}); "
+            "please report it to the kurv developers with this file and this line (run with "
+            "--debug for the traceback)", stderr=True)
         return INTERNAL_ERROR
     finally:
         for name, handler in previous.items():

@@ -16,7 +16,7 @@ import math
 import sys
 from pathlib import Path
 
-from kurv.engine.errors import KurvError, named_as
+from kurv.engine.errors import KurvError, named_as, say
 from kurv.engine.reference import DEFAULT_SPP, MAX_TEMPORAL_VIEWS, WEIGHTINGS
 from kurv.tools.options import (
     add_camera_options,
@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.radius is not None and not (math.isfinite(args.radius) and args.radius > 0):
         raise KurvError(f"{args.radius:g} is not a radius: give a positive number of world "
                         "units", "--radius")
-    if args.json and Path(args.json).suffix.lower() != ".json":
+    if args.json and (Path(args.json).suffix.lower() != ".json" or args.json.endswith("/")):
         raise KurvError(f"'{args.json}' must end with .json", "--json")
     from kurv.engine.reference.reference_ao import ReferenceSettings
 
@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
                                        COMPARE_EFFECTS)
     from rich.console import Console
 
-    from kurv.engine.output import write_text
+    from kurv.engine.output import OutputBatch, write_text
     from kurv.tools.api import Session
     from kurv.tools.comparison import score_tables
 
@@ -104,14 +104,17 @@ def run(args: argparse.Namespace) -> int:
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)
-    if args.json:
-        write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
-        print(f"wrote {args.json}")
-    if args.out:
-        from kurv.tools.compare_figure import write_outputs  # matplotlib only when asked
+    written: list[str | Path] = []
+    with OutputBatch() as batch:  # every output in place, or none (an error, Ctrl-C)
+        if args.json:
+            write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n", batch=batch)
+            written.append(args.json)
+        if args.out:
+            from kurv.tools.compare_figure import write_outputs  # matplotlib only when asked
 
-        for path in write_outputs(result, Path(args.out)):
-            print(f"wrote {path}")
+            written += write_outputs(result, Path(args.out), batch=batch)
+    for path in written:
+        say(f"wrote {path}")
     return 0
 
 

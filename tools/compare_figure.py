@@ -22,7 +22,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure  # the object API: no pyplot state, no GUI backend
 from matplotlib.patches import Patch
 
-from kurv.engine.output import atomic_path, write_npy
+from kurv.engine.output import OutputBatch, atomic_path, write_npy
 from kurv.engine.reference.regions import REGIONS
 
 BACKGROUND = "#8a94a6"  # pixels without geometry, in every panel
@@ -35,8 +35,9 @@ def file_stem(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("_")
 
 
-def write_outputs(result, out: Path) -> list[Path]:
-    """Write compare.png and the arrays into `out`; returns the paths written."""
+def write_outputs(result, out: Path, batch: OutputBatch | None = None) -> list[Path]:
+    """Write compare.png and the arrays into `out` (renamed into place at the end of `batch`,
+    when given); returns the paths written."""
     geometry = result.geometry
     arrays = {"reference": result.reference.ao,
               "reference_stderr": result.reference.standard_error(),
@@ -47,14 +48,14 @@ def write_outputs(result, out: Path) -> list[Path]:
             geometry, ao - result.reference.ao, np.nan).astype(np.float32)
     written = []
     for name, array in arrays.items():
-        write_npy(out / f"{name}.npy", array)
+        write_npy(out / f"{name}.npy", array, batch=batch)
         written.append(out / f"{name}.npy")
     figure = out / "compare.png"
-    _figure(result, figure)
+    _figure(result, figure, batch)
     return [figure, *written]
 
 
-def _figure(result, path: Path) -> None:
+def _figure(result, path: Path, batch: OutputBatch | None = None) -> None:
     h, w = result.labels.shape
     rows = 1 + len(result.images)
     aspect = h / w
@@ -92,7 +93,7 @@ def _figure(result, path: Path) -> None:
         ax.set_yticks([])
     axes[0, 2].set_xticks([])
     axes[0, 2].set_yticks([])
-    with atomic_path(path) as tmp:
+    with atomic_path(path, batch=batch) as tmp:
         fig.savefig(tmp, format="png", dpi=100)
 
 

@@ -15,16 +15,14 @@ estimator, since the blur is off unless ``--set`` or the variant turns it on.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from rich.markup import escape
 from rich.table import Table
 
 from kurv.effects import NO_AO, registry
-from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.errors import KurvError, ParamError, say
 from kurv.engine.params import Override
 from kurv.engine.reference import MAX_TEMPORAL_VIEWS
 from kurv.engine.reference.budget import check_memory, check_rays
@@ -34,6 +32,7 @@ from kurv.engine.reference.regions import REGIONS, classify
 from kurv.engine.reference.temporal import orbit_cameras, temporal_error
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.printing import markup
 from kurv.tools.reference import reference_radius, trace_reference
 from kurv.tools.variants import Variant, blur_default
 
@@ -114,8 +113,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         geometry = reference.hits.mask & (depth > 0)
         mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
         if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
-            print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
-                  "pixels", file=sys.stderr)
+            say(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
+                "pixels", stderr=True)
         labels = classify(reference.hits, camera, offscreen.size, radius)
         labels[~geometry] = 0
         images = {}
@@ -170,7 +169,7 @@ def score_tables(result: Comparison) -> list[Table]:
     how = ("read from the cache" if ref.cached else
            f"traced in {ref.seconds:.1f} s, {ref.rays_per_second / 1e6:.1f} Mrays/s")
     overall = Table(
-        title=f"{escape(result.scene)} {result.size[0]}x{result.size[1]}: AO error against the "
+        title=f"{markup(result.scene)} {result.size[0]}x{result.size[1]}: AO error against the "
         f"reference (radius {s.radius:g}, {s.spp} spp, {s.weighting})",
         caption=f"{np.count_nonzero(result.labels)} pixels scored; reference mean A "
         f"{_mean(ref.ao, result.labels > 0)}, {how}. Bias > 0: too much occlusion.")
@@ -193,8 +192,8 @@ def score_tables(result: Comparison) -> list[Table]:
                  _fmt(m["ssim"]), _fmt(m["artefact"])]
         if result.orbit:
             cells.append(_fmt(m["temporal"]))
-        overall.add_row(escape(label), *cells)
-        regions.add_row(escape(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
+        overall.add_row(markup(label), *cells)
+        regions.add_row(markup(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
                                  for r in REGIONS for k in ("mae", "bias")))
     if not result.scores:
         overall.add_row("(no AO effect in this build)", *("-" for _ in columns))

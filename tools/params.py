@@ -24,6 +24,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from kurv.tools.printing import markup
+
     effects = registry()
     unknown = [e for e in args.effects if e not in effects]
     if unknown:
@@ -39,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
             continue
         for s in specs(params):
             note = f" (shader variant {s.define})" if s.define else ""
-            table.add_row(f"{name}.{s.name}", repr(s.default), s.describe_range(), s.doc + note)
+            table.add_row(*(markup(t) for t in (f"{name}.{s.name}", repr(s.default),
+                                                 s.describe_range(), s.doc + note)))
     Console(width=max(Console().width, 140)).print(table)
     return 0

@@ -20,14 +20,13 @@ HBAO (8x4 and 4x4) and GTAO (its default preset, XeGTAO's high), blur off.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.engine.errors import KurvError, named_as
+from kurv.engine.errors import KurvError, named_as, say
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
@@ -111,7 +110,7 @@ def _variants(text: str | None) -> list[Variant]:
     """The --effects list; by default the paper's comparison, less what this build lacks."""
     variants, skipped = variants_or_defaults(text, PROFILE_EFFECTS)
     if skipped:
-        print(f"kurv profile: not in this build, skipped: {', '.join(skipped)}", file=sys.stderr)
+        say(f"kurv profile: not in this build, skipped: {', '.join(skipped)}", stderr=True)
     return variants
 
 

@@ -31,12 +31,13 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 
-from kurv.engine.output import atomic_path, write_text
+from kurv.engine.errors import say
+from kurv.engine.output import OutputBatch, atomic_path, write_text
 from kurv.engine.profiling.cpu_load import CpuShare
 from kurv.engine.profiling.profiler import FrameSample
+from kurv.tools.printing import markup
 
 MIB = 1024 * 1024
 BUSY_SHARE = 0.25  # other processes' share of all CPUs above which timings are called noisy
@@ -253,12 +254,12 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
     console = console or (Console() if sys.stdout.isatty() else Console(width=150))
     w, h = doc["size"]
     base, ref = doc["baseline"], doc["reference"]
-    console.print(f"[bold]kurv profile[/bold] {escape(doc['scene'])} at {w}x{h}, {doc['frames']} "
+    console.print(f"[bold]kurv profile[/bold] {markup(doc['scene'])} at {w}x{h}, {doc['frames']} "
                   f"frames after {doc['warmup']} warm-up, per effect")
-    console.print(escape(f"device: {doc['device']} ({doc['vendor']}), {doc['gl_version']}"))
-    console.print(escape(f"timer: {doc['timer_detail']}"))
+    console.print(markup(f"device: {doc['device']} ({doc['vendor']}), {doc['gl_version']}"))
+    console.print(markup(f"timer: {doc['timer_detail']}"))
     load = doc["load_average"]
-    console.print(escape(f"load average: {load['before']} before, {load['after']} after"))
+    console.print(markup(f"load average: {load['before']} before, {load['after']} after"))
     cpu = doc.get("cpu")
     if cpu:
         console.print(f"CPU during the timed frames: this process {cpu['own_share']:.0%}, "
@@ -269,7 +270,7 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
                           no_wrap=col in ("effect", "pass"))
     for name, e in doc["effects"].items():
         for i, (pname, p) in enumerate(e["passes"].items()):
-            passes.add_row(escape(name) if i == 0 else "", pname, _ms(p["median_ms"]),
+            passes.add_row(markup(name) if i == 0 else "", markup(pname), _ms(p["median_ms"]),
                            _ms(p["p95_ms"]), _ms(p["mean_ms"]), _ms(p["cpu_ms"]))
         passes.add_row("", "[bold]AO passes[/bold]", _ms(e["ao_ms"]), _ms(e["ao_p95_ms"]),
                        _ms(e["ao_mean_ms"]), "")
@@ -284,8 +285,8 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
         passes.add_row("", "[bold]frame[/bold]", _ms(e["frame_ms"]), _ms(e["frame_p95_ms"]),
                        _ms(e["frame_mean_ms"]), _ms(e["cpu_frame_ms"]), end_section=True)
     console.print(passes)
-    title = "per effect (medians, ms" + (f"; base = {escape(base)}" if base else "") + (
-        f"; AO cost = own passes + changed passes - {escape(ref)}, paired per round)" if ref
+    title = "per effect (medians, ms" + (f"; base = {markup(base)}" if base else "") + (
+        f"; AO cost = own passes + changed passes - {markup(ref)}, paired per round)" if ref
         else ")")
     summary = Table(title=title, title_justify="left")
     columns = ["effect", "AO passes", "AO cost", "95% CI", "frame", "fps"]
@@ -299,7 +300,7 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
         ratios = [_ms(e["ao_ratio"]), _ms(e["frame_ratio"])] if base else []
         ci = e["ao_cost_ci_ms"]
         summary.add_row(
-            escape(name), _ms(e["ao_ms"]), _ms(e["ao_cost_ms"]),
+            markup(name), _ms(e["ao_ms"]), _ms(e["ao_cost_ms"]),
             interval(ci), _ms(e["frame_ms"]),
             f"{1000 / e['frame_ms']:.1f}", *ratios,
             f"{e['texture_bytes'] / MIB:.1f}", f"{e['ao_texture_bytes'] / MIB:.1f}",
@@ -358,8 +359,9 @@ def _stack_order(orders: list[list[str]]) -> list[str]:
     return sorted(positions, key=lambda name: float(np.mean(positions[name])))
 
 
-def plot_png(doc: dict[str, Any], path: str) -> None:
-    """A stacked bar chart: one bar per effect, one segment per pass (median GPU ms)."""
+def plot_png(doc: dict[str, Any], path: str, batch: OutputBatch | None = None) -> None:
+    """A stacked bar chart: one bar per effect, one segment per pass (median GPU ms); renamed
+    into place at the end of `batch` when given."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -384,7 +386,7 @@ def plot_png(doc: dict[str, Any], path: str) -> None:
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right", fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
+    with atomic_path(path, batch=batch) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
 
@@ -395,7 +397,7 @@ def write_outputs(result: ProfileRun, args: Any) -> None:
     print_report(doc)
     warning = honesty_warning(doc)
     if warning:
-        print(f"kurv profile: {warning}", file=sys.stderr)
+        say(f"kurv profile: {warning}", stderr=True)
     texts = {}
     if args.json:
         texts[args.json] = json.dumps(doc, indent=2) + "\n"
@@ -403,9 +405,10 @@ def write_outputs(result: ProfileRun, args: Any) -> None:
         texts[args.csv] = csv_text(result)
     if args.trace:
         texts[args.trace] = json.dumps(trace_events(result)) + "\n"
-    for path, text in texts.items():
-        write_text(path, text)
-        print(f"wrote {path}")
-    if args.plot:
-        plot_png(doc, args.plot)
-        print(f"wrote {args.plot}")
+    with OutputBatch() as batch:  # every output in place, or none (an error, Ctrl-C)
+        for path, text in texts.items():
+            write_text(path, text, batch=batch)
+        if args.plot:
+            plot_png(doc, args.plot, batch)
+    for path in [*texts, *([args.plot] if args.plot else [])]:
+        say(f"wrote {path}")

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError, escape_controls, named_as, working_on
+from kurv.engine.errors import KurvError, named_as, say, working_on
 from kurv.engine.reference import DEFAULT_SPP
 from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
 
@@ -111,6 +111,7 @@ def run(args: argparse.Namespace) -> int:
     """Render every scene; report bad ones as one line each and go on with the rest."""
     paths = [Path(s) for s in args.scenes] or [default_scene()]
     several = len(paths) > 1
+    _check_file_names(args)
     if several and args.output and Path(args.output).suffix.lower() == ".png":
         raise KurvError("give a folder, not a .png file, when rendering several scenes", "-o")
     options = parse_frame_options(args)
@@ -141,14 +142,24 @@ def run(args: argparse.Namespace) -> int:
                                               reference_options(args, several),
                                               legend=getattr(args, "legend", True))
                 for w, note in written:  # a scene file may name it: no terminal controls
-                    print(f"wrote {escape_controls(str(w))}" + (f" ({note})" if note else ""))
+                    say(f"wrote {w}" + (f" ({note})" if note else ""))
             except KurvError as err:
                 failures += 1
-                print(f"kurv: {err}", file=sys.stderr)
+                say(f"kurv: {err}", stderr=True)
             progress.advance(task)
     if several and failures:
-        print(f"kurv: {failures} of {len(paths)} scenes failed", file=sys.stderr)
+        say(f"kurv: {failures} of {len(paths)} scenes failed", stderr=True)
     return 2 if failures else 0
+
+
+def _check_file_names(args: argparse.Namespace) -> None:
+    """An output named like a file but ending with '/' (``-o x.png/``) is a folder's name:
+    refused, before anything renders (Path() would drop the slash and write the file)."""
+    for text, option in [(args.output, "-o"), *((a.partition("=")[2], "--aov") for a in args.aov)]:
+        if text and text.rstrip().endswith("/") and \
+                Path(text).suffix.lower() in (".png", ".gif", ".npy"):
+            raise KurvError(f"'{text}' ends with '/', a folder's name, but names a "
+                            f"{Path(text).suffix} file; drop the '/' (or name a folder)", option)
 
 
 def _sees_model(session) -> bool:
@@ -161,7 +172,7 @@ def _sees_model(session) -> bool:
 def _warn_if_the_camera_sees_nothing(session) -> None:
     """One warning line when the model's box lies wholly outside the view (an empty picture)."""
     if not _sees_model(session):
-        print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
+        say(f"kurv: warning: {_empty_picture(session)}", stderr=True)
 
 
 def _empty_picture(session) -> KurvError:
@@ -177,7 +188,7 @@ def _make_folders(targets: list[Path]) -> None:
 
     for folder in dict.fromkeys(Path(t).parent for t in targets):
         if make_folder(folder):
-            print(f"made folder {escape_controls(str(folder))}")
+            say(f"made folder {folder}")
 
 
 def reference_options(args: argparse.Namespace, several: bool) -> dict:
@@ -270,13 +281,13 @@ def _render_turntable(session, output: str | None, views: int) -> list[tuple[Pat
 
 def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
                 reference: dict, legend: bool = True) -> list[tuple[Path, str]]:
-    from kurv.engine.output import write_npy, write_png
+    from kurv.engine.output import OutputBatch, write_npy, write_png
 
     scene = session.scene
     names = list(dict.fromkeys(a.name for a in aovs))
     shot = session.shot(*names, *([] if "depth" in names else ["depth"]), **reference)
     if not shot.arrays["depth"].any():  # linear depth, 0 where no surface was drawn
-        print(f"kurv: warning: {_empty_picture(session)}", file=sys.stderr)
+        say(f"kurv: warning: {_empty_picture(session)}", stderr=True)
     image = shot.image.array
     if legend:
         from kurv.tools.legend import with_legend
@@ -285,10 +296,14 @@ def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
     png = _output_path(scene, output, several)
     targets = [aov.path_for(scene.name) for aov in aovs]
     _make_folders([*targets, png])
+    # A scene file's own output is written inside its folder, checked on the folder handle the
+    # file is written through (engine/output.py), not only when the scene file was read.
+    within = scene.path.parent if output is None and scene.output is not None else None
     written = []
-    for aov, target in zip(aovs, targets, strict=True):  # all rendered before any is written
-        write_npy(target, shot.arrays[aov.name])
-        written.append((target, ""))
-    write_png(png, image)
-    written.append((png, shot.describe()))
+    with OutputBatch() as batch:  # all rendered before any is written; all or none in place
+        for aov, target in zip(aovs, targets, strict=True):
+            write_npy(target, shot.arrays[aov.name], batch=batch)
+            written.append((target, ""))
+        write_png(png, image, within=within, batch=batch)
+        written.append((png, shot.describe()))
     return written

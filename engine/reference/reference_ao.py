@@ -199,7 +199,7 @@ def compute_reference(
     if cache is not None:  # hashed before the BVH is built: a cache hit needs no BVH
         key = cache.key(triangles.corner_bytes(), camera, size, radius=settings.radius,
                         spp=settings.spp, weighting=settings.weighting)
-        stored = cache.load(key)
+        stored = cache.load(key, size, settings.spp)
         if stored is not None:
             hits = SurfaceHits(**{k: stored[k] for k in SurfaceHits.__dataclass_fields__})
             return ReferenceAO(stored["ao"], hits, settings, seconds=time.perf_counter() - start,
@@ -209,6 +209,6 @@ def compute_reference(
     ao = trace_occlusion(ray_scene, hits, settings, workers, on_chunk)
     result = ReferenceAO(ao, hits, settings, rays=int(hits.mask.sum()) * settings.spp,
                          seconds=time.perf_counter() - start)
-    if cache is not None and key is not None:
+    if cache is not None and key is not None:  # a failure to store is a warning, not an error
         cache.store(key, {"ao": ao, **vars(hits)})
     return result

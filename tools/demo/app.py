@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import logging
 import os
-import sys
 import warnings
 from typing import Any
 
@@ -29,7 +28,7 @@ import numpy as np
 from imgui_bundle import imgui, implot
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError
+from kurv.engine.errors import KurvError, say
 from kurv.engine.output import write_png
 from kurv.engine.profiling.profiler import create_profiler
 from kurv.engine.render.resources import release_framebuffer
@@ -135,12 +134,12 @@ class DemoApp(mglw.WindowConfig):
             s.screenshot_requested = False
             written = s.write_screenshot(self.read_image()[h - y - vh:h - y, x:x + vw])
             if written:
-                print("wrote " + " and ".join(str(path) for path in written))
+                say("wrote " + " and ".join(str(path) for path in written))
         self.frames += 1
         if self.options.frames is not None and self.frames >= self.options.frames:
             if self.options.screenshot is not None:
                 write_png(self.options.screenshot, self.read_image())
-                print(f"wrote {self.options.screenshot}")
+                say(f"wrote {self.options.screenshot}")
             self.wnd.close()
 
     def _panel_pixels(self) -> int:
@@ -318,7 +317,7 @@ def run_demo(options: DemoOptions) -> int:
     app = open_demo(options)
     mglw.run_window_config_instance(app)
     if app.gl_errors:
-        print(f"kurv: {len(app.gl_errors)} frames ended with a GL error "
-              f"(first: {app.gl_errors[0]})", file=sys.stderr)
+        say(f"kurv: {len(app.gl_errors)} frames ended with a GL error "
+            f"(first: {app.gl_errors[0]})", stderr=True)
         return 1
     return 0
