@@ -135,6 +135,23 @@ def named_as(names: Mapping[str, str]) -> Iterator[None]:
         raise
 
 
+def not_a_file(path: str | Path) -> str | None:
+    """Why `path` is not a file to read, in words (``not found``, ``is a folder``, ``is a named
+    pipe (FIFO)``, ...), or None for a regular file (a symbolic link to one included)."""
+    import stat
+
+    try:
+        mode = Path(path).stat().st_mode
+    except (OSError, ValueError):  # missing, a name the system refuses (too long, a NUL byte)
+        return "not found"
+    if stat.S_ISREG(mode):
+        return None
+    kinds = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+             (stat.S_ISCHR, "a device"), (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
+    return "is " + next((kind for test, kind in kinds if test(mode)), "not a regular file") \
+        + ", not a file"
+
+
 def source_of(err: BaseException) -> str | None:
     """The file an unexpected exception happened on (see `working_on`), or None."""
     return getattr(err, "kurv_source", None)

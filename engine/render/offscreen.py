@@ -90,6 +90,9 @@ class OffscreenRenderer:
         self.renderer.release()
         self.rc.release()
         if self.owns_context:
+            # Released while current, the EGL context stayed bound in this thread, and a GLX
+            # window opened later in the process failed in glXMakeCurrent (BadAccess).
+            self.ctx.__exit__(None, None, None)
             self.ctx.release()
         self._closed = True
 

@@ -26,7 +26,7 @@ import numpy as np
 import trimesh
 from PIL import Image
 
-from kurv.engine.errors import SceneError
+from kurv.engine.errors import SceneError, not_a_file
 from kurv.engine.scene.gltf_document import quote, resolve_uri
 from kurv.engine.scene.gltf_images import header_size
 from kurv.engine.scene.gltf_limits import image_size_problem
@@ -109,8 +109,10 @@ def load_model(path: str | os.PathLike, clip: int | str | None = None,
             triangles, has non-finite vertex positions or passes one of the reader's limits.
     """
     path = Path(path)
-    if not path.is_file():
-        raise SceneError("model file not found", path)
+    why = not_a_file(path)
+    if why is not None:
+        raise SceneError("model file not found" if why == "not found" else f"the model {why}",
+                         path)
     suffix = path.suffix.lower()
     if suffix not in supported_suffixes():
         known = ", ".join(sorted(supported_suffixes()))

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
-from kurv.engine.errors import ParamError, SceneError, quote
+from kurv.engine.errors import ParamError, SceneError, not_a_file, quote
 from kurv.engine.params import coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.render.config import FrameConfig
 from kurv.engine.render.pipeline import Pipeline
@@ -118,15 +118,19 @@ class SceneFile:
         """Read and check a scene file, or a model file (rendered with a fitted camera)."""
         path = Path(path)
         if path.suffix.lower() in supported_suffixes():
-            if not path.is_file():
-                raise SceneError("model file not found", path)
+            why = not_a_file(path)
+            if why is not None:
+                raise SceneError("model file not found" if why == "not found" else
+                                 f"the model {why}", path)
             return cls(path=None, model=path, config=FrameConfig.defaults(pipeline))
         if path.suffix.lower() != ".toml":
             raise SceneError(
                 "not a scene file (.toml) or a model file ("
                 + ", ".join(sorted(supported_suffixes())) + ")", path)
-        if not path.is_file():
-            raise SceneError("scene file not found", path)
+        why = not_a_file(path)
+        if why is not None:
+            raise SceneError("scene file not found" if why == "not found" else
+                             f"the scene file {why}", path)
         try:
             size = path.stat().st_size
             if size > MAX_SCENE_FILE_BYTES:
@@ -157,8 +161,9 @@ class SceneFile:
         if "model" not in data:
             raise ParamError("missing key 'model' (the model file, relative to this file)")
         model = path.parent / _string(data, "model")
-        if not _is_file(model):
-            raise ParamError(f"model {quote(data['model'])} not found (looked at "
+        why = not_a_file(model)
+        if why is not None:  # "not found", or "is a folder, not a file", a FIFO, ...
+            raise ParamError(f"model {quote(data['model'])} {why} (looked at "
                              f"{quote(model, 200)})")
         if model.suffix.lower() not in supported_suffixes():
             raise ParamError(f"model {quote(data['model'])} is not a supported model format")
@@ -380,14 +385,6 @@ def _animation_table(table: Any) -> AnimationSettings:
             raise ParamError(f"animation.{key} must be a number {bounds}, got {value!r}")
         values[key] = float(value)
     return AnimationSettings(clip=clip, **values)
-
-
-def _is_file(path: Path) -> bool:
-    """Path.is_file, False too for names the system refuses (too long, a NUL byte)."""
-    try:
-        return path.is_file()
-    except (OSError, ValueError):
-        return False
 
 
 def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:

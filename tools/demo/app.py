@@ -23,14 +23,16 @@ import os
 import warnings
 from typing import Any
 
+import moderngl
 import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError, say
+from kurv.engine.errors import MAX_LINE_CHARS, KurvError, printable, say
 from kurv.engine.output import write_png
 from kurv.engine.profiling.profiler import create_profiler
+from kurv.engine.render.offscreen import MAX_ERROR_FLAGS
 from kurv.engine.render.resources import release_framebuffer
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.demo.imgui_input import ImGuiInput, key_codes
@@ -86,6 +88,7 @@ class DemoApp(mglw.WindowConfig):
         self.exports: tuple[str, ...] = ()
         self.textures: dict[str, Any] = {}
         self.gl_errors: list[str] = []
+        self.frame_errors: list[str] = []  # GL errors raised inside a frame (recovered from)
         self._held: set[str] = set()
         self._shift = False
         self._camera_drag = False
@@ -124,6 +127,9 @@ class DemoApp(mglw.WindowConfig):
         fbo.viewport = (x, y, vw, vh)
         try:
             self.textures = s.render(fbo, (vw, vh), self.exports)
+        except moderngl.Error as err:  # the window and its context stay: see _recover
+            self._recover(err)
+            return
         finally:
             fbo.viewport = (0, 0, w, h)
         error = self.ctx.error
@@ -141,6 +147,23 @@ class DemoApp(mglw.WindowConfig):
                 write_png(self.options.screenshot, self.read_image())
                 say(f"wrote {self.options.screenshot}")
             self.wnd.close()
+
+    def _recover(self, err: Exception) -> None:
+        """A GL error inside a frame: free the frame's pooled textures and the read-back
+        target (an allocation the driver refused may have left one half made), clear the error
+        flags, bind the window's framebuffer and say so in the panel; the next frame renders
+        from scratch in the same context."""
+        self.frame_errors.append(str(err))
+        self.session.renderer.pool.clear()
+        self._release_readback()
+        self.textures = {}
+        for _ in range(MAX_ERROR_FLAGS):
+            if self.ctx.error == "GL_NO_ERROR":
+                break
+        self.wnd.use()
+        self.session.error = printable(f"OpenGL error in a frame ({err}); its textures were "
+                                       "freed and the demo goes on", MAX_LINE_CHARS)
+        log.warning("GL error inside frame %d: %s", self.frames, err)
 
     def _panel_pixels(self) -> int:
         """The docked panel's width in framebuffer pixels (ImGui lays it out in window units)."""
@@ -185,8 +208,20 @@ class DemoApp(mglw.WindowConfig):
     # -- window events -----------------------------------------------------------------------
 
     def on_resize(self, width: int, height: int) -> None:
-        """The framebuffer is now width x height pixels (0 x 0 when minimised)."""
-        self.size = (int(width), int(height))
+        """The framebuffer is now width x height pixels (0 x 0 when minimised). A size no frame
+        can be drawn at (the driver's limits, `MAX_FRAME_BYTES`) is refused before anything is
+        allocated: the view keeps the last good size, and the panel says so."""
+        size = (int(width), int(height))
+        if width > 0 and height > 0 and size != self.size:
+            try:
+                self.session.check_size(size)
+            except KurvError as err:
+                w, h = self.size
+                self.session.error = printable(f"window size {width}x{height} refused "
+                                               f"({err.message}); the view stays {w}x{h}",
+                                               MAX_LINE_CHARS)
+                return
+        self.size = size
         if width > 0 and height > 0:
             self.input.resize(self.wnd.size, self.size)
             self.session.panel_width = self._panel_pixels()  # the framebuffer scale may change
@@ -280,7 +315,9 @@ def open_demo(options: DemoOptions) -> DemoApp:
     if options.window not in WINDOW_BACKENDS:
         raise KurvError(f"unknown window backend '{options.window}' "
                         f"(known: {', '.join(WINDOW_BACKENDS)})", "--window")
-    size = options.size or SceneFile.load(options.scene, pipeline()).size  # fails before a window
+    scene = SceneFile.load(options.scene, pipeline())  # fails before a window
+    size = options.size or scene.size
+    _check_window_size(scene, options, size)
     window = _create_window(options, size)
     try:
         app = DemoApp(options, ctx=window.ctx, wnd=window, timer=mglw.Timer())
@@ -291,6 +328,29 @@ def open_demo(options: DemoOptions) -> DemoApp:
     window.swap_buffers()  # may report the real framebuffer size
     window.set_default_viewport()
     return app
+
+
+def _check_window_size(scene: SceneFile, options: DemoOptions, size: tuple[int, int]) -> None:
+    """Refuse a window no frame can be drawn in (the driver's limits, `MAX_FRAME_BYTES`) before
+    it opens: a 16384x16384 window took 5.4 GB and then failed. Checked on a headless context
+    with the scene as the demo shows it; without one (no EGL), the first frame's check stays."""
+    from kurv.engine.errors import ContextError, ParamError
+    from kurv.engine.render.limits import FrameSizeError
+    from kurv.engine.render.offscreen import OffscreenRenderer
+
+    try:
+        checker = OffscreenRenderer(pipeline())
+    except ContextError:
+        return
+    with checker:
+        try:
+            shown = scene.with_camera(options.camera)
+            checker.configure(shown, overrides=options.overrides, effect=options.effect,
+                              view=options.view, radius=options.radius, size=size)
+        except FrameSizeError as err:
+            raise ParamError(err.message, "--size" if options.size else scene.source) from None
+        except KurvError:
+            return  # anything else is the session's to report, as before
 
 
 def _create_window(options: DemoOptions, size: tuple[int, int]) -> Any:

@@ -31,6 +31,7 @@ from kurv.engine.errors import KurvError
 from kurv.engine.output import write_png, write_text
 from kurv.engine.params import specs
 from kurv.engine.render.config import FrameConfig
+from kurv.engine.render.limits import check_frame_memory, check_frame_size
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.model import Scene
@@ -315,6 +316,14 @@ class DemoSession:
                 hk.action(self)
                 return True
         return False
+
+    def check_size(self, size: tuple[int, int]) -> None:
+        """Raise KurvError when a frame of `size` (width, height) cannot be drawn: past the
+        driver's limits or `MAX_FRAME_BYTES` for the current configuration (checked before
+        anything of that size is allocated, as `OffscreenRenderer.configure` does)."""
+        ctx = self.offscreen.ctx
+        check_frame_size(ctx, size)
+        check_frame_memory(self.renderer.declare(None, size, self.camera(), self.config))
 
     # -- frames and screenshots --------------------------------------------------------------
 
