@@ -29,6 +29,7 @@ PROG = "kurv"
 INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE: a bug in kurv, not a problem with the input
 TERMINATED = 143  # 128 + SIGTERM, as a shell reports it (SIGHUP: 129)
 ENDING_SIGNALS = ("SIGTERM", "SIGHUP")  # a kill, a closed terminal: both unwind as Ctrl-C does
+REDELIVER_SECONDS = 0.05  # a signal that came during an import is sent again this much later
 
 
 class _Parser(argparse.ArgumentParser):
@@ -83,13 +84,42 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `kurv` console script; returns the exit status."""
+    # The handlers first: a SIGTERM while the subcommand's modules import (seconds for GL and
+    # Embree) killed the process by the signal instead of exit status 143.
+    previous = _handle_ending_signals()
+    try:
+        status = _main(argv)
+        return 128 + _ending if _ending else status  # an ending signal something swallowed
+    finally:
+        if _ending:  # the next signals stay ignored until the process is gone: restoring
+            _ignore_ending_signals()  # SIG_DFL let a second quick SIGTERM kill it
+        else:
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
+
+
+def _handle_ending_signals() -> dict[int, object]:
+    """Install `_terminate` for SIGTERM and SIGHUP and `_interrupt` for SIGINT (in the main
+    thread); the handlers they replace."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    previous = {}
+    for name in ENDING_SIGNALS:
+        if hasattr(signal, name):
+            previous[getattr(signal, name)] = signal.signal(getattr(signal, name), _terminate)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, _interrupt)
+    return previous
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
     from kurv.engine.errors import KurvError, printable, say, source_of  # after parsing
 
     debug = getattr(args, "debug", False)
-    previous = {name: signal.signal(getattr(signal, name), _terminate)
-                for name in ENDING_SIGNALS if hasattr(signal, name)}
     try:
         with _library_warnings(debug) as caught:
             status = args.func(args)
@@ -110,20 +140,73 @@ def main(argv: Sequence[str] | None = None) -> int:
             "please report it to the kurv developers with this file and this line (run with "
             "--debug for the traceback)", stderr=True)
         return INTERNAL_ERROR
-    finally:
-        for name, handler in previous.items():
-            signal.signal(getattr(signal, name), handler)
     return int(status or 0)
+
+
+_ending = 0  # the first ending signal's number: the process is on its way out
+
+
+def _ignore_ending_signals() -> None:
+    for name in (*ENDING_SIGNALS, "SIGINT"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+
+
+def _unwinding() -> bool:
+    """Whether an ending signal's exception is unwinding the stack now (a ``finally`` block
+    or handler runs because of it: `sys.exc_info` holds it there)."""
+    return isinstance(sys.exc_info()[1], (SystemExit, KeyboardInterrupt))
+
+
+def _importing(frame) -> bool:
+    """Whether `frame` runs inside a module's import (Python's import machinery is on the
+    stack): libraries wrap optional imports in ``except BaseException`` (trimesh does), which
+    swallowed the exception of a signal that came then, and the command went on to its end."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _deliver_later(signum: int) -> None:
+    """Send `signum` to this process again in `REDELIVER_SECONDS` (the import will be over)."""
+    import os
+    import threading
+
+    timer = threading.Timer(REDELIVER_SECONDS, os.kill, (os.getpid(), signum))
+    timer.daemon = True
+    timer.start()
 
 
 def _terminate(signum, frame):
     """SIGTERM or SIGHUP: unwind like Ctrl-C (``finally`` blocks remove temporary files), then
-    exit with 128 + the signal's number. Further ending signals are ignored from here on, so
-    that a second one (a supervisor's repeated kill) cannot cut the clean-up short."""
-    for name in ENDING_SIGNALS:
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), signal.SIG_IGN)
-    raise SystemExit(128 + signum)
+    exit with 128 + the signal's number. A further ending signal while the clean-up runs is
+    ignored, so that a supervisor's repeated kill cannot cut it short; one that comes during an
+    import is delivered again a moment later (`_importing`)."""
+    global _ending
+    if _ending and _unwinding():
+        return
+    if _importing(frame):
+        _deliver_later(signum)
+        return
+    _ending = _ending or signum
+    raise SystemExit(128 + _ending)
+
+
+def _interrupt(signum, frame):
+    """Ctrl-C: KeyboardInterrupt (exit status 130), with the rules of `_terminate` for a
+    second one (two Ctrl-C once left a 0-byte temporary file behind)."""
+    global _ending
+    if _ending and _unwinding():
+        return
+    if _importing(frame):
+        _deliver_later(signum)
+        return
+    if _ending and _ending != signum:  # after a SIGTERM that was swallowed: its exit status
+        raise SystemExit(128 + _ending)
+    _ending = signum
+    raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
