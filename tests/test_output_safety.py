@@ -173,8 +173,7 @@ def test_two_quick_sigterms_end_a_profile_with_143(tmp_path):
                                  "--effects", "ssao", "--size", "64x48", "--frames", "10000",
                                  "--warmup", "0", "--timer", "elapsed"], cwd=REPO,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        pid = proc.pid
-        _wait_for(lambda: _catches_sigterm(pid), proc)  # main() has begun
+        _wait_for(lambda p=proc.pid: _catches_sigterm(p), proc)  # main() has begun
         time.sleep(delay)
         proc.send_signal(signal.SIGTERM)
         time.sleep(0.02)

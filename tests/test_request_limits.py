@@ -19,7 +19,6 @@ from kurv.engine.errors import KurvError
 from kurv.engine.reference import MAX_TEMPORAL_VIEWS
 from kurv.engine.reference.budget import (
     MAX_REFERENCE_BYTES,
-    MAX_REFERENCE_RAYS,
     check_memory,
     check_rays,
     reference_bytes,
