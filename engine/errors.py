@@ -130,7 +130,7 @@ def named_as(names: Mapping[str, str]) -> Iterator[None]:
     try:
         yield
     except KurvError as err:
-        if err.source in names:
+        if err.source is not None and err.source in names:
             err.source = names[err.source]
         raise
 

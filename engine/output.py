@@ -63,9 +63,9 @@ def held_signals() -> Iterator[None]:
 def check_target(path: str | os.PathLike, dir_fd: int | None = None) -> bool:
     """Raise KurvError unless `path` is absent or a regular file; whether it is a read-only
     one (which replacing will say). With `dir_fd`, `path`'s name is looked up in that folder."""
-    path = Path(path)
     if str(path).endswith(("/", os.sep)):
-        raise KurvError("names a folder (it ends with '/'), not a file", path)
+        raise KurvError("names a folder (it ends with '/'), not a file", Path(path))
+    path = Path(path)
     try:
         info = (os.stat(path.name, dir_fd=dir_fd, follow_symlinks=False) if dir_fd is not None
                 else os.lstat(path))
@@ -86,7 +86,7 @@ class _Pending:
     def __init__(self, path: str | os.PathLike, within: str | os.PathLike | None):
         self.path = Path(path)
         if str(path).endswith(("/", os.sep)):
-            raise KurvError("names a folder (it ends with '/'), not a file", path)
+            raise KurvError("names a folder (it ends with '/'), not a file", Path(path))
         self.dir_fd: int | None = None
         self.name: str | None = None
         try:
@@ -100,7 +100,8 @@ class _Pending:
             os.close(fd)
         except OSError as err:
             self.close()
-            raise KurvError(f"cannot write the file ({err.strerror or err})", path) from None
+            raise KurvError(f"cannot write the file ({err.strerror or err})", self.path) \
+                from None
         except BaseException:
             self.close()
             raise
@@ -115,6 +116,7 @@ class _Pending:
 
     def commit(self) -> None:
         """Rename the temporary file into place (saying so when a read-only file goes)."""
+        assert self.name is not None
         with held_signals():
             try:
                 os.replace(self.name, self.path.name, src_dir_fd=self.dir_fd,
@@ -218,7 +220,7 @@ def atomic_path(path: str | os.PathLike, *, within: str | os.PathLike | None = N
         else:
             pending.commit()
     except OSError as err:
-        raise KurvError(f"cannot write the file ({err.strerror or err})", path) from None
+        raise KurvError(f"cannot write the file ({err.strerror or err})", Path(path)) from None
     finally:
         if pending is not None:
             pending.close()

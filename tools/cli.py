@@ -24,6 +24,7 @@ import sys
 import traceback
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 PROG = "kurv"
 INTERNAL_ERROR = 70  # sysexits' EX_SOFTWARE: a bug in kurv, not a problem with the input
@@ -98,14 +99,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 signal.signal(signum, handler)
 
 
-def _handle_ending_signals() -> dict[int, object]:
+def _handle_ending_signals() -> dict[int, Any]:
     """Install `_terminate` for SIGTERM and SIGHUP and `_interrupt` for SIGINT (in the main
     thread); the handlers they replace."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         return {}
-    previous = {}
+    previous: dict[int, Any] = {}
     for name in ENDING_SIGNALS:
         if hasattr(signal, name):
             previous[getattr(signal, name)] = signal.signal(getattr(signal, name), _terminate)

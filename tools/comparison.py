@@ -95,15 +95,15 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         raise KurvError(f"{orbit} views are more than the {MAX_TEMPORAL_VIEWS} the temporal "
                         "error takes (MAX_TEMPORAL_VIEWS; each view traces and keeps its own "
                         "reference)", "orbit")
-    views = max(orbit, 1)
-    check_rays(offscreen.size, spp, views, workers)  # before anything renders or traces
+    view_count = max(orbit, 1)
+    check_rays(offscreen.size, spp, view_count, workers)  # before anything renders or traces
     # Kept per view besides the reference: each variant's A, the labels, the scored mask and
     # the depth read back.
-    check_memory(offscreen.size, views, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
+    check_memory(offscreen.size, view_count, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
     offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
     assert offscreen.camera is not None  # configured above
-    cameras = orbit_cameras(offscreen.camera, views)
+    cameras = orbit_cameras(offscreen.camera, view_count)
     views = []  # per view: (reference, labels, geometry, {variant label: A})
     for camera in cameras:
         offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides, camera=camera)
