@@ -104,7 +104,7 @@ def test_a_scene_output_folder_swapped_for_a_link_after_the_check(tmp_path, caps
     # The scene file's `output` is checked when the file is read; the folder is swapped for a
     # symbolic link to outside just before the PNG is written. The write goes through handles
     # opened without following links: refused, nothing written outside.
-    from kurv.tools import render
+    from kurv.tools.commands import render
 
     folder, outside = tmp_path / "scene", tmp_path / "outside"
     (folder / "sub").mkdir(parents=True)

@@ -17,10 +17,10 @@ import pytest
 from paths import REPO, SCENES
 
 import kurv.engine.reference.reference_cache as reference_cache
-from kurv.effects import pipeline
+from kurv.effects import default_config
 from kurv.engine.reference.reference_ao import ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
-from kurv.engine.scene.gltf import load_model
+from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.scene_file import SceneFile
 
 SIZE = (24, 18)
@@ -30,7 +30,7 @@ SPP = 8
 @pytest.fixture(scope="module")
 def corner():
     """The box corner (occluded where the faces meet) and its fitted camera."""
-    scene = SceneFile.load(SCENES / "box_corner.toml", pipeline())
+    scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
     model = load_model(scene.model)
     return model, scene.resolve_camera(model, SIZE[0] / SIZE[1])
 

@@ -24,7 +24,7 @@ from kurv.engine.reference.budget import (
     reference_bytes,
 )
 from kurv.tools.cli import main
-from kurv.tools.profile import MAX_PROFILE_FRAMES, MAX_PROFILE_WARMUP
+from kurv.tools.profile_run import MAX_PROFILE_FRAMES, MAX_PROFILE_WARMUP
 
 PLANE = SCENES / "plane.toml"
 

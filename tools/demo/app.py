@@ -28,7 +28,7 @@ import moderngl_window as mglw
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from kurv.effects import pipeline
+from kurv.effects import default_config, pipeline
 from kurv.engine.errors import MAX_LINE_CHARS, KurvError, printable, say
 from kurv.engine.output import write_png
 from kurv.engine.profiling.profiler import create_profiler
@@ -315,7 +315,7 @@ def open_demo(options: DemoOptions) -> DemoApp:
     if options.window not in WINDOW_BACKENDS:
         raise KurvError(f"unknown window backend '{options.window}' "
                         f"(known: {', '.join(WINDOW_BACKENDS)})", "--window")
-    scene = SceneFile.load(options.scene, pipeline())  # fails before a window
+    scene = SceneFile.load(options.scene, default_config())  # a broken scene fails before a window
     size = options.size or scene.size
     _check_window_size(scene, options, size)
     window = _create_window(options, size)

@@ -44,8 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects", nargs="+", metavar="EFFECT",
                    help="effects or variants, separated by spaces or commas, e.g. ssao "
                    "'hbao[directions=4,steps=4]' 'curvature_ao[mode=paper]'; 'none' scores "
-                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, as far as this build "
-                   "has them)")
+                   f"no AO at all (default: {','.join(COMPARE_EFFECTS)}, then every other AO "
+                   "effect at its defaults)")
     p.add_argument("--radius", type=float, metavar="R",
                    help="AO radius in world units, set as every effect's radius and the rays' "
                    "length (default: the radius the scene's AO effect runs with: its own, else "
@@ -86,8 +86,8 @@ def run(args: argparse.Namespace) -> int:
         if args.temporal and not 2 <= args.temporal <= MAX_TEMPORAL_VIEWS:
             raise KurvError(f"{args.temporal} is out of range (2 to {MAX_TEMPORAL_VIEWS} views, "
                             "MAX_TEMPORAL_VIEWS)", "orbit")
-    variants, _ = variants_or_defaults(",".join(args.effects) if args.effects else None,
-                                       COMPARE_EFFECTS)
+    variants = variants_or_defaults(",".join(args.effects) if args.effects else None,
+                                    COMPARE_EFFECTS)
     from rich.console import Console
 
     from kurv.engine.output import OutputBatch, write_text
