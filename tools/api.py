@@ -10,7 +10,10 @@ parameters and the camera, render images and numpy arrays, profile and compare.
         image.save("bunny.png")
 
 A `Session` owns one `OffscreenRenderer` and with it every GL object (its own headless
-context included); ``with`` or `close()` frees them. Its layers are those of the command line,
+context included); ``with`` or `close()` frees them (a session dropped without it is freed
+by its finalizer, with a ResourceWarning). A session belongs to the thread that made it, and a
+GL error inside any call is a `KurvError` after which it can be used again
+(tools/session_guard.py). Its layers are those of the command line,
 applied over the scene file in the same order and checked by the same code: ``--set`` texts
 (`overrides`), then parameter values (`params`), then the frame settings (`size`, `effect`,
 `radius`, `view`), with the camera (`camera`, `orbit`, `camera_from_file`) over the scene's
