@@ -116,13 +116,16 @@ def finalize(session: Any) -> None:
     """
     if getattr(session, "_closed", True) or getattr(session, "_offscreen", None) is None:
         return
-    here = session._thread.here()
-    warnings.warn(f"unclosed kurv session {session!r}: use 'with kurv.open(...)' or close() "
-                  + ("(its GL objects were released now)" if here else
-                     "(collected in another thread: its GL objects could not be released)"),
-                  ResourceWarning, stacklevel=2, source=session)
-    if here:
-        try:
-            session.close()
-        except Exception:  # noqa: BLE001 - a finalizer must not raise (at exit GL may be gone)
-            pass
+    try:  # a finalizer must not raise (at the interpreter's exit, modules and GL may be gone)
+        here = session._thread.here()
+        try:  # a warnings filter may make the warning an error: the release comes anyway
+            warnings.warn(f"unclosed kurv session {session!r}: use 'with kurv.open(...)' or "
+                          "close() " + ("(its GL objects were released now)" if here else
+                                        "(collected in another thread: its GL objects could "
+                                        "not be released)"), ResourceWarning, stacklevel=2,
+                          source=session)
+        finally:
+            if here:
+                session.close()
+    except Exception:  # noqa: BLE001, S110
+        pass
