@@ -1,4 +1,5 @@
-"""kurv's frame-level settings (size, AO effect, AO radius, view) and the one radius rule.
+"""kurv's frame-level settings (size, AO effect, AO radius, view, AO resolution) and the one
+radius rule.
 
 `frame_settings` declares the settings a scene file's top-level keys, ``--size``, ``--effect``,
 ``--radius`` and ``--view`` and the demo's selectors set; `ao_radius` is the rule that turns the
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 from functools import cache
 
 from kurv.effects.composite import view_names
+from kurv.effects.half_resolution import RESOLUTIONS
 from kurv.engine.config import FrameConfig, size_param
 from kurv.engine.params import param
 
@@ -35,7 +37,8 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
 
     @dataclass(frozen=True)
     class FrameSettings:
-        """The frame-level settings: image size, AO effect, AO radius and the buffer shown."""
+        """The frame-level settings: image size, AO effect, AO radius, the buffer shown and the
+        AO's resolution."""
 
         size: tuple = size_param(DEFAULT_SIZE)
         effect: str = param(default_effect, choices=ao_effects,
@@ -47,6 +50,11 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
             "the scene's bounding-sphere radius, or a length in world units (an effect's own "
             "radius, when set, wins)")
         view: str = param("composite", choices=view_names(), doc="The buffer shown")
+        ao_resolution: str = param(
+            "full", choices=RESOLUTIONS,
+            doc="Resolution of every AO effect: full, or half (a quarter of the pixels, a "
+            "point-sampled half-size G-buffer, a depth-aware upsample; "
+            "effects/half_resolution.py)")
 
     return FrameSettings
 
