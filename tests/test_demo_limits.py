@@ -34,6 +34,7 @@ SCRIPT = textwrap.dedent("""
     from kurv.tools.demo.options import DemoOptions
 
     app = open_demo(DemoOptions(scene=sys.argv[1], size=(320, 240), vsync=False, ui=False,
+                                effect="curvature_ao",  # 54 bytes a pixel: 6000x6000 is 1.9 GB
                                 shot_dir=Path(sys.argv[2])))  # the view: the whole window
     window = app.wnd._window
     side = driver_limits(app.ctx)["texture"]
