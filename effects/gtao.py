@@ -19,11 +19,13 @@ thin occluders no longer hide everything behind them. The sectors are of equal c
 (not equal angle, as in the paper), so the sector count is the same cosine-weighted integral as
 the horizon mode's.
 
-Noise without temporal accumulation: XeGTAO's spatial noise with frame index 0, the R2 sequence
-along a 64x64 Hilbert curve (a fixed lookup tile; no random seed at all). The denoiser
-(`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes` times (2, the
-5x5 footprint XeGTAO's README describes for its spatial filter, by default): edges come from
-the main pass (slope-adjusted depth differences against 1.1 % of the depth, per side).
+Noise: XeGTAO's spatio-temporal noise, the R2 sequence along a 64x64 Hilbert curve (a fixed
+lookup tile; no random seed at all) at index hilbert(x, y) + 288 (frame mod 64), with the frame
+index 0 unless ``accumulate`` is on (then 64 frames cover 64 different tiles: `frame_offset`).
+The denoiser (`blur`) is XeGTAO's edge-aware 3x3 filter with diagonals, run `denoise_passes`
+times (2, the 5x5 footprint XeGTAO's README describes for its spatial filter, by default):
+edges come from the main pass (slope-adjusted depth differences against 1.1 % of the depth,
+per side).
 
 Where this differs from XeGTAO, it is to measure the same integral more exactly (details in
 docs/baselines.md): each side marches to where the ball of radius R leaves the slice on the
@@ -40,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, scaled_like
+from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, ao_texture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.gbuffer import depth_channel
 from kurv.engine.params import param
@@ -60,6 +62,9 @@ R2 = (0.7548776662466927, 0.5698402909980532, 0.4301597090019467)
 # the model's units; chosen on the quality suite's tuning set, docs/baselines.md).
 THICKNESS = 0.3
 BETA = 1.2  # XeGTAO's DenoiseBlurBeta: the centre tap's weight in the last denoise pass
+# XeGTAO's SpatioTemporalNoise: the Hilbert index advances by 288 per frame, 64 frames a cycle.
+TEMPORAL_STEP = 288
+TEMPORAL_FRAMES = 64
 
 
 @dataclass(frozen=True)
@@ -138,6 +143,13 @@ def noise_tile(level: int = HILBERT_LEVEL) -> np.ndarray:
     return np.mod(0.5 + i * np.array(R2), 1.0).astype(np.float32)
 
 
+def frame_offset(frame: int) -> tuple[float, float, float]:
+    """What XeGTAO's frame index adds to every texel of the noise tile, modulo 1: the R2
+    step times 288 (frame mod 64), computed in double precision ((0, 0, 0) for frame 0)."""
+    index = TEMPORAL_STEP * (frame % TEMPORAL_FRAMES)
+    return tuple(float(np.mod(index * r, 1.0)) for r in R2)  # type: ignore[return-value]
+
+
 class GTAO(AOEffect):
     """Ground-truth-based AO (XeGTAO) or its visibility bitmask: writes ``ao_raw``; with blur
     on, its own denoiser writes ``ao``."""
@@ -173,6 +185,7 @@ class GTAO(AOEffect):
         reach = p.radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
+        offset = frame_offset(noise_frame(p, frame.frame_index))
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {
@@ -183,6 +196,7 @@ class GTAO(AOEffect):
                 "u_depth_stretch": 1.0 + p.thin_occluder_compensation,
                 "u_thickness": p.thickness * p.radius,  # world units
                 "u_power": p.power,
+                "u_noise_offset": offset,
             })
             self.noise.bind(pc.ctx, program, "u_noise", len(reads))
             self.draw_on_geometry(pc, program)

@@ -18,6 +18,7 @@ from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
+from kurv.engine.render.history import previous
 from kurv.tools.profile_report import EffectRun, ProfileRun, load_average
 from kurv.tools.variants import Variant, blur_default
 
@@ -128,9 +129,17 @@ def _measure(renderer, variants: list[Variant], configs: dict[str, Any], fbo, si
     profiler.clear()
     samples: dict[str, list] = {v.name: [] for v in variants}
     walls: dict[str, list[float]] = {v.name: [] for v in variants}
+    # An accumulating variant is timed in its steady state, with last frame's history: the
+    # other variants' frames between its turns leave the history invalid (they do not write
+    # it), so an untimed frame of its own goes first.
+    primed = {v.name: bool(getattr(configs[v.name].of(v.effect), "accumulate", False))
+              for v in variants}
     before = cpu_times()
     for _ in range(frames):
         for variant in variants:
+            if primed[variant.name]:
+                renderer.render(fbo, size, camera, configs[variant.name])
+                profiler.resolve()
             t0 = time.perf_counter()
             renderer.render(fbo, size, camera, configs[variant.name])
             profiler.resolve()  # wait for this frame's results: frames never overlap
@@ -145,8 +154,9 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                 walls, pool_bytes: int) -> EffectRun:
     """What a variant's declarations say it costs: its own passes (with the blur and the
     curvature pass added on its behalf), the passes it changes (the G-buffer, which writes the
-    depth and normal targets only for the effects that read them, and its extras) and the
-    passes that consume its output (the composite)."""
+    depth and normal targets only for the effects that read them, its extras and, for an
+    accumulating effect over an animated scene, its motion vectors) and the passes that consume
+    its output (the composite)."""
     effect = renderer.effects[variant.effect]
     params = config.of(variant.effect)
     ao_passes = tuple(p.name for p in compiled.live if p.owner == variant.effect)
@@ -158,6 +168,8 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                                                  else ())}
     extras |= {"normal" if name == "normal_depth" else name for name in inputs} & {"depth",
                                                                                  "normal"}
+    if getattr(params, "accumulate", False):  # an animated scene's G-buffer writes motion
+        extras.add("motion")
     changed = tuple(p.name for p in compiled.live
                     if p.name not in ao_passes and extras & set(p.writes))
     ao_resources |= extras
@@ -165,6 +177,10 @@ def _effect_run(variant: Variant, config: Any, compiled: Any, renderer: Any, siz
                       and p.name not in changed and ao_resources & set(p.reads.values()))
     textures = {res: (desc.describe(size), desc.nbytes(desc.resolve(size)))
                 for res, desc in compiled.descs.items()}
+    # a history resource (engine/render/history.py) is two textures: this frame's and last one's
+    for res, desc in compiled.history.items():
+        for name in (res, previous(res)):
+            textures[name] = (desc.describe(size), desc.nbytes(desc.resolve(size)))
     return EffectRun(
         name=variant.name, effect=variant.effect, params=to_dict(params), samples=samples,
         wall_ms=walls, ao_passes=ao_passes, textures=textures,

@@ -45,7 +45,7 @@ import stat
 import tempfile
 import time
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -119,12 +119,16 @@ class ReferenceCache:
         self._usable: bool | None = None  # decided on first use (`_ready`)
 
     @staticmethod
-    def key(geometry: bytes, camera: Camera, size: tuple[int, int], **settings: Any) -> str:
-        """The key of a result: a hex digest over the algorithm, geometry, camera, size and
-        settings."""
+    def key(geometry: bytes | Iterable[bytes], camera: Camera, size: tuple[int, int],
+            **settings: Any) -> str:
+        """The key of a result: a hex digest over the algorithm, the geometry (bytes, or its
+        pieces in order: the same digest), camera, size and settings."""
+        digest = hashlib.sha256()
+        for piece in [geometry] if isinstance(geometry, bytes | bytearray) else geometry:
+            digest.update(piece)
         described = {
             "algorithm": algorithm_hash(),
-            "geometry": hashlib.sha256(geometry).hexdigest(),
+            "geometry": digest.hexdigest(),
             "camera": to_dict(camera),
             "size": list(size),
             "settings": settings,
@@ -138,10 +142,12 @@ class ReferenceCache:
 
     # -- reading -----------------------------------------------------------------------------
 
-    def load(self, key: str, size: tuple[int, int],
+    def load(self, key: str, size: tuple[int, int] | None = None,
              spp: int | None = None) -> dict[str, np.ndarray] | None:
-        """The arrays stored under `key` for an image of `size` (width, height) traced with
-        `spp` rays per pixel, or None: no entry, or a bad one (one warning; it is deleted)."""
+        """The arrays stored under `key` for an image of `size` (width, height; default: the
+        size the entry's ``ao`` declares, every other array checked against it) traced with
+        `spp` rays per pixel (default: not checked), or None: no entry, or a bad one (one
+        warning; it is deleted)."""
         path = self.path(key)
         if not self._ready() or not os.path.lexists(path):
             return None
@@ -292,18 +298,23 @@ def _unlink_quietly(path: Path) -> None:
         pass
 
 
-def _read_entry(path: Path, size: tuple[int, int],
+def _read_entry(path: Path, size: tuple[int, int] | None,
                 spp: int | None) -> dict[str, np.ndarray]:
     """The arrays of the entry at `path`, checked (module docstring); BadEntryError when wrong."""
     info = os.lstat(path)
     if not stat.S_ISREG(info.st_mode):
         raise BadEntryError("not a regular file")
-    w, h = size
     try:
         with zipfile.ZipFile(path) as archive:
             members = {m.filename.removesuffix(".npy"): m for m in archive.infolist()}
             if sorted(members) != sorted(FIELDS):
                 raise BadEntryError(f"its arrays are {sorted(members)[:8]}, not {sorted(FIELDS)}")
+            if size is None:  # the size the image declares (checked like the rest below)
+                shape = _header(archive, members["ao"], "ao")[0]
+                if len(shape) != 2:
+                    raise BadEntryError(f"ao is {shape}, not an image")
+                size = (shape[1], shape[0])
+            w, h = size
             for name, (dtype, channels) in FIELDS.items():
                 _check_member(archive, members[name], name, np.dtype(dtype), (h, w, *channels))
             arrays = {name: _load_member(archive, members[name]) for name in FIELDS}
@@ -316,22 +327,28 @@ def _read_entry(path: Path, size: tuple[int, int],
 def _check_member(archive: zipfile.ZipFile, member: zipfile.ZipInfo, name: str,
                   dtype: np.dtype, shape: tuple[int, ...]) -> None:
     """The member's .npy header says `dtype` and `shape`, and its size is what that implies."""
+    got_shape, fortran, got_dtype, header_bytes = _header(archive, member, name)
+    if got_dtype != dtype or got_shape != shape or fortran:
+        raise BadEntryError(f"{name} is {got_dtype} {got_shape}, not {dtype} {shape}")
+    expected = header_bytes + int(np.prod(shape)) * dtype.itemsize
+    if member.file_size != expected:
+        raise BadEntryError(f"{name} takes {member.file_size} bytes, not the {expected} its header "
+                       "declares")
+
+
+def _header(archive: zipfile.ZipFile, member: zipfile.ZipInfo,
+            name: str) -> tuple[tuple[int, ...], bool, np.dtype, int]:
+    """A member's .npy header, read alone: (shape, Fortran order, dtype, header bytes)."""
     with archive.open(member) as f:
-        start = f.read(MAX_NPY_HEADER)
-    header = io.BytesIO(start)
+        header = io.BytesIO(f.read(MAX_NPY_HEADER))
     try:
         version = np.lib.format.read_magic(header)
         read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
                 else np.lib.format.read_array_header_2_0)
-        got_shape, fortran, got_dtype = read(header, max_header_size=MAX_NPY_HEADER)
+        shape, fortran, dtype = read(header, max_header_size=MAX_NPY_HEADER)
     except (ValueError, SyntaxError) as err:
         raise BadEntryError(f"{name}: not a .npy array ({err})") from None
-    if got_dtype != dtype or tuple(got_shape) != shape or fortran:
-        raise BadEntryError(f"{name} is {got_dtype} {tuple(got_shape)}, not {dtype} {shape}")
-    expected = header.tell() + int(np.prod(shape)) * dtype.itemsize
-    if member.file_size != expected:
-        raise BadEntryError(f"{name} takes {member.file_size} bytes, not the {expected} its header "
-                       "declares")
+    return tuple(shape), bool(fortran), dtype, header.tell()
 
 
 def _load_member(archive: zipfile.ZipFile, member: zipfile.ZipInfo) -> np.ndarray:

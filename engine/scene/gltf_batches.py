@@ -30,8 +30,9 @@ from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.gltf_container import quote, resolve_uri
 from kurv.engine.scene.gltf_images import ImageDecoder
 from kurv.engine.scene.gltf_materials import Material, read_materials
-from kurv.engine.scene.gltf_model import GltfModel, WorldPrimitive
+from kurv.engine.scene.gltf_model import FLOAT32_MAX, GltfModel, WorldPrimitive
 from kurv.engine.scene.gltf_nodes import CameraModel
+from kurv.engine.scene.mesh_arrays import area_weighted_normals, wind_along_normals
 from kurv.engine.scene.mesh_order import morton_permutation
 from kurv.engine.scene.model import (
     FLOATS_PER_NORMAL_MAPPED_VERTEX,
@@ -41,6 +42,13 @@ from kurv.engine.scene.model import (
 )
 
 DEFAULT_ALBEDO = (0.8, 0.8, 0.8, 1.0)  # linear RGBA of a primitive without material or colour
+# A static mesh is uploaded once and drawn instanced (one draw call per primitive, all its
+# nodes at once) when it is drawn by at least INSTANCE_MIN_NODES nodes, or when its copies
+# would add at least INSTANCE_MIN_COPIED_VERTICES vertices: below both, merging its copies into
+# its material's batch costs less than the extra draw calls (the reciprocating saw's 5 shared
+# meshes, 2 to 23 nodes of 84 to 7168 vertices, stay merged in one batch).
+INSTANCE_MIN_NODES = 64
+INSTANCE_MIN_COPIED_VERTICES = 50_000
 
 
 @dataclass
@@ -58,19 +66,6 @@ def _vertex_sums(count: int, faces: np.ndarray, values: np.ndarray) -> np.ndarra
     ids = faces.ravel()
     per_corner = np.repeat(values, 3, axis=0)
     return np.stack([np.bincount(ids, per_corner[:, d], count) for d in range(3)], axis=1)
-
-
-def area_weighted_normals(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Vertex normals as the sum of adjacent face normals weighted by area, unit length.
-
-    The cross product of two edges has length 2 * area, so summing the raw cross products is
-    the area weighting.
-    """
-    tri = positions[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = _vertex_sums(len(positions), faces, cross)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return normals / np.where(length > 0, length, 1)
 
 
 def generated_tangents(positions: np.ndarray, normals: np.ndarray, uv: np.ndarray,
@@ -165,10 +160,16 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
         doc.warn("the scene asks for an animation, but the file has none")
         clip = None
     pose = model.pose(clip, time)
-    items = model.world_primitives(pose)
-    if not any(len(item.primitive.triangles) for item in items):
+    animated = bool(model.animations)
+    instanced = {} if animated else _instanced_meshes(model, pose, materials)
+    placed = {id(i) for group in instanced.values() for i in group}
+    items = model.world_primitives(pose, [i for i in model.instances if id(i) not in placed])
+    if not any(len(item.primitive.triangles) for item in items) and not any(
+            len(prim.triangles) for mesh in instanced
+            for prim in (model.meshes[mesh] or ([], None))[0]):
         raise doc.error("the model contains no triangles")
-    rows: list[np.ndarray] = []
+    rows: list[np.ndarray] = []  # per primitive slot, float32 vertex rows
+    world: list[np.ndarray] = []  # per slot, float64 world positions (for the Morton order)
     faces: list[np.ndarray] = []
     uv1: list[np.ndarray | None] = []
     groups: dict[tuple, _Group] = {}
@@ -176,48 +177,32 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     for slot, item in enumerate(items):
         material = materials[item.primitive.material] if item.primitive.material is not None \
             else None
-        vertex_rows, tri, texture_key, normal_key, surface = _rows(item, material, images,
-                                                                  textures, doc)
+        vertex_rows, tri, texture_key, normal_key, surface, normal_uv = _rows(
+            item, material, images, textures, doc)
         rows.append(vertex_rows)
+        world.append(item.positions)
         faces.append(tri)
-        uv1.append(vertex_rows[:, 16:18] if normal_key is not None else None)
-        cutoff = material.alpha_cutoff if material is not None and \
-            material.alpha_mode == "MASK" else None
-        double = material.double_sided if material is not None else True
-        blend = material is not None and material.alpha_mode == "BLEND"
-        key = (texture_key, cutoff, double, normal_key, surface, blend)
+        uv1.append(normal_uv)
+        key = batch_key(material, texture_key, normal_key, surface)
         groups.setdefault(key, _Group(key)).slots.append(slot)
-    batches = []
-    for group in groups.values():
-        offsets = np.cumsum([0] + [len(rows[s]) for s in group.slots])
-        all_rows = np.concatenate([rows[s] for s in group.slots])
-        all_faces = np.concatenate([faces[s] + offsets[i] for i, s in enumerate(group.slots)])
-        group.order, batch_faces = morton_permutation(all_rows[:, :3], all_faces)
-        texture_key, cutoff, double, normal_key, surface, blend = group.key
-        emissive, emissive_key, occlusion_key, strength, surface_uv = surface
-
-        def image_of(key: tuple | None) -> tuple[Any, Any]:
-            return textures[key] if key is not None else (None, None)
-
-        image, sampler = (textures[texture_key] if texture_key is not None else (None, None))
-        normal_image, normal_sampler = (textures[normal_key[:2]] if normal_key is not None
-                                        else (None, None))
-        batches.append(Batch(all_rows[group.order].astype(np.float32),
-                             batch_faces.astype(np.uint32), image, sampler=sampler,
-                             alpha_cutoff=cutoff, double_sided=double,
-                             normal_texture=normal_image, normal_sampler=normal_sampler,
-                             normal_scale=normal_key[2] if normal_key is not None else 1.0,
-                             emissive=emissive, emissive_texture=image_of(emissive_key)[0],
-                             emissive_sampler=image_of(emissive_key)[1],
-                             occlusion_texture=image_of(occlusion_key)[0],
-                             occlusion_sampler=image_of(occlusion_key)[1],
-                             occlusion_strength=strength, surface_uv=surface_uv, blend=blend))
-    positions = np.concatenate([b.vertices[:, :3] for b in batches])
-    bounds = np.array([positions.min(axis=0), positions.max(axis=0)], dtype=np.float64)
+    del items
+    shared = [batch for mesh, group in instanced.items()
+              for batch in _instanced_batches(model, pose, mesh, group, materials, images,
+                                              textures)]
+    if not animated:  # the rows are all a static model's geometry now: drop the file's copy
+        model.release_geometry()
+    batches = [_batch(group, rows, world, faces, textures) for group in groups.values()]
+    batches += shared
+    del world
+    lo = np.min([b.world_positions(i).min(axis=0) for b in batches
+                 for i in range(b.instance_count)], axis=0)
+    hi = np.max([b.world_positions(i).max(axis=0) for b in batches
+                 for i in range(b.instance_count)], axis=0)
+    bounds = np.array([lo, hi], dtype=np.float64)
     if float(np.max(bounds[1] - bounds[0])) <= 0:
         raise doc.error("the model has zero size (all vertices at one point)")
-    animated = bool(model.animations)
     animation = GltfAnimation(model, list(groups.values()), faces, uv1) if animated else None
+    del faces
     meshes = {i.mesh for i in model.instances}
     scene = Scene(source=Path(path), batches=batches, bounds=bounds,
                   node_count=len(model.hierarchy.order), mesh_count=len(meshes),
@@ -226,28 +211,123 @@ def scene_from_gltf(model: GltfModel, clip: int | str | None = None,
     return scene
 
 
+def batch_key(material: Material | None, texture_key: tuple | None, normal_key: tuple | None,
+              surface: tuple) -> tuple:
+    """What primitives must share to be drawn in one call: the base-colour texture and
+    sampler, the alpha cutoff, sidedness, the normal texture, the surface maps and blending
+    (the base colour factor is in the vertex colour column, so it does not split a batch)."""
+    cutoff = material.alpha_cutoff if material is not None and \
+        material.alpha_mode == "MASK" else None
+    double = material.double_sided if material is not None else True
+    blend = material is not None and material.alpha_mode == "BLEND"
+    return (texture_key, cutoff, double, normal_key, surface, blend)
+
+
+def _instanced_meshes(model: GltfModel, pose, materials: list[Material]) -> dict[int, list]:
+    """The meshes of a static model drawn instanced, with the nodes that draw them: those
+    drawn by `INSTANCE_MIN_NODES` or more nodes (or whose copies would add
+    `INSTANCE_MIN_COPIED_VERTICES`), none skinned, without morph targets or alpha BLEND
+    materials (sorted per triangle). A node that mirrors the mesh is placed on the CPU
+    like any other (its winding turns over)."""
+    by_mesh: dict[int, list] = {}
+    for instance in model.instances:
+        by_mesh.setdefault(instance.mesh, []).append(instance)
+    out = {}
+    for mesh, instances in by_mesh.items():
+        entry = model.meshes[mesh]
+        if entry is None or len(entry[1]) or any(i.skin is not None for i in instances):
+            continue
+        if any(p.material is not None and materials[p.material].alpha_mode == "BLEND"
+               for p in entry[0]):
+            continue
+        kept = [i for i in instances if np.linalg.det(pose.world[i.node][:3, :3]) > 0]
+        copied = (len(kept) - 1) * sum(len(p.positions) for p in entry[0])
+        if len(kept) >= 2 and (len(kept) >= INSTANCE_MIN_NODES
+                               or copied >= INSTANCE_MIN_COPIED_VERTICES):
+            out[mesh] = kept
+    return out
+
+
+def _instanced_batches(model: GltfModel, pose, mesh: int, instances: list, materials,
+                       images: ImageDecoder, textures: dict) -> list[Batch]:
+    """One instanced batch per primitive of `mesh`: its rows in the mesh's space (in Morton
+    order) and the world matrix of every node in `instances`."""
+    matrices = np.stack([pose.world[i.node] for i in instances])
+    out = []
+    for item in model.world_primitives(pose, instances[:1], local=True):
+        lo, hi = item.positions.min(axis=0), item.positions.max(axis=0)
+        corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        # an affine map's largest coordinate over a box is at one of its corners
+        placed = np.einsum("kij,cj->kci", matrices, corners)[..., :3]
+        if not np.isfinite(placed).all() or np.abs(placed).max() > FLOAT32_MAX:
+            raise model.doc.error(f"mesh {mesh}'s instances have vertices beyond float32's "
+                                  "range (NaN, infinite or too large coordinates)")
+        material = materials[item.primitive.material] if item.primitive.material is not None \
+            else None
+        vertex_rows, tri, texture_key, normal_key, surface, _ = _rows(item, material, images,
+                                                                      textures, model.doc)
+        group = _Group(batch_key(material, texture_key, normal_key, surface), [0])
+        batch = _batch(group, [vertex_rows], [item.positions], [tri], textures)
+        batch.instances = matrices.astype(np.float32)
+        out.append(batch)
+    return out
+
+
+def _batch(group: _Group, rows: list, world: list, faces: list, textures: dict) -> Batch:
+    """The group's primitives merged into one batch, its triangles in Morton order; each
+    merged slot's rows are dropped from `rows` as they are used (bounded memory)."""
+    slots = group.slots
+    if len(slots) == 1:
+        positions, all_faces = world[slots[0]], faces[slots[0]]
+    else:
+        positions = np.concatenate([world[s] for s in slots])
+        offsets = np.cumsum([0] + [len(world[s]) for s in slots])
+        all_faces = np.concatenate([faces[s] + np.uint32(offsets[i])
+                                    for i, s in enumerate(slots)])
+    group.order, batch_faces = morton_permutation(positions, all_faces)
+    del positions, all_faces
+    vertices = np.concatenate([rows[s] for s in slots])[group.order] if len(slots) > 1 \
+        else rows[slots[0]][group.order]
+    for s in slots:
+        rows[s] = None
+    texture_key, cutoff, double, normal_key, surface, blend = group.key
+    emissive, emissive_key, occlusion_key, strength, surface_uv = surface
+
+    def image_of(key: tuple | None) -> tuple[Any, Any]:
+        return textures[key] if key is not None else (None, None)
+
+    image, sampler = image_of(texture_key)
+    normal_image, normal_sampler = image_of(normal_key[:2] if normal_key is not None else None)
+    return Batch(vertices, batch_faces, image, sampler=sampler,
+                 alpha_cutoff=cutoff, double_sided=double,
+                 normal_texture=normal_image, normal_sampler=normal_sampler,
+                 normal_scale=normal_key[2] if normal_key is not None else 1.0,
+                 emissive=emissive, emissive_texture=image_of(emissive_key)[0],
+                 emissive_sampler=image_of(emissive_key)[1],
+                 occlusion_texture=image_of(occlusion_key)[0],
+                 occlusion_sampler=image_of(occlusion_key)[1],
+                 occlusion_strength=strength, surface_uv=surface_uv, blend=blend)
+
+
 def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
           textures: dict, doc) -> tuple[np.ndarray, np.ndarray, tuple | None, tuple | None,
-                                        tuple]:
+                                        tuple, np.ndarray | None]:
+    """A primitive's float32 vertex rows, its uint32 triangles (winding fixed), its texture
+    keys and surface key, and the normal texture's float64 uv (None without one)."""
     prim = item.primitive
     positions = item.positions
-    faces = prim.triangles.copy()
+    faces = prim.triangles.astype(np.uint32)  # MAX_VERTICES keeps every index below 2^32
     if item.mirrored:  # a mirroring transform turns the winding inside out
         faces = faces[:, [0, 2, 1]]
     normals = item.normals
     if normals is None:
         normals = area_weighted_normals(positions, faces)
     else:
-        # Two-sided shading flips normals on back faces, so the winding must agree with the
-        # file's normals: rewind the faces that point against them.
-        tri = positions[faces]
-        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        against = np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)) < 0
-        faces[against] = faces[against][:, [0, 2, 1]]
+        wind_along_normals(positions, faces, normals)
     count = len(positions)
-    uv = np.zeros((count, 2))
-    colors = np.tile(DEFAULT_ALBEDO, (count, 1)) if material is None else np.tile(
-        material.base_color, (count, 1))
+    uv = None
+    colors = np.asarray(DEFAULT_ALBEDO if material is None else material.base_color)
     if prim.colors is not None:
         colors = prim.colors if material is None else colors * prim.colors
     texture_key = None
@@ -269,6 +349,7 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         if texture_key not in textures:
             textures[texture_key] = (images.rgba(base.image), base.sampler)
     normal_key = None
+    uv1 = None
     ref = material.normal_texture if material is not None else None
     width = FLOATS_PER_VERTEX
     if ref is not None:
@@ -282,16 +363,20 @@ def _rows(item: WorldPrimitive, material: Material | None, images: ImageDecoder,
         else:
             doc.warn(f"a normal texture reads TEXCOORD_{ref.texcoord}, which its primitive "
                      "lacks (drawn with the vertex normals)")
-    out = np.empty((count, width), dtype=np.float64)
-    out[:, 0:3], out[:, 3:6], out[:, 6:8], out[:, 8:12] = positions, normals, uv, colors
+    # float32 from the start: each column is rounded once, as the float64 rows were when
+    # they were converted at the end
+    out = np.empty((count, width), dtype=np.float32)
+    out[:, 0:3], out[:, 3:6], out[:, 8:12] = positions, normals, colors
+    out[:, 6:8] = 0.0 if uv is None else uv
     if normal_key is not None:
+        assert uv1 is not None
         tangents = item.tangents
         if tangents is None:
             tangents = generated_tangents(positions, normals, uv1, faces)
         out[:, 12:16], out[:, 16:18] = tangents, uv1
     surface = _surface_key(material, uv_ref, ref if normal_key is not None else None, images,
                            textures, doc)
-    return out, faces, texture_key, normal_key, surface
+    return out, faces, texture_key, normal_key, surface, uv1
 
 
 def _uv_of(ref) -> tuple:
