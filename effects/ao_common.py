@@ -18,7 +18,7 @@ from typing import Any
 import moderngl
 import numpy as np
 
-from kurv.engine.params import param
+from kurv.engine.params import Applies, param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.resources import TextureDesc
 
@@ -43,13 +43,14 @@ def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
     return scaled_like(AO_TEXTURE, frame, gbuffer["zbuffer"])
 
 
-def radius_param() -> Any:
+def radius_param(applies: Applies | None = None) -> Any:
     """An AO effect's own ``radius``: unset (0) by default, so the frame-level ``radius``
     (effects/frame_settings.py) applies; a positive value, in world units, wins over it. One
     meaning for every effect and for the ray-traced reference."""
-    return param(FRAME_RADIUS, 0.0, None, unit="world units",
+    return param(FRAME_RADIUS, 0.0, None, unit="world units", applies=applies,
                  doc="AO radius of this effect: surfaces farther than this from the shaded point "
-                 "do not occlude; 0 (the default) uses the frame's radius")
+                 "do not occlude; 0 (the default) uses the frame-level radius (--radius, the "
+                 "scene file's radius)")
 
 
 def accumulate_param() -> Any:
@@ -92,10 +93,10 @@ def power_param() -> Any:
                  doc="Contrast: A becomes 1 - (1 - A)^power (1 keeps the estimator)")
 
 
-def blur_param(default: bool = False) -> Any:
+def blur_param(default: bool = False, applies: Applies | None = None) -> Any:
     """Every AO effect's ``blur`` switch (the frame recipe, effects/recipe.py, adds the blur)."""
     return param(
-        default,
+        default, applies=applies,
         doc="Follow with the shared depth-aware blur (blur_h, blur_v); off gives the raw "
         "estimator the paper compares against",
     )

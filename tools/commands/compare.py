@@ -23,6 +23,7 @@ from kurv.tools.options import (
     add_set_option,
     add_size_option,
     parse_frame_options,
+    scene_argument,
 )
 from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
@@ -91,6 +92,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compare, print the table, write what was asked for."""
+    for text in args.scenes or []:  # every scene's path, before the heavy imports
+        scene_argument(text)
     radii = args.radii or [None]
     for radius in radii:
         if radius is not None and not (math.isfinite(radius) and radius > 0):

@@ -9,15 +9,20 @@ from pathlib import Path
 from typing import Any
 
 from kurv.effects import pipeline
-from kurv.engine.errors import KurvError, named_as, say, working_on
+from kurv.engine.errors import MAX_QUOTED_CHARS, KurvError, named_as, printable, say, working_on
 from kurv.engine.reference import DEFAULT_SPP
-from kurv.tools.options import add_frame_options, default_scene, parse_frame_options
+from kurv.tools.options import (
+    TURNTABLE_SECONDS,
+    add_frame_options,
+    default_scene,
+    parse_frame_options,
+)
 
 DEFAULT_OUT_DIR = Path("kurv-out")
 MAX_FRAMES = 10_000
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 MAX_TURNTABLE = 3600  # views of --turntable (one every 0.1 degree)
-TURNTABLE_SECONDS = 6  # one turn of a turntable GIF
+MOVIE_SUFFIXES = (".gif", ".mp4")  # -o NAME.gif or NAME.mp4: one file holds every frame
 # The API's names of what the command line's options give (errors name the option).
 OPTION_NAMES = {"spp": "--reference-spp", "reference_radius": "--reference-radius",
                 "size": "--size"}
@@ -30,16 +35,20 @@ def exportable_buffers() -> list[str]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of `kurv render`."""
+    from kurv.engine.scene.formats import supported_suffixes
+
     p.description = (
-        "Render scene files (.toml) or model files (.glb, .gltf, .obj, .ply) "
-        "headless. With no scene, renders the bundled default scene (the Stanford dragon with "
-        f"curvature AO) into ./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered."
+        "Render scene files (.toml) or model files ("
+        + ", ".join(sorted(supported_suffixes())) + ") headless. With no scene, renders the "
+        "bundled default scene (the Stanford dragon with curvature AO) into "
+        f"./{DEFAULT_OUT_DIR}/. Exit status 0 only if every scene rendered."
     )
     p.add_argument("scenes", nargs="*", metavar="SCENE",
                    help="scene files or model files (default: the bundled dragon scene)")
     p.add_argument("-o", "--output", metavar="PATH",
-                   help="output PNG (one scene) or folder (any number of scenes); default: the "
-                   f"scene's 'output' key, else ./{DEFAULT_OUT_DIR}/NAME.png")
+                   help="output PNG (one scene) or folder (any number of scenes), or with "
+                   "--turntable and --frames NAME.gif or NAME.mp4; default: the scene's 'output' "
+                   f"key, else ./{DEFAULT_OUT_DIR}/NAME.png")
     add_frame_options(p)
     p.add_argument(
         "--aov", metavar="NAME=PATH.npy", action="append", default=[],
@@ -49,15 +58,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--turntable", type=int, metavar="N",
                    help="render N views one turn around the model (about the camera's up axis "
                    f"through its target) into the folder -o names (default ./{DEFAULT_OUT_DIR}/)"
-                   f" as NAME_0000.png, ..., or into -o NAME.gif (one turn in "
-                   f"{TURNTABLE_SECONDS} s)")
+                   f" as NAME_0000.png, ..., or into -o NAME.gif or NAME.mp4 (one turn in "
+                   f"{TURNTABLE_SECONDS} s; MP4 needs the video extra)")
     p.add_argument("--time", type=float, metavar="T",
                    help="pose an animated glTF model at T seconds of its clip (the scene's "
                    "[animation] clip, else the first); default: the scene's [animation] time, "
                    "else the rest pose")
     p.add_argument("--frames", type=int, metavar="N",
                    help=f"render N frames of the animation (1 to {MAX_FRAMES}) into the folder "
-                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif")
+                   "-o names, as NAME_0000.png, NAME_0001.png, ..., or into -o NAME.gif or "
+                   "NAME.mp4 (the video extra)")
     p.add_argument("--fps", type=float, default=24.0, metavar="F",
                    help="frames per second of --frames (default 24): frame i is at "
                    "time + speed * i / F; --aov motion runs from the frame 1 / F earlier")
@@ -118,25 +128,27 @@ def run(args: argparse.Namespace) -> int:
     aovs = _parse_aovs(args.aov, several)
     timing = _parse_timing(args)
     turntable = _parse_turntable(args, several)
-
-    from rich.progress import Progress
+    if not _any_scene_there(paths):  # said before GL, trimesh and the models are imported
+        return 2
 
     from kurv.tools.api import Session  # GL once the arguments are fine
+    from kurv.tools.progress import progress_bar, shows_progress
 
     failures = 0
-    with Session() as session, Progress(transient=True, disable=not several) as progress:
+    inner = shows_progress() and not several  # one bar at a time: the scenes', or the views'
+    with Session() as session, progress_bar("scenes", len(paths),
+                                            enabled=several and shows_progress()) as advance:
         session.set(time=timing.time, **options.session_args())
-        task = progress.add_task("rendering", total=len(paths))
         for path in paths:
             try:
                 with working_on(path), named_as(OPTION_NAMES):
                     session.open(path)
                     if turntable is not None:
                         _warn_if_the_camera_sees_nothing(session)
-                        written = _render_turntable(session, args.output, turntable)
+                        written = _render_turntable(session, args.output, turntable, inner)
                     elif timing.frames is not None:
                         _warn_if_the_camera_sees_nothing(session)
-                        written = _render_frames(session, args.output, timing)
+                        written = _render_frames(session, args.output, timing, inner)
                     else:  # warns from the frame's depth buffer, which knows exactly
                         if any(a.name == "motion" for a in aovs):
                             session.previous_frame(args.fps)  # what the motion runs from
@@ -148,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
             except KurvError as err:
                 failures += 1
                 say(f"kurv: {err}", stderr=True)
-            progress.advance(task)
+            advance()
     if several and failures:
         say(f"kurv: {failures} of {len(paths)} scenes failed", stderr=True)
     return 2 if failures else 0
@@ -164,6 +176,26 @@ def _check_file_names(args: argparse.Namespace) -> None:
                             f"{Path(text).suffix} file; drop the '/' (or name a folder)", option)
 
 
+def _any_scene_there(paths: list[Path]) -> bool:
+    """Whether any of `paths` may render; when none can (each missing or of an unknown kind),
+    each has had its one line. Light: the paths are checked before the renderer is imported."""
+    from kurv.engine.scene.formats import check_scene_path
+
+    problems = []
+    for path in paths:
+        try:
+            check_scene_path(path)
+        except KurvError as err:
+            problems.append(err)
+    if len(problems) < len(paths):
+        return True  # the render loop reports the bad ones in their turn
+    for problem in problems:
+        say(f"kurv: {problem}", stderr=True)
+    if len(paths) > 1:
+        say(f"kurv: {len(paths)} of {len(paths)} scenes failed", stderr=True)
+    return False
+
+
 def _sees_model(session) -> bool:
     """Whether the camera may see any of the model's bounding box (a test before rendering)."""
     offscreen = session.offscreen
@@ -175,6 +207,26 @@ def _warn_if_the_camera_sees_nothing(session) -> None:
     """One warning line when the model's box lies wholly outside the view (an empty picture)."""
     if not _sees_model(session):
         say(f"kurv: warning: {_empty_picture(session)}", stderr=True)
+
+
+def _blended_in_view(session) -> bool:
+    """Whether a vertex of the model's alpha BLEND surfaces projects into the picture: they are
+    drawn after the G-buffer, so the depth buffer (0 where no opaque surface was drawn) does not
+    see them (a model of glass alone covers pixels with an empty depth buffer)."""
+    import numpy as np
+
+    offscreen = session.offscreen
+    blended = [b.vertices[:, :3] for b in offscreen.model.batches if b.blend]
+    if not blended:
+        return False
+    w, h = offscreen.size
+    camera = offscreen.camera
+    points = np.concatenate(blended).astype(np.float64)
+    with np.errstate(all="ignore"):
+        clip = (np.c_[points, np.ones(len(points))]
+                @ (camera.projection64(w / h) @ camera.view_matrix64()).T)
+    inside = (clip[:, 3] > 0) & np.all(np.abs(clip[:, :3]) <= clip[:, 3:4], axis=1)
+    return bool(inside.any())
 
 
 def _empty_picture(session) -> KurvError:
@@ -220,30 +272,58 @@ def _parse_timing(args: argparse.Namespace) -> _Timing:
             raise KurvError(f"{fps!r} is out of range (more than 0, up to 1000)", "--fps")
         if not args.output or Path(args.output).suffix.lower() == ".png":
             raise KurvError("a frame sequence needs -o FOLDER (it writes NAME_0000.png, ...) "
-                            "or -o NAME.gif", "--frames")
+                            "or -o NAME.gif or NAME.mp4", "--frames")
         if args.aov:
             raise KurvError("--aov cannot be combined with --frames", "--frames")
+        _check_movie(Path(args.output))
     return _Timing(time, frames, fps)
 
 
-def _render_frames(session, output: str | None, timing: _Timing) -> list[tuple[Path, str]]:
+def _check_movie(out: Path) -> None:
+    """-o NAME.mp4 without the video extra: refused before anything renders."""
+    if out.suffix.lower() == ".mp4":
+        from kurv.engine.output import video_problem
+
+        problem = video_problem()
+        if problem:
+            raise KurvError(problem, "-o")
+
+
+def _render_frames(session, output: str | None, timing: _Timing,
+                   progress: bool) -> list[tuple[Path, str]]:
     """A numbered sequence: frame i at time + speed * i / fps of the scene's clip."""
     assert output is not None and timing.frames is not None  # _parse_timing checked both
     return _write_shots(session.animation_shots(timing.frames, timing.fps), Path(output),
-                        session.scene.name, f"{timing.frames} frames", 1000 / timing.fps)
+                        session.scene.name, timing.frames, "frames", 1000 / timing.fps,
+                        progress)
 
 
-def _write_shots(shots, out: Path, name: str, count: str,
-                 frame_ms: float) -> list[tuple[Path, str]]:
-    """Shots as one animated GIF at `out` (every frame first: the file appears complete or not
-    at all), or as NAME_0000.png, ... in the folder `out`; what was written, with a note."""
-    from kurv.engine.output import write_gif, write_png
+def _write_shots(shots, out: Path, name: str, count: int, unit: str, frame_ms: float,
+                 progress: bool) -> list[tuple[Path, str]]:
+    """Shots as one animated GIF or MP4 at `out`, or as NAME_0000.png, ... in the folder
+    `out`, each written as it is rendered (memory holds a frame or two, whatever the count; a GIF
+    or MP4 appears complete or not at all); a progress bar when `progress`. What was written,
+    with a note."""
+    from kurv.engine.output import write_gif, write_mp4, write_png
+    from kurv.tools.progress import tracked
 
-    if out.suffix.lower() == ".gif":
-        frames = list(shots)
+    shots = tracked(shots, f"{printable(name, MAX_QUOTED_CHARS)}: {unit}", count, enabled=progress)
+    first: list = []  # the first shot, for the note (its camera, effect and radius)
+
+    def images():
+        for shot in shots:
+            if not first:
+                first.append(shot)
+            yield shot.image.array
+
+    suffix = out.suffix.lower()
+    if suffix in MOVIE_SUFFIXES:
         _make_folders([out])
-        write_gif(out, [s.image.array for s in frames], frame_ms)
-        return [(out, f"{count}, {frames[0].describe()}")]
+        if suffix == ".gif":
+            write_gif(out, images(), frame_ms)
+        else:
+            write_mp4(out, images(), 1000 / frame_ms)
+        return [(out, f"{count} {unit}, {first[0].describe()}")]
     written = []
     for i, shot in enumerate(shots):
         target = out / f"{name}_{i:04d}.png"
@@ -267,18 +347,21 @@ def _parse_turntable(args: argparse.Namespace, several: bool) -> int | None:
     out = Path(args.output) if args.output else None
     if out is not None and out.suffix.lower() == ".png":
         raise KurvError("a turntable writes several images: give -o FOLDER (NAME_0000.png, "
-                        "...) or -o NAME.gif", "--turntable")
-    if out is not None and out.suffix.lower() == ".gif" and several:
-        raise KurvError("one animated GIF holds one scene: give a folder when rendering "
-                        "several scenes", "-o")
+                        "...) or -o NAME.gif or NAME.mp4", "--turntable")
+    if out is not None and out.suffix.lower() in MOVIE_SUFFIXES and several:
+        raise KurvError(f"one {out.suffix.lower()[1:].upper()} holds one scene: give a folder "
+                        "when rendering several scenes", "-o")
+    if out is not None:
+        _check_movie(out)
     return views
 
 
-def _render_turntable(session, output: str | None, views: int) -> list[tuple[Path, str]]:
-    """N views around the model: NAME_0000.png ... in a folder, or one animated GIF."""
+def _render_turntable(session, output: str | None, views: int,
+                      progress: bool) -> list[tuple[Path, str]]:
+    """N views around the model: NAME_0000.png ... in a folder, or one animated GIF or MP4."""
     out = Path(output) if output else DEFAULT_OUT_DIR
-    return _write_shots(session.turntable_shots(views), out, session.scene.name,
-                        f"{views} views", TURNTABLE_SECONDS * 1000 / views)
+    return _write_shots(session.turntable_shots(views), out, session.scene.name, views,
+                        "views", TURNTABLE_SECONDS * 1000 / views, progress)
 
 
 def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
@@ -288,7 +371,7 @@ def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
     scene = session.scene
     names = list(dict.fromkeys(a.name for a in aovs))
     shot = session.shot(*names, *([] if "depth" in names else ["depth"]), **reference)
-    if not shot.arrays["depth"].any():  # linear depth, 0 where no surface was drawn
+    if not shot.arrays["depth"].any() and not _blended_in_view(session):
         say(f"kurv: warning: {_empty_picture(session)}", stderr=True)
     image = shot.image.array
     if legend:
