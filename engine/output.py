@@ -37,7 +37,6 @@ from kurv.engine.errors import KurvError, say
 
 ENDING_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
                        if hasattr(signal, name))
-PROC_FD = Path("/proc/self/fd")  # Linux: a path through an open folder handle
 _DIRECTORY = getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_CLOEXEC", 0)
 _KINDS = ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
           (stat.S_ISFIFO, "a named pipe (FIFO)"), (stat.S_ISCHR, "a device"),
@@ -110,8 +109,9 @@ class _Pending:
     def tmp(self) -> Path:
         """Where the writer writes: the temporary file, through the folder handle."""
         assert self.name is not None
-        if PROC_FD.is_dir():
-            return PROC_FD / str(self.dir_fd) / self.name
+        folder = Path(f"/proc/{os.getpid()}/fd")  # not /proc/self: a child (ffmpeg) opens it
+        if folder.is_dir():
+            return folder / str(self.dir_fd) / self.name
         return self.path.parent / self.name
 
     def commit(self) -> None:
