@@ -6,10 +6,10 @@ A missing destination folder is made (`make_folder` tells whether it had to be).
 
 * **One folder handle.** The destination folder is opened once; the target is checked, the
   temporary file made and renamed through that handle (``dir_fd``; the writer gets a
-  ``/proc/self/fd`` path into it), so a folder swapped for a symbolic link meanwhile cannot send
-  the file elsewhere. With `within` (a scene file's ``output``), the folders below `within` are
-  opened one by one without following symbolic links: the file lands inside `within` or not at
-  all.
+  ``/proc/PID/fd`` path into it, which a child process such as ffmpeg can open too), so a
+  folder swapped for a symbolic link meanwhile cannot send the file elsewhere. With `within`
+  (a scene file's ``output``), the folders below `within` are opened one by one without
+  following symbolic links: the file lands inside `within` or not at all.
 * **Only regular files are replaced.** A FIFO, a device, a socket, a folder or a symbolic link
   at the target is refused (writing to a FIFO would block, to a device would write the device);
   replacing a read-only file is done, and said in one warning line. A path ending with ``/``
