@@ -14,12 +14,14 @@ value inside a message, cut shorter.
 from __future__ import annotations
 
 import contextlib
+import sys
 import unicodedata
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 MAX_LINE_CHARS = 400  # an error line is cut to this many characters (its length is said)
 MAX_QUOTED_CHARS = 80  # a quoted value inside a message is cut to this many
+MAX_OUTPUT_CHARS = 8192  # a line of normal output (``wrote PATH``): a path of PATH_MAX and more
 
 
 def escape_controls(text: str) -> str:
@@ -59,6 +61,14 @@ def printable(text: str, limit: int) -> str:
     if len(text) <= limit and len(escaped) <= limit:
         return escaped
     return f"{escaped[:max(limit - 24, 8)]}... ({len(text)} characters)"
+
+
+def say(line: object, *, stderr: bool = False) -> None:
+    """Print one line of kurv's output through `printable`: whatever it holds (a file name
+    from anywhere, a scene's name) prints as one line and cannot drive the terminal. Every
+    line kurv prints goes through here, or is a `KurvError`'s (printable already), or is rich
+    markup built with tools/printing.py `markup`."""
+    print(printable(str(line), MAX_OUTPUT_CHARS), file=sys.stderr if stderr else sys.stdout)
 
 
 def quote(value: object, limit: int = MAX_QUOTED_CHARS) -> str:
@@ -111,6 +121,35 @@ def working_on(source: str | Path) -> Iterator[None]:
         if not isinstance(err, KurvError) and source_of(err) is None:
             err.kurv_source = str(source)  # type: ignore[attr-defined]
         raise
+
+
+@contextlib.contextmanager
+def named_as(names: Mapping[str, str]) -> Iterator[None]:
+    """A KurvError escaping this block whose source is a key of `names` names its value
+    instead: the API's keyword (``spp``) as the command-line option that gave it (``--spp``)."""
+    try:
+        yield
+    except KurvError as err:
+        if err.source is not None and err.source in names:
+            err.source = names[err.source]
+        raise
+
+
+def not_a_file(path: str | Path) -> str | None:
+    """Why `path` is not a file to read, in words (``not found``, ``is a folder``, ``is a named
+    pipe (FIFO)``, ...), or None for a regular file (a symbolic link to one included)."""
+    import stat
+
+    try:
+        mode = Path(path).stat().st_mode
+    except (OSError, ValueError):  # missing, a name the system refuses (too long, a NUL byte)
+        return "not found"
+    if stat.S_ISREG(mode):
+        return None
+    kinds = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a named pipe (FIFO)"),
+             (stat.S_ISCHR, "a device"), (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
+    return "is " + next((kind for test, kind in kinds if test(mode)), "not a regular file") \
+        + ", not a file"
 
 
 def source_of(err: BaseException) -> str | None:

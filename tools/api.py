@@ -10,7 +10,10 @@ parameters and the camera, render images and numpy arrays, profile and compare.
         image.save("bunny.png")
 
 A `Session` owns one `OffscreenRenderer` and with it every GL object (its own headless
-context included); ``with`` or `close()` frees them. Its layers are those of the command line,
+context included); ``with`` or `close()` frees them (a session dropped without it is freed
+by its finalizer, with a ResourceWarning). A session belongs to the thread that made it, and a
+GL error inside any call is a `KurvError` after which it can be used again
+(tools/session_guard.py). Its layers are those of the command line,
 applied over the scene file in the same order and checked by the same code: ``--set`` texts
 (`overrides`), then parameter values (`params`), then the frame settings (`size`, `effect`,
 `radius`, `view`), with the camera (`camera`, `orbit`, `camera_from_file`) over the scene's
@@ -27,9 +30,9 @@ tools/commands/profile.py, tools/commands/compare.py parse their options and cal
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import io
-import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,10 +43,11 @@ import numpy as np
 from kurv.effects import ao_effect_names, default_config, pipeline
 from kurv.effects.frame_settings import AUTO_RADIUS, ao_radius, radius_warning
 from kurv.engine.config import SETTINGS, FrameConfig, parse_size
-from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.errors import KurvError, ParamError, named_as, say
 from kurv.engine.params import Override, to_dict
 from kurv.engine.scene.camera import Camera
 from kurv.tools.options import TURNTABLE_SECONDS, default_scene, parse_override
+from kurv.tools.session_guard import ThreadBinding, finalize, guarded, guarded_iter
 
 REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not a GL buffer
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
@@ -52,7 +56,7 @@ CLIP_FIT_POINTS = 5_000  # vertices of each
 
 
 def _stderr(line: str) -> None:
-    print(f"kurv: {line}", file=sys.stderr)
+    say(f"kurv: {line}", stderr=True)
 
 
 @dataclass(frozen=True)
@@ -199,6 +203,10 @@ class Session:
         self._scene: Any = None  # the SceneFile as read
         self._offscreen: Any = None
         self._closed = False
+        self._thread = ThreadBinding()  # tools/session_guard.py: every call checks it
+
+    def __del__(self) -> None:
+        finalize(self)  # an unclosed session: released, with a ResourceWarning
 
     # -- ownership ---------------------------------------------------------------------------
 
@@ -208,6 +216,7 @@ class Session:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @guarded
     def close(self) -> None:
         """Free every GL object of this session (and its context). Idempotent; a closed
         session renders no more."""
@@ -222,6 +231,7 @@ class Session:
         return self._closed
 
     @property
+    @guarded
     def offscreen(self) -> Any:
         """The `OffscreenRenderer` (made on first use: a headless EGL context)."""
         if self._closed:
@@ -234,6 +244,7 @@ class Session:
 
     # -- what to render ----------------------------------------------------------------------
 
+    @guarded
     def open(self, scene: str | Path | None = None) -> Session:
         """Show a scene file (``.toml``) or a model file (fitted camera); None: the bundled
         default scene. The session's settings, parameters and camera stay on top."""
@@ -247,6 +258,7 @@ class Session:
             self.report(f"warning: {KurvError(warning, loaded.model)}")  # escaped, cut
         return self
 
+    @guarded
     def set(self, *, size: tuple[int, int] | str | None = None, effect: str | None = None,
             radius: float | str | None = None, view: str | None = None,
             ao_resolution: str | None = None,
@@ -298,23 +310,27 @@ class Session:
     # -- state -------------------------------------------------------------------------------
 
     @property
+    @guarded
     def scene(self) -> Any:
         """The scene as it is rendered: the file with the session's layers (a SceneFile)."""
         return self._effective(self._require())
 
     @property
+    @guarded
     def config(self) -> FrameConfig:
         """The frame configuration the next frame renders with."""
         self._require()
         return self.offscreen.config
 
     @property
+    @guarded
     def camera(self) -> Camera:
         """The camera of the next frame."""
         self._require()
         return self.offscreen.camera
 
     @property
+    @guarded
     def radius(self) -> float:
         """The AO radius the next frame's effect runs with, world units."""
         self._require()
@@ -322,6 +338,7 @@ class Session:
 
     # -- rendering ---------------------------------------------------------------------------
 
+    @guarded
     def render(self, aov: str | None = None, **reference: Any) -> Image | np.ndarray:
         """The image (no `aov`), or buffer `aov` as a float32 array: depth, normal, albedo,
         curvature, ao_raw, ao (exported arrays, docs/architecture.md) or reference (the
@@ -330,6 +347,7 @@ class Session:
             return self.shot().image
         return self.shot(aov, **reference).arrays[aov]
 
+    @guarded
     def shot(self, *aovs: str, spp: int | None = None, reference_radius: float | None = None,
              workers: int | None = None, progress: bool = False,
              camera: Camera | None = None) -> Shot:
@@ -347,22 +365,31 @@ class Session:
         self._require()
         self._check_running([self.offscreen.config.settings.effect])
         offscreen = self.offscreen
+        settings = None
+        if REFERENCE in aovs:  # checked before anything renders: its rays and memory too
+            from kurv.engine.reference.budget import check_memory, check_rays
+            from kurv.tools.reference import reference_radius as reference_ray_length
+
+            with named_as({"radius": "reference_radius"}):
+                settings = ReferenceSettings(reference_ray_length(offscreen, reference_radius),
+                                             DEFAULT_SPP if spp is None else spp)
+                settings.check()
+            check_rays(offscreen.size, settings.spp, workers=workers)
+            with self._size_named():
+                check_memory(offscreen.size, source="size")
         if camera is not None:
             offscreen.camera = camera
         result = offscreen.render(exports=[a for a in aovs if a != REFERENCE])
-        if REFERENCE in aovs:
-            from kurv.tools.reference import reference_radius as reference_ray_length
+        if settings is not None:
             from kurv.tools.reference import trace_reference
 
-            settings = ReferenceSettings(
-                reference_ray_length(offscreen, reference_radius), spp or DEFAULT_SPP)
-            settings.check()
             result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
                                                        progress=progress).ao
         effect = offscreen.config.settings.effect
         return Shot(Image(result.image, effect, self.radius), result.arrays, offscreen.camera,
                      offscreen.config.settings.effect, self.radius, self._radius_from())
 
+    @guarded
     def previous_frame(self, fps: float = 24.0) -> None:
         """Render (and drop) the frame 1 / `fps` seconds before the current pose, from the
         same camera, so that the next shot's ``motion`` buffer holds an animated model's motion
@@ -383,12 +410,14 @@ class Session:
         finally:
             model.set_pose(clip, time)
 
+    @guarded
     def turntable(self, views: int) -> Frames:
         """`views` images around the model, one turn about the up axis (`turntable_shots`);
         a notebook shows them as an animated GIF."""
         return Frames([shot.image for shot in self.turntable_shots(views)],
                       TURNTABLE_SECONDS * 1000 / views)
 
+    @guarded_iter
     def turntable_shots(self, views: int) -> Iterator[Shot]:
         """`views` frames around the model, each rendered when it is taken: the camera turns
         about its up axis through its target in equal steps, starting where it is, at one
@@ -417,11 +446,13 @@ class Session:
         finally:
             offscreen.camera = start
 
+    @guarded
     def animation(self, frames: int, fps: float = 24.0) -> Frames:
         """`frames` images of an animated glTF model's clip (`animation_shots`); a notebook
         shows them as an animated GIF."""
         return Frames([shot.image for shot in self.animation_shots(frames, fps)], 1000 / fps)
 
+    @guarded_iter
     def animation_shots(self, frames: int, fps: float = 24.0) -> Iterator[Shot]:
         """`frames` frames of the clip, each rendered when it is taken: frame i at time + speed
         x i / `fps` (the scene's ``[animation]`` clip, time and speed, or the session's time),
@@ -466,6 +497,7 @@ class Session:
 
     # -- measuring ---------------------------------------------------------------------------
 
+    @guarded
     def profile(self, effects: str | Sequence[str] | None = None, **options: Any) -> Profile:
         """Time each AO effect (or variant, e.g. ``"hbao[4x4]"``) as ``kurv profile`` does;
         `options`: frames, warmup, timer, baseline. The report is its JSON document."""
@@ -474,6 +506,7 @@ class Session:
         run = self.profile_run(_variants(effects, "profile"), **options)
         return Profile(summarise(run), run)
 
+    @guarded
     def profile_run(self, variants: list[Any], *, frames: int | None = None,
                     warmup: int | None = None, timer: str = "auto", baseline: str = "ssao",
                     progress: bool = False) -> Any:
@@ -483,15 +516,13 @@ class Session:
             DEFAULT_FRAMES,
             DEFAULT_WARMUP,
             TIMER_MODES,
+            check_frame_counts,
             profile_scene,
         )
 
         frames = DEFAULT_FRAMES if frames is None else frames
         warmup = DEFAULT_WARMUP if warmup is None else warmup
-        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
-            raise KurvError("must be at least 1", "frames")
-        if isinstance(warmup, bool) or not isinstance(warmup, int) or warmup < 0:
-            raise KurvError("must be 0 or more", "warmup")
+        check_frame_counts(frames, warmup)
         if timer not in TIMER_MODES:
             raise KurvError(f"'{timer}' is not one of {', '.join(TIMER_MODES)}", "timer")
         scene = self._effective(self._require())
@@ -504,6 +535,7 @@ class Session:
         finally:
             self._configure(self._scene, warn=False)  # the next frames are the session's
 
+    @guarded
     def compare(self, effects: str | Sequence[str] | None = None, *,
                 radius: float | None = None, **options: Any) -> Any:
         """Score AO effects against the ray-traced reference as ``kurv compare`` does; every
@@ -512,6 +544,7 @@ class Session:
         `images`, `to_json()`."""
         return self.compare_variants(_variants(effects, "compare"), radius=radius, **options)
 
+    @guarded
     def compare_variants(self, variants: list[Any], *, radius: float | None = None,
                          **options: Any) -> Any:
         """`compare` for parsed variants (tools/variants.py)."""
@@ -521,11 +554,13 @@ class Session:
         self._check_running([v.effect for v in variants], "compared")
         options.setdefault("progress", False)
         try:
-            return compare(self.offscreen, scene, variants, radius=radius,
-                           overrides=self._values(), **options)
+            with self._size_named():
+                return compare(self.offscreen, scene, variants, radius=radius,
+                               overrides=self._values(), **options)
         finally:
             self._configure(self._scene, warn=False)
 
+    @guarded
     def compare_motion(self, variants: list[Any], sequence: Any, *,
                        radius: float | None = None, **options: Any) -> Any:
         """Score parsed variants in motion (``kurv compare --motion``; tools/motion_compare.py):
@@ -536,8 +571,10 @@ class Session:
         self._check_running([v.effect for v in variants], "compared")
         options.setdefault("progress", False)
         try:
-            return compare_motion(self.offscreen, scene, variants, sequence, radius=radius,
-                                  overrides=self._values(), **options)
+            with self._size_named():
+                return compare_motion(self.offscreen, scene, variants, sequence,
+                                      radius=radius, overrides=self._values(),
+                                      **options)
         finally:
             self._configure(self._scene, warn=False)
 
@@ -575,15 +612,31 @@ class Session:
         settings = [o for _, o in self._layer if o.owner == SETTINGS]
         return scene.with_config(scene.config.with_layer(settings))
 
+    @contextlib.contextmanager
+    def _size_named(self, scene: Any = None) -> Iterator[None]:
+        """A size refused (a frame or a reference too large: FrameSizeError, or a ParamError
+        of source ``size``) names ``size`` when the session set it, else the scene file."""
+        from kurv.engine.render.limits import FrameSizeError
+
+        try:
+            yield
+        except (FrameSizeError, ParamError) as err:
+            if not isinstance(err, FrameSizeError) and err.source != "size":
+                raise
+            sized = any(o.owner == SETTINGS and o.name == "size" for _, o in self._layer)
+            source = "size" if sized else (scene or self._scene).source
+            raise ParamError(err.message, source) from None
+
     def _configure(self, scene: Any, warn: bool = True) -> None:
         """Configure the renderer for `scene` with every layer (raises before changing it)."""
         effective = self._effective(scene)
-        self.offscreen.configure(effective, overrides=self._values(),
-                                 time=self._time)
+        with self._size_named(scene):
+            self.offscreen.configure(effective, overrides=self._values(),
+                                     time=self._time)
         radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
         warning = radius_warning(radius, self.offscreen.model.rest_radius)
         if warning and warn:
-            self.report(f"warning: {effective.source}: {warning}")
+            self.report(f"warning: {KurvError(warning, effective.source)}")  # escaped, cut
         if warn:
             for note in self._inapplicable_notes():
                 self.report(note)

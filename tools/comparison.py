@@ -16,25 +16,26 @@ estimator, since the blur is off unless ``--set`` or the variant turns it on.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from rich.markup import escape
 from rich.table import Table
 
 from kurv.effects import NO_AO, registry
 from kurv.engine.config import SETTINGS
-from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.errors import KurvError, ParamError, say
 from kurv.engine.params import Override
+from kurv.engine.reference import MAX_TEMPORAL_VIEWS
+from kurv.engine.reference.budget import check_memory, check_rays
 from kurv.engine.reference.metrics import evaluate
 from kurv.engine.reference.reference_ao import DEFAULT_SPP, ReferenceAO, ReferenceSettings
 from kurv.engine.reference.regions import REGIONS, classify
 from kurv.engine.reference.temporal import orbit_cameras, temporal_error
 from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.scene_file import SceneFile
+from kurv.tools.printing import markup
 from kurv.tools.reference import reference_radius, trace_reference
 from kurv.tools.variants import Variant, blur_default
 
@@ -106,9 +107,17 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
     radius = reference_radius(offscreen, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
-    if orbit < 0 or orbit == 1:
-        raise KurvError(f"the temporal error needs at least 2 views, not {orbit}",
-                        "--temporal")
+    if isinstance(orbit, bool) or not isinstance(orbit, int) or orbit < 0 or orbit == 1:
+        raise KurvError(f"the temporal error needs at least 2 views, not {orbit!r}", "orbit")
+    if orbit > MAX_TEMPORAL_VIEWS:
+        raise KurvError(f"{orbit} views are more than the {MAX_TEMPORAL_VIEWS} the temporal "
+                        "error takes (MAX_TEMPORAL_VIEWS; each view traces and keeps its own "
+                        "reference)", "orbit")
+    view_count = max(orbit, 1)
+    check_rays(offscreen.size, spp, view_count, workers)  # before anything renders or traces
+    # Kept per view besides the reference: each variant's A, the labels, the scored mask and
+    # the depth read back.
+    check_memory(offscreen.size, view_count, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
     base = offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
     assert offscreen.camera is not None  # configured above
@@ -118,7 +127,7 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         [*runs[v.name], Override(SETTINGS, "effect", v.effect),
          *Override.each(SETTINGS, dict(v.settings))]), offscreen.camera, scene.source)
         for v in variants}
-    cameras = orbit_cameras(offscreen.camera, max(orbit, 1))
+    cameras = orbit_cameras(offscreen.camera, view_count)
     views = []  # per view: (reference, labels, geometry, {variant label: A})
     for camera in cameras:
         depth = offscreen.render(("depth",), camera=camera).arrays["depth"]
@@ -127,8 +136,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
         geometry = reference.hits.mask & (depth > 0)
         mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
         if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
-            print(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
-                  "pixels", file=sys.stderr)
+            say(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
+                "pixels", stderr=True)
         labels = classify(reference.hits, camera, offscreen.size, radius)
         labels[~geometry] = 0
         images = {}
@@ -182,7 +191,7 @@ def score_tables(result: Comparison) -> list[Table]:
     how = ("read from the cache" if ref.cached else
            f"traced in {ref.seconds:.1f} s, {ref.rays_per_second / 1e6:.1f} Mrays/s")
     overall = Table(
-        title=f"{escape(result.scene)} {result.size[0]}x{result.size[1]}: AO error against the "
+        title=f"{markup(result.scene)} {result.size[0]}x{result.size[1]}: AO error against the "
         f"reference (radius {s.radius:g}, {s.spp} spp, {s.weighting})",
         caption=f"{np.count_nonzero(result.labels)} pixels scored; reference mean A "
         f"{_mean(ref.ao, result.labels > 0)}, {how}. Bias > 0: too much occlusion.")
@@ -205,8 +214,8 @@ def score_tables(result: Comparison) -> list[Table]:
                  _fmt(m["ssim"]), _fmt(m["artefact"]), _fmt(m["flip"]), _fmt(m["echo"])]
         if result.orbit:
             cells.append(_fmt(m["temporal"]))
-        overall.add_row(escape(label), *cells)
-        regions.add_row(escape(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
+        overall.add_row(markup(label), *cells)
+        regions.add_row(markup(label), *(_fmt(m["regions"][r][k], signed=k == "bias")
                                  for r in REGIONS for k in ("mae", "bias")))
     if not result.scores:
         overall.add_row("(no AO effect in this build)", *("-" for _ in columns))

@@ -25,12 +25,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from rich.markup import escape
 from rich.table import Table
 
 from kurv.effects import NO_AO
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override
+from kurv.engine.reference.budget import check_rays
 from kurv.engine.reference.reference_ao import ReferenceSettings
 from kurv.engine.reference.regions import classify
 from kurv.engine.reference.sequence import Frame, relative_lag, sequence_scores
@@ -39,6 +39,7 @@ from kurv.engine.render.offscreen import OffscreenRenderer
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.comparison import _overrides
+from kurv.tools.printing import markup
 from kurv.tools.reference import reference_radius, trace_reference
 from kurv.tools.variants import Variant
 
@@ -149,6 +150,7 @@ def compare_motion(offscreen: OffscreenRenderer, scene: SceneFile, variants: lis
     radius = reference_radius(offscreen, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
+    check_rays(offscreen.size, spp, sequence.frames, workers)  # every frame's reference
     variants = expand(variants)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}
     offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
@@ -205,7 +207,7 @@ def motion_table(result: MotionComparison) -> Table:
     """The scores as one rich table, one row per variant."""
     s = result.settings
     table = Table(
-        title=f"{escape(result.scene)} {result.size[0]}x{result.size[1]} in motion: "
+        title=f"{markup(result.scene)} {result.size[0]}x{result.size[1]} in motion: "
         f"{result.sequence.describe()} (radius {s.radius:g}, {s.spp} spp per frame)",
         caption="MAE: mean over the frames of each frame's MAE (last: the last frame's); "
         "flicker: RMS change of A at a surface point between frames (after the first 8; no "
@@ -217,7 +219,7 @@ def motion_table(result: MotionComparison) -> Table:
     for column in ("MAE", "last", "flicker", "temporal", "ghosting", "lag"):
         table.add_column(column, justify="right")
     for label, m in result.scores.items():
-        table.add_row(escape(label), _fmt(m["mean_mae"]), _fmt(m["mae"][-1]),
+        table.add_row(markup(label), _fmt(m["mean_mae"]), _fmt(m["mae"][-1]),
                       _fmt(m["flicker"]), _fmt(m["temporal_error"]), _fmt(m["ghosting"]),
                       "-" if m["lag"] is None else str(m["lag"]))
     return table

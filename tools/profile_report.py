@@ -31,12 +31,13 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 
-from kurv.engine.output import atomic_path, write_text
+from kurv.engine.errors import say
+from kurv.engine.output import OutputBatch, atomic_path, write_text
 from kurv.engine.profiling.cpu_load import CpuShare
 from kurv.engine.profiling.profiler import FrameSample
+from kurv.tools.printing import markup
 
 MIB = 1024 * 1024
 BUSY_SHARE = 0.25  # other processes' share of all CPUs above which timings are called noisy
@@ -262,12 +263,12 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
                                  if sys.stdout.isatty() else REPORT_WIDTH)
     w, h = doc["size"]
     base, ref = doc["baseline"], doc["reference"]
-    console.print(f"[bold]kurv profile[/bold] {escape(doc['scene'])} at {w}x{h}, {doc['frames']} "
+    console.print(f"[bold]kurv profile[/bold] {markup(doc['scene'])} at {w}x{h}, {doc['frames']} "
                   f"frames after {doc['warmup']} warm-up, per effect")
-    console.print(escape(f"device: {doc['device']} ({doc['vendor']}), {doc['gl_version']}"))
-    console.print(escape(f"timer: {doc['timer_detail']}"))
+    console.print(markup(f"device: {doc['device']} ({doc['vendor']}), {doc['gl_version']}"))
+    console.print(markup(f"timer: {doc['timer_detail']}"))
     load = doc["load_average"]
-    console.print(escape(f"load average: {load['before']} before, {load['after']} after"))
+    console.print(markup(f"load average: {load['before']} before, {load['after']} after"))
     cpu = doc.get("cpu")
     if cpu:
         console.print(f"CPU during the timed frames: this process {cpu['own_share']:.0%}, "
@@ -276,7 +277,7 @@ def print_report(doc: dict[str, Any], console: Console | None = None) -> None:
     for table in _summary_tables(doc):
         console.print(table)
     if ref:
-        console.print(escape(f"AO cost = own passes + changed passes - {ref}, paired per round"
+        console.print(markup(f"AO cost = own passes + changed passes - {ref}, paired per round"
                              + (f"; base = {base}" if base else "")))
 
 
@@ -292,21 +293,21 @@ def _passes_table(doc: dict[str, Any]) -> Table:
     ref = doc["reference"]
     passes = _table("GPU time per pass (ms)", ["effect / pass", "median", "p95", "mean", "CPU"])
     for name, e in doc["effects"].items():
-        passes.add_row(f"[bold]{escape(name)}[/bold]", "", "", "", "")
+        passes.add_row(f"[bold]{markup(name)}[/bold]", "", "", "", "")
         for pname, p in e["passes"].items():
-            passes.add_row(f"  {escape(pname)}", _ms(p["median_ms"]), _ms(p["p95_ms"]),
+            passes.add_row(f"  {markup(pname)}", _ms(p["median_ms"]), _ms(p["p95_ms"]),
                            _ms(p["mean_ms"]), _ms(p["cpu_ms"]))
         passes.add_row("  [bold]AO passes[/bold]", _ms(e["ao_ms"]), _ms(e["ao_p95_ms"]),
                        _ms(e["ao_mean_ms"]), "")
         for pname, delta in e["changed_passes"].items():
-            passes.add_row(f"  {escape(pname)} - {escape(ref)}", _ms(delta), "", "", "")
+            passes.add_row(f"  {markup(pname)} - {markup(ref)}", _ms(delta), "", "", "")
         passes.add_row("  [bold]AO cost[/bold]", _ms(e["ao_cost_ms"]), _ms(e["ao_cost_p95_ms"]),
                        _ms(e["ao_cost_mean_ms"]), "")
         for pname, delta in e["consumer_passes"].items():
-            passes.add_row(f"  {escape(pname)} - {escape(ref)} (reads AO)", _ms(delta), "", "",
+            passes.add_row(f"  {markup(pname)} - {markup(ref)} (reads AO)", _ms(delta), "", "",
                            "")
         if e["frame_delta_ms"] is not None and ref != name:
-            passes.add_row(f"  frame - {escape(ref)}", _ms(e["frame_delta_ms"]), "", "", "")
+            passes.add_row(f"  frame - {markup(ref)}", _ms(e["frame_delta_ms"]), "", "", "")
         passes.add_row("  [bold]frame[/bold]", _ms(e["frame_ms"]), _ms(e["frame_p95_ms"]),
                        _ms(e["frame_mean_ms"]), _ms(e["cpu_frame_ms"]), end_section=True)
     return passes
@@ -320,7 +321,7 @@ def _summary_tables(doc: dict[str, Any]) -> list[Table]:
                    ["effect", "AO passes ms", "frame ms", "fps", *([f"/ {base}"] if base else [])])
     memory = _table("texture memory per effect (MiB)", ["effect", "textures", "AO", "pool"])
     for name, e in doc["effects"].items():
-        label = escape(name)
+        label = markup(name)
         cost.add_row(label, _ms(e["ao_cost_ms"]), interval(e["ao_cost_ci_ms"]),
                      *([_ms(e["ao_ratio"])] if base else []))
         frame.add_row(label, _ms(e["ao_ms"]), _ms(e["frame_ms"]), f"{1000 / e['frame_ms']:.1f}",
@@ -381,8 +382,9 @@ def _stack_order(orders: list[list[str]]) -> list[str]:
     return sorted(positions, key=lambda name: float(np.mean(positions[name])))
 
 
-def plot_png(doc: dict[str, Any], path: str) -> None:
-    """A stacked bar chart: one bar per effect, one segment per pass (median GPU ms)."""
+def plot_png(doc: dict[str, Any], path: str, batch: OutputBatch | None = None) -> None:
+    """A stacked bar chart: one bar per effect, one segment per pass (median GPU ms); renamed
+    into place at the end of `batch` when given."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -407,7 +409,7 @@ def plot_png(doc: dict[str, Any], path: str) -> None:
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right", fontsize=8)
     fig.tight_layout()
-    with atomic_path(path) as tmp:
+    with atomic_path(path, batch=batch) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
 
@@ -418,7 +420,7 @@ def write_outputs(result: ProfileRun, args: Any) -> None:
     print_report(doc)
     warning = honesty_warning(doc)
     if warning:
-        print(f"kurv profile: {warning}", file=sys.stderr)
+        say(f"kurv profile: {warning}", stderr=True)
     texts = {}
     if args.json:
         texts[args.json] = json.dumps(doc, indent=2) + "\n"
@@ -426,9 +428,10 @@ def write_outputs(result: ProfileRun, args: Any) -> None:
         texts[args.csv] = csv_text(result)
     if args.trace:
         texts[args.trace] = json.dumps(trace_events(result)) + "\n"
-    for path, text in texts.items():
-        write_text(path, text)
-        print(f"wrote {path}")
-    if args.plot:
-        plot_png(doc, args.plot)
-        print(f"wrote {args.plot}")
+    with OutputBatch() as batch:  # every output in place, or none (an error, Ctrl-C)
+        for path, text in texts.items():
+            write_text(path, text, batch=batch)
+        if args.plot:
+            plot_png(doc, args.plot, batch)
+    for path in [*texts, *([args.plot] if args.plot else [])]:
+        say(f"wrote {path}")

@@ -15,6 +15,7 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.engine.config import SETTINGS
+from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, inapplicable, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
 from kurv.engine.profiling.profiler import MODES
@@ -28,6 +29,20 @@ TIMER_MODES = tuple(m for m in MODES if m != "off")
 # machine (docs/performance.md); medians of 20 paired rounds, intervals in the report.
 DEFAULT_FRAMES = 20
 DEFAULT_WARMUP = 2
+MAX_PROFILE_FRAMES = 10_000  # timed frames per effect (the samples are kept, per pass)
+MAX_PROFILE_WARMUP = 1_000  # untimed frames per effect
+
+
+def check_frame_counts(frames: object, warmup: object,
+                       sources: tuple[str, str] = ("frames", "warmup")) -> None:
+    """Raise KurvError (naming `sources`) unless 1 <= frames <= `MAX_PROFILE_FRAMES` and
+    0 <= warmup <= `MAX_PROFILE_WARMUP`, both integers."""
+    for value, low, high, name, source in ((frames, 1, MAX_PROFILE_FRAMES, "MAX_PROFILE_FRAMES",
+                                            sources[0]),
+                                           (warmup, 0, MAX_PROFILE_WARMUP, "MAX_PROFILE_WARMUP",
+                                            sources[1])):
+        if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+            raise KurvError(f"{value!r} is out of range ({low} to {high} frames, {name})", source)
 
 
 def overrides_for(variant: Variant, overrides: list[Override]) -> list[Override]:
@@ -68,11 +83,14 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
                 camera, scene.source) for v in variants}  # values: nothing is reconfigured
             target = offscreen.ctx.texture(size, 4)
             fbo = offscreen.ctx.framebuffer(color_attachments=[target])
-            runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
-                                 profiler, frames, warmup, advance)
-            info = gl_info(offscreen.ctx)
-            release_framebuffer(offscreen.ctx, fbo)  # not the bound name: moderngl re-binds it
-            target.release()
+            try:
+                runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
+                                     profiler, frames, warmup, advance)
+                info = gl_info(offscreen.ctx)
+            finally:  # fbo is the bound framebuffer: fbo.release() alone made the next one
+                # created re-bind a deleted name (glPushDebugGroup then failed with 0x502)
+                release_framebuffer(offscreen.ctx, fbo)
+                target.release()
         finally:
             profiler.close()
             offscreen.renderer.profiler = previous

@@ -23,10 +23,10 @@ import moderngl
 import numpy as np
 
 from kurv.engine.config import SETTINGS, FrameConfig
-from kurv.engine.errors import KurvError, ParamError, SceneError
+from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 from kurv.engine.render.context import RenderContext, create_headless_context
-from kurv.engine.render.limits import check_frame_memory, check_frame_size
+from kurv.engine.render.limits import FrameSizeError, check_frame_memory, check_frame_size
 from kurv.engine.render.pipeline import Pipeline
 from kurv.engine.render.renderer import Renderer
 from kurv.engine.render.resources import release_framebuffer
@@ -34,6 +34,8 @@ from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.loader import load_model
 from kurv.engine.scene.model import Scene
 from kurv.engine.scene.scene_file import SceneFile
+
+MAX_ERROR_FLAGS = 16  # glGetError calls that clear every recorded error (GL has a handful)
 
 
 @dataclass
@@ -90,8 +92,26 @@ class OffscreenRenderer:
         self.renderer.release()
         self.rc.release()
         if self.owns_context:
+            # Released while current, the EGL context stayed bound in this thread, and a GLX
+            # window opened later in the process failed in glXMakeCurrent (BadAccess).
+            self.ctx.__exit__(None, None, None)
             self.ctx.release()
         self._closed = True
+
+    def recover(self) -> None:
+        """Put the context back in order after a GL error: the output target and every pooled
+        texture are freed (a failed allocation may have left one half made), the default
+        framebuffer is bound and the error flags are read until clear. The scene, the
+        configuration and the camera stay, so the next frame renders as if nothing happened."""
+        if self._closed:
+            return
+        self.activate()
+        self._release_target()
+        self.renderer.pool.clear()
+        self.ctx.detect_framebuffer(0).use()
+        for _ in range(MAX_ERROR_FLAGS):  # GL keeps one flag per kind of error
+            if self.ctx.error == "GL_NO_ERROR":
+                break
 
     # -- configuration -----------------------------------------------------------------------
 
@@ -140,14 +160,15 @@ class OffscreenRenderer:
 
     def check(self, config: FrameConfig, camera: Camera, source: Any = None) -> FrameConfig:
         """`config`, once a frame of it from `camera` is known to fit the driver's limits and
-        the memory (before anything of its size is allocated); SceneError naming `source`."""
+        the memory (before anything of its size is allocated); FrameSizeError (a SceneError)
+        naming `source`."""
         self.activate()
         size = tuple(config.settings.size)
         try:
             check_frame_size(self.ctx, size)
             check_frame_memory(self.renderer.declare(None, size, camera, config))
         except ParamError as err:
-            raise SceneError(err.message, source) from None
+            raise FrameSizeError(err.message, source) from None
         return config
 
     # -- frames ------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kurv.engine.errors import SceneError
+from kurv.engine.errors import SceneError, not_a_file
 
 GLTF_SUFFIXES = (".gltf", ".glb")
 TRIMESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
@@ -28,12 +28,16 @@ def check_scene_path(path: Path) -> None:
     """Raise `SceneError` (one line naming `path`) unless it is a scene file (.toml) or a model
     file that exists: what `SceneFile.load` checks before reading anything."""
     if is_model_path(path):
-        if not path.is_file():
-            raise SceneError("model file not found", path)
+        why = not_a_file(path)  # "not found", or "is a folder, not a file", a FIFO, ...
+        if why is not None:
+            raise SceneError("model file not found" if why == "not found" else
+                             f"the model {why}", path)
         return
     if path.suffix.lower() != SCENE_SUFFIX:
         raise SceneError(
             f"not a scene file ({SCENE_SUFFIX}) or a model file ("
             + ", ".join(sorted(supported_suffixes())) + ")", path)
-    if not path.is_file():
-        raise SceneError("scene file not found", path)
+    why = not_a_file(path)
+    if why is not None:
+        raise SceneError("scene file not found" if why == "not found" else
+                         f"the scene file {why}", path)

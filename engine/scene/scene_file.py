@@ -23,7 +23,7 @@ import numpy as np
 import tomli_w
 
 from kurv.engine.config import SETTINGS, FrameConfig, parse_size
-from kurv.engine.errors import ParamError, SceneError, quote
+from kurv.engine.errors import ParamError, SceneError, not_a_file, quote
 from kurv.engine.params import Override, coerce, from_dict, param, spec, specs, to_dict
 from kurv.engine.scene.camera import MAX_ELEVATION, THREE_QUARTER, Camera, orbit_direction
 from kurv.engine.scene.formats import check_scene_path, is_model_path, supported_suffixes
@@ -150,8 +150,9 @@ class SceneFile:
         if "model" not in data:
             raise ParamError("missing key 'model' (the model file, relative to this file)")
         model = path.parent / _string(data, "model")
-        if not _is_file(model):
-            raise ParamError(f"model {quote(data['model'])} not found (looked at "
+        why = not_a_file(model)
+        if why is not None:  # "not found", or "is a folder, not a file", a FIFO, ...
+            raise ParamError(f"model {quote(data['model'])} {why} (looked at "
                              f"{quote(model, 200)})")
         if model.suffix.lower() not in supported_suffixes():
             raise ParamError(f"model {quote(data['model'])} is not a supported model format")
@@ -385,14 +386,6 @@ def _animation_table(table: Any) -> AnimationSettings:
             raise ParamError(f"animation.{key} must be a number {bounds}, got {value!r}")
         values[key] = float(value)
     return AnimationSettings(clip=clip, **values)
-
-
-def _is_file(path: Path) -> bool:
-    """Path.is_file, False too for names the system refuses (too long, a NUL byte)."""
-    try:
-        return path.is_file()
-    except (OSError, ValueError):
-        return False
 
 
 def _camera_table(table: Any) -> tuple[dict[str, Any] | None, Fit, int | None]:

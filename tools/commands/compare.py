@@ -16,8 +16,8 @@ import math
 import sys
 from pathlib import Path
 
-from kurv.engine.errors import KurvError
-from kurv.engine.reference import DEFAULT_SPP, WEIGHTINGS
+from kurv.engine.errors import KurvError, named_as, say
+from kurv.engine.reference import DEFAULT_SPP, MAX_TEMPORAL_VIEWS, WEIGHTINGS
 from kurv.tools.options import (
     add_camera_options,
     add_set_option,
@@ -29,6 +29,9 @@ from kurv.tools.variants import COMPARE_EFFECTS, variants_or_defaults
 
 MOTION_SPP = 64  # a reference per frame: fewer rays than a still's by default
 MOTION_SIZE = (320, 240)
+# The API's names of what the command line's options give (errors name the option).
+OPTION_NAMES = {"spp": "--spp", "orbit": "--temporal", "radius": "--radius",
+                "weighting": "--weighting", "size": "--size"}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -64,7 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--temporal", type=int, default=0, metavar="N",
                    help="also render and trace N views 1 degree apart around the scene's "
                    "target and report each effect's temporal error (N >= 2; each view traces "
-                   "its own reference)")
+                   f"its own reference; at most {MAX_TEMPORAL_VIEWS})")
     p.add_argument("--motion", metavar="SEQUENCE",
                    help="score AO in motion instead of a still: orbit:FRAMES[:DEGREES] (the "
                    "camera turning DEGREES per frame, default 2) or clip:FRAMES[:FPS] (an "
@@ -98,10 +101,18 @@ def run(args: argparse.Namespace) -> int:
                             "units", "--radius")
     args.radius = radii[0] if len(radii) == 1 else None  # the frame's, for one case
     options = parse_frame_options(args)
-    if args.json and Path(args.json).suffix.lower() != ".json":
+    if args.json and (Path(args.json).suffix.lower() != ".json" or args.json.endswith("/")):
         raise KurvError(f"'{args.json}' must end with .json", "--json")
     if args.jobs is not None and args.jobs < 1:
         raise KurvError(f"{args.jobs} is not a number of processes (1 or more)", "--jobs")
+    from kurv.engine.reference.reference_ao import ReferenceSettings
+
+    with named_as(OPTION_NAMES):  # what needs no scene, checked before GL starts
+        ReferenceSettings(1.0, DEFAULT_SPP if args.spp is None else args.spp,
+                          args.weighting).check()
+        if args.temporal and not 2 <= args.temporal <= MAX_TEMPORAL_VIEWS:
+            raise KurvError(f"{args.temporal} is out of range (2 to {MAX_TEMPORAL_VIEWS} views, "
+                            "MAX_TEMPORAL_VIEWS)", "orbit")
     variants = variants_or_defaults(",".join(args.effects) if args.effects else None,
                                     COMPARE_EFFECTS)
     spp = DEFAULT_SPP if args.spp is None else args.spp
@@ -115,11 +126,11 @@ def run(args: argparse.Namespace) -> int:
         return _run_motion(args, options, variants)
     from rich.console import Console
 
-    from kurv.engine.output import write_text
+    from kurv.engine.output import OutputBatch, write_text
     from kurv.tools.api import Session
     from kurv.tools.comparison import score_tables
 
-    with Session() as session:
+    with Session() as session, named_as(OPTION_NAMES):
         session.set(**options.session_args())
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_variants(
@@ -129,14 +140,17 @@ def run(args: argparse.Namespace) -> int:
     console = Console(width=None if sys.stdout.isatty() else 120)  # files get whole tables
     for table in score_tables(result):
         console.print(table)
-    if args.json:
-        write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
-        print(f"wrote {args.json}")
-    if args.out:
-        from kurv.tools.compare_figure import write_outputs  # matplotlib only when asked
+    written: list[str | Path] = []
+    with OutputBatch() as batch:  # every output in place, or none (an error, Ctrl-C)
+        if args.json:
+            write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n", batch=batch)
+            written.append(args.json)
+        if args.out:
+            from kurv.tools.compare_figure import write_outputs  # matplotlib only when asked
 
-        for path in write_outputs(result, Path(args.out)):
-            print(f"wrote {path}")
+            written += write_outputs(result, Path(args.out), batch=batch)
+    for path in written:
+        say(f"wrote {path}")
     return 0
 
 
@@ -146,12 +160,12 @@ def _run_cases(args: argparse.Namespace, options, effects: list[str],
     """Several scenes or radii: one case each (tools/cases.py), in local processes or on a
     Dask cluster; one summary table, and ``--json`` as ``{"cases": [...]}``."""
     from rich.console import Console
-    from rich.markup import escape
     from rich.table import Table
 
     from kurv.engine.output import write_text
     from kurv.engine.reference.reference_ao import ReferenceSettings
     from kurv.tools.cases import Case, run_cases
+    from kurv.tools.printing import markup
 
     for option, value in (("--out", args.out), ("--temporal", args.temporal)):
         if value:
@@ -170,7 +184,7 @@ def _run_cases(args: argparse.Namespace, options, effects: list[str],
 
     def progress(index: int, result) -> None:
         if sys.stderr.isatty():
-            print(f"kurv: scored {result.case.label}", file=sys.stderr)
+            say(f"kurv: scored {result.case.label}", stderr=True)
 
     results = run_cases(cases, jobs=args.jobs, scheduler=args.scheduler,
                         cache=not args.no_cache, on_result=progress)
@@ -181,13 +195,13 @@ def _run_cases(args: argparse.Namespace, options, effects: list[str],
     for result in results:
         doc = result.scores
         for effect, m in doc["effects"].items():
-            table.add_row(escape(str(doc["scene"])), f"{doc['radius']:g}", escape(effect),
+            table.add_row(markup(doc["scene"]), f"{doc['radius']:g}", markup(effect),
                           *(_cell(m[k], k == "bias") for k in ("mae", "rmse", "bias", "ssim")))
     Console(width=None if sys.stdout.isatty() else 120).print(table)
     if args.json:
         write_text(args.json, json.dumps({"cases": [r.scores for r in results]}, indent=2)
                    + "\n")
-        print(f"wrote {args.json}")
+        say(f"wrote {args.json}")
     return 0
 
 
@@ -210,7 +224,7 @@ def _run_motion(args: argparse.Namespace, options, variants) -> int:
     settings = options.session_args()
     if "size" not in options.settings:
         settings["size"] = MOTION_SIZE
-    with Session() as session:
+    with Session() as session, named_as(OPTION_NAMES):
         session.set(**settings)
         session.open(Path(args.scene) if args.scene else None)
         result = session.compare_motion(
@@ -220,7 +234,7 @@ def _run_motion(args: argparse.Namespace, options, variants) -> int:
     report(result)
     if args.json:
         write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
-        print(f"wrote {args.json}")
+        say(f"wrote {args.json}")
     if args.out:
-        print(f"wrote {write_error_gif(result, Path(args.out) / 'motion_error.gif')}")
+        say(f"wrote {write_error_gif(result, Path(args.out) / 'motion_error.gif')}")
     return 0

@@ -28,6 +28,8 @@ def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from kurv.tools.printing import markup
+
     effects = registry()
     unknown = [e for e in args.effects if e not in effects]
     if unknown:
@@ -50,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
                 note += f"; applies only when {s.applies.describe()}" + (
                     "" if s.applies_to(defaults) else " (not with the defaults)")
             default = "unset" if s.optional else repr(s.default)
-            table.add_row(f"{name}.{s.name}", default, s.describe_range(), s.doc + note)
+            table.add_row(*(markup(t) for t in (f"{name}.{s.name}", default,
+                                                 s.describe_range(), s.doc + note)))
     Console(width=max(Console().width, 140)).print(table)
     return 0

@@ -22,7 +22,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from kurv.engine.errors import KurvError
+from kurv.engine.errors import KurvError, named_as
 from kurv.tools.options import (
     add_ao_resolution_option,
     add_camera_options,
@@ -33,7 +33,13 @@ from kurv.tools.options import (
     scene_argument,
 )
 from kurv.tools.profile_report import write_outputs
-from kurv.tools.profile_run import DEFAULT_FRAMES, DEFAULT_WARMUP, TIMER_MODES, with_reference
+from kurv.tools.profile_run import (
+    DEFAULT_FRAMES,
+    DEFAULT_WARMUP,
+    TIMER_MODES,
+    check_frame_counts,
+    with_reference,
+)
 from kurv.tools.progress import shows_progress
 from kurv.tools.variants import PROFILE_EFFECTS, variants_or_defaults
 
@@ -95,10 +101,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Profile every variant, print the tables and write the requested files."""
-    if args.frames < 1:
-        raise KurvError("must be at least 1", "--frames")
-    if args.warmup < 0:
-        raise KurvError("must be 0 or more", "--warmup")
+    check_frame_counts(args.frames, args.warmup, ("--frames", "--warmup"))
     scene = scene_argument(args.scene)
     _check_outputs(args)
     variants = variants_or_defaults(args.effects, PROFILE_EFFECTS)
@@ -109,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
 
     from kurv.tools.api import Session  # GL once the arguments are fine
 
-    with Session() as session:
+    with Session() as session, named_as({"size": "--size"}):
         session.set(**options.session_args())
         session.open(scene)
         result = session.profile_run(variants, frames=args.frames, warmup=args.warmup,
