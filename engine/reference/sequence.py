@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kurv.engine.reference.temporal import bilinear
+
 DEPTH_TOLERANCE = 0.03  # relative depth difference of "the same surface point"
 GHOST_FRAMES = 4  # a pixel counts as recently disoccluded for this many frames
 SETTLE_MARGIN = 1.1  # the error has settled within 10 % of its final level
@@ -88,17 +90,6 @@ def visibility(frame: Frame, prev: Frame) -> tuple[np.ndarray, np.ndarray, np.nd
         for dc in (0, 1):
             both &= prev.scored[r0 + dr, c0 + dc] & same(r0 + dr, c0 + dc)
     return visible, both, row, col
-
-
-def bilinear(image: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndarray:
-    """`image` at fractional pixel-centre (row, col) inside it."""
-    h, w = image.shape
-    r0 = np.clip(np.floor(row).astype(int), 0, h - 2)
-    c0 = np.clip(np.floor(col).astype(int), 0, w - 2)
-    fr, fc = row - r0, col - c0
-    top = image[r0, c0] * (1 - fc) + image[r0, c0 + 1] * fc
-    bottom = image[r0 + 1, c0] * (1 - fc) + image[r0 + 1, c0 + 1] * fc
-    return top * (1 - fr) + bottom * fr
 
 
 def settling(mae: Sequence[float]) -> int | None:
