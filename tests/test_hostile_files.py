@@ -134,6 +134,7 @@ def test_a_scene_file_cannot_smuggle_an_archive_in(tmp_path, capsys, gl_context)
 
 
 def test_pillow_limit_is_set_below_what_the_gl_texture_size_allows(gl_context):
+    gl_context.__enter__()  # current: an earlier test's renderer may have left its own current
     side = gl_context.info["GL_MAX_TEXTURE_SIZE"]
     assert Image.MAX_IMAGE_PIXELS == gltf_limits.MAX_IMAGE_PIXELS
     assert gltf_limits.MAX_IMAGE_PIXELS * 4 == gltf_limits.MAX_IMAGE_BYTES

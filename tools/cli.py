@@ -21,6 +21,7 @@ import contextlib
 import importlib
 import signal
 import sys
+import time
 import traceback
 import warnings
 from collections.abc import Sequence
@@ -145,6 +146,13 @@ def _main(argv: Sequence[str] | None) -> int:
 
 
 _ending = 0  # the first ending signal's number: the process is on its way out
+_ending_at = 0.0  # when it came (time.monotonic)
+# A further ending signal this soon after the first is part of the same kill (a supervisor's
+# repeated SIGTERM): ignored, so that it cannot cut the clean-up short. `_unwinding` alone
+# cannot tell: inside a ``finally`` block or a context manager's __exit__ (where temporary
+# files are removed) sys.exc_info() does not hold the propagating exception. Later, a signal
+# acts again: the first one's exception was swallowed somewhere.
+CLEANUP_GRACE_S = 5.0
 
 
 def _ignore_ending_signals() -> None:
@@ -185,28 +193,29 @@ def _terminate(signum, frame):
     exit with 128 + the signal's number. A further ending signal while the clean-up runs is
     ignored, so that a supervisor's repeated kill cannot cut it short; one that comes during an
     import is delivered again a moment later (`_importing`)."""
-    global _ending
-    if _ending and _unwinding():
+    global _ending, _ending_at
+    if _ending and (_unwinding() or time.monotonic() - _ending_at < CLEANUP_GRACE_S):
         return
     if _importing(frame):
         _deliver_later(signum)
         return
-    _ending = _ending or signum
+    if not _ending:
+        _ending, _ending_at = signum, time.monotonic()
     raise SystemExit(128 + _ending)
 
 
 def _interrupt(signum, frame):
     """Ctrl-C: KeyboardInterrupt (exit status 130), with the rules of `_terminate` for a
     second one (two Ctrl-C once left a 0-byte temporary file behind)."""
-    global _ending
-    if _ending and _unwinding():
+    global _ending, _ending_at
+    if _ending and (_unwinding() or time.monotonic() - _ending_at < CLEANUP_GRACE_S):
         return
     if _importing(frame):
         _deliver_later(signum)
         return
     if _ending and _ending != signum:  # after a SIGTERM that was swallowed: its exit status
         raise SystemExit(128 + _ending)
-    _ending = signum
+    _ending, _ending_at = signum, time.monotonic()
     raise KeyboardInterrupt
 
 
