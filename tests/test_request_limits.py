@@ -4,14 +4,9 @@ refused in one line naming the option at fault, before the work it would cost st
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
-
 import pytest
-from paths import REPO, SCENES
+from child_memory import run_kurv
+from paths import SCENES
 from refusal import refused
 
 import kurv
@@ -28,26 +23,11 @@ from kurv.tools.profile_run import MAX_PROFILE_FRAMES, MAX_PROFILE_WARMUP
 
 PLANE = SCENES / "plane.toml"
 
-# Runs `kurv` and, at its exit, writes its own peak resident memory (VmHWM, KiB) to argv[1].
-_LAUNCHER = """
-import atexit, runpy, sys
-report = sys.argv.pop(1)
-def peak():
-    with open('/proc/self/status') as status, open(report, 'w') as out:
-        out.write(next(line.split()[1] for line in status if line.startswith('VmHWM:')))
-atexit.register(peak)
-runpy.run_module('kurv.tools.cli', run_name='__main__')
-"""
 
 
 def _kurv(*args):
     """`kurv` in a fresh process: (completed process, its peak resident MiB, seconds)."""
-    with tempfile.TemporaryDirectory() as folder:
-        report = Path(folder) / "peak"
-        start = time.monotonic()
-        proc = subprocess.run([sys.executable, "-c", _LAUNCHER, str(report), *map(str, args)],
-                              cwd=REPO, capture_output=True, text=True, timeout=120)
-        return proc, int(report.read_text()) / 1024, time.monotonic() - start
+    return run_kurv(*args)
 
 
 @pytest.mark.parametrize("args, names", [
