@@ -32,6 +32,7 @@ from PIL import Image
 from refusal import one_line, refused
 
 from kurv.engine.errors import SceneError
+from kurv.engine.render.limits import driver_limits
 from kurv.engine.scene import gltf_limits
 from kurv.engine.scene.loader import load_model
 from kurv.tools.cli import main
@@ -134,8 +135,7 @@ def test_a_scene_file_cannot_smuggle_an_archive_in(tmp_path, capsys, gl_context)
 
 
 def test_pillow_limit_is_set_below_what_the_gl_texture_size_allows(gl_context):
-    gl_context.__enter__()  # current: an earlier test's renderer may have left its own current
-    side = gl_context.info["GL_MAX_TEXTURE_SIZE"]
+    side = driver_limits(gl_context)["texture"]  # read with gl_context current
     assert Image.MAX_IMAGE_PIXELS == gltf_limits.MAX_IMAGE_PIXELS
     assert gltf_limits.MAX_IMAGE_PIXELS * 4 == gltf_limits.MAX_IMAGE_BYTES
     # Pillow refuses outright above twice its limit, kurv above the limit itself.

@@ -25,7 +25,13 @@ TARGET_BYTES_PER_PIXEL = 4 + 4  # the RGBA8 output target, and its copy read bac
 
 
 def driver_limits(ctx: Any) -> dict[str, int]:
-    """The context's size limits in pixels: texture, renderbuffer, viewport width and height."""
+    """The context's size limits in pixels: texture, renderbuffer, viewport width and height.
+
+    GL pitfall: glGetIntegerv answers for the *current* context; with another one current (or
+    none: a renderer closed since released its own) moderngl's `info` reads 0 for every limit
+    and any size is refused. So `ctx` is made current first, as every renderer method does."""
+    if hasattr(ctx, "__enter__"):
+        ctx.__enter__()
     info = ctx.info
     viewport = info.get("GL_MAX_VIEWPORT_DIMS", (1 << 14, 1 << 14))
     return {"texture": int(info.get("GL_MAX_TEXTURE_SIZE", 1 << 14)),
