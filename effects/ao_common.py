@@ -12,8 +12,7 @@ size). Values come from a fixed seed, so images are reproducible.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import moderngl
 import numpy as np
@@ -21,6 +20,9 @@ import numpy as np
 from kurv.engine.params import Applies, param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.resources import TextureDesc
+
+if TYPE_CHECKING:
+    from kurv.effects.gbuffer import GBuffer
 
 AO_TEXTURE = TextureDesc(1, "f2")  # ao_raw, ao and the blur's intermediate: occlusion A
 NOISE_TILE = 4  # the tile is NOISE_TILE x NOISE_TILE pixels (shaders use the same number)
@@ -35,9 +37,9 @@ def scaled_like(desc: TextureDesc, frame: Frame, resource: str) -> TextureDesc:
     return at_scale(desc, frame.graph.desc(resource).scale)
 
 
-def ao_texture(frame: Frame, gbuffer: Mapping[str, str]) -> TextureDesc:
+def ao_texture(frame: Frame, gbuffer: GBuffer) -> TextureDesc:
     """The AO texture at the size of the G-buffer `gbuffer` (its ``zbuffer`` says which)."""
-    return scaled_like(AO_TEXTURE, frame, gbuffer["zbuffer"])
+    return scaled_like(AO_TEXTURE, frame, gbuffer.zbuffer)
 
 
 def radius_param(applies: Applies | None = None) -> Any:

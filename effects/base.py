@@ -7,18 +7,21 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
   * its parameters subclass `AOParams`, so every AO effect has the same ``radius`` (world units,
     the same meaning as the ray-traced reference's; unset by default, when the frame-level
     ``radius`` of effects/frame_settings.py applies) and ``blur`` (the shared depth-aware blur after
-    it), declared once here. The recipe resolves the radius before it calls `add`: there,
+    it), declared once here; they are its class's type argument (``class HBAO(AOEffect[
+    HBAOParams])``: declared once, `Params` is derived from it and its methods take ``params:
+    HBAOParams``). The recipe resolves the radius before it calls `add`: there,
     ``params.radius`` is always the radius this frame runs with, in world units;
   * `gbuffer_inputs(params)` names what its passes read of the G-buffer (effects/gbuffer.py
     `INPUTS`: ``depth`` and ``normal`` by default), so that the pass writes nothing else;
   * `gbuffer_extras(params)` names extra targets it wants the G-buffer pass to write while it
     rasterises (per-fragment derivatives no later pass can see); default none;
-  * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and
-    returns the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any
-    other it computed on the way that the frame can show (``curvature``); a one-pass estimator
-    is `add_ao_pass` (its program, its uniforms and its own textures);
-  * `add_blur(frame, params, buffers)` makes ``ao`` when its ``blur`` is on: the shared blur,
-    unless the effect has a denoiser of its own (GTAO's);
+  * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources (a
+    `GBuffer`, effects/gbuffer.py: ``gbuffer.depth``, ``gbuffer.extra(EXTRA)``), and returns
+    the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any other it
+    computed on the way that the frame can show (``curvature``); a one-pass estimator is
+    `add_ao_pass` (its program, its uniforms and its own textures);
+  * `add_blur(frame, params, ao_raw, gbuffer)` makes ``ao`` when its ``blur`` is on: the shared
+    blur, unless the effect has a denoiser of its own (GTAO's);
   * ``accumulate`` (declared here for all) has the recipe add the temporal accumulation
     (effects/temporal.py) between ``ao_raw`` and the blur, and the effect turn its noise by
     the frame index (`ao_common.noise_frame`).
@@ -32,7 +35,7 @@ import contextlib
 from collections.abc import Callable, Mapping
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from kurv.effects.ao_common import (
     accumulate_param,
@@ -42,12 +45,11 @@ from kurv.effects.ao_common import (
     radius_param,
 )
 from kurv.effects.blur import Blur
-from kurv.effects.gbuffer import depth_channel
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.uniforms import set_uniforms
 
 if TYPE_CHECKING:
-    from kurv.effects.gbuffer import GBufferExtra
+    from kurv.effects.gbuffer import GBuffer, GBufferExtra
     from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import PassContext
     from kurv.engine.render.resources import TextureDesc
@@ -71,29 +73,30 @@ class AOParams:
         return self.radius
 
 
-class AOEffect(Effect):
-    """Base class of the AO effects (see the module docstring)."""
+AP = TypeVar("AP", bound=AOParams)  # an AO effect's parameters (its `Params`)
 
-    Params: ClassVar[type[AOParams]] = AOParams
 
-    def gbuffer_inputs(self, params: Any) -> tuple[str, ...]:
+class AOEffect(Effect[AP]):
+    """Base class of the AO effects (see the module docstring), generic in their parameters."""
+
+    def gbuffer_inputs(self, params: AP) -> tuple[str, ...]:
         """What this effect's passes read of the G-buffer, for `params` (names of
         effects/gbuffer.py `INPUTS`)."""
         return ("depth", "normal")
 
-    def blur_inputs(self, params: Any) -> tuple[str, ...]:
+    def blur_inputs(self, params: AP) -> tuple[str, ...]:
         """What `add_blur` reads of the G-buffer: the shared blur is guided by the depth."""
         return ("depth",)
 
-    def gbuffer_extras(self, params: Any) -> tuple[GBufferExtra, ...]:
+    def gbuffer_extras(self, params: AP) -> tuple[GBufferExtra, ...]:
         """Extra targets this effect wants the G-buffer pass to write, for `params`."""
         return ()
 
-    def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
+    def add(self, frame: Frame, params: AP, gbuffer: GBuffer) -> dict[str, str]:
         """Add this effect's passes; the buffers made, by name (``ao_raw`` at least)."""
         raise NotImplementedError
 
-    def add_ao_pass(self, frame: Frame, program: Any, gbuffer: Mapping[str, str], *,
+    def add_ao_pass(self, frame: Frame, program: Any, gbuffer: GBuffer, *,
                     uniforms: Callable[[PassContext], Mapping[str, Any]],
                     reads: Mapping[str, str] | None = None,
                     textures: Mapping[str, Callable[[Any], Any]] | None = None,
@@ -107,7 +110,7 @@ class AOEffect(Effect):
         Args:
             frame: the frame being declared.
             program: the estimator's program (`self.program(...)`, the variant of its params).
-            gbuffer: the G-buffer's resources by name.
+            gbuffer: the G-buffer's resources.
             uniforms: this frame's uniform values, given the pass's context (its size); set
                 before the draw, skipping any the variant compiled out.
             reads: sampler -> resource, bound by the graph; default the G-buffer's depth and
@@ -127,17 +130,16 @@ class AOEffect(Effect):
                 self.draw_on_geometry(pc, program)
 
         if reads is None:
-            reads = {"u_depth": gbuffer["depth"], "u_normal": gbuffer["normal"]}
+            reads = {"u_depth": gbuffer.depth, "u_normal": gbuffer.normal}
         self.add_pass(frame, name or self.name, reads=dict(reads),
                       writes={"ao_raw": ao_texture(frame, gbuffer), **(writes or {})}, run=run,
-                      program=program, depth_test=gbuffer["zbuffer"],
+                      program=program, depth_test=gbuffer.zbuffer,
                       textures=dict(textures or {}))
         return {"ao_raw": "ao_raw"}
 
-    def add_blur(self, frame: Frame, params: Any, buffers: Mapping[str, str]) -> str:
-        """Add the passes that make ``ao`` from this effect's ``ao_raw`` when its ``blur`` is on
-        (`buffers`: the G-buffer's and this effect's); the resource written. Default: the
-        shared depth-aware blur (effects/blur.py); an effect with a denoiser of its own (GTAO's)
+    def add_blur(self, frame: Frame, params: AP, ao_raw: str, gbuffer: GBuffer) -> str:
+        """Add the passes that make ``ao`` from this effect's `ao_raw` (a resource) when its
+        ``blur`` is on, guided by `gbuffer`; the resource written. Default: the shared
+        depth-aware blur (effects/blur.py); an effect with a denoiser of its own (GTAO's)
         overrides this."""
-        return frame.effect(Blur).add(frame, buffers["ao_raw"], buffers["depth"],
-                                      depth_channel(buffers))
+        return frame.effect(Blur).add(frame, ao_raw, gbuffer.depth, gbuffer.depth_channel)

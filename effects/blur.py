@@ -37,12 +37,11 @@ class BlurParams:
                              "the extra weight exp2(-(sharpness Δd / d)²); 0 blurs across edges")
 
 
-class Blur(Effect):
+class Blur(Effect[BlurParams]):
     """Separable cross-bilateral blur of ``ao_raw`` into ``ao``."""
 
     name = "blur"
     label = "Depth-aware blur"
-    Params = BlurParams
 
     def add(self, frame: Frame, ao_raw: str, depth: str, depth_channel: str = "r") -> str:
         """Blur `ao_raw` guided by `depth` (resource names; the depth in its `depth_channel`,

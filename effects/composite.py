@@ -39,7 +39,7 @@ import numpy as np
 from pyglm import glm
 
 from kurv.effects.colormaps import CURVATURE_COLORMAP, DEPTH_COLORMAP, LUT_SIZE, lut
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.gbuffer import SURFACE_EXTRA, GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
@@ -126,35 +126,35 @@ def key_light(params: CompositeParams) -> glm.vec3:
                                   glm.cos(az) * glm.cos(el)))
 
 
-class Composite(Effect):
+class Composite(Effect[CompositeParams]):
     """Writes the final image (lit or a debug view) into the imported target `target`."""
 
     name = "composite"
     label = "Composite"
-    Params = CompositeParams
 
     def __init__(self, rc: Any):
         super().__init__(rc)
         self._luts: dict[str, Any] = {}  # colour map name -> its LUT_SIZE x 1 texture
 
-    def add(self, frame: Frame, view: View, buffers: Mapping[str, str],
+    def add(self, frame: Frame, view: View, buffers: Mapping[str, str], gbuffer: GBuffer,
             target: str = "screen", occluded: bool = True) -> str:
-        """Add the composite pass showing `view` from `buffers` (name -> resource).
+        """Add the composite pass showing `view` from `buffers` (the frame's buffers by name:
+        its views name what they show) over `gbuffer`, the G-buffer they came from.
         `occluded` False: the frame has no AO (effect ``none``), so the lit view reads none
         (V = 1; the AO views still show the cleared ``ao``)."""
         p = frame.params(self)
         lit_without_ao = view.name == "composite" and not occluded
         reads = {f"u_{name}": buffers[name] for name in view.inputs
                  if not (lit_without_ao and name == "ao")}
-        surface = view.name == "composite" and "surface" in buffers
+        surface = view.name == "composite" and gbuffer.has(SURFACE_EXTRA)
         if surface:  # lit with the emissive colour and the baked occlusion
-            reads["u_surface"] = buffers["surface"]
+            reads["u_surface"] = gbuffer.extra(SURFACE_EXTRA)
         transparent = view.name == "composite" and "transparent" in buffers
         if transparent:  # glTF BLEND surfaces over the lit image
             reads["u_transparent"] = buffers["transparent"]
         defines: dict[str, Any] = dict(view_defines(view))
         if "depth" in view.inputs:
-            defines["DEPTH_CHANNEL"] = depth_channel(buffers)
+            defines["DEPTH_CHANNEL"] = gbuffer.depth_channel
         if lit_without_ao:
             defines["NO_AO"] = 1
         if surface:

@@ -20,13 +20,14 @@ pass including lib/curvature.glsl calls around its draw, so both read the same p
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import moderngl
 
 from kurv.effects.ao_common import scaled_like
+from kurv.effects.gbuffer import GBuffer
 from kurv.effects.quadric_model import NO_CURVATURE
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
@@ -53,20 +54,19 @@ class CurvatureParams:
     )
 
 
-class Curvature(Effect):
+class Curvature(Effect[CurvatureParams]):
     """Writes ``curvature`` from ``depth`` and ``normal``."""
 
     name = "curvature"
     label = "Curvature"
-    Params = CurvatureParams
 
     def __init__(self, rc: Any):
         super().__init__(rc)
         self._border_sampler: moderngl.Sampler | None = None
 
-    def estimator_inputs(self, gbuffer: Mapping[str, str]) -> dict[str, str]:
+    def estimator_inputs(self, gbuffer: GBuffer) -> dict[str, str]:
         """The sampler bindings the estimator reads (the G-buffer), for any pass using it."""
-        return {name: gbuffer[name[2:]] for name in _GBUFFER_SAMPLERS}
+        return dict.fromkeys(_GBUFFER_SAMPLERS, gbuffer.normal)
 
     @contextlib.contextmanager
     def estimating(self, program: Any, params: CurvatureParams) -> Iterator[None]:
@@ -88,7 +88,7 @@ class Curvature(Effect):
             for unit in units:
                 self._border_sampler.clear(unit)
 
-    def add(self, frame: Frame, gbuffer: Mapping[str, str], target: str = "curvature") -> str:
+    def add(self, frame: Frame, gbuffer: GBuffer, target: str = "curvature") -> str:
         """Add the curvature pass (with this frame's parameters) writing `target`; its name."""
         params = frame.params(self)
         program = self.program("curvature.frag", params, **CURVATURE_DEFINES)
@@ -98,9 +98,9 @@ class Curvature(Effect):
                 self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, target, reads=self.estimator_inputs(gbuffer),
-                      writes={target: scaled_like(CURVATURE, frame, gbuffer["zbuffer"])},
+                      writes={target: scaled_like(CURVATURE, frame, gbuffer.zbuffer)},
                       run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
+                      depth_test=gbuffer.zbuffer)
         return target
 
     def release(self) -> None:

@@ -41,7 +41,6 @@ Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,7 +49,7 @@ import numpy as np
 from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
-from kurv.effects.gbuffer import GBufferExtra
+from kurv.effects.gbuffer import GBuffer, GBufferExtra
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
@@ -77,8 +76,7 @@ AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # fetches, (A, linear depth) for the 4x4 filter's depth test.
 RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
 # The gbuffer pipeline's request: the G-buffer pass writes curvature from its own derivatives.
-GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE,
-                                 {"WRITE_CURVATURE": 1, **CURVATURE_DEFINES}, "CURVATURE_LOCATION")
+GBUFFER_CURVATURE = GBufferExtra("curvature", CURVATURE, CURVATURE_DEFINES)
 
 
 @dataclass(frozen=True)
@@ -204,12 +202,11 @@ def _surface_define(p: CurvatureAOParams) -> int:
     return SURFACES.index(p.surface_model()) - 1
 
 
-class CurvatureAO(AOEffect):
+class CurvatureAO(AOEffect[CurvatureAOParams]):
     """Writes ``ao_raw`` from the principal curvatures."""
 
     name = "curvature_ao"
     label = "Curvature AO"
-    Params = CurvatureAOParams
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
     # and model, as before issue 11 (docs/curvature-ao.md has them measured).
@@ -226,7 +223,7 @@ class CurvatureAO(AOEffect):
         return (GBUFFER_CURVATURE,) if params.pipeline == "gbuffer" else ()
 
     def add(self, frame: Frame, params: CurvatureAOParams,
-            gbuffer: Mapping[str, str]) -> dict[str, str]:
+            gbuffer: GBuffer) -> dict[str, str]:
         p = params
         if p.estimator_scale() == "area":
             return self._add_area_scale(frame, p, gbuffer)
@@ -245,11 +242,11 @@ class CurvatureAO(AOEffect):
         else:
             if p.pipeline == "two_pass":
                 # at half size under its own name: the frame's curvature view is full size
-                full = frame.graph.desc(gbuffer["zbuffer"]).scale == 1.0
+                full = frame.graph.desc(gbuffer.zbuffer).scale == 1.0
                 out["curvature"] = frame.effect(Curvature).add(
                     frame, gbuffer, "curvature" if full else "curvature_half")
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
-                out["curvature"] = gbuffer["curvature"]
+                out["curvature"] = gbuffer.extra(GBUFFER_CURVATURE)
             pass_name = "curvature_ao"
             program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p))
             reads = {"u_curvature": out["curvature"]}
@@ -266,12 +263,12 @@ class CurvatureAO(AOEffect):
 
         self.add_pass(frame, pass_name, reads=reads,
                       writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
+                      depth_test=gbuffer.zbuffer)
         out["ao_raw"] = "ao_raw"
         return out
 
     def _add_radius_scale(self, frame: Frame, p: CurvatureAOParams,
-                          gbuffer: Mapping[str, str]) -> dict[str, str]:
+                          gbuffer: GBuffer) -> dict[str, str]:
         """The one pass of scale = radius | multi (shaders/curvature_ao_radius.frag)."""
         fractions = SCALE_FRACTIONS[p.estimator_scale()]
         program = self.program("curvature_ao_radius.frag", p, SURFACE=_surface_define(p),
@@ -295,23 +292,23 @@ class CurvatureAO(AOEffect):
 
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
                       writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
+                      depth_test=gbuffer.zbuffer)
         return {"ao_raw": "ao_raw"}
 
     def _add_area_scale(self, frame: Frame, p: CurvatureAOParams,
-                        gbuffer: Mapping[str, str]) -> dict[str, str]:
+                        gbuffer: GBuffer) -> dict[str, str]:
         """scale = area: the nearest-surface pyramid (shaders/curvature_ao_pyramid.frag, one pass
         per level), the main pass (shaders/curvature_ao_area.frag) and, with interleave on, the
         two resolve passes (shaders/curvature_ao_resolve.frag)."""
         estimator = frame.effect(Curvature)  # its NEAREST, clamp-to-border-0 G-buffer sampler
         estimator_params = frame.params(estimator)
         levels: list[str] = []
-        base = frame.graph.desc(gbuffer["zbuffer"]).scale  # full or half (ao_resolution)
+        base = frame.graph.desc(gbuffer.zbuffer).scale  # full or half (ao_resolution)
         ao_desc = ao_texture(frame, gbuffer)
         for level in range(1, p.levels + 1):
             name = f"curvature_ao_level{level}"
             build = self.program("curvature_ao_pyramid.frag", FROM_GBUFFER=int(level == 1))
-            source = gbuffer["normal"] if level == 1 else levels[-1]
+            source = gbuffer.normal if level == 1 else levels[-1]
 
             def run_level(pc: PassContext, build: Any = build) -> None:
                 self.rc.draw_fullscreen(build)
@@ -345,7 +342,7 @@ class CurvatureAO(AOEffect):
 
         main_desc = at_scale(RESOLVE_INPUT.get(p.interleave, AO_TEXTURE), base)
         self.add_pass(frame, "curvature_ao_area", reads=reads, writes={main_out: main_desc},
-                      run=run, program=program, depth_test=gbuffer["zbuffer"])
+                      run=run, program=program, depth_test=gbuffer.zbuffer)
         if tile == 2:
             tent = self.program("curvature_ao_tent.frag")
 
@@ -354,18 +351,18 @@ class CurvatureAO(AOEffect):
 
             self.add_pass(frame, "curvature_ao_resolve", reads={"u_ao": main_out},
                           writes={"ao_raw": ao_desc}, run=run_tent, program=tent,
-                          depth_test=gbuffer["zbuffer"])
+                          depth_test=gbuffer.zbuffer)
         elif tile == 4:
             self.add_resolve(frame, p, main_out, gbuffer)
         return {"ao_raw": "ao_raw"}
 
     def add_resolve(self, frame: Frame, p: CurvatureAOParams, source: str,
-                    gbuffer: Mapping[str, str]) -> str:
+                    gbuffer: GBuffer) -> str:
         """The 4x4 pattern's two resolve passes (shaders/curvature_ao_resolve.frag) from
         `source`, the main pass's RG32F (A, linear depth), guided by the G-buffer's ``normal``
         (RGBA32F, linear depth in w) and depth-tested against its ``zbuffer``; they write
         ``ao_raw``, whose name this returns."""
-        base = frame.graph.desc(gbuffer["zbuffer"]).scale  # full or half (ao_resolution)
+        base = frame.graph.desc(gbuffer.zbuffer).scale  # full or half (ao_resolution)
         for axis, final in (((1, 0), 0), ((0, 1), 1)):
             resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
             target = "ao_raw" if final else "curvature_ao_resolve_h"
@@ -376,9 +373,9 @@ class CurvatureAO(AOEffect):
                 self.draw_on_geometry(pc, resolve)
 
             self.add_pass(frame, f"curvature_ao_resolve_{'v' if final else 'h'}",
-                          reads={"u_ao": source, "u_normal": gbuffer["normal"]},
+                          reads={"u_ao": source, "u_normal": gbuffer.normal},
                           writes={target: ao_texture(frame, gbuffer) if final
                                   else at_scale(RESOLVE_INPUT["4x4"], base)},
-                          run=run_resolve, program=resolve, depth_test=gbuffer["zbuffer"])
+                          run=run_resolve, program=resolve, depth_test=gbuffer.zbuffer)
             source = target
         return "ao_raw"

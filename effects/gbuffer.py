@@ -1,8 +1,8 @@
 """The G-buffer pass: rasterises the scene into the targets the frame's later passes read.
 
-It writes only what is asked of it (`GBuffer.add`'s ``inputs``, gathered by the frame recipe from
-the AO effect, the blur, the view and the exports), each in the narrowest format that keeps its
-readers exact (docs/performance.md, "A lean frame"):
+It writes only what is asked of it (`GBufferPass.add`'s ``inputs``, gathered by the frame recipe
+from the AO effect, the blur, the view and the exports), each in the narrowest format that keeps
+its readers exact (docs/performance.md, "A lean frame"):
 
   * ``zbuffer``: the hardware depth attachment, always (full-screen passes depth-test against it
     to skip the background).
@@ -40,9 +40,17 @@ and the motion of the surface (an animated scene's previous vertex positions,
 ``in_prev_position``) are in it.
 
 Extra outputs: an AO effect may ask the pass to write more targets while it rasterises
-(`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor, the
-defines of the shaders/gbuffer.frag variant that writes it and the define that receives its
-fragment output location (after the asked targets, in the order asked).
+(`AOEffect.gbuffer_extras`), each a `GBufferExtra`: a resource name, its descriptor and the
+other defines of the shaders/gbuffer.frag variant that writes it. The pass gives every output,
+fixed or extra, its fragment output location in one place (`GBufferPass.add`): in the order
+written, as ``<NAME>_LOCATION`` beside ``WRITE_<NAME>``, which the shader's
+``layout(location = <NAME>_LOCATION)`` reads.
+
+What the pass made is a `GBuffer`: a frozen value with a field per fixed target and a lookup by
+`GBufferExtra` for the extras, which every later pass is handed (the AO effects, their blur, the
+half-resolution downsample, the temporal accumulation, the composite), so that a misspelt
+target is a type error, and one the frame did not ask for a clear error when the frame is
+declared.
 """
 
 from __future__ import annotations
@@ -57,7 +65,7 @@ from kurv.engine.render.gpu_scene import MaterialVariant
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 
-# What a later pass can ask of the G-buffer (`GBuffer.add`'s inputs).
+# What a later pass can ask of the G-buffer (`GBufferPass.add`'s inputs).
 INPUTS = ("depth", "normal", "normal_depth", "albedo")
 DEPTH = TextureDesc(1, "f4")
 NORMAL_DEPTH = TextureDesc(4, "f4")  # normal xyz, linear depth w
@@ -73,71 +81,142 @@ PLAIN = MaterialVariant()
 
 @dataclass(frozen=True)
 class GBufferExtra:
-    """An extra target of the G-buffer pass: what it is called and looks like, the defines of
-    the gbuffer.frag variant that writes it, and the define its output location goes in."""
+    """An extra target of the G-buffer pass: what it is called (``curvature``: the shader's
+    ``WRITE_CURVATURE`` and ``CURVATURE_LOCATION``, which the pass sets) and looks like, and the
+    other defines of the gbuffer.frag variant that writes it."""
 
     name: str
     desc: TextureDesc
-    defines: dict[str, Any] = field(default_factory=dict)
-    location_define: str = ""
+    defines: Mapping[str, Any] = field(default_factory=dict)
 
 
-SURFACE_EXTRA = GBufferExtra("surface", SURFACE, {"WRITE_SURFACE": 1}, "SURFACE_LOCATION")
-MOTION_EXTRA = GBufferExtra("motion", MOTION, {"WRITE_MOTION": 1}, "MOTION_LOCATION")
+SURFACE_EXTRA = GBufferExtra("surface", SURFACE)
+MOTION_EXTRA = GBufferExtra("motion", MOTION)
 
 
-def depth_channel(buffers: Mapping[str, str]) -> str:
-    """The channel of ``buffers["depth"]`` that holds the linear depth: ``w`` when it is the
-    RGBA32F ``normal`` (depth in w), else ``r``. Passed to shaders as ``DEPTH_CHANNEL``."""
-    return "w" if buffers["depth"] == buffers.get("normal") else "r"
+class MissingTargetError(LookupError):
+    """A pass reads a G-buffer target the frame did not have the G-buffer pass write (a
+    declaration error: its `gbuffer_inputs` or `gbuffer_extras` does not ask for it)."""
 
 
-class GBuffer(Effect):
+@dataclass(frozen=True)
+class GBuffer:
+    """The G-buffer's resources in the frame's graph, as `GBufferPass.add` (or the half-size
+    copy, effects/half_resolution.py) made them: a field per target that may be written and
+    a lookup for the extras; reading one that was not asked for raises `MissingTargetError`.
+
+    Attributes:
+        zbuffer: the depth attachment, always (passes depth-test against it).
+        depth_target, normal_target, albedo_target: the resources of ``depth``, ``normal`` and
+            ``albedo``, None where not written (read them as `depth`, `normal`, `albedo`).
+            ``depth`` names the ``normal`` resource when that is the RGBA32F normal and depth.
+        extras: the extras' resources by `GBufferExtra` name (read them with `extra`).
+    """
+
+    zbuffer: str
+    depth_target: str | None = None
+    normal_target: str | None = None
+    albedo_target: str | None = None
+    extras: Mapping[str, str] = field(default_factory=dict)
+
+    @property
+    def depth(self) -> str:
+        """The linear depth's resource (in its `depth_channel`)."""
+        return self._written("depth", self.depth_target)
+
+    @property
+    def normal(self) -> str:
+        """The view-space normal's resource (xyz)."""
+        return self._written("normal", self.normal_target)
+
+    @property
+    def albedo(self) -> str:
+        """The base colour and key-light cosine's resource."""
+        return self._written("albedo", self.albedo_target)
+
+    @property
+    def depth_channel(self) -> str:
+        """The channel of `depth` that holds the linear depth: ``w`` when it is the RGBA32F
+        ``normal`` (depth in w), else ``r``. Passed to shaders as ``DEPTH_CHANNEL``."""
+        return "w" if self.depth == self.normal_target else "r"
+
+    def extra(self, extra: GBufferExtra) -> str:
+        """The resource of `extra`."""
+        return self._written(extra.name, self.extras.get(extra.name))
+
+    def has(self, extra: GBufferExtra) -> bool:
+        """Whether the pass wrote `extra` (an optional input: the motion vectors, the glTF
+        surface)."""
+        return extra.name in self.extras
+
+    def by_name(self) -> dict[str, str]:
+        """Every target written, by export name (``zbuffer``, ``depth``, ``normal``, ``albedo``,
+        the extras'): the frame's buffers start from these."""
+        fixed = {"zbuffer": self.zbuffer, "depth": self.depth_target,
+                 "normal": self.normal_target, "albedo": self.albedo_target}
+        return {**{k: v for k, v in fixed.items() if v is not None}, **self.extras}
+
+    def _written(self, name: str, resource: str | None) -> str:
+        if resource is None:
+            raise MissingTargetError(f"the G-buffer has no '{name}' (written: "
+                                f"{', '.join(self.by_name())}): ask for it in the effect's "
+                                "gbuffer_inputs or gbuffer_extras")
+        return resource
+
+
+def depth_channel(gbuffer: GBuffer) -> str:
+    """`GBuffer.depth_channel` of `gbuffer` (``DEPTH_CHANNEL`` of the shaders that read its
+    depth)."""
+    return gbuffer.depth_channel
+
+
+class GBufferPass(Effect):
     """Draws the scene's batches into the G-buffer targets."""
 
     name = "gbuffer"
     label = "G-buffer"
 
     def add(self, frame: Frame, inputs: Collection[str], extras: Sequence[GBufferExtra] = (),
-            light_dir: Any = (0.0, 0.0, 1.0), ao_normal_map: bool = False) -> dict[str, str]:
+            light_dir: Any = (0.0, 0.0, 1.0), ao_normal_map: bool = False) -> GBuffer:
         """Add the G-buffer pass writing what `inputs` (names of `INPUTS`) and `extras` ask;
-        its resources by name (``zbuffer`` always; ``depth`` may name ``normal``, see
-        `depth_channel`). `light_dir`: the key light (view space, unit) whose cosine the
-        ``albedo`` target holds; `ao_normal_map`: the ``normal`` target holds the normal-mapped
-        normal instead of the geometric one."""
+        what it made (``depth`` may be the ``normal`` resource, see `GBuffer.depth_channel`).
+        `light_dir`: the key light (view space, unit) whose cosine the ``albedo`` target
+        holds; `ao_normal_map`: the ``normal`` target holds the normal-mapped normal instead of
+        the geometric one."""
         unknown = set(inputs) - set(INPUTS)
         if unknown:
             raise ValueError(f"unknown G-buffer inputs {sorted(unknown)} (known: {INPUTS})")
         writes: dict[str, TextureDesc] = {}
         defines: dict[str, Any] = {}
-        buffers: dict[str, str] = {}
 
-        def output(resource: str, desc: TextureDesc, define: str) -> None:
-            defines[f"WRITE_{define}"] = 1
-            defines[f"{define}_LOCATION"] = len(writes)
+        def output(resource: str, desc: TextureDesc) -> str:
+            """Write `resource` at the next output location (the colour attachments are in
+            the order of `writes`): the shader's WRITE_<NAME> and <NAME>_LOCATION."""
+            defines[f"WRITE_{resource.upper()}"] = 1
+            defines[f"{resource.upper()}_LOCATION"] = len(writes)
             writes[resource] = desc
-            buffers[resource] = resource
+            return resource
 
+        normal = depth = albedo = None
         if "normal_depth" in inputs:
-            output("normal", NORMAL_DEPTH, "NORMAL")
-            buffers["depth"] = "normal"
+            normal = depth = output("normal", NORMAL_DEPTH)
         else:
             if "normal" in inputs:
-                output("normal", NORMAL, "NORMAL")
+                normal = output("normal", NORMAL)
             if "depth" in inputs:
-                output("depth", DEPTH, "DEPTH")
+                depth = output("depth", DEPTH)
         if "albedo" in inputs:
-            output("albedo", ALBEDO, "ALBEDO")
+            albedo = output("albedo", ALBEDO)
+        written: dict[str, str] = {}
         for extra in extras:
+            if extra.name in written or extra.name in INPUTS:
+                raise ValueError(f"G-buffer extra '{extra.name}' asked twice or shadows a "
+                                 "fixed target")
             defines.update(extra.defines)
-            if extra.location_define:  # else the extra's defines place it themselves
-                defines[extra.location_define] = len(writes)
-            writes[extra.name] = extra.desc
-            buffers[extra.name] = extra.name
+            written[extra.name] = output(extra.name, extra.desc)
         if ao_normal_map:
             defines["AO_NORMAL_MAP"] = 1
         writes["zbuffer"] = ZBUFFER
-        buffers["zbuffer"] = "zbuffer"
         program = self.program("gbuffer.frag", vertex="gbuffer.vert", **defines)
         scene = frame.scene
         light = tuple(float(c) for c in light_dir)
@@ -158,4 +237,4 @@ class GBuffer(Effect):
                 scene.draw(program_for, "u_base_color")
 
         self.add_pass(frame, "gbuffer", writes=dict(writes), run=run, program=program)
-        return buffers
+        return GBuffer("zbuffer", depth, normal, albedo, written)

@@ -37,14 +37,13 @@ planes are open at any slice count; no depth MIP chain, full-float depths and ma
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.gbuffer import GBuffer, depth_channel
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -151,13 +150,12 @@ def frame_offset(frame: int) -> tuple[float, float, float]:
     return tuple(float(np.mod(index * r, 1.0)) for r in R2)  # type: ignore[return-value]
 
 
-class GTAO(AOEffect):
+class GTAO(AOEffect[GTAOParams]):
     """Ground-truth-based AO (XeGTAO) or its visibility bitmask: writes ``ao_raw``; with blur
     on, its own denoiser writes ``ao``."""
 
     name = "gtao"
     label = "GTAO (ground-truth-based, XeGTAO)"
-    Params = GTAOParams
     # XeGTAO's quality levels (vaGTAO.hlsl): slices x steps per side; high is the default.
     presets = {"low": {"slices": 1, "steps": 2},
                "medium": {"slices": 2, "steps": 2},
@@ -173,15 +171,15 @@ class GTAO(AOEffect):
         return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
 
     def add(self, frame: Frame, params: GTAOParams,
-            gbuffer: Mapping[str, str]) -> dict[str, str]:
+            gbuffer: GBuffer) -> dict[str, str]:
         p = params
         program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
                                DEPTH_CHANNEL=depth_channel(gbuffer))
-        reads = {"u_depth": gbuffer["depth"]}
+        reads = {"u_depth": gbuffer.depth}
         if p.normals == "gbuffer":
-            reads["u_normal"] = gbuffer["normal"]
+            reads["u_normal"] = gbuffer.normal
         # the denoiser's edges, from the depths of the four neighbours
-        writes = {"gtao_edges": scaled_like(EDGES, frame, gbuffer["zbuffer"])} if p.blur else {}
+        writes = {"gtao_edges": scaled_like(EDGES, frame, gbuffer.zbuffer)} if p.blur else {}
         reach = p.world_radius * p.radius_multiplier  # XeGTAO's effect radius
         # falloff 0 is a hard cut: a ramp far narrower than any sample spacing
         inv_falloff = 1.0 / max(p.falloff * reach, 1e-6 * reach)
@@ -204,12 +202,12 @@ class GTAO(AOEffect):
         """The denoiser reads the main pass's edges, nothing of the G-buffer."""
         return ()
 
-    def add_blur(self, frame: Frame, params: GTAOParams, buffers: Mapping[str, str]) -> str:
+    def add_blur(self, frame: Frame, params: GTAOParams, ao_raw: str, gbuffer: GBuffer) -> str:
         """XeGTAO's denoiser: `denoise_passes` edge-aware 3x3 passes from ``ao_raw`` to ``ao``;
         the intermediate ones weight the centre β / 5, the last β (XeGTAO_Denoise)."""
         program = self.program("gtao_denoise.frag")
         count = params.denoise_passes
-        source = buffers["ao_raw"]
+        source = ao_raw
         for i in range(count):
             last = i == count - 1
             target = "ao" if last else f"gtao_denoised_{i + 1}"
@@ -221,9 +219,9 @@ class GTAO(AOEffect):
 
             self.add_pass(frame, f"gtao_denoise_{i + 1}",
                           reads={"u_ao": source, "u_edges": "gtao_edges"},
-                          writes={target: scaled_like(AO_TEXTURE, frame, buffers["ao_raw"])},
+                          writes={target: scaled_like(AO_TEXTURE, frame, ao_raw)},
                           run=run, program=program,
-                          depth_test=buffers["zbuffer"])
+                          depth_test=gbuffer.zbuffer)
             source = target
         return "ao"
 

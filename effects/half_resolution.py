@@ -28,11 +28,11 @@ length and the radius's footprint in pixels are all those of the half-size image
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Collection
 from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE, at_scale
-from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, depth_channel
+from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, GBuffer
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -59,33 +59,30 @@ class HalfResolution(Effect):
     name = "half_resolution"
     label = "Half-resolution AO"
 
-    def downsample(self, frame: Frame, gbuffer: Mapping[str, str],
-                   inputs: Collection[str]) -> dict[str, str]:
+    def downsample(self, frame: Frame, gbuffer: GBuffer, inputs: Collection[str]) -> GBuffer:
         """Add ``ao_downsample``: the half-size G-buffer the AO effect reads (`inputs`, names of
-        effects/gbuffer.py INPUTS); its resources by name, as `GBuffer.add` returns them."""
+        effects/gbuffer.py INPUTS), as `GBufferPass.add` returns the full-size one."""
         writes: dict[str, TextureDesc] = {}
-        buffers: dict[str, str] = {}
         defines: dict[str, Any] = {}
+        normal = None
         if "normal_depth" in inputs or "normal" in inputs:  # the normal target as it is
             full_size = NORMAL_DEPTH if "normal_depth" in inputs else NORMAL
-            writes["normal_half"] = half(full_size)
-            buffers["normal"] = "normal_half"
+            normal = "normal_half"
+            writes[normal] = half(full_size)
             defines["WRITE_NORMAL"] = 1
             defines["DEPTH_LOCATION"] = 1
         # The depth on its own (R32F) always: the upsample gathers it (also where the RGBA32F
         # normal holds it in w: a gather reads one channel, the first, in GLSL 3.30).
         writes["depth_half"] = half(DEPTH)
-        buffers["depth"] = "depth_half"
         writes["zbuffer_half"] = half(ZBUFFER)
-        buffers["zbuffer"] = "zbuffer_half"
-        if "WRITE_NORMAL" in defines and gbuffer["depth"] == gbuffer["normal"]:
+        if normal is not None and gbuffer.depth_channel == "w":
             defines["DEPTH_IN_NORMAL"] = 1  # one fetch for both
-            reads = {"u_normal": gbuffer["normal"]}
+            reads = {"u_normal": gbuffer.normal}
         else:
-            reads = {"u_depth": gbuffer["depth"]}
-            if "WRITE_NORMAL" in defines:
-                reads["u_normal"] = gbuffer["normal"]
-        program = self.program("ao_downsample.frag", DEPTH_CHANNEL=depth_channel(gbuffer),
+            reads = {"u_depth": gbuffer.depth}
+            if normal is not None:
+                reads["u_normal"] = gbuffer.normal
+        program = self.program("ao_downsample.frag", DEPTH_CHANNEL=gbuffer.depth_channel,
                                **defines)
 
         def run(pc: PassContext) -> None:
@@ -97,21 +94,21 @@ class HalfResolution(Effect):
 
         self.add_pass(frame, "ao_downsample", reads=reads, writes=writes, run=run,
                       program=program)
-        return buffers
+        return GBuffer("zbuffer_half", depth_target="depth_half", normal_target=normal)
 
-    def upsample(self, frame: Frame, ao: str, half_gbuffer: Mapping[str, str],
-                 gbuffer: Mapping[str, str], target: str) -> str:
+    def upsample(self, frame: Frame, ao: str, half_gbuffer: GBuffer, gbuffer: GBuffer,
+                 target: str) -> str:
         """Add ``ao_upsample`` (named after `target`): the half-size AO resource `ao` at full
         size in `target`, guided by the half-size and full-size depths."""
-        program = self.program("ao_upsample.frag", DEPTH_CHANNEL=depth_channel(gbuffer))
+        program = self.program("ao_upsample.frag", DEPTH_CHANNEL=gbuffer.depth_channel)
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {"u_tolerance": TOLERANCE})
             self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, f"upsample_{target}",
-                      reads={"u_ao": ao, "u_half_depth": half_gbuffer["depth"],
-                             "u_depth": gbuffer["depth"]},
+                      reads={"u_ao": ao, "u_half_depth": half_gbuffer.depth,
+                             "u_depth": gbuffer.depth},
                       writes={target: AO_TEXTURE}, run=run, program=program,
-                      depth_test=gbuffer["zbuffer"])
+                      depth_test=gbuffer.zbuffer)
         return target

@@ -22,7 +22,6 @@ and the inside of a sphere seen from its centre gives r / (2ρ) up to the step d
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 from kurv.effects.ao_common import (
@@ -34,7 +33,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.gbuffer import GBuffer, depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 
@@ -60,12 +59,11 @@ class HBAOParams(AOParams):
     power: float = power_param()
 
 
-class HBAO(AOEffect):
+class HBAO(AOEffect[HBAOParams]):
     """Horizon-based AO (2008): writes ``ao_raw``."""
 
     name = "hbao"
     label = "HBAO (horizon-based, 2008)"
-    Params = HBAOParams
     presets = {"8x4": {"directions": 8, "steps": 4},
                "4x4": {"directions": 4, "steps": 4}}  # 16 taps, as many as SSAO-16
 
@@ -74,7 +72,7 @@ class HBAO(AOEffect):
         self.noise = NoiseTexture(rotation_tile(NOISE_SEED))
 
     def add(self, frame: Frame, params: HBAOParams,
-            gbuffer: Mapping[str, str]) -> dict[str, str]:
+            gbuffer: GBuffer) -> dict[str, str]:
         p = params
         bias = math.radians(p.bias)
         offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation

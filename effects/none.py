@@ -3,12 +3,11 @@ as every other (the composite, the views and the exports never ask whether AO ra
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
 from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import never
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -23,17 +22,16 @@ class NoAOParams(AOParams):
     blur: bool = blur_param(applies=never("no AO: nothing to blur"))
 
 
-class NoAO(AOEffect):
+class NoAO(AOEffect[NoAOParams]):
     """Clears ``ao_raw`` to 0 (fully open)."""
 
     name = "none"
     label = "No AO"
-    Params = NoAOParams
 
-    def gbuffer_inputs(self, params: Any) -> tuple[str, ...]:
+    def gbuffer_inputs(self, params: NoAOParams) -> tuple[str, ...]:
         return ()
 
-    def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
+    def add(self, frame: Frame, params: NoAOParams, gbuffer: GBuffer) -> dict[str, str]:
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)
 

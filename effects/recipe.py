@@ -32,7 +32,7 @@ from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light
 from kurv.effects.curvature import Curvature
 from kurv.effects.frame_settings import ao_radius
-from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, GBufferExtra
+from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, GBufferExtra, GBufferPass
 from kurv.effects.half_resolution import HalfResolution
 from kurv.effects.none import NoAO
 from kurv.effects.temporal import TemporalAccumulation
@@ -43,7 +43,7 @@ from kurv.engine.render.frame_declaration import Frame
 EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao", "motion")
 
 
-def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
+def gbuffer_inputs(ao: AOEffect[Any], ao_params: Any, wanted: set[str],
                    extras: list[GBufferExtra]) -> set[str]:
     """What the frame's passes read of the G-buffer (effects/gbuffer.py `INPUTS`): the AO
     effect's and its blur's, the view's and the exports' (`wanted`: buffer names), and the
@@ -57,19 +57,19 @@ def gbuffer_inputs(ao: AOEffect, ao_params: Any, wanted: set[str],
     return inputs
 
 
-def _add_half_resolution(frame: Frame, ao: AOEffect, ao_params: Any, buffers: dict[str, str],
-                         wanted: set[str]) -> dict[str, str]:
+def _add_half_resolution(frame: Frame, ao: AOEffect[Any], ao_params: Any,
+                         gbuffer: GBuffer) -> dict[str, str]:
     """The AO effect and its blur at half size between the downsample and the upsamples
     (effects/half_resolution.py); the full-size buffers made, by name."""
     resolution = frame.effect(HalfResolution)
-    small = resolution.downsample(frame, buffers, ao.gbuffer_inputs(ao_params))
-    made = dict(ao.add(frame, ao_params, small))
+    small = resolution.downsample(frame, gbuffer, ao.gbuffer_inputs(ao_params))
+    made = ao.add(frame, ao_params, small)
     out: dict[str, str] = {}  # what the effect made besides the AO is half size: not shown
     raw = made["ao_raw"]
-    blurred = ao.add_blur(frame, ao_params, {**small, **made}) if ao_params.blur else raw
-    out["ao"] = resolution.upsample(frame, blurred, small, buffers, "ao_full")
+    blurred = ao.add_blur(frame, ao_params, raw, small) if ao_params.blur else raw
+    out["ao"] = resolution.upsample(frame, blurred, small, gbuffer, "ao_full")
     # The raw AO's own upsample, only when shown or exported (else the graph culls it).
-    out["ao_raw"] = (resolution.upsample(frame, raw, small, buffers, "ao_raw_full")
+    out["ao_raw"] = (resolution.upsample(frame, raw, small, gbuffer, "ao_raw_full")
                      if ao_params.blur else out["ao"])
     return out
 
@@ -106,25 +106,28 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
     if half or ao_params.accumulate:
         inputs.add("depth")  # the upsample's guide; the accumulation's disocclusion test
-    buffers = frame.effect(GBuffer).add(frame, inputs, extras, light_dir=key_light(composite),
-                                        ao_normal_map=ao_params.normal_map)
+    gbuffer = frame.effect(GBufferPass).add(frame, inputs, extras,
+                                            light_dir=key_light(composite),
+                                            ao_normal_map=ao_params.normal_map)
+    buffers = gbuffer.by_name()  # the frame's buffers by export name, from here on
     with frame.on_behalf_of(ao):  # the AO effect's passes and its blur: its cost
         if half:
-            buffers.update(_add_half_resolution(frame, ao, ao_params, buffers, wanted))
+            buffers.update(_add_half_resolution(frame, ao, ao_params, gbuffer))
         else:
-            buffers.update(ao.add(frame, ao_params, buffers))
+            buffers.update(ao.add(frame, ao_params, gbuffer))
             if ao_params.accumulate:
-                buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(frame, ao.name,
-                                                                           buffers)
-            if ao_params.blur:
-                buffers["ao"] = ao.add_blur(frame, ao_params, buffers)  # shared, or its own
+                buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(
+                    frame, ao.name, buffers["ao_raw"], gbuffer)
+            if ao_params.blur:  # the shared blur, or its own
+                buffers["ao"] = ao.add_blur(frame, ao_params, buffers["ao_raw"], gbuffer)
             else:
                 buffers["ao"] = buffers["ao_raw"]
     if "curvature" in wanted and "curvature" not in buffers:
-        buffers["curvature"] = frame.effect(Curvature).add(frame, buffers)
+        buffers["curvature"] = frame.effect(Curvature).add(frame, gbuffer)
     if view.name == "composite" and scene is not None and scene.has_blended:
         # glTF alpha BLEND surfaces: after the opaque ones, sorted, over the lit image
-        buffers["transparent"] = frame.effect(Transparent).add(frame, buffers, composite)
-    frame.effect(Composite).add(frame, view, buffers, occluded=not isinstance(ao, NoAO))
+        buffers["transparent"] = frame.effect(Transparent).add(frame, gbuffer, composite)
+    frame.effect(Composite).add(frame, view, buffers, gbuffer,
+                                occluded=not isinstance(ao, NoAO))
     frame.add_overlays()
     return buffers

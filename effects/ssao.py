@@ -23,7 +23,6 @@ Differences from the references, none of which weakens the algorithm:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +36,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.gbuffer import GBuffer, depth_channel
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.uniforms import write_uniform
@@ -82,12 +81,11 @@ def hemisphere_kernel(samples: int, seed: int = KERNEL_SEED) -> np.ndarray:
     return points.astype(np.float32)
 
 
-class SSAO(AOEffect):
+class SSAO(AOEffect[SSAOParams]):
     """Chapman / LearnOpenGL SSAO: writes ``ao_raw``."""
 
     name = "ssao"
     label = "SSAO (hemisphere kernel)"
-    Params = SSAOParams
 
     def __init__(self, rc):
         super().__init__(rc)
@@ -95,7 +93,7 @@ class SSAO(AOEffect):
         self._has_kernel: set[int] = set()  # programs (by GL name) whose kernel is uploaded
 
     def add(self, frame: Frame, params: SSAOParams,
-            gbuffer: Mapping[str, str]) -> dict[str, str]:
+            gbuffer: GBuffer) -> dict[str, str]:
         p = params
         program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
         if program.glo not in self._has_kernel:  # one variant per sample count, written once

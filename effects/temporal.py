@@ -24,10 +24,9 @@ resize) the output is the current frame's A unchanged.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.gbuffer import MOTION_EXTRA, GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
@@ -62,27 +61,26 @@ def history_name(effect: str) -> str:
     return f"{effect}_history"
 
 
-class TemporalAccumulation(Effect):
+class TemporalAccumulation(Effect[TemporalParams]):
     """Accumulates an AO effect's ``ao_raw`` over frames (module docstring)."""
 
     name = "temporal"
     label = "Temporal accumulation"
-    Params = TemporalParams
 
-    def add(self, frame: Frame, effect: str, buffers: Mapping[str, str]) -> str:
-        """Accumulate `buffers["ao_raw"]` of AO effect `effect`, guided by the G-buffer's
+    def add(self, frame: Frame, effect: str, ao_raw: str, gbuffer: GBuffer) -> str:
+        """Accumulate `ao_raw` (a resource) of AO effect `effect`, guided by `gbuffer`'s
         ``depth`` and its ``motion`` when it wrote one (else the camera's motion from the
         depth); the resource holding the result (A in its x)."""
         p = frame.params(self)
         name = history_name(effect)
         previous = frame.graph.add_history(name, HISTORY)
-        from_depth = "motion" not in buffers
+        from_depth = not gbuffer.has(MOTION_EXTRA)
         program = self.program("temporal.frag", p, MOTION_FROM_DEPTH=int(from_depth),
-                               DEPTH_CHANNEL=depth_channel(buffers))
-        reads = {"u_ao": buffers["ao_raw"], "u_depth": buffers["depth"],
+                               DEPTH_CHANNEL=gbuffer.depth_channel)
+        reads = {"u_ao": ao_raw, "u_depth": gbuffer.depth,
                  "u_history": previous}
         if not from_depth:
-            reads["u_motion"] = buffers["motion"]
+            reads["u_motion"] = gbuffer.extra(MOTION_EXTRA)
 
         def run(pc: PassContext) -> None:
             set_uniforms(program, {"u_history_valid": float(pc.history_valid[name]),
@@ -90,5 +88,5 @@ class TemporalAccumulation(Effect):
             self.draw_on_geometry(pc, program)
 
         self.add_pass(frame, "temporal", reads=reads, writes={name: HISTORY}, run=run,
-                      program=program, depth_test=buffers["zbuffer"])
+                      program=program, depth_test=gbuffer.zbuffer)
         return name

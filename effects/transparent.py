@@ -11,11 +11,10 @@ them over the lit opaque image: c = c x (1 - a) + rgb.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import moderngl
 
-from kurv.effects.composite import key_light
+from kurv.effects.composite import CompositeParams, key_light
+from kurv.effects.gbuffer import GBuffer
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -30,7 +29,7 @@ class Transparent(Effect):
     name = "transparent"
     label = "Transparent (glTF BLEND)"
 
-    def add(self, frame: Frame, buffers: Mapping[str, str], lighting) -> str:
+    def add(self, frame: Frame, gbuffer: GBuffer, lighting: CompositeParams) -> str:
         """Add the pass; `lighting` is the composite's parameters (ambient, key, light)."""
         program = self.program("transparent.frag", vertex="gbuffer.vert", ALL_OUTPUTS=1)
         scene, camera = frame.scene, frame.camera
@@ -49,5 +48,5 @@ class Transparent(Effect):
             pc.ctx.blend_func = moderngl.DEFAULT_BLENDING
 
         self.add_pass(frame, "transparent", writes={"transparent": TRANSPARENT}, run=run,
-                      program=program, depth_test=buffers["zbuffer"])
+                      program=program, depth_test=gbuffer.zbuffer)
         return "transparent"

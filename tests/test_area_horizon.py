@@ -158,7 +158,7 @@ def _run_resolve(offscreen, ao, depth, normal):
     """The resolve of `ao` over the surface of `depth` (linear, rows from the top) and its
     view-space `normal` (h, w, 3): every pixel has geometry."""
     from kurv.effects.curvature_ao import RESOLVE_INPUT
-    from kurv.effects.gbuffer import NORMAL_DEPTH, ZBUFFER
+    from kurv.effects.gbuffer import NORMAL_DEPTH, ZBUFFER, GBuffer
     from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import RenderGraph
     from kurv.engine.render.renderer import texture_to_array
@@ -183,7 +183,7 @@ def _run_resolve(offscreen, ao, depth, normal):
     frame = Frame(graph, rc, renderer.effects, config, camera, None)
     effect = frame.effect(CurvatureAO)
     graph.export(effect.add_resolve(frame, CurvatureAO.Params(), "main",
-                                    {"normal": "normal", "zbuffer": "zbuffer"}))
+                                    GBuffer("zbuffer", normal_target="normal")))
     rc.set_frame_uniforms(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
                           camera.near, camera.far, 1.0, (camera.near, camera.far))
     textures = graph.execute(rc.ctx, renderer.pool)

@@ -37,10 +37,9 @@ class ConstantParams(AOParams):
     level: float = param(0.25, 0.0, 1.0, doc="The occlusion written on geometry")
 
 
-class ConstantAO(AOEffect):
+class ConstantAO(AOEffect[ConstantParams]):
     name = "constant_ao"
     label = "Constant AO (test only)"
-    Params = ConstantParams
     presets = {"dark": {"level": 0.75}}
 
     def __init__(self, rc):
@@ -57,7 +56,7 @@ class ConstantAO(AOEffect):
             program["u_level"] = params.level
             self.rc.draw_fullscreen(program)
 
-        self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer["depth"]},
+        self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer.depth},
                       writes={"ao_raw": TextureDesc(1, "f2")}, run=run, program=program)
         return {"ao_raw": "ao_raw"}
 

@@ -12,7 +12,7 @@ import pytest
 
 from kurv.effects import pipeline
 from kurv.effects.curvature import CURVATURE
-from kurv.effects.gbuffer import ZBUFFER
+from kurv.effects.gbuffer import ZBUFFER, GBuffer
 from kurv.effects.quadric_model import NO_CURVATURE, occlusion, raycast_occlusion
 from kurv.engine.config import FrameConfig
 from kurv.engine.params import Override
@@ -50,7 +50,7 @@ def _shade(offscreen, curvature: np.ndarray, **params) -> np.ndarray:
                    run=known_curvature)
     effect = effects["curvature_ao"]
     ao = effect.add(frame, config.of("curvature_ao"),
-                    {"curvature": "curvature", "zbuffer": "zbuffer"})["ao_raw"]
+                    GBuffer("zbuffer", extras={"curvature": "curvature"}))["ao_raw"]
     graph.export(ao)
     textures = graph.execute(rc.ctx, offscreen.renderer.pool)
     return texture_to_array(textures[ao])

@@ -40,9 +40,8 @@ class FakeParams(AOParams):
     mode: str = param("exact", choices=("exact", "paper"), doc="Mode")
 
 
-class FakeAO(AOEffect):
+class FakeAO(AOEffect[FakeParams]):
     name = "fake"
-    Params = FakeParams
     presets = {"quick": {"taps": 2, "blur": False}}
 
 

@@ -89,9 +89,8 @@ def test_a_shadowed_define_is_refused(gl):
     class P:
         a: int = param(1, 0, 4, define="A")
 
-    class E(Effect):
+    class E(Effect[P]):
         name = "shadow_test"
-        Params = P
 
     rc = RenderContext(gl)
     try:

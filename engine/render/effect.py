@@ -8,12 +8,17 @@ frame's graph with the parameters of that frame handed in. It holds no parameter
 own: the frame's `FrameConfig` does. What an effect's `add` method takes and returns is between
 the effects and the recipe that calls them (kurv.effects.recipe); the engine calls only
 `__init__` and `release`.
+
+An effect is generic in its parameters: ``class Blur(Effect[BlurParams])`` declares them once,
+as the type argument, from which the class's `Params` is derived (an effect without parameters
+is a plain ``Effect``, with `NoParams`), so ``frame.params(blur)`` is a `BlurParams` to the type
+checker and an effect's methods take ``params: BlurParams`` without `Any`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from dataclasses import dataclass, is_dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Generic, TypeVar, get_args
 
 from kurv.engine.params import shader_defines
 
@@ -30,13 +35,18 @@ class NoParams:
     """For effects without parameters."""
 
 
-class Effect:
-    """Base class of all effects.
+P = TypeVar("P")  # an effect's parameters: a frozen dataclass of `param` fields
+
+
+class Effect(Generic[P]):
+    """Base class of all effects, generic in their parameters (``Effect[BlurParams]``).
 
     Class attributes:
         name: registry key, scene-file table name (``[params.<name>]``) and ``--set`` prefix.
         label: a short human-readable name for the UI.
-        Params: the frozen parameters dataclass.
+        Params: the frozen parameters dataclass: the class's type argument (derived, never
+            assigned), or its type variable's bound for a generic base (`AOEffect`'s
+            `AOParams`), else inherited (`NoParams`).
         presets: named parameter sets, e.g. ``{"4x4": {"directions": 4, "steps": 4}}``.
     """
 
@@ -44,6 +54,18 @@ class Effect:
     label: ClassVar[str] = ""
     Params: ClassVar[type] = NoParams
     presets: ClassVar[dict[str, dict[str, Any]]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "Params" in cls.__dict__:
+            raise TypeError(f"{cls.__name__}: the parameters are the type argument "
+                            f"(class {cls.__name__}(Effect[{cls.Params.__name__}])), not a "
+                            "Params attribute")
+        for base in cls.__dict__.get("__orig_bases__", ()):
+            for arg in get_args(base)[:1]:
+                declared = getattr(arg, "__bound__", None) if isinstance(arg, TypeVar) else arg
+                if isinstance(declared, type) and is_dataclass(declared):
+                    cls.Params = declared
 
     def __init__(self, rc: RenderContext):
         self.rc = rc

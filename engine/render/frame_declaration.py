@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
 
 from kurv.engine.config import FrameConfig
-from kurv.engine.render.effect import Effect
+from kurv.engine.render.effect import Effect, P
 from kurv.engine.render.graph import RenderGraph
 from kurv.engine.scene.camera import Camera
 
@@ -71,8 +71,8 @@ class Frame:
         """The renderer's instance of the effect registered as `name`."""
         return self._effects[name]
 
-    def params(self, effect: Effect | type[Effect]) -> Any:
-        """This frame's parameters of `effect` (an instance or its class)."""
+    def params(self, effect: Effect[P] | type[Effect[P]]) -> P:
+        """This frame's parameters of `effect` (an instance or its class): its `Params`."""
         return self.config.of(effect.name)
 
     @property
