@@ -144,3 +144,73 @@ def test_an_ao_effect_can_have_the_gbuffer_pass_write_curvature(offscreen, gl):
     assert passes["gbuffer"].writes["curvature"] == CURVATURE
     assert "curvature" not in passes  # the screen-space estimator does not run
     assert passes["curvature_ao"].reads == {"u_curvature": "curvature"}
+
+
+def test_extras_read_back_the_same_whatever_else_the_pass_writes(render):
+    # The pass gives each extra the output location after the targets before it: one extra
+    # alone and three together (curvature, the glTF surface, motion) must land in their own
+    # targets, so every buffer reads back the same in both frames.
+    gbuffer = [parse_override("curvature_ao.pipeline=gbuffer")]
+
+    def frame(effect, view, exports, overrides=()):
+        return render("damaged_helmet.toml", exports=exports, effect=effect, view=view,
+                      size=(96, 72), overrides=list(overrides))
+
+    curvature_alone = frame("curvature_ao", "normal", ("curvature",), gbuffer)
+    three = frame("curvature_ao", "baked", ("curvature", "motion", "depth"), gbuffer)
+    surface_motion = frame("none", "baked", ("motion",))
+    surface_alone = frame("none", "baked", ())
+    np.testing.assert_array_equal(three.arrays["curvature"], curvature_alone.arrays["curvature"])
+    np.testing.assert_array_equal(three.image, surface_alone.image)
+    np.testing.assert_array_equal(surface_motion.image, surface_alone.image)
+    np.testing.assert_array_equal(three.arrays["motion"], surface_motion.arrays["motion"])
+    covered = three.arrays["depth"] > 0
+    assert covered.mean() > 0.2
+    motion = three.arrays["motion"]
+    assert np.abs(motion[..., :2]).max() < 1e-3  # the camera held still: no motion in pixels,
+    # and the previous depth is this frame's
+    np.testing.assert_allclose(motion[covered, 2], three.arrays["depth"][covered], rtol=1e-5)
+    curvature = three.arrays["curvature"][covered]
+    assert np.isfinite(curvature).all() and np.abs(curvature).max() > 0  # a real estimate
+    baked = three.image[covered].astype(float)
+    assert baked.std() > 5  # the helmet's baked occlusion varies: a real surface target
+
+
+def test_the_gbuffer_value_names_its_targets_and_refuses_one_not_written():
+    from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, MissingTargetError
+
+    packed = GBuffer("zbuffer", depth_target="normal", normal_target="normal",
+                     extras={"motion": "motion"})
+    assert (packed.depth, packed.normal, packed.depth_channel) == ("normal", "normal", "w")
+    assert packed.has(MOTION_EXTRA) and not packed.has(SURFACE_EXTRA)
+    assert packed.extra(MOTION_EXTRA) == "motion"
+    assert packed.by_name() == {"zbuffer": "zbuffer", "depth": "normal", "normal": "normal",
+                                "motion": "motion"}
+    split = GBuffer("zbuffer", depth_target="depth", normal_target="normal")
+    assert split.depth_channel == "r"
+    with pytest.raises(MissingTargetError, match="no 'albedo'.*gbuffer_inputs"):
+        split.albedo  # noqa: B018
+    with pytest.raises(MissingTargetError, match="no 'surface'"):
+        split.extra(SURFACE_EXTRA)
+    with pytest.raises(MissingTargetError, match="no 'depth'"):
+        GBuffer("zbuffer").depth_channel  # noqa: B018
+
+
+def test_effects_take_their_params_from_the_type_argument():
+    from dataclasses import dataclass
+
+    from kurv.effects.base import AOEffect, AOParams
+    from kurv.effects.blur import Blur, BlurParams
+    from kurv.effects.gbuffer import GBufferPass
+    from kurv.effects.hbao import HBAO, HBAOParams
+    from kurv.engine.render.effect import NoParams
+
+    assert (HBAO.Params, Blur.Params, AOEffect.Params, GBufferPass.Params) == (
+        HBAOParams, BlurParams, AOParams, NoParams)
+
+    @dataclass(frozen=True)
+    class Mine(AOParams):
+        pass
+
+    with pytest.raises(TypeError, match="type argument"):
+        type("Twice", (AOEffect,), {"Params": Mine})

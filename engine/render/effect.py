@@ -70,7 +70,7 @@ class Effect(Generic[P]):
     def __init__(self, rc: RenderContext):
         self.rc = rc
 
-    def program(self, fragment: str, params: Any = None, *, vertex: str = "fullscreen.vert",
+    def program(self, fragment: str, params: P | None = None, *, vertex: str = "fullscreen.vert",
                 **defines: Any) -> moderngl.Program:
         """The program for `fragment` in the variant that `params`' define-parameters select,
         plus `defines` (from the shared shader library, which owns and caches it). A define
