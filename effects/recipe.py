@@ -3,7 +3,8 @@ effects/frame_settings.py).
 
 The recipe is one linear function in the shape of Frostbite's FrameGraph and Granite's effect
 functions ("graph + inputs -> output handles"): each step is an effect adding its passes to the
-frame's graph and returning the names of what it wrote, and the next step is handed those names.
+frame's graph and returning the names of what it wrote, and the next step is handed those names
+(the G-buffer's as one typed `GBuffer`, effects/gbuffer.py).
 Nothing is pulled on demand: the order below is the order of the frame, and the graph culls
 what no later pass, export or output reads (an AO effect behind the ``normal`` view, say).
 
