@@ -57,9 +57,10 @@ uniform sampler2D u_base_color;
 uniform float u_alpha_cutoff;
 #endif
 #ifdef MIRRORED_REPEAT
-// Mirrored repeat per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
-// [0, 1] here and the texture clamps.
-uniform ivec2 u_mirror;
+// Mirrored repeat per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): a mirrored axis's
+// texture holds the image and its mirror side by side and repeats (engine/render/gpu_scene.py
+// mirror_tile), so its uv is halved here: no fold, so the implicit derivatives pick the mip level.
+uniform vec2 u_mirror_scale;  // 0.5 on a mirrored axis, else 1
 #endif
 
 #ifdef WRITE_DEPTH
@@ -132,11 +133,7 @@ void main() {
     vec4 albedo = v_color;  // an untextured batch samples nothing (the texture would be white)
 #else
 #ifdef MIRRORED_REPEAT
-    vec2 uv = v_uv;
-    if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
-    if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
-    // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
-    vec4 texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    vec4 texel = texture(u_base_color, v_uv * u_mirror_scale);
 #else
     vec4 texel = texture(u_base_color, v_uv);
 #endif

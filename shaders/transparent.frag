@@ -9,7 +9,7 @@ in vec2 v_uv;
 in vec4 v_color;
 
 uniform sampler2D u_base_color;
-uniform ivec2 u_mirror;  // MIRRORED_REPEAT per axis, as in gbuffer.frag
+uniform vec2 u_mirror_scale;  // 0.5 on a MIRRORED_REPEAT axis (its texture is a mirror tile)
 uniform vec3 u_light_dir;
 uniform float u_ambient;
 uniform float u_key;
@@ -25,10 +25,8 @@ void main() {
     if (!gl_FrontFacing) {
         n = -n;
     }
-    vec2 uv = v_uv;
-    if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
-    if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
-    vec4 albedo = v_color * textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    vec2 uv = v_uv * u_mirror_scale;
+    vec4 albedo = v_color * textureGrad(u_base_color, uv, dFdx(uv), dFdy(uv));
     vec3 lit = albedo.rgb * (u_ambient + u_key * max(dot(n, u_light_dir), 0.0));
     out_color = vec4(lit * albedo.a, albedo.a);
 }

@@ -18,6 +18,7 @@ from kurv.tools.cli import main
 
 TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
 NEAREST = {"magFilter": 9728, "minFilter": 9728}
+MIPMAPPED = {"magFilter": 9729, "minFilter": 9987}  # LINEAR, LINEAR_MIPMAP_LINEAR
 
 
 @pytest.mark.gl
@@ -40,19 +41,22 @@ def test_a_model_of_blended_surfaces_alone_covers_pixels(tmp_path, capsys, gl_co
 
 
 @pytest.mark.gl
-def test_mirrored_repeat_matches_the_mirrored_texture(render, tmp_path):
+@pytest.mark.parametrize("filters", [NEAREST, MIPMAPPED], ids=["nearest", "mipmapped"])
+def test_mirrored_repeat_matches_the_mirrored_texture(render, tmp_path, filters):
     # Mirrored repeat over u, v in [-3, 3] equals plain repeat of the texture mirrored into a
-    # 2 x 2 tile over half the uv: every texel the same (nearest filtering: exact).
+    # 2 x 2 tile over half the uv: every pixel the same, with nearest filtering and with
+    # trilinear mipmaps (the fold in the shader that this replaced put speckles of other mip
+    # levels along the fold lines, Texture_Sampler_02 and _04 of glTF-Asset-Generator).
     rng = np.random.default_rng(1)
-    texture = (rng.random((8, 8, 3)) * 255).astype(np.uint8)
+    texture = (rng.random((32, 32, 3)) * 255).astype(np.uint8)  # minified: mip levels 1-2
     tile = np.concatenate([np.concatenate([texture, texture[:, ::-1]], 1),
                            np.concatenate([texture[::-1], texture[::-1, ::-1]], 1)], 0)
     uv = np.array([[-3, 3], [3, 3], [3, -3], [-3, -3]], np.float32)
     mirrored, repeated = GltfBuilder(), GltfBuilder()
     material = {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}
     quad(mirrored, material, uv=uv, image=texture,
-         sampler={**NEAREST, "wrapS": 33648, "wrapT": 33648})
-    quad(repeated, material, uv=uv / 2, image=tile, sampler={**NEAREST, "wrapS": 10497,
+         sampler={**filters, "wrapS": 33648, "wrapT": 33648})
+    quad(repeated, material, uv=uv / 2, image=tile, sampler={**filters, "wrapS": 10497,
                                                               "wrapT": 10497})
     a = draw(render, tmp_path, mirrored, name="m.gltf").arrays["albedo"]
     b = draw(render, tmp_path, repeated, name="r.gltf").arrays["albedo"]
@@ -144,3 +148,20 @@ def test_specular_glossiness_takes_its_diffuse_texture(render, tmp_path):
     albedo = draw(render, tmp_path, b).arrays["albedo"]
     np.testing.assert_allclose(albedo[24, 12], [1, 0, 0], atol=1 / 255)
     np.testing.assert_allclose(albedo[24, 36], [0, 0, 1], atol=1 / 255)
+
+
+def test_a_mirror_tile_is_the_image_beside_its_mirror_and_fits_the_driver():
+    from PIL import Image
+
+    from kurv.engine.render.gpu_scene import mirror_tile
+
+    image = Image.fromarray(np.arange(2 * 3 * 3, dtype=np.uint8).reshape(2, 3, 3))
+    a = np.asarray(image)
+    both = np.asarray(mirror_tile(image, (True, True), limit=16))
+    expected = np.concatenate([np.concatenate([a, a[:, ::-1]], axis=1),
+                               np.concatenate([a[::-1], a[::-1, ::-1]], axis=1)], axis=0)
+    np.testing.assert_array_equal(both, expected)
+    u_only = np.asarray(mirror_tile(image, (True, False), limit=16))
+    np.testing.assert_array_equal(u_only, np.concatenate([a, a[:, ::-1]], axis=1))
+    # A side whose tile would pass GL_MAX_TEXTURE_SIZE is halved first: 3 -> 2 a side, tile 4.
+    assert mirror_tile(image, (True, False), limit=4).size == (4, 2)

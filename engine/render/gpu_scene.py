@@ -79,14 +79,15 @@ class GpuScene:
             raise
 
     def _upload(self, ctx: moderngl.Context, scene: Scene, white: moderngl.Texture) -> None:
-        textures: dict[tuple[int, Any, bool], moderngl.Texture] = {}
+        textures: dict[tuple[int, Any, bool, bool], moderngl.Texture] = {}
 
-        def texture(image: Image.Image | None, sampler: Any, srgb: bool = True):
+        def texture(image: Image.Image | None, sampler: Any, srgb: bool = True,
+                    tile: bool = False):
             if image is None:
                 return white
-            key = (id(image), sampler, srgb)
+            key = (id(image), sampler, srgb, tile)
             if key not in textures:
-                textures[key] = _upload_texture(ctx, image, sampler, srgb)
+                textures[key] = _upload_texture(ctx, image, sampler, srgb, tile)
                 self._textures.append(textures[key])
             return textures[key]
 
@@ -95,14 +96,12 @@ class GpuScene:
             ibo = ctx.buffer(np.ascontiguousarray(batch.indices, dtype="u4"))
             instances = None if batch.instances is None else ctx.buffer(
                 instance_rows(batch.instances))
-            mirror = (False, False)
-            if batch.texture is not None and batch.sampler is not None:
-                mirror = (batch.sampler.wrap_s == MIRRORED_REPEAT,
-                          batch.sampler.wrap_t == MIRRORED_REPEAT)
+            mirror = mirrored_axes(batch.sampler if batch.texture is not None else None)
             normal_map = (texture(batch.normal_texture, batch.normal_sampler, srgb=False)
                           if batch.normal_texture is not None else None)
             self._buffers.append(_GpuBatch(
-                vbo, ibo, texture(batch.texture, batch.sampler), len(batch.indices) * 3,
+                vbo, ibo, texture(batch.texture, batch.sampler, tile=True),
+                len(batch.indices) * 3,
                 mirror, batch, normal_map,
                 texture(batch.emissive_texture, batch.emissive_sampler),
                 texture(batch.occlusion_texture, batch.occlusion_sampler, srgb=False),
@@ -168,9 +167,9 @@ class GpuScene:
         variant, binding each batch's texture to `unit`.
 
         A batch with a normal texture has it bound to `unit` + 1. Per batch it sets
-        `u_alpha_cutoff` and `u_mirror` (mirrored repeat per axis, done in the shader) when the
-        program has them, and culls back faces of single-sided batches. A program that writes
-        the ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
+        `u_alpha_cutoff` and `u_mirror_scale` (0.5 on an axis whose texture is a mirror tile)
+        when the program has them, and culls back faces of single-sided batches. A program that
+        writes the ``surface`` target gets the emissive and occlusion maps on `unit` + 2 and + 3.
         """
         if self._version != self.model.version:
             self._update()
@@ -203,8 +202,8 @@ class GpuScene:
                 prog["u_color"] = b.color
             if "u_alpha_cutoff" in prog:
                 prog["u_alpha_cutoff"] = b.batch.alpha_cutoff or 0.0
-            if "u_mirror" in prog:
-                prog["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if "u_mirror_scale" in prog:
+                prog["u_mirror_scale"] = b.mirror_scale
             if b.batch.double_sided == culling:  # single-sided batches cull back faces
                 culling = not b.batch.double_sided
                 if culling:
@@ -239,8 +238,8 @@ class GpuScene:
             sorted_indices = b.batch.indices[np.argsort(-distance, kind="stable")]
             b.ibo.write(np.ascontiguousarray(sorted_indices, dtype="u4"))
             b.texture.use(unit)
-            if "u_mirror" in program:
-                program["u_mirror"] = tuple(int(m) for m in b.mirror)
+            if "u_mirror_scale" in program:
+                program["u_mirror_scale"] = b.mirror_scale
             if b.batch.double_sided:
                 self.ctx.disable(moderngl.CULL_FACE)
             else:
@@ -293,6 +292,12 @@ class _GpuBatch:
     instances: Any = None  # the per-instance buffer of an instanced batch (instance_rows)
 
     @property
+    def mirror_scale(self) -> tuple[float, float]:
+        """The base colour's uv scale: 0.5 on a mirrored axis, whose texture holds the image and
+        its mirror (`mirror_tile`), else 1."""
+        return (0.5 if self.mirror[0] else 1.0, 0.5 if self.mirror[1] else 1.0)
+
+    @property
     def variant(self) -> MaterialVariant:
         """The shader features this batch's material needs."""
         return MaterialVariant(base_texture=self.batch.texture is not None,
@@ -313,7 +318,7 @@ class MaterialVariant:
     vertex_color: bool = False  # VERTEX_COLOR: colours vary per vertex (else one uniform)
     normal_map: bool = False  # NORMAL_MAP: tangent-space normal texture (extra attributes)
     alpha_mask: bool = False  # ALPHA_MASK: fragments below the material's alpha cutoff discarded
-    mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode, done in the shader
+    mirror: bool = False  # MIRRORED_REPEAT: a mirrored-repeat wrap mode (uv scaled onto a tile)
     instanced: bool = False  # INSTANCED: vertices in mesh space, a matrix per instance
 
     def defines(self) -> dict[str, int]:
@@ -349,12 +354,48 @@ def instance_rows(matrices: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(rows, dtype=np.float32)
 
 
+def mirror_tile(image: Image.Image, mirror: tuple[bool, bool], limit: int) -> Image.Image:
+    """`image` beside its mirror image along each mirrored axis (u: left | flipped, v: above |
+    flipped): REPEAT of this tile over uv / 2 is MIRRORED_REPEAT of `image` over uv, texel for
+    texel and, as the tile is one continuous texture, in every mip level and filter (the
+    sampler's implicit derivatives never see a fold). A side that would pass the driver's
+    `limit` (GL_MAX_TEXTURE_SIZE) is halved first."""
+    w, h = image.size
+    w2 = w if not mirror[0] or 2 * w <= limit else max(1, limit // 2)
+    h2 = h if not mirror[1] or 2 * h <= limit else max(1, limit // 2)
+    if (w2, h2) != (w, h):
+        image = image.resize((w2, h2), Image.Resampling.BOX)
+    if mirror[0]:
+        tile = Image.new(image.mode, (2 * w2, h2))
+        tile.paste(image, (0, 0))
+        tile.paste(image.transpose(Image.Transpose.FLIP_LEFT_RIGHT), (w2, 0))
+        image, w2 = tile, 2 * w2
+    if mirror[1]:
+        tile = Image.new(image.mode, (w2, 2 * h2))
+        tile.paste(image, (0, 0))
+        tile.paste(image.transpose(Image.Transpose.FLIP_TOP_BOTTOM), (0, h2))
+        image = tile
+    return image
+
+
+def mirrored_axes(sampler: Any) -> tuple[bool, bool]:
+    """Which axes of `sampler` (None: neither) wrap with MIRRORED_REPEAT."""
+    if sampler is None:
+        return (False, False)
+    return (sampler.wrap_s == MIRRORED_REPEAT, sampler.wrap_t == MIRRORED_REPEAT)
+
+
 def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
-                    srgb: bool = True) -> moderngl.Texture:
+                    srgb: bool = True, tile: bool = False) -> moderngl.Texture:
     # The loaders flip v so that v = 0 is the image's bottom row (OpenGL convention), and
     # GL's first uploaded row is t = 0: upload bottom row first. Colour textures are sRGB
-    # (sampling linearises); normal maps hold linear values.
+    # (sampling linearises); normal maps hold linear values. With `tile` (the base colour, whose
+    # uv the shaders scale by `mirror_scale`), a mirrored axis is uploaded as its mirror tile:
+    # moderngl cannot set GL's MIRRORED_REPEAT. Other maps clamp on a mirrored axis.
     rgba = image.convert("RGBA").transpose(Image.Transpose.FLIP_TOP_BOTTOM)
+    mirror = mirrored_axes(sampler) if tile else (False, False)
+    if any(mirror):
+        rgba = mirror_tile(rgba, mirror, int(ctx.info["GL_MAX_TEXTURE_SIZE"]))
     tex = ctx.texture(rgba.size, 4, rgba.tobytes(),
                       internal_format=SRGB8_ALPHA8 if srgb else None)
     if sampler is None:
@@ -367,8 +408,7 @@ def _upload_texture(ctx: moderngl.Context, image: Image.Image, sampler: Any,
         tex.build_mipmaps()
         tex.anisotropy = 8.0
     tex.filter = (sampler.min_filter, sampler.mag_filter)
-    # REPEAT or CLAMP_TO_EDGE in GL; a mirrored axis is folded into [0, 1] by the shader and
-    # then clamped.
-    tex.repeat_x = sampler.wrap_s == REPEAT
-    tex.repeat_y = sampler.wrap_t == REPEAT
+    # REPEAT or CLAMP_TO_EDGE in GL; a mirror tile's axis repeats.
+    tex.repeat_x = sampler.wrap_s == REPEAT or mirror[0]
+    tex.repeat_y = sampler.wrap_t == REPEAT or mirror[1]
     return tex
