@@ -49,7 +49,7 @@ from kurv.engine.render.effect import Effect
 from kurv.engine.render.uniforms import set_uniforms
 
 if TYPE_CHECKING:
-    from kurv.effects.gbuffer import GBuffer, GBufferExtra
+    from kurv.effects.gbuffer import GBuffer, GBufferExtra, GBufferInput
     from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import PassContext
     from kurv.engine.render.resources import TextureDesc
@@ -79,12 +79,12 @@ AP = TypeVar("AP", bound=AOParams)  # an AO effect's parameters (its `Params`)
 class AOEffect(Effect[AP]):
     """Base class of the AO effects (see the module docstring), generic in their parameters."""
 
-    def gbuffer_inputs(self, params: AP) -> tuple[str, ...]:
+    def gbuffer_inputs(self, params: AP) -> tuple[GBufferInput, ...]:
         """What this effect's passes read of the G-buffer, for `params` (names of
         effects/gbuffer.py `INPUTS`)."""
         return ("depth", "normal")
 
-    def blur_inputs(self, params: AP) -> tuple[str, ...]:
+    def blur_inputs(self, params: AP) -> tuple[GBufferInput, ...]:
         """What `add_blur` reads of the G-buffer: the shared blur is guided by the depth."""
         return ("depth",)
 

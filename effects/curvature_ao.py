@@ -49,7 +49,7 @@ import numpy as np
 from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
-from kurv.effects.gbuffer import GBuffer, GBufferExtra
+from kurv.effects.gbuffer import GBuffer, GBufferExtra, GBufferInput
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
@@ -213,7 +213,7 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"}}
 
-    def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
+    def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
         only the curvature the G-buffer pass wrote."""
         return () if params.pipeline == "gbuffer" else ("normal_depth",)

@@ -57,7 +57,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal, get_args
 
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
@@ -65,8 +65,10 @@ from kurv.engine.render.gpu_scene import MaterialVariant
 from kurv.engine.render.graph import PassContext
 from kurv.engine.render.resources import TextureDesc
 
-# What a later pass can ask of the G-buffer (`GBufferPass.add`'s inputs).
-INPUTS = ("depth", "normal", "normal_depth", "albedo")
+# What a later pass can ask of the G-buffer (`GBufferPass.add`'s inputs): a misspelt one is a
+# type error in an effect's `gbuffer_inputs`.
+GBufferInput = Literal["depth", "normal", "normal_depth", "albedo"]
+INPUTS: tuple[GBufferInput, ...] = get_args(GBufferInput)
 DEPTH = TextureDesc(1, "f4")
 NORMAL_DEPTH = TextureDesc(4, "f4")  # normal xyz, linear depth w
 NORMAL = TextureDesc(4, "f2")  # normal xyz
@@ -176,7 +178,8 @@ class GBufferPass(Effect):
     name = "gbuffer"
     label = "G-buffer"
 
-    def add(self, frame: Frame, inputs: Collection[str], extras: Sequence[GBufferExtra] = (),
+    def add(self, frame: Frame, inputs: Collection[GBufferInput],
+            extras: Sequence[GBufferExtra] = (),
             light_dir: Any = (0.0, 0.0, 1.0), ao_normal_map: bool = False) -> GBuffer:
         """Add the G-buffer pass writing what `inputs` (names of `INPUTS`) and `extras` ask;
         what it made (``depth`` may be the ``normal`` resource, see `GBuffer.depth_channel`).

@@ -43,7 +43,7 @@ import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import GBuffer, depth_channel
+from kurv.effects.gbuffer import GBuffer, GBufferInput, depth_channel
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -166,7 +166,7 @@ class GTAO(AOEffect[GTAOParams]):
         super().__init__(rc)
         self.noise = NoiseTexture(noise_tile())
 
-    def gbuffer_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+    def gbuffer_inputs(self, params: GTAOParams) -> tuple[GBufferInput, ...]:
         """Depth, and the normal unless it is rebuilt from the depths (``normals = depth``)."""
         return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
 
@@ -198,7 +198,7 @@ class GTAO(AOEffect[GTAOParams]):
                                 textures={"u_noise": self.noise.texture},
                                 uniforms=lambda pc: uniforms)
 
-    def blur_inputs(self, params: GTAOParams) -> tuple[str, ...]:
+    def blur_inputs(self, params: GTAOParams) -> tuple[GBufferInput, ...]:
         """The denoiser reads the main pass's edges, nothing of the G-buffer."""
         return ()
 

@@ -32,7 +32,7 @@ from collections.abc import Collection
 from typing import Any
 
 from kurv.effects.ao_common import AO_TEXTURE, at_scale
-from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, GBuffer
+from kurv.effects.gbuffer import DEPTH, NORMAL, NORMAL_DEPTH, ZBUFFER, GBuffer, GBufferInput
 from kurv.engine.render.effect import Effect
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -59,7 +59,8 @@ class HalfResolution(Effect):
     name = "half_resolution"
     label = "Half-resolution AO"
 
-    def downsample(self, frame: Frame, gbuffer: GBuffer, inputs: Collection[str]) -> GBuffer:
+    def downsample(self, frame: Frame, gbuffer: GBuffer,
+                   inputs: Collection[GBufferInput]) -> GBuffer:
         """Add ``ao_downsample``: the half-size G-buffer the AO effect reads (`inputs`, names of
         effects/gbuffer.py INPUTS), as `GBufferPass.add` returns the full-size one."""
         writes: dict[str, TextureDesc] = {}

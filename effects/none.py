@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import GBuffer
+from kurv.effects.gbuffer import GBuffer, GBufferInput
 from kurv.engine.params import never
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -28,7 +28,7 @@ class NoAO(AOEffect[NoAOParams]):
     name = "none"
     label = "No AO"
 
-    def gbuffer_inputs(self, params: NoAOParams) -> tuple[str, ...]:
+    def gbuffer_inputs(self, params: NoAOParams) -> tuple[GBufferInput, ...]:
         return ()
 
     def add(self, frame: Frame, params: NoAOParams, gbuffer: GBuffer) -> dict[str, str]:

@@ -33,7 +33,15 @@ from kurv.effects.base import AOEffect
 from kurv.effects.composite import VIEW_BY_NAME, Composite, key_light
 from kurv.effects.curvature import Curvature
 from kurv.effects.frame_settings import ao_radius
-from kurv.effects.gbuffer import MOTION_EXTRA, SURFACE_EXTRA, GBuffer, GBufferExtra, GBufferPass
+from kurv.effects.gbuffer import (
+    INPUTS,
+    MOTION_EXTRA,
+    SURFACE_EXTRA,
+    GBuffer,
+    GBufferExtra,
+    GBufferInput,
+    GBufferPass,
+)
 from kurv.effects.half_resolution import HalfResolution
 from kurv.effects.none import NoAO
 from kurv.effects.temporal import TemporalAccumulation
@@ -45,14 +53,14 @@ EXPORTS = ("depth", "normal", "albedo", "curvature", "ao_raw", "ao", "motion")
 
 
 def gbuffer_inputs(ao: AOEffect[Any], ao_params: Any, wanted: set[str],
-                   extras: list[GBufferExtra]) -> set[str]:
+                   extras: list[GBufferExtra]) -> set[GBufferInput]:
     """What the frame's passes read of the G-buffer (effects/gbuffer.py `INPUTS`): the AO
     effect's and its blur's, the view's and the exports' (`wanted`: buffer names), and the
     curvature pass's when the curvature is wanted and no extra writes it."""
     inputs = set(ao.gbuffer_inputs(ao_params))
     if ao_params.blur:
         inputs.update(ao.blur_inputs(ao_params))
-    inputs.update(wanted & {"depth", "normal", "albedo"})
+    inputs.update(name for name in INPUTS if name in wanted)  # depth, normal, albedo
     if "curvature" in wanted and not any(e.name == "curvature" for e in extras):
         inputs.add("normal_depth")  # the curvature pass's estimator
     return inputs
