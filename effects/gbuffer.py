@@ -11,7 +11,7 @@ its readers exact (docs/performance.md, "A lean frame"):
     curvature estimators read both in one fetch and differentiate the normal, so it is full
     float (half floats, 11-bit mantissa, put a noise floor of about 2.4e-4 x focal length /
     depth under the curvature: 5-30 % on a unit sphere at 320x240 to 1280x960). Every reader of
-    ``depth`` then reads this w (`depth_channel`): there is no second depth target.
+    ``depth`` then reads this w (`GBuffer.depth_channel`): there is no second depth target.
   * else ``normal`` asked: RGBA16F, the normal in xyz (w: the depth, in half precision, unread).
     SSAO, HBAO and GTAO only orient a kernel or a tangent plane with it; its 11-bit mantissa
     moves their images by less than their own noise (measured in docs/performance.md).
@@ -161,15 +161,9 @@ class GBuffer:
     def _written(self, name: str, resource: str | None) -> str:
         if resource is None:
             raise MissingTargetError(f"the G-buffer has no '{name}' (written: "
-                                f"{', '.join(self.by_name())}): ask for it in the effect's "
-                                "gbuffer_inputs or gbuffer_extras")
+                                     f"{', '.join(self.by_name())}): ask for it in the "
+                                     "effect's gbuffer_inputs or gbuffer_extras")
         return resource
-
-
-def depth_channel(gbuffer: GBuffer) -> str:
-    """`GBuffer.depth_channel` of `gbuffer` (``DEPTH_CHANNEL`` of the shaders that read its
-    depth)."""
-    return gbuffer.depth_channel
 
 
 class GBufferPass(Effect):

@@ -43,7 +43,7 @@ import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame, scaled_like
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import GBuffer, GBufferInput, depth_channel
+from kurv.effects.gbuffer import GBuffer, GBufferInput
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.graph import PassContext
@@ -174,7 +174,7 @@ class GTAO(AOEffect[GTAOParams]):
             gbuffer: GBuffer) -> dict[str, str]:
         p = params
         program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
-                               DEPTH_CHANNEL=depth_channel(gbuffer))
+                               DEPTH_CHANNEL=gbuffer.depth_channel)
         reads = {"u_depth": gbuffer.depth}
         if p.normals == "gbuffer":
             reads["u_normal"] = gbuffer.normal

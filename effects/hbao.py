@@ -33,7 +33,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import GBuffer, depth_channel
+from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 
@@ -79,7 +79,7 @@ class HBAO(AOEffect[HBAOParams]):
         uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
                     "u_attenuation": float(p.attenuation), "u_power": p.power,
                     "u_noise_offset": offsets}
-        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=gbuffer.depth_channel)
         return self.add_ao_pass(frame, program, gbuffer,
                                 textures={"u_noise": self.noise.texture},
                                 uniforms=lambda pc: uniforms)

@@ -36,7 +36,7 @@ from kurv.effects.ao_common import (
     rotation_tile,
 )
 from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import GBuffer, depth_channel
+from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 from kurv.engine.render.uniforms import write_uniform
@@ -95,7 +95,7 @@ class SSAO(AOEffect[SSAOParams]):
     def add(self, frame: Frame, params: SSAOParams,
             gbuffer: GBuffer) -> dict[str, str]:
         p = params
-        program = self.program("ssao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
+        program = self.program("ssao.frag", p, DEPTH_CHANNEL=gbuffer.depth_channel)
         if program.glo not in self._has_kernel:  # one variant per sample count, written once
             write_uniform(program, "u_kernel", hemisphere_kernel(p.samples).tobytes())
             self._has_kernel.add(program.glo)
