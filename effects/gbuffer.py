@@ -57,6 +57,7 @@ from __future__ import annotations
 
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any, Literal, get_args
 
 from kurv.engine.render.effect import Effect
@@ -120,6 +121,10 @@ class GBuffer:
     normal_target: str | None = None
     albedo_target: str | None = None
     extras: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # frozen all the way down: a pass handed the G-buffer cannot add to its extras
+        object.__setattr__(self, "extras", MappingProxyType(dict(self.extras)))
 
     @property
     def depth(self) -> str:

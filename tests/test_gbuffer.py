@@ -184,6 +184,8 @@ def test_the_gbuffer_value_names_its_targets_and_refuses_one_not_written():
     assert (packed.depth, packed.normal, packed.depth_channel) == ("normal", "normal", "w")
     assert packed.has(MOTION_EXTRA) and not packed.has(SURFACE_EXTRA)
     assert packed.extra(MOTION_EXTRA) == "motion"
+    with pytest.raises(TypeError):
+        packed.extras["surface"] = "surface"  # type: ignore[index]
     assert packed.by_name() == {"zbuffer": "zbuffer", "depth": "normal", "normal": "normal",
                                 "motion": "motion"}
     split = GBuffer("zbuffer", depth_target="depth", normal_target="normal")
