@@ -17,9 +17,9 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     rasterises (per-fragment derivatives no later pass can see); default none;
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources (a
     `GBuffer`, effects/gbuffer.py: ``gbuffer.depth``, ``gbuffer.extra(EXTRA)``), and returns
-    the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any other it
-    computed on the way that the frame can show (``curvature``); a one-pass estimator is
-    `add_ao_pass` (its program, its uniforms and its own textures);
+    the buffers it made as `AOBuffers`: always ``ao_raw`` (occlusion A in [0, 1], 0 = open),
+    and the ``curvature`` when it computed one on the way that the frame can show; a one-pass
+    estimator is `add_ao_pass` (its program, its uniforms and its own textures);
   * `add_blur(frame, params, ao_raw, gbuffer)` makes ``ao`` when its ``blur`` is on: the shared
     blur, unless the effect has a denoiser of its own (GTAO's);
   * ``accumulate`` (declared here for all) has the recipe add the temporal accumulation
@@ -53,6 +53,21 @@ if TYPE_CHECKING:
     from kurv.engine.render.frame_declaration import Frame
     from kurv.engine.render.graph import PassContext
     from kurv.engine.render.resources import TextureDesc
+
+
+@dataclass(frozen=True)
+class AOBuffers:
+    """What an AO effect's `AOEffect.add` made, as resources of the frame's graph: ``ao_raw``
+    (occlusion A in [0, 1], 0 = open) and, where it computed one on the way, the ``curvature``
+    (k_max, k_min) the frame can show."""
+
+    ao_raw: str
+    curvature: str | None = None
+
+    def by_name(self) -> dict[str, str]:
+        """The buffers made, by export name (what the frame's buffers take from the effect)."""
+        return {"ao_raw": self.ao_raw,
+                **({"curvature": self.curvature} if self.curvature is not None else {})}
 
 
 @dataclass(frozen=True)
@@ -92,8 +107,8 @@ class AOEffect(Effect[AP]):
         """Extra targets this effect wants the G-buffer pass to write, for `params`."""
         return ()
 
-    def add(self, frame: Frame, params: AP, gbuffer: GBuffer) -> dict[str, str]:
-        """Add this effect's passes; the buffers made, by name (``ao_raw`` at least)."""
+    def add(self, frame: Frame, params: AP, gbuffer: GBuffer) -> AOBuffers:
+        """Add this effect's passes; the buffers made (``ao_raw`` at least)."""
         raise NotImplementedError
 
     def add_ao_pass(self, frame: Frame, program: Any, gbuffer: GBuffer, *,
@@ -102,7 +117,7 @@ class AOEffect(Effect[AP]):
                     textures: Mapping[str, Callable[[Any], Any]] | None = None,
                     writes: Mapping[str, TextureDesc] | None = None, name: str = "",
                     around: Callable[[], AbstractContextManager[Any]] | None = None,
-                    ) -> dict[str, str]:
+                    ) -> AOBuffers:
         """The pass an AO estimator is: full-screen `program` on the covered pixels only
         (depth-tested against the G-buffer's ``zbuffer``; A = 0 elsewhere), writing ``ao_raw``
         (and `writes`).
@@ -122,7 +137,7 @@ class AOEffect(Effect[AP]):
             around: a context manager the draw runs in (the curvature estimator's samplers).
 
         Returns:
-            ``{"ao_raw": "ao_raw"}``, what `add` returns for a one-pass estimator.
+            ``AOBuffers("ao_raw")``, what `add` returns for a one-pass estimator.
         """
         def run(pc: PassContext) -> None:
             set_uniforms(program, dict(uniforms(pc)))
@@ -135,7 +150,7 @@ class AOEffect(Effect[AP]):
                       writes={"ao_raw": ao_texture(frame, gbuffer), **(writes or {})}, run=run,
                       program=program, depth_test=gbuffer.zbuffer,
                       textures=dict(textures or {}))
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")
 
     def add_blur(self, frame: Frame, params: AP, ao_raw: str, gbuffer: GBuffer) -> str:
         """Add the passes that make ``ao`` from this effect's `ao_raw` (a resource) when its

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBuffer, GBufferExtra, GBufferInput
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
@@ -223,13 +223,13 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
         return (GBUFFER_CURVATURE,) if params.pipeline == "gbuffer" else ()
 
     def add(self, frame: Frame, params: CurvatureAOParams,
-            gbuffer: GBuffer) -> dict[str, str]:
+            gbuffer: GBuffer) -> AOBuffers:
         p = params
         if p.estimator_scale() == "area":
             return self._add_area_scale(frame, p, gbuffer)
         if p.estimator_scale() != "pixel":
             return self._add_radius_scale(frame, p, gbuffer)
-        out: dict[str, str] = {}
+        curvature = None  # what the occlusion pass reads (two_pass, gbuffer), handed on
         estimator: Curvature | None = None
         estimator_params: Any = None
         if p.pipeline == "fused":  # the estimator runs inside this pass, with its parameters
@@ -243,13 +243,13 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
             if p.pipeline == "two_pass":
                 # at half size under its own name: the frame's curvature view is full size
                 full = frame.graph.desc(gbuffer.zbuffer).scale == 1.0
-                out["curvature"] = frame.effect(Curvature).add(
+                curvature = frame.effect(Curvature).add(
                     frame, gbuffer, "curvature" if full else "curvature_half")
             else:  # gbuffer: written by the G-buffer pass (gbuffer_extras)
-                out["curvature"] = gbuffer.extra(GBUFFER_CURVATURE)
+                curvature = gbuffer.extra(GBUFFER_CURVATURE)
             pass_name = "curvature_ao"
             program = self.program(f"{pass_name}.frag", p, SURFACE=_surface_define(p))
-            reads = {"u_curvature": out["curvature"]}
+            reads = {"u_curvature": curvature}
         s, weights = chebyshev_nodes(p.quadrature)
         nodes = np.stack([s, weights], axis=1).astype("f4").tobytes()
 
@@ -264,11 +264,10 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
         self.add_pass(frame, pass_name, reads=reads,
                       writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
                       depth_test=gbuffer.zbuffer)
-        out["ao_raw"] = "ao_raw"
-        return out
+        return AOBuffers("ao_raw", curvature)
 
     def _add_radius_scale(self, frame: Frame, p: CurvatureAOParams,
-                          gbuffer: GBuffer) -> dict[str, str]:
+                          gbuffer: GBuffer) -> AOBuffers:
         """The one pass of scale = radius | multi (shaders/curvature_ao_radius.frag)."""
         fractions = SCALE_FRACTIONS[p.estimator_scale()]
         program = self.program("curvature_ao_radius.frag", p, SURFACE=_surface_define(p),
@@ -293,10 +292,10 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
         self.add_pass(frame, "curvature_ao_radius", reads=estimator.estimator_inputs(gbuffer),
                       writes={"ao_raw": ao_texture(frame, gbuffer)}, run=run, program=program,
                       depth_test=gbuffer.zbuffer)
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")
 
     def _add_area_scale(self, frame: Frame, p: CurvatureAOParams,
-                        gbuffer: GBuffer) -> dict[str, str]:
+                        gbuffer: GBuffer) -> AOBuffers:
         """scale = area: the nearest-surface pyramid (shaders/curvature_ao_pyramid.frag, one pass
         per level), the main pass (shaders/curvature_ao_area.frag) and, with interleave on, the
         two resolve passes (shaders/curvature_ao_resolve.frag)."""
@@ -354,7 +353,7 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
                           depth_test=gbuffer.zbuffer)
         elif tile == 4:
             self.add_resolve(frame, p, main_out, gbuffer)
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")
 
     def add_resolve(self, frame: Frame, p: CurvatureAOParams, source: str,
                     gbuffer: GBuffer) -> str:

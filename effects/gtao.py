@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kurv.effects.ao_common import AO_TEXTURE, NoiseTexture, noise_frame, scaled_like
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.effects.gbuffer import GBuffer, GBufferInput
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
@@ -171,7 +171,7 @@ class GTAO(AOEffect[GTAOParams]):
         return ("depth", "normal") if params.normals == "gbuffer" else ("depth",)
 
     def add(self, frame: Frame, params: GTAOParams,
-            gbuffer: GBuffer) -> dict[str, str]:
+            gbuffer: GBuffer) -> AOBuffers:
         p = params
         program = self.program("gtao.frag", p, WRITE_EDGES=int(p.blur),
                                DEPTH_CHANNEL=gbuffer.depth_channel)

@@ -32,7 +32,7 @@ from kurv.effects.ao_common import (
     power_param,
     rotation_tile,
 )
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
@@ -72,7 +72,7 @@ class HBAO(AOEffect[HBAOParams]):
         self.noise = NoiseTexture(rotation_tile(NOISE_SEED))
 
     def add(self, frame: Frame, params: HBAOParams,
-            gbuffer: GBuffer) -> dict[str, str]:
+            gbuffer: GBuffer) -> AOBuffers:
         p = params
         bias = math.radians(p.bias)
         offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from kurv.effects.ao_common import AO_TEXTURE, blur_param, radius_param
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.effects.gbuffer import GBuffer, GBufferInput
 from kurv.engine.params import never
 from kurv.engine.render.frame_declaration import Frame
@@ -31,9 +31,9 @@ class NoAO(AOEffect[NoAOParams]):
     def gbuffer_inputs(self, params: NoAOParams) -> tuple[GBufferInput, ...]:
         return ()
 
-    def add(self, frame: Frame, params: NoAOParams, gbuffer: GBuffer) -> dict[str, str]:
+    def add(self, frame: Frame, params: NoAOParams, gbuffer: GBuffer) -> AOBuffers:
         def run(pc: PassContext) -> None:
             pc.framebuffer.clear(0.0, 0.0, 0.0, 0.0)
 
         self.add_pass(frame, "no_ao", writes={"ao_raw": AO_TEXTURE}, run=run)
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")

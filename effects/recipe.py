@@ -72,9 +72,8 @@ def _add_half_resolution(frame: Frame, ao: AOEffect[Any], ao_params: Any,
     (effects/half_resolution.py); the full-size buffers made, by name."""
     resolution = frame.effect(HalfResolution)
     small = resolution.downsample(frame, gbuffer, ao.gbuffer_inputs(ao_params))
-    made = ao.add(frame, ao_params, small)
-    out: dict[str, str] = {}  # what the effect made besides the AO is half size: not shown
-    raw = made["ao_raw"]
+    raw = ao.add(frame, ao_params, small).ao_raw  # a curvature on the way is half size: not shown
+    out: dict[str, str] = {}
     blurred = ao.add_blur(frame, ao_params, raw, small) if ao_params.blur else raw
     out["ao"] = resolution.upsample(frame, blurred, small, gbuffer, "ao_full")
     # The raw AO's own upsample, only when shown or exported (else the graph culls it).
@@ -123,7 +122,7 @@ def declare_frame(frame: Frame) -> dict[str, str]:
         if half:
             buffers.update(_add_half_resolution(frame, ao, ao_params, gbuffer))
         else:
-            buffers.update(ao.add(frame, ao_params, gbuffer))
+            buffers.update(ao.add(frame, ao_params, gbuffer).by_name())
             if ao_params.accumulate:
                 buffers["ao_raw"] = frame.effect(TemporalAccumulation).add(
                     frame, ao.name, buffers["ao_raw"], gbuffer)

@@ -35,7 +35,7 @@ from kurv.effects.ao_common import (
     power_param,
     rotation_tile,
 )
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
@@ -93,7 +93,7 @@ class SSAO(AOEffect[SSAOParams]):
         self._has_kernel: set[int] = set()  # programs (by GL name) whose kernel is uploaded
 
     def add(self, frame: Frame, params: SSAOParams,
-            gbuffer: GBuffer) -> dict[str, str]:
+            gbuffer: GBuffer) -> AOBuffers:
         p = params
         program = self.program("ssao.frag", p, DEPTH_CHANNEL=gbuffer.depth_channel)
         if program.glo not in self._has_kernel:  # one variant per sample count, written once

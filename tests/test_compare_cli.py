@@ -16,7 +16,7 @@ from paths import SCENES
 from refusal import refused
 
 from kurv.effects import default_config, registry
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.resources import TextureDesc
 from kurv.tools.cli import main
@@ -58,7 +58,7 @@ class ConstantAO(AOEffect[ConstantParams]):
 
         self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer.depth},
                       writes={"ao_raw": TextureDesc(1, "f2")}, run=run, program=program)
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")
 
     def release(self):
         if self._program is not None:

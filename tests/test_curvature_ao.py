@@ -50,7 +50,7 @@ def _shade(offscreen, curvature: np.ndarray, **params) -> np.ndarray:
                    run=known_curvature)
     effect = effects["curvature_ao"]
     ao = effect.add(frame, config.of("curvature_ao"),
-                    GBuffer("zbuffer", extras={"curvature": "curvature"}))["ao_raw"]
+                    GBuffer("zbuffer", extras={"curvature": "curvature"})).ao_raw
     graph.export(ao)
     textures = graph.execute(rc.ctx, offscreen.renderer.pool)
     return texture_to_array(textures[ao])
