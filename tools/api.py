@@ -182,8 +182,56 @@ class Profile:
         return profile_html(self.report)
 
 
+@dataclass(frozen=True)
+class SessionLayer:
+    """What a session puts over the scene file, as one value: the typed values of its `set`
+    calls in order (a later one wins), each with where it came from (``"settings"``,
+    ``"--set"``, ``"params"``), the ``[camera]`` keys over the scene's (with the name their
+    errors carry) and the pose's time."""
+
+    values: tuple[tuple[str, Override], ...] = ()
+    camera: Mapping[str, Any] = field(default_factory=dict)
+    camera_source: str = "camera"
+    time: float | None = None  # the pose of an animated model, seconds (None: the scene's)
+
+    def then(self, values: tuple[tuple[str, Override], ...],
+             camera: tuple[Mapping[str, Any], str] | None = None,
+             time: float | None = None) -> SessionLayer:
+        """This layer with `values` after its own, `camera` (keys, source) replacing its camera
+        keys and `time` its time (None: kept)."""
+        keys, source = camera if camera is not None else (self.camera, self.camera_source)
+        return SessionLayer(self.values + values, keys, source,
+                            self.time if time is None else time)
+
+    def settings(self) -> list[Override]:
+        """The frame settings set (owner ``frame``)."""
+        return [o for _, o in self.values if o.owner == SETTINGS]
+
+    def params(self) -> list[Override]:
+        """The effect parameters set (the settings go into the scene, `over`)."""
+        return [o for _, o in self.values if o.owner != SETTINGS]
+
+    def sets(self, name: str) -> bool:
+        """Whether a frame setting `name` was set."""
+        return any(o.name == name for o in self.settings())
+
+    def over(self, scene: Any) -> Any:
+        """`scene` (a SceneFile) with the camera keys and the settings on top (the parameters
+        stay overrides, so that profile and compare can tell what was set)."""
+        try:
+            scene = scene.with_camera(self.camera)
+        except ParamError as err:
+            raise ParamError(err.message.removeprefix("camera: "), self.camera_source) \
+                from None
+        return scene.with_config(scene.config.with_layer(self.settings()))
+
+
 class Session:
     """A scene being rendered: see the module docstring. Usually made by `kurv.open`.
+
+    It keeps the scene file as read, one `SessionLayer` over it, and the `Stage` (engine/
+    render/offscreen.py) the two make: the model, its pose, the configuration and the camera
+    the next frame renders, a value prepared again whenever the file or the layer changes.
 
     Args:
         report: called with each note or warning line (default: printed to stderr).
@@ -194,13 +242,9 @@ class Session:
     def __init__(self, *, report: Callable[[str], None] | None = None, ctx: Any = None):
         self.report = report or _stderr
         self._ctx = ctx
-        # The session's one layer of typed values over the scene file, in the order given (a
-        # later value wins), each with where it came from ("settings", "--set", "params").
-        self._layer: tuple[tuple[str, Override], ...] = ()
-        self._camera: dict[str, Any] = {}  # [camera] keys over the scene's
-        self._camera_source = "camera"
-        self._time: float | None = None  # the pose of an animated model, seconds
+        self._layer = SessionLayer()
         self._scene: Any = None  # the SceneFile as read
+        self._stage: Any = None  # what the next frame renders: the scene under the layer
         self._offscreen: Any = None
         self._closed = False
         self._thread = ThreadBinding()  # tools/session_guard.py: every call checks it
@@ -252,9 +296,9 @@ class Session:
 
         loaded = SceneFile.load(Path(scene) if scene is not None else default_scene(),
                                 default_config())
-        self._configure(loaded)
+        self._stage = self._prepare(loaded, self._layer)
         self._scene = loaded
-        for warning in self.offscreen.model.warnings:  # what the loader skipped or fixed
+        for warning in self._stage.model.warnings:  # what the loader skipped or fixed
             self.report(f"warning: {KurvError(warning, loaded.model)}")  # escaped, cut
         return self
 
@@ -287,24 +331,15 @@ class Session:
                 scene's ``[animation]`` time, else the rest pose).
             camera_source: what errors of the camera layer name (the command line: --camera).
         """
-        layer = _layer(size=size, effect=effect, radius=radius, view=view,
-                       ao_resolution=ao_resolution, params=params, overrides=overrides)
-        if time is not None and not (isinstance(time, (int, float)) and not isinstance(time, bool)
-                                     and np.isfinite(time) and time >= 0):
-            raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "time")
-        cameras, source = self._camera, self._camera_source
-        if camera is not None or orbit is not None or camera_from_file is not None:
-            cameras, source = _camera_layer(camera, orbit, camera_from_file), camera_source
-        before = (self._layer, self._camera, self._camera_source, self._time)
-        self._layer += layer
-        self._camera, self._camera_source = cameras, source
-        self._time = self._time if time is None else float(time)
+        given = camera is not None or orbit is not None or camera_from_file is not None
+        layer = self._layer.then(
+            _layer(size=size, effect=effect, radius=radius, view=view,
+                   ao_resolution=ao_resolution, params=params, overrides=overrides),
+            (_camera_layer(camera, orbit, camera_from_file), camera_source) if given else None,
+            _time(time))
         if self._scene is not None:
-            try:
-                self._configure(self._scene)
-            except KurvError:
-                self._layer, self._camera, self._camera_source, self._time = before
-                raise
+            self._stage = self._prepare(self._scene, layer)  # raises before anything changed
+        self._layer = layer
         return self
 
     # -- state -------------------------------------------------------------------------------
@@ -313,28 +348,34 @@ class Session:
     @guarded
     def scene(self) -> Any:
         """The scene as it is rendered: the file with the session's layers (a SceneFile)."""
-        return self._effective(self._require())
+        return self._layer.over(self._require())
+
+    @property
+    @guarded
+    def stage(self) -> Any:
+        """What the next frame renders (an engine/render/offscreen.py `Stage`): the model in
+        its pose, the configuration and the camera."""
+        self._require()
+        return self._stage
 
     @property
     @guarded
     def config(self) -> FrameConfig:
         """The frame configuration the next frame renders with."""
-        self._require()
-        return self.offscreen.config
+        return self.stage.config
 
     @property
     @guarded
     def camera(self) -> Camera:
         """The camera of the next frame."""
-        self._require()
-        return self.offscreen.camera
+        return self.stage.camera
 
     @property
     @guarded
     def radius(self) -> float:
         """The AO radius the next frame's effect runs with, world units."""
-        self._require()
-        return ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
+        stage = self.stage
+        return ao_radius(stage.config, stage.model.rest_radius)
 
     # -- rendering ---------------------------------------------------------------------------
 
@@ -353,8 +394,17 @@ class Session:
              camera: Camera | None = None) -> Shot:
         """Render one frame: the image and the buffers `aovs` (see `render`), with what made
         them (effect, camera, radius). `reference_radius` is the reference's ray length (world
-        units; default the effect's radius), `spp` its rays per pixel; `camera` renders from
-        another camera."""
+        units; default the effect's radius), `spp` its rays per pixel; `camera` renders this
+        frame from another camera (the session's stays)."""
+        stage = self.stage
+        return self._shot(stage if camera is None else stage.with_camera(camera), aovs,
+                          spp=spp, reference_radius=reference_radius, workers=workers,
+                          progress=progress)
+
+    def _shot(self, stage: Any, aovs: Sequence[str], *, spp: int | None = None,
+              reference_radius: float | None = None, workers: int | None = None,
+              progress: bool = False) -> Shot:
+        """`shot` of `stage`."""
         from kurv.engine.reference import DEFAULT_SPP
         from kurv.engine.reference.reference_ao import ReferenceSettings
 
@@ -362,53 +412,45 @@ class Session:
         for name in aovs:
             if name not in known:
                 raise KurvError(f"unknown buffer '{name}' (known: {', '.join(known)})")
-        self._require()
-        self._check_running([self.offscreen.config.settings.effect])
-        offscreen = self.offscreen
+        self._check_running([stage.config.settings.effect])
         settings = None
         if REFERENCE in aovs:  # checked before anything renders: its rays and memory too
             from kurv.engine.reference.budget import check_memory, check_rays
             from kurv.tools.reference import reference_radius as reference_ray_length
 
             with named_as({"radius": "reference_radius"}):
-                settings = ReferenceSettings(reference_ray_length(offscreen, reference_radius),
+                settings = ReferenceSettings(reference_ray_length(stage, reference_radius),
                                              DEFAULT_SPP if spp is None else spp)
                 settings.check()
-            check_rays(offscreen.size, settings.spp, workers=workers)
+            check_rays(stage.size, settings.spp, workers=workers)
             with self._size_named():
-                check_memory(offscreen.size, source="size")
-        if camera is not None:
-            offscreen.camera = camera
-        result = offscreen.render(exports=[a for a in aovs if a != REFERENCE])
+                check_memory(stage.size, source="size")
+        result = self.offscreen.render(stage, [a for a in aovs if a != REFERENCE])
         if settings is not None:
             from kurv.tools.reference import trace_reference
 
-            result.arrays[REFERENCE] = trace_reference(offscreen, settings, workers=workers,
+            result.arrays[REFERENCE] = trace_reference(stage, settings, workers=workers,
                                                        progress=progress).ao
-        effect = offscreen.config.settings.effect
-        return Shot(Image(result.image, effect, self.radius), result.arrays, offscreen.camera,
-                     offscreen.config.settings.effect, self.radius, self._radius_from())
+        effect = stage.config.settings.effect
+        radius = ao_radius(stage.config, stage.model.rest_radius)
+        return Shot(Image(result.image, effect, radius), result.arrays, stage.camera, effect,
+                    radius, self._radius_from(stage))
 
     @guarded
     def previous_frame(self, fps: float = 24.0) -> None:
         """Render (and drop) the frame 1 / `fps` seconds before the current pose, from the
         same camera, so that the next shot's ``motion`` buffer holds an animated model's motion
         over one frame (a static scene's is 0: its camera did not move). The pose stays."""
-        scene = self._effective(self._require())
-        offscreen = self.offscreen
-        model = offscreen.model
-        offscreen.reset_history()
-        if model.animation is None:
+        stage = self.stage
+        self.offscreen.reset_history()
+        clip, time = stage.pose
+        if stage.model.animation is None or clip is None:  # the rest pose: no clip plays
             return
-        clip, time = scene.pose(model, self._time)
-        if clip is None:  # the rest pose: no clip plays
-            return
-        speed = scene.animation.speed if scene.animation is not None else 1.0
+        speed = stage.scene.animation.speed if stage.scene.animation is not None else 1.0
         try:
-            model.set_pose(clip, max(time - speed / fps, 0.0))
-            offscreen.render()
+            self.offscreen.render(stage.with_pose(clip, max(time - speed / fps, 0.0)))
         finally:
-            model.set_pose(clip, time)
+            stage.posed()
 
     @guarded
     def turntable(self, views: int) -> Frames:
@@ -428,23 +470,18 @@ class Session:
 
         if isinstance(views, bool) or not isinstance(views, int) or views < 1:
             raise KurvError(f"{views!r} is not a number of views (1 or more)")
-        self._require()
-        offscreen = self.offscreen
-        scene = self._effective(self._scene)
-        start = offscreen.camera
+        stage = self.stage
+        scene = stage.scene
         fitted = scene.camera is None and scene.file_camera is None
-        w, h = offscreen.size
-        cameras = turntable_cameras(start, views, offscreen.model.sample_points() if fitted
-                                    else None, w / h)
+        w, h = stage.size
+        cameras = turntable_cameras(stage.camera, views, stage.posed().sample_points()
+                                    if fitted else None, w / h)
         if not fitted:
-            bounds = offscreen.model.bounds
+            bounds = stage.posed().bounds
             cameras = [dataclasses.replace(c, near=min(c.near, near), far=max(c.far, far))
                        for c in cameras for near, far in [clip_range(np.asarray(c.eye), bounds)]]
-        try:
-            for camera in cameras:
-                yield self.shot(camera=camera)
-        finally:
-            offscreen.camera = start
+        for camera in cameras:
+            yield self._shot(stage.with_camera(camera), ())
 
     @guarded
     def animation(self, frames: int, fps: float = 24.0) -> Frames:
@@ -462,38 +499,20 @@ class Session:
             raise KurvError(f"{frames!r} is not a number of frames (1 or more)")
         if not (isinstance(fps, (int, float)) and np.isfinite(fps) and fps > 0):
             raise KurvError(f"{fps!r} is not a number of frames per second (more than 0)")
-        scene = self._effective(self._require())
-        offscreen = self.offscreen
-        model = offscreen.model
-        if model.animation is None:
+        stage = self.stage
+        scene = stage.scene
+        if stage.model.animation is None:
             raise KurvError("--frames needs an animated glTF model", scene.source)
-        _, start = scene.pose(model, self._time)
+        start = stage.pose[1]
         speed = scene.animation.speed if scene.animation is not None else 1.0
         times = [start + speed * i / fps for i in range(frames)]
-        before = offscreen.camera
         try:
             if scene.camera is None and scene.file_camera is None:  # fitted: the whole clip
-                offscreen.camera = self._clip_camera(scene, times)
+                stage = stage.with_camera(_clip_camera(stage, times))
             for t in times:
-                offscreen.set_time(scene, t)
-                yield self.shot()
+                yield self._shot(stage.at(t), ())
         finally:
-            offscreen.set_time(scene, start)
-            offscreen.camera = before
-
-    def _clip_camera(self, scene: Any, times: list[float]) -> Any:
-        """The fitted camera that frames the model in every pose at `times` (up to
-        `CLIP_FIT_POSES` of them, evenly spread), so that nothing of it leaves the picture."""
-        offscreen = self.offscreen
-        model = offscreen.model
-        picks = sorted({round(i * (len(times) - 1) / max(CLIP_FIT_POSES - 1, 1))
-                        for i in range(min(len(times), CLIP_FIT_POSES))})
-        points = []
-        for i in picks:
-            offscreen.set_time(scene, times[i])
-            points.append(model.sample_points(limit=CLIP_FIT_POINTS))
-        w, h = offscreen.size
-        return scene.resolve_camera(model, w / h, np.concatenate(points))
+            self._stage.posed()
 
     # -- measuring ---------------------------------------------------------------------------
 
@@ -525,15 +544,15 @@ class Session:
         check_frame_counts(frames, warmup)
         if timer not in TIMER_MODES:
             raise KurvError(f"'{timer}' is not one of {', '.join(TIMER_MODES)}", "timer")
-        scene = self._effective(self._require())
+        stage = self.stage
         self._check_running([NO_AO, *(v.effect for v in variants)], "profiled")
         try:
-            return profile_scene(self.offscreen, scene, variants,
-                                 overrides=self._values(), frames=frames,
+            return profile_scene(self.offscreen, stage.scene, variants,
+                                 overrides=self._layer.params(), frames=frames,
                                  warmup=warmup, timer=timer, baseline=baseline,
                                  progress=progress)
         finally:
-            self._configure(self._scene, warn=False)  # the next frames are the session's
+            stage.posed()  # the model as the session's frames show it
 
     @guarded
     def compare(self, effects: str | Sequence[str] | None = None, *,
@@ -550,15 +569,15 @@ class Session:
         """`compare` for parsed variants (tools/variants.py)."""
         from kurv.tools.comparison import compare
 
-        scene = self._effective(self._require())
+        stage = self.stage
         self._check_running([v.effect for v in variants], "compared")
         options.setdefault("progress", False)
         try:
             with self._size_named():
-                return compare(self.offscreen, scene, variants, radius=radius,
-                               overrides=self._values(), **options)
+                return compare(self.offscreen, stage.scene, variants, radius=radius,
+                               overrides=self._layer.params(), **options)
         finally:
-            self._configure(self._scene, warn=False)
+            stage.posed()
 
     @guarded
     def compare_motion(self, variants: list[Any], sequence: Any, *,
@@ -567,50 +586,35 @@ class Session:
         `sequence` a `MotionSequence`; `options`: spp, weighting, workers, cache, progress."""
         from kurv.tools.motion_compare import compare_motion
 
-        scene = self._effective(self._require())
+        stage = self.stage
         self._check_running([v.effect for v in variants], "compared")
         options.setdefault("progress", False)
         try:
             with self._size_named():
-                return compare_motion(self.offscreen, scene, variants, sequence,
-                                      radius=radius, overrides=self._values(),
+                return compare_motion(self.offscreen, stage.scene, variants, sequence,
+                                      radius=radius, overrides=self._layer.params(),
                                       **options)
         finally:
-            self._configure(self._scene, warn=False)
+            stage.posed()
 
     # -- inside ------------------------------------------------------------------------------
 
-    def _radius_from(self) -> str:
-        """Where the radius of the next frame comes from, in words."""
-        config = self.offscreen.config
+    def _radius_from(self, stage: Any) -> str:
+        """Where the radius of `stage`'s frames comes from, in words."""
+        config = stage.config
         effect = config.settings.effect
         if config.of(effect).radius is not None:
             return f"{effect}.radius"
         if config.settings.radius == "auto":
-            return f"auto: {AUTO_RADIUS:g} x bounding radius {self.offscreen.model.rest_radius:.4g}"
-        if any(o.owner == SETTINGS and o.name == "radius" for _, o in self._layer):
+            return f"auto: {AUTO_RADIUS:g} x bounding radius {stage.model.rest_radius:.4g}"
+        if self._layer.sets("radius"):
             return "the radius given"  # --radius, or the API's radius=
         return "the scene file's radius"
-
-    def _values(self) -> list[Override]:
-        """The layer's effect parameters (the settings are the scene's, `_effective`)."""
-        return [o for _, o in self._layer if o.owner != SETTINGS]
 
     def _require(self) -> Any:
         if self._scene is None:
             raise KurvError("no scene is open: call open() first")
         return self._scene
-
-    def _effective(self, scene: Any) -> Any:
-        """`scene` with the camera layer and the settings on top (parameters stay overrides,
-        so that profile and compare can tell what was set)."""
-        try:
-            scene = scene.with_camera(self._camera)
-        except ParamError as err:
-            raise ParamError(err.message.removeprefix("camera: "), self._camera_source) \
-                from None
-        settings = [o for _, o in self._layer if o.owner == SETTINGS]
-        return scene.with_config(scene.config.with_layer(settings))
 
     @contextlib.contextmanager
     def _size_named(self, scene: Any = None) -> Iterator[None]:
@@ -623,40 +627,22 @@ class Session:
         except (FrameSizeError, ParamError) as err:
             if not isinstance(err, FrameSizeError) and err.source != "size":
                 raise
-            sized = any(o.owner == SETTINGS and o.name == "size" for _, o in self._layer)
-            source = "size" if sized else (scene or self._scene).source
+            source = "size" if self._layer.sets("size") else (scene or self._scene).source
             raise ParamError(err.message, source) from None
 
-    def _configure(self, scene: Any, warn: bool = True) -> None:
-        """Configure the renderer for `scene` with every layer (raises before changing it)."""
-        effective = self._effective(scene)
+    def _prepare(self, scene: Any, layer: SessionLayer) -> Any:
+        """The stage of `scene` under `layer`, checked (it raises before anything changed), with
+        its warnings and notes reported."""
+        effective = layer.over(scene)
         with self._size_named(scene):
-            self.offscreen.configure(effective, overrides=self._values(),
-                                     time=self._time)
-        radius = ao_radius(self.offscreen.config, self.offscreen.model.rest_radius)
-        warning = radius_warning(radius, self.offscreen.model.rest_radius)
-        if warning and warn:
+            stage = self.offscreen.stage(effective, overrides=layer.params(), time=layer.time)
+        radius = ao_radius(stage.config, stage.model.rest_radius)
+        warning = radius_warning(radius, stage.model.rest_radius)
+        if warning:
             self.report(f"warning: {KurvError(warning, effective.source)}")  # escaped, cut
-        if warn:
-            for note in self._inapplicable_notes():
-                self.report(note)
-
-    def _inapplicable_notes(self) -> list[str]:
-        """One note per parameter set (--set, `set_params`) on the running effect that has no
-        effect in its configuration (engine/params.py `Applies`)."""
-        from kurv.engine.params import spec
-
-        config = self.offscreen.config
-        effect = config.settings.effect
-        params = config.of(effect)
-        notes = []
-        for name in dict.fromkeys(o.name for o in self._values() if o.owner == effect):
-            s = spec(params, name)
-            if not s.applies_to(params):
-                assert s.applies is not None
-                why = s.applies.never or f"it applies only when {s.applies.describe()}"
-                notes.append(f"note: {effect}.{name} has no effect here: {why}")
-        return notes
+        for note in _inapplicable_notes(stage.config, layer.params()):
+            self.report(note)
+        return stage
 
     def _check_running(self, running: Sequence[str], verb: str = "") -> None:
         """A parameter set for an AO effect that does not run is an error naming the one that
@@ -666,7 +652,7 @@ class Session:
         tables = set(self._scene.tables) if self._scene is not None else set()
         what = (f"the effect is {running[0]}" if not verb else
                 f"{verb}: {', '.join(dict.fromkeys(running))}")
-        for source, o in self._layer:  # the settings' owner, "frame", is no AO effect
+        for source, o in self._layer.values:  # the settings' owner, "frame", is no AO effect
             if o.owner not in ao or o.owner in running:
                 continue
             if o.owner in tables:
@@ -678,6 +664,41 @@ class Session:
                     else f"list {o.owner} among the effects")
             raise KurvError(f"{o.owner}.{o.name} is a parameter of {o.owner}, which is not "
                             f"running ({what}); {hint} to use it", source)
+
+
+def _inapplicable_notes(config: FrameConfig, values: Sequence[Override]) -> list[str]:
+    """One note per parameter set (--set, `set_params`) on the running effect that has no
+    effect in `config` (engine/params.py `Applies`)."""
+    from kurv.engine.params import spec
+
+    effect = config.settings.effect
+    params = config.of(effect)
+    notes = []
+    for name in dict.fromkeys(o.name for o in values if o.owner == effect):
+        s = spec(params, name)
+        if not s.applies_to(params):
+            assert s.applies is not None
+            why = s.applies.never or f"it applies only when {s.applies.describe()}"
+            notes.append(f"note: {effect}.{name} has no effect here: {why}")
+    return notes
+
+
+def _clip_camera(stage: Any, times: list[float]) -> Any:
+    """The fitted camera that frames `stage`'s model in every pose at `times` (up to
+    `CLIP_FIT_POSES` of them, evenly spread), so that nothing of it leaves the picture."""
+    picks = sorted({round(i * (len(times) - 1) / max(CLIP_FIT_POSES - 1, 1))
+                    for i in range(min(len(times), CLIP_FIT_POSES))})
+    points = [stage.at(times[i]).posed().sample_points(limit=CLIP_FIT_POINTS) for i in picks]
+    w, h = stage.size
+    return stage.scene.resolve_camera(stage.model, w / h, np.concatenate(points))
+
+
+def _time(time: float | None) -> float | None:
+    """The API's `time`, checked: seconds, 0 or more (None: not given)."""
+    if time is not None and not (isinstance(time, (int, float)) and not isinstance(time, bool)
+                                 and np.isfinite(time) and time >= 0):
+        raise KurvError(f"{time!r} must be a time in seconds, 0 or more", "time")
+    return None if time is None else float(time)
 
 
 def open(scene: str | Path | None = None, **changes: Any) -> Session:  # noqa: A001

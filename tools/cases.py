@@ -86,9 +86,9 @@ def run_case(case: Case) -> CaseResult:
         result = session.compare_variants(
             _variants(list(case.effects), "compare"), radius=case.radius, spp=case.spp,
             weighting=case.weighting, workers=case.workers, cache=case.cache)
-        offscreen = session.offscreen
-        key = reference_key(Triangles.from_scene(offscreen.model), offscreen.camera,
-                            offscreen.size, result.reference.settings)
+        stage = session.stage
+        key = reference_key(Triangles.from_scene(stage.posed()), stage.camera, stage.size,
+                            result.reference.settings)
     ref = result.reference
     arrays = {"ao": ref.ao, **{k: getattr(ref.hits, k) for k in vars(ref.hits)}}
     return CaseResult(case, result.to_json(), key, arrays)

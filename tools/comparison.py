@@ -85,7 +85,7 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
 
     Args:
         offscreen: the renderer (its model cache is reused between calls).
-        scene: the scene file.
+        scene: the scene file (its configuration and camera as they are).
         variants: the effects to score, in order (tools/variants.py).
         size: image size, default the scene's.
         radius: world units; default the rule of tools/reference.py.
@@ -103,8 +103,8 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
     Raises:
         KurvError: for a variant, radius or setting that cannot run (before anything renders).
     """
-    offscreen.configure(scene, size=size, overrides=overrides)  # the scene's effect: its radius
-    radius = reference_radius(offscreen, radius)
+    own = offscreen.stage(scene, size=size, overrides=overrides)  # the scene's effect: its radius
+    radius = reference_radius(own, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
     if isinstance(orbit, bool) or not isinstance(orbit, int) or orbit < 0 or orbit == 1:
@@ -114,39 +114,37 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
                         "error takes (MAX_TEMPORAL_VIEWS; each view traces and keeps its own "
                         "reference)", "orbit")
     view_count = max(orbit, 1)
-    check_rays(offscreen.size, spp, view_count, workers)  # before anything renders or traces
+    check_rays(own.size, spp, view_count, workers)  # before anything renders or traces
     # Kept per view besides the reference: each variant's A, the labels, the scored mask and
     # the depth read back.
-    check_memory(offscreen.size, view_count, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
+    check_memory(own.size, view_count, kept_per_pixel=4 * len(variants) + 1 + 1 + 4)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}  # all checked first
-    base = offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
-    assert offscreen.camera is not None  # configured above
-    # Every variant's configuration, as a value: the frames below render them, nothing is
-    # reconfigured.
-    configs = {v.name: offscreen.check(base.with_layer(
-        [*runs[v.name], Override(SETTINGS, "effect", v.effect),
-         *Override.each(SETTINGS, dict(v.settings))]), offscreen.camera, scene.source)
-        for v in variants}
-    cameras = orbit_cameras(offscreen.camera, view_count)
+    base = own.with_config(offscreen.check(
+        own.config.with_layer([Override(SETTINGS, "effect", NO_AO)]), own.camera, scene.source))
+    # Every variant's configuration, as a value: the frames below render them.
+    configs = {v.name: offscreen.check(v.config(base.config, runs[v.name]),
+                                       base.camera, scene.source) for v in variants}
+    cameras = orbit_cameras(base.camera, view_count)
     views = []  # per view: (reference, labels, geometry, {variant label: A})
     for camera in cameras:
-        depth = offscreen.render(("depth",), camera=camera).arrays["depth"]
-        reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
-                                    progress=progress, camera=camera)
+        view = base.with_camera(camera)
+        depth = offscreen.render(view, ("depth",)).arrays["depth"]
+        reference = trace_reference(view, settings, workers=workers, cache=cache,
+                                    progress=progress)
         geometry = reference.hits.mask & (depth > 0)
         mismatch = np.count_nonzero(reference.hits.mask != (depth > 0))
         if mismatch > MASK_MISMATCH_WARNING * max(1, int(np.count_nonzero(geometry))):
             say(f"kurv: warning: rasterised and ray-traced coverage differ on {mismatch} "
                 "pixels", stderr=True)
-        labels = classify(reference.hits, camera, offscreen.size, radius)
+        labels = classify(reference.hits, camera, base.size, radius)
         labels[~geometry] = 0
         images = {}
         for v in variants:
-            images[v.name] = offscreen.render(("ao",), config=configs[v.name],
-                                              camera=camera).arrays["ao"]
+            images[v.name] = offscreen.render(view.with_config(configs[v.name]),
+                                              ("ao",)).arrays["ao"]
         views.append((reference, labels, geometry, images))
     reference, labels, geometry, images = views[0]
-    result = Comparison(scene.name, offscreen.size, reference, labels, geometry,
+    result = Comparison(scene.name, base.size, reference, labels, geometry,
                         orbit=orbit if orbit >= 2 else 0)
     for v in variants:
         result.images[v.name] = images[v.name]
@@ -156,7 +154,7 @@ def compare(offscreen: OffscreenRenderer, scene: SceneFile, variants: list[Varia
             scores["temporal"] = temporal_error(
                 [view[3][v.name] for view in views], [view[0].ao for view in views],
                 [view[0].hits for view in views], cameras, [view[1] > 0 for view in views],
-                offscreen.size)
+                base.size)
         result.scores[v.name] = scores
     return result
 

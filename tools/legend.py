@@ -22,21 +22,22 @@ MIN_SIZE = (240, 120)  # pixels: smaller images get no legend
 BACKGROUND = 128  # the debug views' background, grey 0.5 (shaders/composite.frag), 8 bits
 
 
-def colour_scale(offscreen: Any) -> ColourScale | None:
-    """The colour scale of the view an `OffscreenRenderer` was last configured with, with this
-    frame's numbers (None for a view without a colour map)."""
-    view = VIEW_BY_NAME[offscreen.config.settings.view]
-    if view.colormap is None or offscreen.camera is None:
+def colour_scale(offscreen: Any, stage: Any) -> ColourScale | None:
+    """The colour scale of `stage`'s view (an engine/render/offscreen.py `Stage`, just rendered
+    by `offscreen`), with this frame's numbers (None for a view without a colour map)."""
+    view = VIEW_BY_NAME[stage.config.settings.view]
+    if view.colormap is None:
         return None
-    radius, depth_range = offscreen.renderer.scene_extent(offscreen.camera)
+    radius, depth_range = offscreen.renderer.scene_extent(stage.camera)
     return legend_ticks(view.name, depth_range=depth_range, radius=radius,
-                        curvature_scale=offscreen.config.of("composite").curvature_view_scale)
+                        curvature_scale=stage.config.of("composite").curvature_view_scale)
 
 
-def with_legend(offscreen: Any, image: np.ndarray) -> np.ndarray:
-    """`image`, just rendered by `offscreen`, with the legend of its view if it has a colour
-    map (else `image` itself). The model's pixels are told from the debug views' flat grey."""
-    scale = colour_scale(offscreen)
+def with_legend(offscreen: Any, stage: Any, image: np.ndarray) -> np.ndarray:
+    """`image`, just rendered of `stage` by `offscreen`, with the legend of its view if it has a
+    colour map (else `image` itself). The model's pixels are told from the debug views' flat
+    grey."""
+    scale = colour_scale(offscreen, stage)
     if scale is None:
         return image
     grey = np.all(np.abs(image.astype(np.int16) - BACKGROUND) <= 1, axis=-1)

@@ -28,6 +28,7 @@ import numpy as np
 from rich.table import Table
 
 from kurv.effects import NO_AO
+from kurv.engine.config import SETTINGS
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override
 from kurv.engine.reference.budget import check_rays
@@ -35,7 +36,7 @@ from kurv.engine.reference.reference_ao import ReferenceSettings
 from kurv.engine.reference.regions import classify
 from kurv.engine.reference.sequence import Frame, relative_lag, sequence_scores
 from kurv.engine.reference.temporal import orbit_cameras
-from kurv.engine.render.offscreen import OffscreenRenderer
+from kurv.engine.render.offscreen import OffscreenRenderer, Stage
 from kurv.engine.scene.camera import Camera
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.comparison import _overrides
@@ -117,12 +118,11 @@ def expand(variants: Sequence[Variant]) -> list[Variant]:
     return out
 
 
-def sequence_views(offscreen: OffscreenRenderer, scene: SceneFile, sequence: MotionSequence
+def sequence_views(stage: Stage, sequence: MotionSequence
                    ) -> tuple[int | str | None, list[float], list[Camera]]:
-    """The clip, the clip times and the camera of every frame of `sequence` for the renderer's
-    configured model and camera (the model is left posed at the last frame's time)."""
-    model, start = offscreen.model, offscreen.camera
-    assert model is not None and start is not None
+    """The clip, the clip times and the camera of every frame of `sequence` from `stage` (its
+    model, its camera and its size)."""
+    scene, model, start = stage.scene, stage.model, stage.camera
     clip, t0 = scene.pose(model, None)
     if sequence.kind == "clip" and clip is None:
         clip = 0
@@ -132,11 +132,8 @@ def sequence_views(offscreen: OffscreenRenderer, scene: SceneFile, sequence: Mot
         return clip, times, orbit_cameras(start, sequence.frames, sequence.step)
     if scene.file_camera is None:
         return clip, times, [start] * sequence.frames
-    w, h = offscreen.size  # the file's camera, where the clip puts its node
-    cameras = []
-    for t in times:
-        model.set_pose(clip, t)
-        cameras.append(scene.resolve_camera(model, w / h))
+    w, h = stage.size  # the file's camera, where the clip puts its node
+    cameras = [scene.resolve_camera(stage.with_pose(clip, t).posed(), w / h) for t in times]
     return clip, times, cameras
 
 
@@ -146,60 +143,49 @@ def compare_motion(offscreen: OffscreenRenderer, scene: SceneFile, variants: lis
                    overrides: Sequence[Override] = (), workers: int | None = None,
                    cache: bool = True, progress: bool = True) -> MotionComparison:
     """Trace every frame's reference, render every variant's sequence and score it."""
-    offscreen.configure(scene, size=size, overrides=overrides)
-    radius = reference_radius(offscreen, radius)
+    own = offscreen.stage(scene, size=size, overrides=overrides)  # the scene's effect: its radius
+    radius = reference_radius(own, radius)
     settings = ReferenceSettings(radius, spp, weighting)
     settings.check()
-    check_rays(offscreen.size, spp, sequence.frames, workers)  # every frame's reference
+    check_rays(own.size, spp, sequence.frames, workers)  # every frame's reference
     variants = expand(variants)
     runs = {v.name: _overrides(v, overrides, radius) for v in variants}
-    offscreen.configure(scene, size=size, effect=NO_AO, overrides=overrides)
-    model = offscreen.model
-    assert offscreen.camera is not None and model is not None
-    if sequence.kind == "clip" and model.animation is None:
+    base = own.with_config(offscreen.check(
+        own.config.with_layer([Override(SETTINGS, "effect", NO_AO)]), own.camera, scene.source))
+    if sequence.kind == "clip" and base.model.animation is None:
         raise KurvError("--motion clip needs an animated glTF model", scene.source)
-    start = offscreen.camera
-    clip, times, cameras = sequence_views(offscreen, scene, sequence)
-
-    def pose(k: int) -> None:
-        if sequence.kind == "clip":
-            model.set_pose(clip, times[k])
-        offscreen.camera = cameras[k]
-
+    # Every variant's configuration, as a value: its sequence below renders it.
+    configs = {v.name: offscreen.check(v.config(base.config, runs[v.name]),
+                                       base.camera, scene.source) for v in variants}
+    clip, times, cameras = sequence_views(base, sequence)
+    # Frame k of the sequence: the model at its time (a clip), seen by its camera.
+    stages = [(base.with_pose(clip, times[k]) if sequence.kind == "clip" else base)
+              .with_camera(cameras[k]) for k in range(sequence.frames)]
     references = []
-    for k in range(sequence.frames):
-        pose(k)
-        depth = offscreen.render(exports=("depth",)).arrays["depth"]
-        reference = trace_reference(offscreen, settings, workers=workers, cache=cache,
+    for k, stage in enumerate(stages):
+        depth = offscreen.render(stage, ("depth",)).arrays["depth"]
+        reference = trace_reference(stage, settings, workers=workers, cache=cache,
                                     progress=progress)
-        labels = classify(reference.hits, cameras[k], offscreen.size, radius)
+        labels = classify(reference.hits, cameras[k], base.size, radius)
         references.append((reference.ao, reference.hits.mask & (depth > 0) & (labels > 0)))
-    result = MotionComparison(scene.name, offscreen.size, sequence, settings,
+    result = MotionComparison(scene.name, base.size, sequence, settings,
                               scored=[s for _, s in references])
-    try:
-        for v in variants:
-            pose(0)
-            offscreen.configure(scene, size=size, effect=v.effect, overrides=runs[v.name],
-                                camera=cameras[0])
-            offscreen.reset_history()  # frame 0 is a cut
-            frames = []
-            for k in range(sequence.frames):
-                pose(k)
-                arrays = offscreen.render(exports=("ao", "depth", "motion")).arrays
-                ao_ref, scored = references[k]
-                frames.append(Frame(arrays["ao"], ao_ref, scored, arrays["depth"],
-                                    arrays["motion"]))
-            result.scores[v.name] = sequence_scores(frames)
-            result.errors[v.name] = [f.estimate - f.reference for f in frames]
-        for v in variants:  # an accumulating twin's lag, net of the view's and pose's drift
-            twin = result.scores.get(v.name.removesuffix(ACCUMULATED))
-            if v.name.endswith(ACCUMULATED) and twin is not None:
-                scores = result.scores[v.name]
-                scores["lag"] = relative_lag(scores["mae"], twin["mae"])
-                twin["lag"] = 0  # no history: nothing to fill after the cut
-    finally:
-        model.set_pose(*scene.pose(model, None))
-        offscreen.camera = start
+    for v in variants:
+        offscreen.reset_history()  # frame 0 is a cut
+        frames = []
+        for k, stage in enumerate(stages):
+            arrays = offscreen.render(stage.with_config(configs[v.name]),
+                                      ("ao", "depth", "motion")).arrays
+            ao_ref, scored = references[k]
+            frames.append(Frame(arrays["ao"], ao_ref, scored, arrays["depth"], arrays["motion"]))
+        result.scores[v.name] = sequence_scores(frames)
+        result.errors[v.name] = [f.estimate - f.reference for f in frames]
+    for v in variants:  # an accumulating twin's lag, net of the view's and pose's drift
+        twin = result.scores.get(v.name.removesuffix(ACCUMULATED))
+        if v.name.endswith(ACCUMULATED) and twin is not None:
+            scores = result.scores[v.name]
+            scores["lag"] = relative_lag(scores["mae"], twin["mae"])
+            twin["lag"] = 0  # no history: nothing to fill after the cut
     return result
 
 

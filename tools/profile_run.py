@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
-from kurv.engine.config import SETTINGS
 from kurv.engine.errors import KurvError
 from kurv.engine.params import Override, inapplicable, to_dict
 from kurv.engine.profiling.cpu_load import CpuShare, cpu_share, cpu_times
@@ -62,7 +61,7 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
     from kurv.effects.frame_settings import ao_radius
     from kurv.engine.profiling.profiler import create_profiler
     from kurv.engine.render.context import gl_info
-    from kurv.engine.render.resources import release_framebuffer
+    from kurv.engine.render.offscreen import HeadlessTarget
 
     variants = with_reference(variants)
     overrides = list(overrides)
@@ -73,29 +72,24 @@ def profile_scene(offscreen: Any, scene: Any, variants: list[Variant], *,
         profiler = create_profiler(offscreen.ctx, timer, keep_frames=None)
         offscreen.renderer.profiler = profiler
         try:
-            base = offscreen.configure(scene, effect=NO_EFFECT, view="composite",
-                                       overrides=overrides)
-            camera = offscreen.camera
-            size = offscreen.size
-            configs = {v.name: offscreen.check(base.with_layer(
-                [*overrides_for(v, overrides), Override(SETTINGS, "effect", v.effect),
-                 *Override.each(SETTINGS, dict(v.settings))]),
-                camera, scene.source) for v in variants}  # values: nothing is reconfigured
-            target = offscreen.ctx.texture(size, 4)
-            fbo = offscreen.ctx.framebuffer(color_attachments=[target])
+            base = offscreen.stage(scene, effect=NO_EFFECT, view="composite",
+                                   overrides=overrides)  # the model posed and uploaded
+            camera, size = base.camera, base.size
+            configs = {v.name: offscreen.check(v.config(base.config, overrides_for(v, overrides)),
+                                               camera, scene.source)
+                       for v in variants}  # values: nothing is prepared again
+            target = HeadlessTarget(offscreen.ctx, size)
             try:
-                runs, cpu = _measure(offscreen.renderer, variants, configs, fbo, size, camera,
-                                     profiler, frames, warmup, advance)
+                runs, cpu = _measure(offscreen.renderer, variants, configs, target.framebuffer,
+                                     size, camera, profiler, frames, warmup, advance)
                 info = gl_info(offscreen.ctx)
-            finally:  # fbo is the bound framebuffer: fbo.release() alone made the next one
-                # created re-bind a deleted name (glPushDebugGroup then failed with 0x502)
-                release_framebuffer(offscreen.ctx, fbo)
+            finally:
                 target.release()
         finally:
             profiler.close()
             offscreen.renderer.profiler = previous
     for run in runs:  # the radius each effect ran with, in world units (its own or the frame's)
-        run.params["radius"] = ao_radius(configs[run.name], offscreen.model.rest_radius, run.effect)
+        run.params["radius"] = ao_radius(configs[run.name], base.model.rest_radius, run.effect)
     return ProfileRun(
         scene=str(scene.source), size=size, frames=frames, warmup=warmup,
         timer=profiler.mode, timer_detail=profiler.describe(),

@@ -1,7 +1,8 @@
 """The ray-traced reference for the tools: its radius rule, and computing it with a progress bar.
 
 Shared by `kurv compare` and `kurv render --aov reference=PATH.npy`. The reference is traced from
-exactly what an `OffscreenRenderer` is configured to draw (its model, camera and size).
+exactly what a `Stage` (engine/render/offscreen.py) draws: its model in its pose, its camera
+and its size.
 
 Radius rule, when none is given: the radius the selected AO effect runs with
 (effects/frame_settings.py `ao_radius`: its own ``radius`` when set, else the frame's
@@ -16,16 +17,15 @@ import math
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from kurv.effects.frame_settings import ao_radius
-from kurv.engine.errors import KurvError, ParamError
+from kurv.engine.errors import ParamError
 from kurv.engine.reference.reference_ao import ReferenceAO, ReferenceSettings, compute_reference
 from kurv.engine.reference.reference_cache import ReferenceCache
-from kurv.engine.render.offscreen import OffscreenRenderer
-from kurv.engine.scene.camera import Camera
+from kurv.engine.render.offscreen import Stage
 
 MAX_RADIUS_SCALE = 1e6  # a given radius, at most this many times the model's bounding radius
 
 
-def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -> float:
+def reference_radius(stage: Stage, given: float | None = None) -> float:
     """The radius to trace with, world units: `given`, else the rule in the module docstring.
 
     Raises:
@@ -34,9 +34,9 @@ def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -
             already reaches everything, and 1e300 overflowed the float32 arithmetic of the
             effects and the rays.
     """
-    bound = offscreen.model.rest_radius if offscreen.model else 1.0
+    bound = stage.model.rest_radius
     if given is None:
-        return ao_radius(offscreen.config, bound)
+        return ao_radius(stage.config, bound)
     if not (math.isfinite(given) and given > 0):
         raise ParamError(f"{given:g} is not a radius: give a positive number of world units",
                          "radius")
@@ -48,23 +48,20 @@ def reference_radius(offscreen: OffscreenRenderer, given: float | None = None) -
     return given
 
 
-def trace_reference(offscreen: OffscreenRenderer, settings: ReferenceSettings, *,
+def trace_reference(stage: Stage, settings: ReferenceSettings, *,
                     workers: int | None = None, cache: bool = True,
-                    progress: bool = True, camera: Camera | None = None) -> ReferenceAO:
-    """The reference for the renderer's current model and size, from its camera or `camera`
-    (cached on disk).
+                    progress: bool = True) -> ReferenceAO:
+    """The reference of `stage`: its model in its pose, from its camera, at its size (cached
+    on disk).
 
     Raises:
-        ParamError: for bad settings. KurvError: for an unconfigured renderer.
+        ParamError: for bad settings.
     """
-    camera = camera or offscreen.camera
-    if offscreen.model is None or camera is None:
-        raise KurvError("nothing to trace: the renderer has no scene yet")
     columns = (TextColumn("[progress.description]{task.description}"), BarColumn(),
                TextColumn("{task.percentage:>3.0f}%"), TimeRemainingColumn())
     with Progress(*columns, transient=True, disable=not progress) as bar:
         task = bar.add_task(f"tracing the reference ({settings.spp} rays per pixel)", total=None)
         return compute_reference(
-            offscreen.model, camera, offscreen.size, settings,
+            stage.posed(), stage.camera, stage.size, settings,
             workers=workers, cache=ReferenceCache() if cache else None,
             on_chunk=lambda done, total: bar.update(task, completed=done, total=total))

@@ -17,7 +17,7 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects.base import AOEffect
-from kurv.engine.config import SETTINGS
+from kurv.engine.config import SETTINGS, FrameConfig
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, parse_text, spec
 
@@ -54,6 +54,13 @@ class Variant:
     def sets(self, param: str) -> bool:
         """Whether the variant gives a value for `param`."""
         return any(o.name == param for o in self.overrides)
+
+    def config(self, base: FrameConfig, overrides: Sequence[Override]) -> FrameConfig:
+        """The configuration this variant renders with, as a value: `base` with `overrides`
+        (what it runs with, its own values among them: tools/comparison.py `_overrides`,
+        tools/profile_run.py `overrides_for`), its effect and its frame settings on top."""
+        return base.with_layer([*overrides, Override(SETTINGS, "effect", self.effect),
+                                *Override.each(SETTINGS, dict(self.settings))])
 
 
 def blur_default(variant: Variant, overrides: Sequence[Override]) -> list[Override]:

@@ -198,9 +198,9 @@ def _any_scene_there(paths: list[Path]) -> bool:
 
 def _sees_model(session) -> bool:
     """Whether the camera may see any of the model's bounding box (a test before rendering)."""
-    offscreen = session.offscreen
-    w, h = offscreen.size
-    return offscreen.camera.sees_box(offscreen.model.bounds, w / h)
+    stage = session.stage
+    w, h = stage.size
+    return stage.camera.sees_box(stage.posed().bounds, w / h)
 
 
 def _warn_if_the_camera_sees_nothing(session) -> None:
@@ -215,12 +215,12 @@ def _blended_in_view(session) -> bool:
     see them (a model of glass alone covers pixels with an empty depth buffer)."""
     import numpy as np
 
-    offscreen = session.offscreen
-    blended = [b.vertices[:, :3] for b in offscreen.model.batches if b.blend]
+    stage = session.stage
+    blended = [b.vertices[:, :3] for b in stage.posed().batches if b.blend]
     if not blended:
         return False
-    w, h = offscreen.size
-    camera = offscreen.camera
+    w, h = stage.size
+    camera = stage.camera
     points = np.concatenate(blended).astype(np.float64)
     with np.errstate(all="ignore"):
         clip = (np.c_[points, np.ones(len(points))]
@@ -377,7 +377,8 @@ def _render_one(session, output: str | None, several: bool, aovs: list[_Aov],
     if legend:
         from kurv.tools.legend import with_legend
 
-        image = with_legend(session.offscreen, image)  # the colour bar of depth or curvature
+        # the colour bar of depth or curvature
+        image = with_legend(session.offscreen, session.stage, image)
     png = _output_path(scene, output, several)
     targets = [aov.path_for(scene.name) for aov in aovs]
     _make_folders([*targets, png])

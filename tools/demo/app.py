@@ -351,8 +351,8 @@ def _check_window_size(scene: SceneFile, options: DemoOptions, size: tuple[int, 
     with checker:
         try:
             shown = scene.with_camera(options.camera)
-            checker.configure(shown, overrides=options.overrides, effect=options.effect,
-                              view=options.view, radius=options.radius, size=size)
+            checker.stage(shown, overrides=options.overrides, effect=options.effect,
+                          view=options.view, radius=options.radius, size=size)
         except FrameSizeError as err:
             raise ParamError(err.message, "--size" if options.size else scene.source) from None
         except KurvError:

@@ -89,7 +89,7 @@ class DemoSession:
 
     def __init__(self, ctx: Any, options: DemoOptions, panel_width: int = 0):
         self.options = options
-        self.offscreen = OffscreenRenderer(pipeline(), ctx)  # model cache, configuration
+        self.offscreen = OffscreenRenderer(pipeline(), ctx)  # model cache, uploaded model
         self.renderer = self.offscreen.renderer
         scene = SceneFile.load(options.scene, default_config())
         self.window_size: tuple[int, int] = options.size or scene.size  # the app keeps it
@@ -102,6 +102,7 @@ class DemoSession:
         self.screenshot_requested = False
         self.scene: SceneFile = scene
         self.model: Scene  # the model shown (engine.scene.model.Scene)
+        self.config: FrameConfig  # the configuration the next frame renders with
         self.orbit: Orbit
         self._apply(scene)
 
@@ -114,16 +115,15 @@ class DemoSession:
             shown = scene.with_camera(opts.camera)
         except KurvError as err:
             raise KurvError(err.message.removeprefix("camera: "), "--camera") from None
-        self.offscreen.configure(shown, overrides=opts.overrides, effect=opts.effect,
-                                 view=opts.view, radius=opts.radius)
-        assert self.offscreen.camera is not None and self.offscreen.model is not None
-        model = self.offscreen.model
+        stage = self.offscreen.stage(shown, overrides=opts.overrides, effect=opts.effect,
+                                     view=opts.view, radius=opts.radius)
+        model = stage.model
         w, h = self.viewport()[2:]  # a fitted camera frames the model in the viewport
         orbit = Orbit.from_camera(scene.resolve_camera(model, w / max(h, 1)))
         # An animated glTF model plays its clip (the scene's [animation], else the first),
-        # looping, from the scene's time (configure checked the clip).
-        clip, clip_time = scene.pose(model)
-        self.scene, self.model, self.orbit = scene, model, orbit
+        # looping, from the scene's time (stage() checked the clip).
+        clip, clip_time = stage.pose
+        self.scene, self.model, self.orbit, self.config = scene, model, orbit, stage.config
         self.clip, self.clip_time = clip, clip_time
         if model.animation is not None and self.clip is None:
             self.clip = 0
@@ -182,7 +182,7 @@ class DemoSession:
 
         Everything that can fail happens before anything shown is replaced: the scene file is
         read, the model decoded (textures included) and checked, the camera and the pose
-        resolved and the model uploaded (`OffscreenRenderer.configure`); only then does the
+        resolved and the model uploaded (`OffscreenRenderer.stage`); only then does the
         session switch. Whatever goes wrong, a bug included, becomes the panel's one error
         line: the window stays up with the scene it had.
         """
@@ -208,15 +208,6 @@ class DemoSession:
         return self.load(self.scene.source)
 
     # -- effects, views, parameters ----------------------------------------------------------
-
-    @property
-    def config(self) -> FrameConfig:
-        """The configuration the next frame renders with."""
-        return self.offscreen.config
-
-    @config.setter
-    def config(self, config: FrameConfig) -> None:
-        self.offscreen.config = config
 
     @property
     def effect_names(self) -> list[str]:
@@ -285,8 +276,8 @@ class DemoSession:
         the model's size), in world units, so that its widget drags from there in steps of its
         size. Nothing is written back: the effect's own radius is set only when it is changed."""
         params = self.params(effect)
-        if getattr(params, "radius", 0) is None and self.offscreen.model is not None:
-            shown = ao_radius(self.config, self.offscreen.model.rest_radius, effect)
+        if getattr(params, "radius", 0) is None:
+            shown = ao_radius(self.config, self.model.rest_radius, effect)
             return dataclasses.replace(params, radius=shown)
         return params
 
@@ -349,7 +340,7 @@ class DemoSession:
     def check_size(self, size: tuple[int, int]) -> None:
         """Raise KurvError when a frame of `size` (width, height) cannot be drawn: past the
         driver's limits or `MAX_FRAME_BYTES` for the current configuration (checked before
-        anything of that size is allocated, as `OffscreenRenderer.configure` does)."""
+        anything of that size is allocated, as `OffscreenRenderer.stage` does)."""
         ctx = self.offscreen.ctx
         check_frame_size(ctx, size)
         check_frame_memory(self.renderer.declare(None, size, self.camera(), self.config))
