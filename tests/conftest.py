@@ -89,7 +89,8 @@ def gl(gl_context):
 
 @pytest.fixture
 def render(offscreen, gl):
-    """render(scene, exports=(), **configure) -> RenderResult, on the shared renderer."""
+    """render(scene, exports=(), **stage) -> RenderResult, on the shared renderer (`stage`: what
+    `OffscreenRenderer.stage` takes)."""
     from kurv.effects import default_config
     from kurv.engine.scene.scene_file import SceneFile
 
@@ -97,8 +98,7 @@ def render(offscreen, gl):
         if not isinstance(scene, SceneFile):
             path = Path(scene)
             scene = SceneFile.load(path if path.is_absolute() else SCENES / path, default_config())
-        offscreen.configure(scene, **kwargs)
-        return offscreen.render(exports)
+        return offscreen.render(offscreen.stage(scene, **kwargs), exports)
 
     return _render
 

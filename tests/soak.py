@@ -59,8 +59,9 @@ def resident_mib() -> float:
     return 0.0
 
 
-def pool_bound(offscreen, pipeline) -> int:
-    """The most textures the pool may hold while frames switch every `SWITCH_EVERY` frames:
+def pool_bound(offscreen, config, camera, pipeline) -> int:
+    """The most textures the pool may hold while frames switch every `SWITCH_EVERY` frames
+    (over `config`, from `camera`):
     the largest frame's transient textures (any effect, any view), twice (the pool keeps a
     texture idle for 3 frames, so the previous configuration's may still be there)."""
     from kurv.engine.config import SETTINGS
@@ -69,9 +70,8 @@ def pool_bound(offscreen, pipeline) -> int:
     most = 0
     for effect in Switcher(pipeline, 0).effects:
         for view in Switcher(pipeline, 0).views:
-            config = offscreen.config.with_layer(
-                Override.each(SETTINGS, {"effect": effect, "view": view}))
-            graph = offscreen.renderer.declare(None, SIZES[0], offscreen.camera, config)
+            frame = config.with_layer(Override.each(SETTINGS, {"effect": effect, "view": view}))
+            graph = offscreen.renderer.declare(None, SIZES[0], camera, frame)
             most = max(most, len(graph.compile().descs))
     return 2 * most
 
@@ -213,7 +213,7 @@ def _soak_demo(scene: str, frames: int, seed: int) -> dict:
         wnd.swap_buffers()
         if frame % 100 == 99:
             usage.sample(frame + 1, ctx, session.renderer.pool)
-    bound = pool_bound(session.offscreen, pipeline())
+    bound = pool_bound(session.offscreen, session.config, session.camera(), pipeline())
     wnd.destroy()
     return {"samples": usage.samples, "pool_bound": bound, "warm_up": switcher.warm_up}
 

@@ -48,18 +48,18 @@ def example(tmp_path, monkeypatch):
 def test_the_documented_effect_renders_as_ao(example):
     renderer, ours = example
     plane = SceneFile.load(SCENES / "plane.toml", FrameConfig.defaults(ours))
-    renderer.configure(plane, effect="neighbour_ao", size=(96, 72))
-    ao = renderer.render(exports=("ao",)).arrays["ao"]
-    assert (renderer.render(exports=("depth",)).arrays["depth"] > 0).mean() > 0.5
+    stage = renderer.stage(plane, effect="neighbour_ao", size=(96, 72))
+    ao = renderer.render(stage, ("ao",)).arrays["ao"]
+    assert (renderer.render(stage, ("depth",)).arrays["depth"] > 0).mean() > 0.5
     assert np.abs(ao).max() < 1e-3  # neighbours lie in the tangent plane: open
     corner = SceneFile.load(SCENES / "box_corner.toml", FrameConfig.defaults(ours))
     radius = Override("neighbour_ao", "radius", 1.0)
-    renderer.configure(corner, effect="neighbour_ao", size=(96, 72), overrides=[radius])
-    ao = renderer.render(exports=("ao",)).arrays["ao"]
+    stage = renderer.stage(corner, effect="neighbour_ao", size=(96, 72), overrides=[radius])
+    ao = renderer.render(stage, ("ao",)).arrays["ao"]
     assert ao.max() > 0.1  # the walls occlude the floor near the creases
-    renderer.configure(corner, effect="neighbour_ao", size=(96, 72),
-                       overrides=[radius, Override("neighbour_ao", "taps", 4)])
-    fewer = renderer.render(exports=("ao",)).arrays["ao"]
+    stage = renderer.stage(corner, effect="neighbour_ao", size=(96, 72),
+                           overrides=[radius, Override("neighbour_ao", "taps", 4)])
+    fewer = renderer.render(stage, ("ao",)).arrays["ao"]
     assert not np.array_equal(fewer, ao)  # the define parameter picked another variant
 
 

@@ -232,14 +232,14 @@ def test_reference_radius_follows_the_selected_effect(offscreen, gl):
     from kurv.tools.reference import reference_radius
 
     scene = SceneFile.load(SCENES / "box_corner.toml", default_config())
-    offscreen.configure(scene, effect="none")  # radius "auto": a fraction of the bounds
-    assert reference_radius(offscreen) == pytest.approx(AUTO_RADIUS * offscreen.model.radius)
-    assert reference_radius(offscreen, 0.7) == 0.7
-    offscreen.configure(scene, effect="ssao", radius=0.5)  # the frame's radius
-    assert reference_radius(offscreen) == 0.5
-    offscreen.configure(scene, effect="ssao", radius=0.5,
-                        overrides=[parse_override("ssao.radius=0.35")])  # the effect's own wins
-    assert reference_radius(offscreen) == 0.35
+    stage = offscreen.stage(scene, effect="none")  # radius "auto": a fraction of the bounds
+    assert reference_radius(stage) == pytest.approx(AUTO_RADIUS * stage.model.radius)
+    assert reference_radius(stage, 0.7) == 0.7
+    stage = offscreen.stage(scene, effect="ssao", radius=0.5)  # the frame's radius
+    assert reference_radius(stage) == 0.5
+    stage = offscreen.stage(scene, effect="ssao", radius=0.5,
+                            overrides=[parse_override("ssao.radius=0.35")])  # the effect's own wins
+    assert reference_radius(stage) == 0.35
 
 
 def test_compare_scores_raw_estimators_unless_asked(constant_ao, tmp_path, capsys):

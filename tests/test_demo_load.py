@@ -56,8 +56,7 @@ def _broken_scenes(folder):
 
 
 def _shown(s):
-    return (s.scene, s.model, s.renderer.scene, s.offscreen.model, s.offscreen.camera, s.orbit,
-            s.config)
+    return (s.scene, s.model, s.renderer.scene, s.orbit, s.config)
 
 
 def test_loading_each_broken_model_keeps_the_scene(session, tmp_path):

@@ -94,10 +94,11 @@ def test_changing_scene_and_size_between_frames_leaves_no_gl_error(render):
 
 def _gbuffer_frame(offscreen, effect, *settings, view="composite"):
     """The live passes of a frame (by name) with this AO effect and these --set values."""
-    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
-                                 effect=effect, size=(64, 48), view=view,
-                                 overrides=[parse_override(s) for s in settings])
-    graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config)
+    stage = offscreen.stage(SceneFile.load(SCENES / "plane.toml", default_config()),
+                            effect=effect, size=(64, 48), view=view,
+                            overrides=[parse_override(s) for s in settings])
+    config = stage.config
+    graph = offscreen.renderer.declare(None, (64, 48), stage.camera, config)
     return {p.name: p for p in graph.compile().live}
 
 

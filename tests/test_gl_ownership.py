@@ -31,8 +31,8 @@ def _frames():
 def _render(renderer, scene, frame):
     effect, view, size, blur = frame
     overrides = [Override(effect, "blur", blur)]
-    renderer.configure(scene, effect=effect, view=view, size=size, overrides=overrides)
-    renderer.render(exports=("ao", "depth"))
+    stage = renderer.stage(scene, effect=effect, view=view, size=size, overrides=overrides)
+    renderer.render(stage, ("ao", "depth"))
 
 
 def test_two_hundred_frames_switching_everything_accumulate_no_gl_objects():

@@ -245,7 +245,7 @@ def test_bad_animation_tables_are_one_line(tmp_path, table, message, offscreen, 
     scene_path = tmp_path / "a.toml"
     scene_path.write_text(f'model = "{path.name}"\n{table}')
     with pytest.raises(SceneError, match=message):
-        offscreen.configure(SceneFile.load(scene_path, default_config()))
+        offscreen.stage(SceneFile.load(scene_path, default_config()))
 
 
 @pytest.mark.parametrize("tangents", [None, [1, 0, 0, 1], [0, 1, 0, -1]])

@@ -38,10 +38,11 @@ def test_ao_resolution_is_declared_once_for_every_layer(tmp_path):
 
 
 def _live(offscreen, effect, *settings, exports=()):
-    config = offscreen.configure(SceneFile.load(SCENES / "plane.toml", default_config()),
-                                 effect=effect, size=(64, 48), ao_resolution="half",
-                                 overrides=[parse_override(s) for s in settings])
-    graph = offscreen.renderer.declare(None, (64, 48), offscreen.camera, config, exports)
+    stage = offscreen.stage(SceneFile.load(SCENES / "plane.toml", default_config()),
+                            effect=effect, size=(64, 48), ao_resolution="half",
+                            overrides=[parse_override(s) for s in settings])
+    config = stage.config
+    graph = offscreen.renderer.declare(None, (64, 48), stage.camera, config, exports)
     return graph, {p.name: p for p in graph.compile().live}
 
 

@@ -66,12 +66,12 @@ def test_motion_vectors_of_a_plane_under_a_known_camera_move(offscreen, gl):
     a = Camera(eye=(0.0, 0.0, 2.0), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0)
     # a translation and a turn: the eye moves right and up, and looks at another point
     b = Camera(eye=(0.15, 0.1, 2.2), target=(0.05, -0.02, 0.0), fov=45.0, near=0.1, far=10.0)
-    offscreen.configure(scene, size=SIZE, camera=a)
+    stage = offscreen.stage(scene, size=SIZE, camera=a)
     offscreen.reset_history()
-    first = offscreen.render(exports=("motion", "depth")).arrays
+    first = offscreen.render(stage, ("motion", "depth")).arrays
     assert np.abs(first["motion"][..., :2]).max() < 1e-4  # frame 0: nothing moved (float rounding)
-    offscreen.camera = b
-    now = offscreen.render(exports=("motion", "depth")).arrays
+    stage = stage.with_camera(b)
+    now = offscreen.render(stage, ("motion", "depth")).arrays
     world, px = _world_points(b, SIZE, now["depth"])
     expected = px - _pixel_of(a, SIZE, world)
     rows, cols = np.nonzero(now["depth"] > 0)
@@ -109,11 +109,11 @@ def test_motion_vectors_of_a_morphed_surface_moved_by_a_known_amount(offscreen, 
     config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", tuple(SIZE))])
     scene = SceneFile(path=None, model=path, config=config, camera=None,
                       animation=None)
-    offscreen.configure(scene, camera=camera, time=0.25)
+    stage = offscreen.stage(scene, camera=camera, time=0.25)
     offscreen.reset_history()
-    offscreen.render(exports=("motion",))
-    offscreen.model.set_pose(0, 0.75)  # the weight goes 0.25 -> 0.75: half the shift
-    now = offscreen.render(exports=("motion", "depth")).arrays
+    offscreen.render(stage, ("motion",))
+    stage = stage.with_pose(0, 0.75)  # the weight goes 0.25 -> 0.75: half the shift
+    now = offscreen.render(stage, ("motion", "depth")).arrays
     world, px = _world_points(camera, SIZE, now["depth"])
     expected = px - _pixel_of(camera, SIZE, world - 0.5 * shift)
     rows, cols = np.nonzero(now["depth"] > 0)
@@ -124,7 +124,7 @@ def test_motion_vectors_of_a_morphed_surface_moved_by_a_known_amount(offscreen, 
                                atol=1e-6)
     np.testing.assert_allclose(now["motion"][rows, cols, :2], expected, atol=2e-3)
     # the pose held: no motion
-    still = offscreen.render(exports=("motion",)).arrays["motion"][..., :2]
+    still = offscreen.render(stage, ("motion",)).arrays["motion"][..., :2]
     assert np.abs(still).max() < 1e-4
 
 
@@ -160,11 +160,11 @@ def test_motion_vectors_of_a_skinned_surface_moved_by_its_joint(offscreen, gl, t
     camera = Camera(eye=(0.3, 0.2, 3.0), target=(0.0, 0.0, 0.0), fov=45.0, near=0.1, far=10.0)
     config = FrameConfig.defaults(pipeline()).with_layer([Override(SETTINGS, "size", tuple(SIZE))])
     scene = SceneFile(path=None, model=path, config=config, camera=None, animation=None)
-    offscreen.configure(scene, camera=camera, time=0.2)
+    stage = offscreen.stage(scene, camera=camera, time=0.2)
     offscreen.reset_history()
-    offscreen.render()
-    offscreen.model.set_pose(0, 0.6)  # the joint moves 0.4 x translation
-    now = offscreen.render(exports=("motion", "depth")).arrays
+    offscreen.render(stage)
+    stage = stage.with_pose(0, 0.6)  # the joint moves 0.4 x translation
+    now = offscreen.render(stage, ("motion", "depth")).arrays
     world, px = _world_points(camera, SIZE, now["depth"])
     expected = px - _pixel_of(camera, SIZE, world - 0.4 * translation)
     rows, cols = np.nonzero(now["depth"] > 0)
@@ -183,12 +183,12 @@ def _accumulating(effect: str, **params) -> list[Override]:
 def test_frame_zero_of_an_accumulation_is_the_effect_itself(offscreen, gl):
     scene = _scene("default.toml")
     for effect in ("ssao", "hbao", "gtao", "curvature_ao"):
-        offscreen.configure(scene, size=SIZE, effect=effect,
-                            overrides=[Override(effect, "blur", False)])
-        plain = offscreen.render(exports=("ao",)).arrays["ao"]
-        offscreen.configure(scene, size=SIZE, effect=effect, overrides=_accumulating(effect))
+        stage = offscreen.stage(scene, size=SIZE, effect=effect,
+                                overrides=[Override(effect, "blur", False)])
+        plain = offscreen.render(stage, ("ao",)).arrays["ao"]
+        stage = offscreen.stage(scene, size=SIZE, effect=effect, overrides=_accumulating(effect))
         offscreen.reset_history()
-        first = offscreen.render(exports=("ao",)).arrays["ao"]
+        first = offscreen.render(stage, ("ao",)).arrays["ao"]
         np.testing.assert_array_equal(first, plain)
 
 
@@ -263,14 +263,14 @@ def test_a_static_scene_under_camera_motion_reprojects_the_previous_ao(offscreen
     b = _turned(a, 4.0)
     plain = {}
     for name, camera in (("a", a), ("b", b)):
-        offscreen.configure(scene, size=SIZE, effect=effect, camera=camera)
-        plain[name] = offscreen.render(exports=("ao_raw", "depth", "normal")).arrays
-    offscreen.configure(scene, size=SIZE, effect=effect, camera=a,
-                        overrides=[*_accumulating(effect), Override("temporal", "clamp", False)])
+        stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=camera)
+        plain[name] = offscreen.render(stage, ("ao_raw", "depth", "normal")).arrays
+    stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a, overrides=[
+        *_accumulating(effect), Override("temporal", "clamp", False)])
     offscreen.reset_history()
-    offscreen.render(exports=("ao_raw",))
-    offscreen.camera = b
-    out = offscreen.render(exports=("ao_raw", "motion", "depth", "normal")).arrays
+    offscreen.render(stage, ("ao_raw",))
+    stage = stage.with_camera(b)
+    out = offscreen.render(stage, ("ao_raw", "motion", "depth", "normal")).arrays
     history = 2.0 * out["ao_raw"] - plain["b"]["ao_raw"]
     mask, expected = _bilinear_history(plain["a"], out, a, b)
     assert mask.sum() > 0.5 * np.count_nonzero(out["depth"])
@@ -287,12 +287,12 @@ def test_the_cameras_motion_from_the_depth_is_the_g_buffers(offscreen, gl):
     a = scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
     results = []
     for exports in ((), ("motion",)):
-        offscreen.configure(scene, size=SIZE, effect=effect, camera=a,
-                            overrides=_accumulating(effect, slices=1, steps=2))
+        stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a,
+                                overrides=_accumulating(effect, slices=1, steps=2))
         offscreen.reset_history()
         for k in range(4):
-            offscreen.camera = _turned(a, 2.0 * k)
-            out = offscreen.render(exports=("ao_raw", *exports)).arrays["ao_raw"]
+            stage = stage.with_camera(_turned(a, 2.0 * k))
+            out = offscreen.render(stage, ("ao_raw", *exports)).arrays["ao_raw"]
         passes = [p.name for p in offscreen.renderer.last_graph.passes]
         results.append(out)
         assert "temporal" in passes
@@ -311,14 +311,14 @@ def test_a_newly_uncovered_pixel_takes_the_current_value(offscreen, gl, tmp_path
     b = _turned(a, 12.0)
     plain = {}
     for name, camera in (("a", a), ("b", b)):
-        offscreen.configure(scene, size=SIZE, effect=effect, camera=camera)
-        plain[name] = offscreen.render(exports=("ao_raw", "depth")).arrays
-    offscreen.configure(scene, size=SIZE, effect=effect, camera=a,
-                        overrides=_accumulating(effect))
+        stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=camera)
+        plain[name] = offscreen.render(stage, ("ao_raw", "depth")).arrays
+    stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a,
+                            overrides=_accumulating(effect))
     offscreen.reset_history()
-    offscreen.render()
-    offscreen.camera = b
-    out = offscreen.render(exports=("ao_raw", "motion", "depth")).arrays
+    offscreen.render(stage)
+    stage = stage.with_camera(b)
+    out = offscreen.render(stage, ("ao_raw", "motion", "depth")).arrays
     # pixels whose point was hidden in view a: all four taps show the background or something
     # nearer than the widest tolerance the pass allows (1 % + 1.5 x 8 pixel footprints)
     rows, cols, inside, taps = _taps(out["motion"], out["depth"])
@@ -340,38 +340,57 @@ def test_a_reset_a_resize_or_a_new_configuration_starts_the_history_again(offscr
     effect = "gtao"
     overrides = _accumulating(effect, slices=1, steps=2)
 
-    def first_frame(size):
-        offscreen.configure(scene, size=size, effect=effect, overrides=overrides)
-        offscreen.reset_history()
-        return offscreen.render(exports=("ao_raw",)).arrays["ao_raw"]
+    def stage_of(size):
+        return offscreen.stage(scene, size=size, effect=effect, overrides=overrides)
 
-    fresh = first_frame(SIZE)
-    later = [offscreen.render(exports=("ao_raw",)).arrays["ao_raw"] for _ in range(3)][-1]
+    def ao(stage):
+        return offscreen.render(stage, ("ao_raw",)).arrays["ao_raw"]
+
+    stage = stage_of(SIZE)
+    offscreen.reset_history()
+    fresh = ao(stage)
+    later = [ao(stage) for _ in range(3)][-1]
     assert np.abs(later - fresh).max() > 0.05  # three more frames accumulated
     offscreen.reset_history()  # a cut
-    np.testing.assert_array_equal(offscreen.render(exports=("ao_raw",)).arrays["ao_raw"], fresh)
-    offscreen.render()
-    other = first_frame((120, 90))
-    offscreen.configure(scene, size=SIZE, effect=effect, overrides=overrides)
-    offscreen.render()
-    offscreen.configure(scene, size=(120, 90), effect=effect, overrides=overrides)  # a resize
-    np.testing.assert_array_equal(offscreen.render(exports=("ao_raw",)).arrays["ao_raw"], other)
+    np.testing.assert_array_equal(ao(stage), fresh)
+    offscreen.render(stage)
+    small = stage_of((120, 90))
+    other = ao(small)
+    offscreen.render(stage)
+    np.testing.assert_array_equal(ao(small), other)  # a resize
+    assert offscreen.renderer.frame_index == 1
+    # Another configuration, as a value, starts a new sequence; a moved camera continues one.
+    ao(stage)
+    assert offscreen.renderer.frame_index == 1
+    turned = stage.with_camera(_turned(stage.camera, 1.0))
+    ao(turned)
+    assert offscreen.renderer.frame_index == 2
+    blended = turned.with_config(turned.config.with_layer([Override("temporal", "blend", 0.5)]))
+    ao(blended)
+    assert offscreen.renderer.frame_index == 1
+    # a frame drawn through the Renderer by another (the profiler's) breaks the sequence too
+    from kurv.engine.render.offscreen import HeadlessTarget
+
+    target = HeadlessTarget(offscreen.ctx, SIZE)
+    offscreen.renderer.render(target.framebuffer, SIZE, blended.camera, blended.config)
+    target.release()
+    ao(blended)
     assert offscreen.renderer.frame_index == 1
 
 
 def test_accumulated_gtao_converges_toward_many_slices(offscreen, gl):
     scene = _scene("default.toml")
     effect = "gtao"
-    offscreen.configure(scene, size=SIZE, effect=effect,
-                        overrides=[Override(effect, "blur", False),
-                                   Override(effect, "slices", 16),
-                                   Override(effect, "steps", 2)])
-    many = offscreen.render(exports=("ao_raw",)).arrays["ao_raw"]
-    offscreen.configure(scene, size=SIZE, effect=effect,
-                        overrides=[*_accumulating(effect, slices=1, steps=2),
-                                   Override("temporal", "blend", 0.02)])
+    stage = offscreen.stage(scene, size=SIZE, effect=effect,
+                            overrides=[Override(effect, "blur", False),
+                                       Override(effect, "slices", 16),
+                                       Override(effect, "steps", 2)])
+    many = offscreen.render(stage, ("ao_raw",)).arrays["ao_raw"]
+    stage = offscreen.stage(scene, size=SIZE, effect=effect,
+                            overrides=[*_accumulating(effect, slices=1, steps=2),
+                                       Override("temporal", "blend", 0.02)])
     offscreen.reset_history()
-    frames = [offscreen.render(exports=("ao_raw",)).arrays["ao_raw"] for _ in range(32)]
+    frames = [offscreen.render(stage, ("ao_raw",)).arrays["ao_raw"] for _ in range(32)]
     covered = many > 0
     error = [float(np.abs(f - many)[covered].mean()) for f in frames]
     assert error[-1] < 0.35 * error[0]
@@ -387,13 +406,13 @@ def test_no_gl_object_leaks_across_frames_with_history(offscreen, gl):
 
     def run():
         for effect, size in configs:
-            offscreen.configure(scene, size=size, effect=effect,
-                                overrides=_accumulating(effect))
+            stage = offscreen.stage(scene, size=size, effect=effect,
+                                    overrides=_accumulating(effect))
             for _ in range(3):
-                offscreen.render(exports=("ao", "motion"))
-            offscreen.configure(scene, size=size, effect=effect,
-                                overrides=[Override(effect, "accumulate", False)])
-            offscreen.render()
+                offscreen.render(stage, ("ao", "motion"))
+            stage = offscreen.stage(scene, size=size, effect=effect,
+                                    overrides=[Override(effect, "accumulate", False)])
+            offscreen.render(stage)
 
     run()
     before = count_gl_objects(gl)
@@ -424,7 +443,7 @@ def test_a_clip_follows_the_files_animated_camera(offscreen, gl, tmp_path):
     (tmp_path / "path.toml").write_text(f'model = "{path.name}"\nsize = [160, 120]\n\n'
                                         "[camera]\nfrom_file = 0\n")
     scene = SceneFile.load(tmp_path / "path.toml", default_config())
-    offscreen.configure(scene)
-    _, times, cameras = sequence_views(offscreen, scene, MotionSequence.parse("clip:3:4"))
+    stage = offscreen.stage(scene)
+    _, times, cameras = sequence_views(stage, MotionSequence.parse("clip:3:4"))
     assert times == pytest.approx([0.0, 0.25, 0.5])
     assert [c.eye[0] for c in cameras] == pytest.approx([0.0, 0.125, 0.25])

@@ -25,13 +25,13 @@ def test_a_pass_that_stopped_running_leaves_the_table_at_once(offscreen, gl):
     profiler = create_profiler(gl, "fenced")
     offscreen.renderer.profiler = profiler
     try:
-        offscreen.configure(scene, effect="curvature_ao", size=(48, 36))
+        stage = offscreen.stage(scene, effect="curvature_ao", size=(48, 36))
         for _ in range(3):
-            offscreen.render()
+            offscreen.render(stage)
         profiler.resolve()
         before = set(pass_timings(profiler))
-        offscreen.configure(scene, effect="gtao", size=(48, 36))
-        offscreen.render()
+        stage = offscreen.stage(scene, effect="gtao", size=(48, 36))
+        offscreen.render(stage)
         profiler.resolve()
         table = pass_timings(profiler)
         stopped = before - set(table)  # curvature AO's own passes

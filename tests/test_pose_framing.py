@@ -28,7 +28,7 @@ def _covered(depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def test_a_single_shot_is_framed_on_its_own_pose(gl, time):
     with kurv.open(SCENE, ctx=gl, size=SIZE, time=time) as scene:
         shot = scene.shot("depth")
-        model = scene.offscreen.model
+        model = scene.stage.model
         assert model.pose_time == time
         # the camera is the fit to this pose's vertices, nothing else
         fitted = Camera.fit(model.sample_points(), SIZE[0] / SIZE[1], fov=40.0,
@@ -47,7 +47,10 @@ def test_a_sequence_keeps_one_camera_that_frames_every_pose(gl):
         cameras, depths = set(), []
         for shot in scene.animation_shots(12, fps=6.0):
             cameras.add((shot.camera.eye, shot.camera.target))
-            depths.append(scene.offscreen.render(["depth"]).arrays["depth"])  # same camera
+            model = scene.stage.model  # in this frame's pose: render its depth from its camera
+            frame = scene.stage.with_camera(shot.camera).with_pose(model.pose_clip,
+                                                                   model.pose_time)
+            depths.append(scene.offscreen.render(frame, ["depth"]).arrays["depth"])
         assert len(cameras) == 1  # one camera for the clip ...
         assert cameras != {(single.eye, single.target)}  # ... fitted to all of it
         assert scene.camera.eye == single.eye  # the session's camera is put back

@@ -46,7 +46,7 @@ def test_auto_radius_gives_the_same_ao_at_any_scale(tmp_path, gl, effect):
         session.set(effect=effect, size=(96, 72))
         for scale in SCALES:
             session.open(_corner_with_ball(tmp_path / f"corner_{scale:g}.glb", scale))
-            assert session.radius == pytest.approx(AUTO_RADIUS * session.offscreen.model.radius)
+            assert session.radius == pytest.approx(AUTO_RADIUS * session.stage.model.radius)
             arrays.append(session.render("ao"))
     # There is occlusion to compare (SSAO's and HBAO's default blur spreads the thin creases of
     # a 96x72 image: their maxima are 0.014 to 0.023 here, 0.06 to 0.09 raw).
@@ -184,7 +184,7 @@ def test_auto_stays_put_while_an_animation_plays(gl):
     # CesiumMan walks: his bounding box changes frame by frame, the radius "auto" does not.
     with Session(ctx=gl) as session:
         session.open(SCENES / "cesium_man.toml").set(size=(48, 36), radius="auto")
-        model = session.offscreen.model
+        model = session.stage.model
         radii, boxes = [], []
         for shot in session.animation_shots(4, fps=2.0):
             radii.append(shot.radius)

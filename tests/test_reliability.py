@@ -191,9 +191,9 @@ def test_the_frame_memory_estimate_counts_the_frame(gl_context):
 
     with OffscreenRenderer(pipeline(), gl_context) as renderer:
         scene = SceneFile.load(SCENES / "plane.toml", default_config())
-        renderer.configure(scene, size=(64, 48))
-        graph = renderer.renderer.declare(None, (64, 48), renderer.camera, renderer.config)
-        renderer.render()
+        stage = renderer.stage(scene, size=(64, 48))
+        graph = renderer.renderer.declare(None, (64, 48), stage.camera, stage.config)
+        renderer.render(stage)
         estimate = frame_bytes(graph)
         # At least what the pool allocated for the frame, plus the output target.
         assert estimate >= renderer.renderer.pool.allocated_bytes + 4 * 64 * 48

@@ -65,12 +65,12 @@ def test_two_thousand_headless_frames_stay_bounded(gl_context, seed):
                 step = switcher.next(frame)
                 if step is not None:
                     effect, view, overrides, size = step
-                    renderer.configure(scene, overrides=[parse_override(t) for t in overrides],
-                                       effect=effect, view=view, size=size)
-                renderer.render()
+                    stage = renderer.stage(scene, effect=effect, view=view, size=size,
+                                           overrides=[parse_override(t) for t in overrides])
+                renderer.render(stage)
                 if frame % 50 == 49:
                     usage.sample(frame + 1, gl_context, renderer.renderer.pool)
-            limit = pool_bound(renderer, pipeline())
+            limit = pool_bound(renderer, stage.config, stage.camera, pipeline())
         _assert_bounded(usage, limit, switcher.warm_up)
     finally:
         gl_context.objects.clear()

@@ -394,8 +394,8 @@ def test_screenshot_button_writes_a_scene_file_that_renders_the_same(fresh, offs
     scene = SceneFile.load(png.with_suffix(".toml"), default_config())
     settings = scene.config.settings
     assert scene.size == VIEWPORT and settings.view == s.view and settings.effect == s.effect
-    offscreen.configure(scene)
-    again = offscreen.render().image
+    stage = offscreen.stage(scene)
+    again = offscreen.render(stage).image
     # Same renderer, camera, size and parameters: the same image, and no panel in either.
     assert np.abs(again.astype(int) - shot).max() <= 1
 

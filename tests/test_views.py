@@ -60,7 +60,7 @@ def test_depth_view_is_viridis_over_the_bounding_sphere(render, offscreen):
     # The unit sphere, its centre 4 from the eye; the scene's radius is its bounding box's
     # half-diagonal, sqrt(3), so the map spans depths 4 -+ sqrt(3).
     result = render("sphere_outside.toml", exports=("depth",), view="depth")
-    radius, (near, far) = offscreen.renderer.scene_extent(offscreen.camera)
+    radius, (near, far) = offscreen.renderer.scene_extent(result.camera)
     assert radius == pytest.approx(np.sqrt(3), abs=1e-3)
     assert (near, far) == pytest.approx((4 - np.sqrt(3), 4 + np.sqrt(3)), abs=1e-3)
     depth = result.arrays["depth"]
@@ -76,7 +76,7 @@ def test_curvature_view_is_the_diverging_map_of_the_mean_curvature(render, offsc
     # The unit sphere from outside: k_max = k_min = -1 (convex); scale 1 puts it well into blue.
     result = render("sphere_outside.toml", exports=("curvature", "depth"), view="curvature",
                     overrides=[parse_override("composite.curvature_view_scale=1")])
-    radius, _ = offscreen.renderer.scene_extent(offscreen.camera)
+    radius, _ = offscreen.renderer.scene_extent(result.camera)
     k = result.arrays["curvature"]
     h, w = k.shape[:2]
     centre = (slice(h // 2 - 20, h // 2 + 20), slice(w // 2 - 20, w // 2 + 20))
