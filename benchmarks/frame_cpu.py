@@ -52,17 +52,26 @@ def main(argv: list[str] | None = None) -> int:
         configs = {}
         for v in variants:
             settings = dict(getattr(v, "settings", ()))
-            configs[v.name] = r.configure(scene, size=(w, h), effect=v.effect, view="composite",
-                                          overrides=[*blur_default(v, []), *v.overrides],
-                                          **settings)
-        camera = r.camera
+            prepare = r.stage if hasattr(r, "stage") else r.configure  # stages since issue 20
+            configs[v.name] = prepare(scene, size=(w, h), effect=v.effect, view="composite",
+                                      overrides=[*blur_default(v, []), *v.overrides],
+                                      **settings)
+        if hasattr(r, "stage"):
+            camera = configs[variants[0].name].camera
+
+            def draw(v):
+                r.render(configs[v.name].with_camera(camera))
+        else:
+            camera = r.camera
+
+            def draw(v):
+                r.config, r.camera = configs[v.name], camera
+                r.render()
         for rnd in range(args.warmup + args.rounds):
             for v in variants:
-                r.config = configs[v.name]
-                r.camera = camera
                 r.ctx.finish()
                 t0, c0 = time.perf_counter(), time.process_time()
-                r.render()
+                draw(v)
                 if rnd >= args.warmup:
                     wall[v.name].append((time.perf_counter() - t0) * 1e3)
                     cpu[v.name].append((time.process_time() - c0) * 1e3)

@@ -164,9 +164,9 @@ def main(argv: list[str] | None = None) -> None:
     pipe = pipeline()
     scene = SceneFile.load(args.scene or default_scene(), default_config())
     with OffscreenRenderer(pipe) as r:
-        r.configure(scene, size=size, effect="none", view="composite")
-        r.render()
-        result = r.render(exports=("depth", "normal", "albedo", "ao"))
+        stage = r.stage(scene, size=size, effect="none", view="composite")
+        r.render(stage)
+        result = r.render(stage, ("depth", "normal", "albedo", "ao"))
         ctx, rc = r.ctx, r.rc
         w, h = size
         textures = {}

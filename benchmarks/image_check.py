@@ -44,9 +44,8 @@ def save(out: Path, size: tuple[int, int], scenes: list[str], effects: list[str]
         for scene_name in scenes:
             scene = SceneFile.load(bundled_scenes() / scene_name, _defaults(pipe))
             for v in variants:
-                r.configure(scene, overrides=v.overrides, size=size, effect=v.effect,
-                            view="composite")
-                result = r.render(exports=BUFFERS)
+                result = _render(r, scene, BUFFERS, overrides=v.overrides, size=size,
+                                 effect=v.effect, view="composite")
                 arrays = {f"buffer_{k}": a for k, a in result.arrays.items()}
                 np.savez_compressed(out / f"{Path(scene_name).stem}__{v.name}.npz",
                                     image=result.image, **arrays)
@@ -91,6 +90,15 @@ def main(argv: list[str] | None = None) -> int:
     else:
         diff(args.before, args.after)
     return 0
+
+
+def _render(r, scene, exports, **settings):
+    """One frame of `scene` with `settings`: a stage (since issue 20's stateless renderer), or
+    configure() then render() (before)."""
+    if hasattr(r, "stage"):
+        return r.render(r.stage(scene, **settings), exports)
+    r.configure(scene, **settings)
+    return r.render(exports=exports)
 
 
 def _defaults(pipe):

@@ -61,33 +61,30 @@ def side_by_side(images: list[np.ndarray]) -> np.ndarray:
 
 def cesium(r: OffscreenRenderer) -> np.ndarray:
     scene = SceneFile.load(REPO / "scenes" / "cesium_man.toml", default_config())
-    r.configure(scene, size=SIZE, time=0.5 - 1 / 24)
+    stage = r.stage(scene, size=SIZE, time=0.5 - 1 / 24)
     r.reset_history()
-    r.render()
-    r.model.set_pose(0, 0.5)
-    result = r.render(exports=("motion",))
+    r.render(stage)
+    result = r.render(stage.with_pose(0, 0.5), ("motion",))
     return side_by_side([result.image, motion_colours(result.arrays["motion"])])
 
 
 def accumulation(r: OffscreenRenderer) -> np.ndarray:
     scene = SceneFile.load(REPO / "scenes" / "default.toml", default_config())
-    r.configure(scene, size=SIZE)
-    cameras = orbit_cameras(r.camera, 9, 2.0)
+    cameras = orbit_cameras(r.stage(scene, size=SIZE).camera, 9, 2.0)
     shown = []
     for preset, accumulate in (("low", False), ("low", True), ("high", False)):
         values = {"slices": {"low": 1, "high": 3}[preset], "steps": {"low": 2, "high": 3}[preset]}
         overrides = [Override("gtao", "blur", False),
                      Override("gtao", "accumulate", accumulate),
                      *(Override("gtao", k, v) for k, v in values.items())]
-        r.configure(scene, size=SIZE, effect="gtao", overrides=overrides, camera=cameras[0])
+        stage = r.stage(scene, size=SIZE, effect="gtao", overrides=overrides, camera=cameras[0])
         r.reset_history()
         for camera in cameras:
-            r.camera = camera
-            arrays = r.render(exports=("ao", "depth")).arrays
+            arrays = r.render(stage.with_camera(camera), ("ao", "depth")).arrays
         shown.append(grey(arrays["ao"], arrays["depth"] > 0))
-    r.configure(scene, size=SIZE, effect="gtao", camera=cameras[-1])
-    settings = ReferenceSettings(reference_radius(r), 64, "cosine")
-    reference = trace_reference(r, settings, progress=False)
+    stage = r.stage(scene, size=SIZE, effect="gtao", camera=cameras[-1])
+    settings = ReferenceSettings(reference_radius(stage), 64, "cosine")
+    reference = trace_reference(stage, settings, progress=False)
     shown.append(grey(reference.ao, reference.hits.mask))
     return side_by_side(shown)
 

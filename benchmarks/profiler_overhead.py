@@ -142,15 +142,15 @@ def main() -> None:
     from kurv.engine.render.offscreen import OffscreenRenderer
 
     offscreen = OffscreenRenderer(pipeline(), ctx)
-    config = offscreen.configure(SceneFile.load(default_scene(), default_config()), size=size,
-                                 effect=args.effect, view="composite")
+    stage = offscreen.stage(SceneFile.load(default_scene(), default_config()), size=size,
+                            effect=args.effect, view="composite")
     target = ctx.framebuffer(color_attachments=[ctx.texture(size, 4)])
     renderer = offscreen.renderer
     pool = TexturePool(GLAllocator(ctx))
 
     def dragon(prof):
         renderer.profiler = prof
-        renderer.render(target, size, offscreen.camera, config)
+        renderer.render(target, size, stage.camera, stage.config)
 
     def workload(prof):
         prof.begin_frame()

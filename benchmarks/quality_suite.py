@@ -80,8 +80,7 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
     assert path is not None
     scene = SceneFile.load(path, default_config())
     size = options["size"]
-    offscreen.configure(scene, size=size)
-    radius = reference_radius(offscreen) * case.scale
+    radius = reference_radius(offscreen.stage(scene, size=size)) * case.scale
     start = time.perf_counter()
     result = compare(offscreen, scene, variants, size=size, radius=radius, spp=options["spp"],
                      progress=False, orbit=options["temporal"], workers=options["workers"],
@@ -101,9 +100,9 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
         if v.effect == NO_AO:
             used = raw
         else:
-            offscreen.configure(scene, size=size, effect=v.effect, overrides=[
+            stage = offscreen.stage(scene, size=size, effect=v.effect, overrides=[
                 *v.overrides, Override(v.effect, "radius", radius)])
-            used = offscreen.render(exports=("ao",)).arrays["ao"]
+            used = offscreen.render(stage, ("ao",)).arrays["ao"]
         used_images[v.name] = used
         scores = dict(result.scores[v.name])  # the raw estimator's, echo included
         used_stats = _error_stats(used, reference, scored)

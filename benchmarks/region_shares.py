@@ -23,11 +23,10 @@ from kurv.tools.reference import reference_radius
 def shares(scene: str, size: tuple[int, int]) -> tuple[float, np.ndarray]:
     """(the radius, the share of the scored pixels in each region) of `scene` at `size`."""
     with kurv.open(scene, size=size) as session:
-        session.render()  # configures the renderer: the camera, the model and the radius
-        offscreen = session.offscreen
-        radius = reference_radius(offscreen)
-        hits = primary_hits(RayScene.from_scene(offscreen.model), offscreen.camera, size)
-        counts = np.bincount(classify(hits, offscreen.camera, size, radius).ravel(),
+        stage = session.stage  # the camera, the model and the radius
+        radius = reference_radius(stage)
+        hits = primary_hits(RayScene.from_scene(stage.posed()), stage.camera, size)
+        counts = np.bincount(classify(hits, stage.camera, size, radius).ravel(),
                              minlength=len(REGIONS) + 1)[1:]
     return radius, counts / max(counts.sum(), 1)
 
