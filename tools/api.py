@@ -13,11 +13,14 @@ A `Session` owns one `OffscreenRenderer` and with it every GL object (its own he
 context included); ``with`` or `close()` frees them (a session dropped without it is freed
 by its finalizer, with a ResourceWarning). A session belongs to the thread that made it, and a
 GL error inside any call is a `KurvError` after which it can be used again
-(tools/session_guard.py). Its layers are those of the command line,
-applied over the scene file in the same order and checked by the same code: ``--set`` texts
-(`overrides`), then parameter values (`params`), then the frame settings (`size`, `effect`,
-`radius`, `view`), with the camera (`camera`, `orbit`, `camera_from_file`) over the scene's
-``[camera]``. The layers stay when another scene is opened. Every error caused by input is a
+(tools/session_guard.py). What it puts over the scene file is one value, a
+`SessionLayer`: the typed values of its `set` calls, in order and checked by the same code as
+the command line's (the frame settings `size`, `effect`, `radius`, `view`; ``--set`` texts,
+`overrides`, parsed here; parameter values, `params`), the camera (`camera`, `orbit`,
+`camera_from_file`) over the scene's ``[camera]``, and the pose's `time`. The scene under the
+layer is prepared into a `Stage` (engine/render/offscreen.py: model, pose, configuration,
+camera) whenever either changes, and every frame renders that value; the layer stays when
+another scene is opened. Every error caused by input is a
 `KurvError` carrying the one line the ``kurv`` command prints (after ``kurv: ``); notes and
 warnings go to `report` (by default printed to stderr as the command does).
 

@@ -50,7 +50,7 @@ from kurv.engine.scene.scene_file import SceneFile
 MAX_ERROR_FLAGS = 16  # glGetError calls that clear every recorded error (GL has a handful)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # two stages are equal when they are one (a model is big)
 class Stage:
     """What one frame draws: a scene file's model in a pose, seen by a camera, configured.
 
