@@ -615,6 +615,8 @@ class Session:
         return "the scene file's radius"
 
     def _require(self) -> Any:
+        if self._closed:
+            raise KurvError("this session is closed")
         if self._scene is None:
             raise KurvError("no scene is open: call open() first")
         return self._scene
