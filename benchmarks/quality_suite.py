@@ -102,7 +102,8 @@ def case_scores(offscreen, case: Case, variants, options: dict[str, Any],
             used = raw
         else:
             offscreen.configure(scene, size=size, effect=v.effect, overrides=[
-                *v.overrides, Override(v.effect, "radius", radius)])
+                *v.overrides, Override(v.effect, "radius", radius)],
+                **dict(v.settings))  # a variant's frame settings: ssao[ao_resolution=half]
             used = offscreen.render(exports=("ao",)).arrays["ao"]
         used_images[v.name] = used
         scores = dict(result.scores[v.name])  # the raw estimator's, echo included

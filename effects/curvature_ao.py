@@ -35,7 +35,10 @@ its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_are
 lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
 curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
-Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
+By default it runs at half resolution (`resolution`; effects/half_resolution.py's downsample and
+upsample, which the recipe adds when `resolution` says half, as for ``ao_resolution = half``).
+Presets: ``radius`` (issue 11's radius scale), ``multi``, ``paper``, ``full`` (the area estimator
+at full resolution, the default before the half-resolution one).
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
+from kurv.effects.half_resolution import RESOLUTIONS
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
@@ -172,6 +176,12 @@ class CurvatureAOParams(AOParams):
     falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
+    resolution: str = param("half", choices=RESOLUTIONS, applies=AREA_ONLY,
+                            doc="scale = area: the resolution its passes run at: half (a "
+                            "quarter of the pixels, between the point-sampled half-size "
+                            "G-buffer and the depth-aware upsample of effects/"
+                            "half_resolution.py) or full; the frame's ao_resolution = half "
+                            "takes every AO effect to half")
     tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie")
@@ -212,14 +222,21 @@ class CurvatureAO(AOEffect):
     Params = CurvatureAOParams
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
-    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
+    # and model, as before issue 11; full: the area estimator at full resolution (the default
+    # before its half-resolution default, the same images bit for bit). docs/curvature-ao.md
+    # has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
-               "paper": {"scale": "pixel", "mode": "paper"}}
+               "paper": {"scale": "pixel", "mode": "paper"}, "full": {"resolution": "full"}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
         only the curvature the G-buffer pass wrote."""
         return () if params.pipeline == "gbuffer" else ("normal_depth",)
+
+    def resolution(self, params: CurvatureAOParams) -> str:
+        """The area estimator's own `resolution` (half by default: chosen on the quality
+        suite's tuning set, docs/curvature-ao.md); the other scales run at the frame's."""
+        return params.resolution if params.estimator_scale() == "area" else "full"
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""
