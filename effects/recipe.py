@@ -104,7 +104,7 @@ def declare_frame(frame: Frame) -> dict[str, str]:
     # (which only clears) that reads no G-buffer extra of its own (those are made while
     # rasterising, at full size; the composite's extras stay full size and are not the AO's).
     # The temporal accumulation runs at full resolution (its history is the frame's size).
-    half = ("half" in (settings.ao_resolution, ao.resolution(ao_params))
+    half = ("half" in (settings.ao_resolution, ao.resolution(ao_params, frame.size))
             and not isinstance(ao, NoAO) and not ao.gbuffer_extras(ao_params)
             and not ao_params.accumulate)
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
