@@ -13,10 +13,6 @@ shaders/); the registry (effects/__init__.py) finds it by itself and the frame r
     `INPUTS`: ``depth`` and ``normal`` by default), so that the pass writes nothing else;
   * `gbuffer_extras(params)` names extra targets it wants the G-buffer pass to write while it
     rasterises (per-fragment derivatives no later pass can see); default none;
-  * `resolution(params, size)` is the resolution it runs at in a frame of `size` when the
-    frame's ``ao_resolution`` is ``full``: ``full`` by default, ``half`` where an effect's
-    default was chosen at half resolution (curvature AO's area estimator at 640x480 and above);
-    ``ao_resolution = half`` takes every effect to half resolution (effects/half_resolution.py);
   * `add(frame, params, gbuffer)` adds its passes, reading the G-buffer's resources, and
     returns the buffers it made: always ``ao_raw`` (occlusion A in [0, 1], 0 = open), and any
     other it computed on the way that the frame can show (``curvature``); a one-pass estimator
@@ -92,12 +88,6 @@ class AOEffect(Effect):
     def gbuffer_extras(self, params: Any) -> tuple[GBufferExtra, ...]:
         """Extra targets this effect wants the G-buffer pass to write, for `params`."""
         return ()
-
-    def resolution(self, params: Any, size: tuple[int, int]) -> str:
-        """The resolution this effect runs at, for `params`, in a frame of `size` pixels, when
-        the frame's ``ao_resolution`` is ``full`` (effects/half_resolution.py `RESOLUTIONS`):
-        its own choice, ``full`` unless it overrides this."""
-        return "full"
 
     def add(self, frame: Frame, params: Any, gbuffer: Mapping[str, str]) -> dict[str, str]:
         """Add this effect's passes; the buffers made, by name (``ao_raw`` at least)."""

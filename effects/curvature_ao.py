@@ -35,11 +35,7 @@ its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_are
 lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
 curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
-By default it runs at half resolution where the image is at least 640x480 (`resolution = auto`;
-effects/half_resolution.py's downsample and upsample, which the recipe adds when the effect's
-`resolution` says half, as for ``ao_resolution = half``).
-Presets: ``radius`` (issue 11's radius scale), ``multi``, ``paper``, ``full`` (the area estimator
-at full resolution, the default before the half-resolution one).
+Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
 """
 
 from __future__ import annotations
@@ -55,7 +51,6 @@ from kurv.effects.ao_common import AO_TEXTURE, ao_texture, at_scale
 from kurv.effects.base import AOEffect, AOParams
 from kurv.effects.curvature import CURVATURE, CURVATURE_DEFINES, Curvature
 from kurv.effects.gbuffer import GBufferExtra
-from kurv.effects.half_resolution import RESOLUTIONS
 from kurv.effects.quadric_model import DEFAULT_QUADRATURE, MODES, chebyshev_nodes
 from kurv.engine.params import param, when
 from kurv.engine.render.frame_declaration import Frame
@@ -76,13 +71,6 @@ AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 INTERLEAVES = ("off", "2x2", "4x4")
-AREA_RESOLUTIONS = ("auto", *RESOLUTIONS)
-# resolution = auto: half resolution from this shorter image side (pixels) up, so that the AO
-# has at least 240 rows. On the quality suite's tuning set the area estimator at half
-# resolution lost to full resolution at 320x240 (the AO on 160x120 pixels: mean MAE +4 %, fewer
-# cases at or below GTAO high) and not at 640x480 (docs/curvature-ao.md, "Cost of the area
-# estimator").
-HALF_FROM = 480
 AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
 AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
@@ -184,13 +172,6 @@ class CurvatureAOParams(AOParams):
     falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
-    resolution: str = param("auto", choices=AREA_RESOLUTIONS, applies=AREA_ONLY,
-                            doc="scale = area: the resolution its passes run at: half (a "
-                            "quarter of the pixels, between the point-sampled half-size "
-                            "G-buffer and the depth-aware upsample of effects/"
-                            "half_resolution.py), full, or auto: half where the image's "
-                            f"shorter side is at least {HALF_FROM} pixels, else full. The "
-                            "frame's ao_resolution = half takes every AO effect to half")
     tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie")
@@ -231,26 +212,14 @@ class CurvatureAO(AOEffect):
     Params = CurvatureAOParams
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
-    # and model, as before issue 11; full: the area estimator at full resolution (the default
-    # before its half-resolution default, the same images bit for bit). docs/curvature-ao.md
-    # has them measured.
+    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
-               "paper": {"scale": "pixel", "mode": "paper"}, "full": {"resolution": "full"}}
+               "paper": {"scale": "pixel", "mode": "paper"}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
         only the curvature the G-buffer pass wrote."""
         return () if params.pipeline == "gbuffer" else ("normal_depth",)
-
-    def resolution(self, params: CurvatureAOParams, size: tuple[int, int]) -> str:
-        """The area estimator's own `resolution`, auto resolved by the shorter side of `size`
-        (chosen on the quality suite's tuning set, docs/curvature-ao.md); the other scales run
-        at the frame's."""
-        if params.estimator_scale() != "area":
-            return "full"
-        if params.resolution == "auto":
-            return "half" if min(size) >= HALF_FROM else "full"
-        return params.resolution
 
     def gbuffer_extras(self, params: CurvatureAOParams) -> tuple[GBufferExtra, ...]:
         """The ``gbuffer`` pipeline has the G-buffer pass write ``curvature``."""

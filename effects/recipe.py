@@ -9,15 +9,14 @@ what no later pass, export or output reads (an AO effect behind the ``normal`` v
 
     gbuffer(what the later passes read,     -> zbuffer [, depth, normal, albedo, extras]
             extras the AO effect asks for)
-    [half resolution: ao_downsample          -> the same at half size; when ao_resolution = half
-                                                or the AO effect runs at half by itself]
+    [ao_resolution = half: ao_downsample     -> the same at half size]
     the AO effect (``none`` writes A = 0)    -> ao_raw [, curvature]
     temporal accumulation, if ``accumulate`` -> ao_raw (the accumulated A, and its history;
                                                 full resolution only; the G-buffer writes
                                                 ``motion`` for it when the scene animates)
     its blur, if its ``blur`` is on          -> ao        (else ao is ao_raw; the shared
                                                            blur unless it has its own)
-    [half resolution: ao_upsample            -> ao (and ao_raw, if read) at full size]
+    [ao_resolution = half: ao_upsample       -> ao (and ao_raw, if read) at full size]
     curvature, if shown or exported and not made yet
     transparent, if the view is composite and the scene has glTF alpha BLEND surfaces
     composite(view)                          -> screen
@@ -99,14 +98,12 @@ def declare_frame(frame: Frame) -> dict[str, str]:
                                      and scene.model.animation is not None):
         extras.append(MOTION_EXTRA)
     wanted = {*view.inputs, *frame.exports}
-    # Half resolution: when the frame's ao_resolution or the effect's own choice says so
-    # (`AOEffect.resolution`: curvature AO's area estimator), for every AO effect but "none"
-    # (which only clears) that reads no G-buffer extra of its own (those are made while
-    # rasterising, at full size; the composite's extras stay full size and are not the AO's).
+    # Half resolution: every AO effect but "none" (which only clears) that reads no G-buffer
+    # extra of its own (those are made while rasterising, at full size; the composite's extras,
+    # the surface and motion targets, stay full size and are not the AO's).
     # The temporal accumulation runs at full resolution (its history is the frame's size).
-    half = ("half" in (settings.ao_resolution, ao.resolution(ao_params, frame.size))
-            and not isinstance(ao, NoAO) and not ao.gbuffer_extras(ao_params)
-            and not ao_params.accumulate)
+    half = (settings.ao_resolution == "half" and not isinstance(ao, NoAO)
+            and not ao.gbuffer_extras(ao_params) and not ao_params.accumulate)
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
     if half or ao_params.accumulate:
         inputs.add("depth")  # the upsample's guide; the accumulation's disocclusion test

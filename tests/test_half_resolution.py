@@ -129,3 +129,14 @@ def test_profile_times_a_half_resolution_variant_beside_full_resolution(gl):
         # 64x48 image on a busy machine can come out below it, so only its presence and
         # finiteness are checked here (its size belongs in benchmarks, not in a unit test).
         assert np.isfinite(half["ao_cost_ms"]) and np.isfinite(full["ao_cost_ms"])
+
+
+def test_the_composites_extras_keep_the_ao_at_half_resolution(offscreen, gl):
+    # The baked-AO term has the G-buffer write the surface target, which only the composite
+    # reads: the AO still runs at half resolution. Only the AO effect's own extras (the gbuffer
+    # pipeline's curvature, made while rasterising at full size) keep it at full resolution.
+    _, passes = _live(offscreen, "curvature_ao", "composite.baked_ao=0.5")
+    assert "ao_downsample" in passes and "u_surface" in passes["composite"].reads
+    assert passes["curvature_ao_area"].depth_test == "zbuffer_half"
+    _, passes = _live(offscreen, "curvature_ao", "curvature_ao.pipeline=gbuffer")
+    assert "ao_downsample" not in passes and "gbuffer" in passes
