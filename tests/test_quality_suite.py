@@ -327,6 +327,24 @@ def test_suite_scores_one_stress_case(offscreen, gl, tmp_path):
     assert row.shape == (quality_suite.TILE[1], 3 * quality_suite.TILE[0], 3)
 
 
+def test_suite_renders_a_variants_frame_settings_as_used_too(offscreen, gl, tmp_path):
+    """Curvature AO has no blur by default, so its image as used is its raw image, also for a
+    variant that sets a frame setting (ao_resolution = half), whose raw and used images both
+    run at half resolution (the used one was once rendered at full resolution)."""
+    from kurv.benchmarks import quality_suite
+    from kurv.effects import registry
+    from kurv.tools.variants import parse_variants
+
+    case = next(c for c in quality_cases.cases() if c.name == "stress/rod-s1@1x")
+    variants = parse_variants("curvature_ao,curvature_ao[ao_resolution=half]", registry())
+    options = {"size": (96, 72), "spp": 32, "temporal": 0, "workers": 1}
+    entry, _ = quality_suite.case_scores(offscreen, case, variants, options, tmp_path)
+    full, half = (entry["effects"][v.name] for v in variants)
+    assert full["mae"] != half["mae"]
+    for scores in (full, half):
+        assert scores["used"]["mae"] == pytest.approx(scores["mae"], abs=1e-6)
+
+
 def test_suite_refuses_bad_options_in_one_line(capsys):
     from kurv.benchmarks import quality_suite
 
