@@ -27,8 +27,10 @@ import os
 import secrets
 import signal
 import stat
+import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image
@@ -43,20 +45,49 @@ _KINDS = ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"),
           (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket"))
 
 
+_held_depth = 0  # nesting of held_signals blocks in the main thread
+_held: list[int] = []  # the ending signals that came during the outermost one, in order
+
+
 @contextlib.contextmanager
 def held_signals() -> Iterator[None]:
-    """Ctrl-C, SIGTERM and SIGHUP wait while this block runs (they are blocked, then delivered
+    """Ctrl-C, SIGTERM and SIGHUP wait while this block runs (they are noted, then delivered
     as it ends), so that a temporary file is made and its name kept, or removed, as one step:
     a signal between ``mkstemp`` creating the file and the name reaching the variable that the
-    clean-up reads left a 0-byte temporary file behind."""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, ENDING_SIGNALS)
+    clean-up reads left a 0-byte temporary file behind.
+
+    Blocking the signals (``pthread_sigmask``) is not enough alone: the mask is the calling
+    thread's, and a process with other threads (llvmpipe's, Embree's, a thread pool's) has the
+    kernel hand the signal to one of those, after which Python runs its handler in the main
+    thread at once, inside the block (the full suite left a temporary PNG 1 run in 3 so). So in
+    the main thread the block also swaps the handlers for one that only notes the signal, and
+    raises the first noted signal again once the handlers are back."""
+    global _held_depth
+    blocking = hasattr(signal, "pthread_sigmask")
+    previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, ENDING_SIGNALS) if blocking else None
+    main = threading.current_thread() is threading.main_thread()
+    handlers: dict[int, Any] = {}
+    if main and _held_depth == 0:
+        for signum in ENDING_SIGNALS:
+            handlers[signum] = signal.signal(signum, _note_signal)
+    _held_depth += main
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        _held_depth -= main
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+        if previous_mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous_mask)
+        if handlers and _held:
+            first = _held[0]
+            _held.clear()
+            signal.raise_signal(first)  # its own handler runs now, as if it came just now
+
+
+def _note_signal(signum: int, frame: object) -> None:
+    """The handler inside `held_signals`: remember the signal for the block's end."""
+    _held.append(signum)
 
 
 def check_target(path: str | os.PathLike, dir_fd: int | None = None) -> bool:

@@ -232,3 +232,34 @@ def test_an_interrupted_profile_leaves_all_of_its_outputs_or_none(tmp_path):
             assert proc.returncode == 130, err
             return
     assert outcomes == {True}  # every try finished before the signal: all four, each time
+
+
+def test_a_signal_that_another_thread_takes_waits_for_the_held_block():
+    # The kernel hands a process's signal to a thread that does not block it; Python then runs
+    # the handler in the main thread at once, inside the block whose mask blocked the signal
+    # (the full suite left a temporary PNG so, 1 run in 3). The block must run to its end and
+    # the signal act after it.
+    import threading
+
+    from kurv.engine.output import held_signals
+
+    class EndedError(Exception):
+        pass
+
+    def end(signum, frame):
+        raise EndedError
+
+    previous = signal.signal(signal.SIGHUP, end)
+    steps = []
+    try:
+        with pytest.raises(EndedError):
+            with held_signals():
+                killer = threading.Thread(target=os.kill, args=(os.getpid(), signal.SIGHUP))
+                killer.start()
+                killer.join()
+                time.sleep(0.05)  # a handler run in the block would raise here
+                steps.append("the block's end")
+            steps.append("after the block")
+    finally:
+        signal.signal(signal.SIGHUP, previous)
+    assert steps == ["the block's end"]
