@@ -98,11 +98,12 @@ def declare_frame(frame: Frame) -> dict[str, str]:
                                      and scene.model.animation is not None):
         extras.append(MOTION_EXTRA)
     wanted = {*view.inputs, *frame.exports}
-    # Half resolution: every AO effect but "none" (which only clears), without G-buffer extras
-    # (they are made while rasterising, at full size).
+    # Half resolution: every AO effect but "none" (which only clears) that reads no G-buffer
+    # extra of its own (those are made while rasterising, at full size; the composite's extras,
+    # the surface and motion targets, stay full size and are not the AO's).
     # The temporal accumulation runs at full resolution (its history is the frame's size).
-    half = (settings.ao_resolution == "half" and not isinstance(ao, NoAO) and not extras
-            and not ao_params.accumulate)
+    half = (settings.ao_resolution == "half" and not isinstance(ao, NoAO)
+            and not ao.gbuffer_extras(ao_params) and not ao_params.accumulate)
     inputs = gbuffer_inputs(ao, ao_params, wanted, extras)
     if half or ao_params.accumulate:
         inputs.add("depth")  # the upsample's guide; the accumulation's disocclusion test
