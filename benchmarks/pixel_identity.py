@@ -14,15 +14,22 @@ The cases, fixed here as data (not read from the code under test, which may chan
   * every scene x each single change of a choice-, switch- or radius-parameter away from its
     default (curvature AO's pipeline, scale, surface, mode, normal, placement; GTAO's mode and
     normals; the blurs; an effect's own radius; the frame's radius): image and ao_raw, ao;
-  * ``kurv compare --json`` and ``kurv profile --json`` on one small scene: the nested keys.
+  * ``kurv compare --json`` and ``kurv profile --json`` on one small scene: the nested keys;
+  * the same variants as a scene on the fixture ``fixture_facets``, a glTF written here: a
+    ground quad with normals, a tent whose vertex normals are all zero (the G-buffer's facet
+    normal, its outside front-facing and its inside, through the open ends, back-facing), the
+    same tent and a quad with normals as alpha BLEND (the transparent pass, both its normal
+    rules), all double-sided. No shipped scene has zero normals or BLEND surfaces.
 
     python benchmarks/pixel_identity.py record /tmp/pixels_main.json
     python benchmarks/pixel_identity.py check /tmp/pixels_main.json [--only bunny,plane]
+    python benchmarks/pixel_identity.py check /tmp/pixels_main.json --only fixture_facets
 """
 
 from __future__ import annotations
 
 import argparse
+import base64
 import hashlib
 import json
 import subprocess
@@ -113,6 +120,56 @@ def _render_scene(path: Path) -> dict[str, str]:
     return out
 
 
+def _write_fixture(folder: Path) -> Path:
+    """The fixture scene `fixture_facets` (see the module docstring) as a scene file in
+    `folder`: a .gltf with its buffer in a data: URI, and its camera."""
+    ground = ([[-3, 0, -3], [3, 0, -3], [3, 0, 3], [-3, 0, 3]], [[0, 1, 0]] * 4)
+    tent = [[-1, 0, 1], [0, 1, 1], [0, 1, -1], [-1, 0, -1], [1, 0, 1], [1, 0, -1]]
+    quads = [[0, 1, 2, 3], [1, 4, 5, 2]]  # the two roof planes, both wound outwards
+    meshes = [  # (positions, normals, quads, RGBA, alpha mode)
+        (ground[0], ground[1], [[0, 3, 2, 1]], [0.8, 0.8, 0.8, 1.0], "OPAQUE"),
+        (tent, [[0, 0, 0]] * 6, quads, [0.9, 0.6, 0.3, 1.0], "OPAQUE"),
+        ([[x + 2.2, y, z] for x, y, z in tent], [[0, 0, 0]] * 6, quads, [0.3, 0.6, 0.9, 0.5],
+         "BLEND"),
+        ([[-2.5, 0.2, 1.8], [-0.5, 0.2, 1.8], [-0.5, 1.4, 1.2], [-2.5, 1.4, 1.2]],
+         [[0, 0.447, 0.894]] * 4, [[0, 1, 2, 3]], [0.9, 0.2, 0.2, 0.4], "BLEND"),
+    ]
+    blob = bytearray()
+    doc: dict[str, Any] = {"asset": {"version": "2.0"}, "bufferViews": [], "accessors": [],
+                           "meshes": [], "materials": [], "nodes": [], "scenes": [{}]}
+
+    def accessor(rows: Any, dtype: str, kind: str, bounds: bool = False) -> int:
+        a = np.asarray(rows, dtype)
+        view = {"buffer": 0, "byteOffset": len(blob), "byteLength": a.nbytes}
+        blob.extend(a.tobytes())
+        doc["bufferViews"].append(view)
+        acc = {"bufferView": len(doc["bufferViews"]) - 1, "count": len(a), "type": kind,
+               "componentType": 5126 if dtype == "f4" else 5125}
+        if bounds:  # glTF requires them on POSITION
+            acc["min"], acc["max"] = a.min(0).tolist(), a.max(0).tolist()
+        doc["accessors"].append(acc)
+        return len(doc["accessors"]) - 1
+
+    for positions, normals, faces, colour, mode in meshes:
+        tris = [[q[0], q[1], q[2], q[0], q[2], q[3]] for q in faces]
+        attributes = {"POSITION": accessor(positions, "f4", "VEC3", bounds=True),
+                      "NORMAL": accessor(normals, "f4", "VEC3")}
+        indices = accessor(np.ravel(tris), "u4", "SCALAR")
+        doc["materials"].append({"alphaMode": mode, "doubleSided": True,
+                                 "pbrMetallicRoughness": {"baseColorFactor": colour}})
+        doc["meshes"].append({"primitives": [{"attributes": attributes, "indices": indices,
+                                              "material": len(doc["materials"]) - 1}]})
+        doc["nodes"].append({"mesh": len(doc["meshes"]) - 1})
+    doc["scenes"][0]["nodes"] = list(range(len(doc["nodes"])))
+    doc["buffers"] = [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                       + base64.b64encode(bytes(blob)).decode()}]
+    (folder / "fixture_facets.gltf").write_text(json.dumps(doc))
+    scene = folder / "fixture_facets.toml"
+    scene.write_text('model = "fixture_facets.gltf"\nradius = 0.5\n[camera]\n'
+                     "eye = [1.2, 1.6, 4.2]\ntarget = [0.6, 0.5, 0.0]\nfov = 55.0\n")
+    return scene
+
+
 def _keys(doc: Any, prefix: str = "") -> list[str]:
     """Every nested key path of a JSON document (list items as [])."""
     out: list[str] = []
@@ -152,6 +209,9 @@ def collect(only: list[str] | None) -> dict[str, Any]:
         result["pixels"][path.stem] = _render_scene(path)
         print(f"{path.stem}: {len(result['pixels'][path.stem])} hashes", file=sys.stderr,
               flush=True)
+    if not only or "fixture_facets" in only:
+        with tempfile.TemporaryDirectory() as tmp:
+            result["pixels"]["fixture_facets"] = _render_scene(_write_fixture(Path(tmp)))
     if not only or "json" in only:
         result["json"] = _json_keys()
     return result
