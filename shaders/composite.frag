@@ -12,6 +12,7 @@
 // sub-rectangle of a window (the demo's viewport beside its panel), where gl_FragCoord counts
 // from the window's corner while the buffers are the viewport's size.
 #include "lib/frame_uniforms.glsl"
+#include "lib/ao_power.glsl"
 
 in vec2 v_uv;
 out vec4 out_color;
@@ -81,7 +82,7 @@ void main() {
 #ifdef NO_AO
         float A = 0.0;  // the frame without AO reads none
 #else
-        float A = 1.0 - pow(1.0 - occlusion(px), u_ao_power);  // the contrast the image shows
+        float A = ao_with_power(1.0 - occlusion(px), u_ao_power);  // the contrast shown
 #endif
         float baked = 1.0;
         vec3 emitted = vec3(0.0);

@@ -25,6 +25,7 @@
 // BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
 // VERTEX_COLOR: the batch's vertex colours differ (without, u_color holds its one colour).
 #include "lib/frame_uniforms.glsl"
+#include "lib/geometric_normal.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif
@@ -91,16 +92,10 @@ layout(location = MOTION_LOCATION) out vec4 out_motion;
 #endif
 
 void main() {
-    vec3 n = v_view_normal;
-    float len2 = dot(n, n);
-    if (!(len2 > 1e-12)) {
-        // Degenerate vertex normals: fall back to the facet normal, from the view position
-        // rebuilt from the pixel and its depth.
-        vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, v_depth);
-        n = cross(dFdx(p), dFdy(p));
-        len2 = dot(n, n);
-    }
-    n *= inversesqrt(max(len2, 1e-30));
+    // The facet normal's position is rebuilt from the pixel and its depth: v_view_position
+    // is interpolated only for WRITE_CURVATURE.
+    vec3 n = geometric_normal(v_view_normal,
+                              view_position(gl_FragCoord.xy * u_viewport.zw, v_depth));
     vec3 shading = n;
 #ifdef NORMAL_MAP
     vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);

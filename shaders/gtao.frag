@@ -34,6 +34,8 @@ uniform float u_slab_radius;
 uniform float u_depth_stretch;
 uniform float u_thickness;
 uniform float u_power;
+#include "lib/ao_estimator.glsl"
+#include "lib/horizon_march.glsl"
 
 layout(location = 0) out float out_ao;
 #if WRITE_EDGES == 1
@@ -45,8 +47,8 @@ const float HALF_PI = 1.57079632679;
 const int NOISE_TILE = 64;
 const float MIN_OFFSET_PX = 1.3;  // XeGTAO's pixelTooCloseThreshold: no sample in the centre pixel
 const float GOLDEN = 0.6180339887498949;  // the R1 sequence's step, for the per-step jitter
-const float MAX_BALL_SIN = 0.95;  // the eye inside (or nearly) the ball: march a finite length
 const float SECTORS = 32.0;
+const float MAX_OCCLUSION = 0.97;  // XeGTAO keeps the visibility at 0.03 or more
 
 // XeGTAO_CalculateEdges: per side 1 for the same surface, 0 across a depth edge. A neighbour's
 // depth difference, or that difference less the opposite side's slope (so planes of any slope
@@ -89,18 +91,6 @@ float g_cos_n;
 float g_sin_n;
 float g_inv_n_proj;
 
-// The scene point the depth buffer holds at the screen position `pos` (pixels): the centre of
-// the texel it falls in, as XeGTAO samples it. False off the screen or on the background.
-bool scene_point(vec2 pos, out vec3 q) {
-    if (any(lessThan(pos, vec2(0.0))) || any(greaterThanEqual(pos, u_viewport.xy))) {
-        return false;
-    }
-    ivec2 texel = ivec2(pos);
-    float dq = texelFetch(u_depth, texel, 0).DEPTH_CHANNEL;
-    q = view_position((vec2(texel) + 0.5) * u_viewport.zw, dq);
-    return dq > 0.0;
-}
-
 // The elevation e of the offset u above the point's tangent plane, as (cos e, sin e) up to a
 // common positive factor, on the side whose tangent direction is `tangent`. In the slice,
 // sin e = n_p.u / |n_p| = n.u / |n_p| and cos e = tangent.u; XeGTAO measures cos h = v.u / |u|
@@ -125,7 +115,7 @@ bool on_its_side(vec2 e, float side) {
 // weight, raises the horizon `hc`.
 void update_horizon(vec2 pos, float side, vec3 tangent, float low, inout float hc) {
     vec3 q;
-    if (!scene_point(pos, q)) {
+    if (!scene_point(pos, q)) {  // the centre of the texel pos falls in, as XeGTAO samples it
         return;
     }
     vec3 delta = q - g_p;
@@ -216,8 +206,8 @@ vec3 depth_normal(vec2 frag, float d, vec4 lrtb, vec4 edges) {
 
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(u_depth, px, 0).DEPTH_CHANNEL;
-    if (d <= 0.0) {
+    float d;
+    if (!ao_depth(d)) {
         out_ao = 0.0;
 #if WRITE_EDGES == 1
         out_edges = vec4(0.0);
@@ -244,25 +234,19 @@ void main() {
 #else
     g_n = normalize(texelFetch(u_normal, px, 0).xyz);
 #endif
-    float inv_len_p = inversesqrt(dot(g_p, g_p));
-    g_v = -g_p * inv_len_p;
+    MarchFrame frame = march_frame(g_p, d, u_reach);
+    g_v = frame.v;
 
     vec3 noise = fract(texelFetch(u_noise, px % NOISE_TILE, 0).xyz + u_noise_offset);
-    // The ball of radius u_reach around p subtends the half-angle asin(R / |p|) from the eye.
-    float sin_ball = min(u_reach * inv_len_p, MAX_BALL_SIN);
-    float cos_ball = sqrt(1.0 - sin_ball * sin_ball);
-    vec2 view_per_px = u_proj_info.xy * u_viewport.zw * d;  // view-space xy per pixel at depth d
-    float max_march = length(u_viewport.xy);
 
     float visibility = 0.0;
     float open = 0.0;
     for (int slice = 0; slice < SLICES; ++slice) {
         float phi = PI * (float(slice) + noise.x) / float(SLICES);
         vec2 dir = vec2(cos(phi), sin(phi));
-        // The slice: the plane through the eye and p that projects onto the screen line along
-        // dir; s is its unit vector perpendicular to v, axis its normal.
-        vec3 e = vec3(dir * view_per_px, 0.0);
-        vec3 s = normalize(e - dot(e, g_v) * g_v);
+        // The slice (lib/horizon_march.glsl): s its unit vector perpendicular to v on the +dir
+        // side, axis its normal.
+        vec3 s = slice_tangent(frame, dir);
         vec3 axis = cross(s, g_v);
         vec3 n_proj = g_n - axis * dot(g_n, axis);
         float n_proj_len = length(n_proj);
@@ -273,16 +257,10 @@ void main() {
         vec3 tangent = g_cos_n * s - g_sin_n * g_v;  // at angle n + π/2 (+dir side)
         float total = g_cos_n + g_slice_n * g_sin_n;  // T
 
-        // Each side marches to where the ball leaves the slice on the screen (the rim of the
-        // ball seen from the eye), in pixels along +dir and -dir.
-        vec3 rim_pos = cos_ball * -g_v + sin_ball * s;
-        vec3 rim_neg = cos_ball * -g_v - sin_ball * s;
-        float march_pos = rim_pos.z < -1e-6
-            ? dot(project_to_uv_fast(rim_pos) * u_viewport.xy - gl_FragCoord.xy, dir) : max_march;
-        float march_neg = rim_neg.z < -1e-6
-            ? dot(gl_FragCoord.xy - project_to_uv_fast(rim_neg) * u_viewport.xy, dir) : max_march;
-        march_pos = clamp(march_pos, MIN_OFFSET_PX, max_march);
-        march_neg = clamp(march_neg, MIN_OFFSET_PX, max_march);
+        // Each side marches to where the ball leaves the slice on the screen, in pixels along
+        // +dir and -dir.
+        float march_pos = clamp(march_length(frame, s, dir), MIN_OFFSET_PX, frame.max_march);
+        float march_neg = clamp(march_length(frame, -s, -dir), MIN_OFFSET_PX, frame.max_march);
         float min_pos = MIN_OFFSET_PX / march_pos;
         float min_neg = MIN_OFFSET_PX / march_neg;
 
@@ -331,6 +309,5 @@ void main() {
     // XeGTAO's fade for balls under 10 px on the screen
     float screen_radius = u_reach * pixels_per_unit(d);
     visibility += clamp((10.0 - screen_radius) / 100.0, 0.0, 1.0) * 0.5 / float(SLICES);
-    visibility = max(pow(clamp(visibility, 0.0, 1.0), u_power), 0.03);
-    out_ao = 1.0 - visibility;
+    out_ao = min(ao_with_power(clamp(visibility, 0.0, 1.0), u_power), MAX_OCCLUSION);
 }

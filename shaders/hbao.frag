@@ -19,13 +19,13 @@ uniform vec2 u_bias;
 uniform float u_attenuation;
 uniform float u_power;
 #include "lib/ao_estimator.glsl"
+#include "lib/horizon_march.glsl"
 
 out float out_ao;
 
 const float NOISE_TILE = 4.0;
 const float TWO_PI = 6.28318530718;
 const float DIRECTION_ANGLE = TWO_PI / float(DIRECTIONS);
-const float MAX_BALL_SIN = 0.95;  // the eye inside (or nearly) the ball: march a finite length
 
 // sin(t + bias) for the elevation t given by (cos t, sin t), clamped at the zenith.
 float biased_sin(float cos_t, float sin_t) {
@@ -51,8 +51,8 @@ void main() {
         out_ao = 0.0;
         return;
     }
-    float inv_len_p = inversesqrt(dot(p, p));
-    vec3 v = -p * inv_len_p;  // the view vector: zenith of every elevation angle
+    MarchFrame frame = march_frame(p, d, u_radius);
+    vec3 v = frame.v;  // the zenith of every elevation angle
     float inv_n_dot_v = 1.0 / max(dot(n, v), 1e-3);  // normals may face away at silhouettes
 
     vec4 noise = texture(u_noise, gl_FragCoord.xy / NOISE_TILE);
@@ -62,38 +62,28 @@ void main() {
 
     float r2 = u_radius * u_radius;
     float inv_r2 = 1.0 / r2;
-    // The ball of radius R around p subtends the half-angle asin(R / |p|) seen from the eye.
-    float sin_ball = min(u_radius * inv_len_p, MAX_BALL_SIN);
-    float cos_ball = sqrt(1.0 - sin_ball * sin_ball);
-    vec2 view_per_px = u_proj_info.xy * u_viewport.zw * d;  // view-space xy per pixel at depth d
-    float max_march = length(u_viewport.xy);
 
     float occlusion = 0.0;
     for (int k = 0; k < DIRECTIONS; ++k) {
-        // The slice of this direction: the plane through the eye and p that projects onto the
-        // screen line through the pixel along dir. s is its unit vector perpendicular to v.
-        vec3 e = vec3(dir * view_per_px, 0.0);
-        vec3 s = normalize(e - dot(e, v) * v);
-
-        // March to where the ball leaves the slice on the screen, in STEPS + 1 equal steps
-        // (the first sample jittered within the first step, at least a pixel away).
-        vec3 rim = cos_ball * -v + sin_ball * s;
-        float march = rim.z < -1e-6
-            ? dot(project_to_uv_fast(rim) * u_viewport.xy - gl_FragCoord.xy, dir) : max_march;
-        float step_px = max(min(march, max_march) / float(STEPS + 1), 1.0);
+        // March along dir to where the ball leaves this direction's slice on the screen, in
+        // STEPS + 1 equal steps (the first sample jittered within the first step, at least a
+        // pixel away).
+        vec3 s = slice_tangent(frame, dir);
+        float march = march_length(frame, s, dir);
+        float step_px = max(min(march, frame.max_march) / float(STEPS + 1), 1.0);
         float jitter = fract(fract(noise.w + float(k) / float(DIRECTIONS)) + u_noise_offset.y);
 
         float above = 0.0;  // the horizon so far, as sin h - sin t
         float rise_sum = 0.0;
         for (int j = 1; j <= STEPS; ++j) {
-            vec2 texel = floor(gl_FragCoord.xy + dir * (step_px * (float(j) + jitter)));
-            if (any(lessThan(texel, vec2(0.0))) || any(greaterThanEqual(texel, u_viewport.xy))) {
-                break;  // off the screen (and every later sample too)
+            vec2 pos = gl_FragCoord.xy + dir * (step_px * (float(j) + jitter));
+            if (!on_screen(pos)) {
+                break;  // and every later sample too
             }
-            float dq = texelFetch(u_depth, ivec2(texel), 0).DEPTH_CHANNEL;
-            vec3 h = view_position((texel + 0.5) * u_viewport.zw, dq) - p;
+            vec4 q = depth_point(pos);
+            vec3 h = q.xyz - p;
             float h2 = dot(h, h);
-            if (dq > 0.0 && h2 < r2) {
+            if (q.w > 0.0 && h2 < r2) {
                 float h_dot_v = dot(h, v);
                 float sin_s = h_dot_v * inversesqrt(h2);
                 float lift = sin_s - tangent_sin(h, h_dot_v, h2, n, inv_n_dot_v);
@@ -106,5 +96,5 @@ void main() {
         dir = vec2(dir.x * turn.x - dir.y * turn.y, dir.x * turn.y + dir.y * turn.x);
     }
     float visibility = clamp(1.0 - occlusion / float(DIRECTIONS), 0.0, 1.0);
-    out_ao = ao_with_power(visibility);
+    out_ao = ao_with_power(visibility, u_power);
 }

@@ -78,5 +78,5 @@ void main() {
         occlusion += (scene_d > 0.0 && in_range && scene_d <= sample_d - u_bias) ? 1.0 : 0.0;
     }
     float visibility = 1.0 - occlusion / float(SAMPLES);
-    out_ao = ao_with_power(visibility);
+    out_ao = ao_with_power(visibility, u_power);
 }

@@ -2,6 +2,7 @@
 // Inputs from gbuffer.vert: view-space position and normal, uv, linear RGBA colour.
 // Output: premultiplied linear colour and coverage alpha (blended "over" by the pass).
 #include "lib/frame_uniforms.glsl"
+#include "lib/geometric_normal.glsl"
 
 in vec3 v_view_position;
 in vec3 v_view_normal;
@@ -17,11 +18,7 @@ uniform float u_key;
 out vec4 out_color;
 
 void main() {
-    vec3 n = v_view_normal;
-    if (!(dot(n, n) > 1e-12)) {
-        n = cross(dFdx(v_view_position), dFdy(v_view_position));
-    }
-    n = normalize(n);
+    vec3 n = geometric_normal(v_view_normal, v_view_position);
     if (!gl_FrontFacing) {
         n = -n;
     }
