@@ -13,7 +13,8 @@ The cases, fixed here as data (not read from the code under test, which may chan
     normal, albedo and curvature;
   * every scene x each single change of a choice-, switch- or radius-parameter away from its
     default (curvature AO's pipeline, scale, surface, mode, normal, placement; GTAO's mode and
-    normals; the blurs; an effect's own radius; the frame's radius): image and ao_raw, ao;
+    normals; the blurs; an effect's own radius; the frame's radius), and GTAO's other shader
+    variants (mode x normals x blur): image and ao_raw, ao;
   * ``kurv compare --json`` and ``kurv profile --json`` on one small scene: the nested keys;
   * the same variants as a scene on the fixture ``fixture_facets``, a glTF written here: a
     ground quad with normals, a tent whose vertex normals are all zero (the G-buffer's facet
@@ -85,6 +86,12 @@ CHANGES: tuple[tuple[str, str, dict[str, Any], Any], ...] = (
     ("gtao[radius=0.1]", "gtao", {"radius": 0.1}, None),
     *((f"gtao[mode={m}]", "gtao", {"mode": m}, None) for m in ("bitmask",)),
     *((f"gtao[normals={n}]", "gtao", {"normals": n}, None) for n in ("depth",)),
+    # the rest of gtao.frag's variants: MODE x NORMALS x WRITE_EDGES (blur)
+    ("gtao[mode=bitmask,normals=depth]", "gtao", {"mode": "bitmask", "normals": "depth"}, None),
+    ("gtao[mode=bitmask,blur=false]", "gtao", {"mode": "bitmask", "blur": False}, None),
+    ("gtao[normals=depth,blur=false]", "gtao", {"normals": "depth", "blur": False}, None),
+    ("gtao[mode=bitmask,normals=depth,blur=false]", "gtao",
+     {"mode": "bitmask", "normals": "depth", "blur": False}, None),
 )
 
 
