@@ -15,6 +15,13 @@ The cases, fixed here as data (not read from the code under test, which may chan
     default (curvature AO's pipeline, scale, surface, mode, normal, placement; GTAO's mode and
     normals; the blurs; an effect's own radius; the frame's radius), and GTAO's other shader
     variants (mode x normals x blur): image and ao_raw, ao;
+  * every scene x each AO effect at half resolution (``ao_resolution = half``: the downsample,
+    the effect and its blur at half size, the upsamples), at its defaults and with its blur
+    switched, and curvature AO's other half-size paths (pixel scale, two_pass, the pyramid):
+    image and ao_raw, ao;
+  * every scene x each AO effect accumulated (``accumulate``: the temporal pass, with the
+    G-buffer's motion vectors on an animated scene), the fourth frame of one session: image and
+    ao_raw, ao;
   * ``kurv compare --json`` and ``kurv profile --json`` on one small scene: the nested keys;
   * the same variants as a scene on the fixture ``fixture_facets``, a glTF written here: a
     ground quad with normals, a tent whose vertex normals are all zero (the G-buffer's facet
@@ -95,6 +102,21 @@ CHANGES: tuple[tuple[str, str, dict[str, Any], Any], ...] = (
 )
 
 
+# (label, effect, params) at ao_resolution = half: defaults, the blur switched, other paths.
+HALF: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    *((f"{e}[half]", e, {}) for e in ("ssao", "hbao", "gtao", "curvature_ao")),
+    ("ssao[half,blur=false]", "ssao", {"blur": False}),
+    ("hbao[half,blur=false]", "hbao", {"blur": False}),
+    ("gtao[half,blur=false]", "gtao", {"blur": False}),
+    ("curvature_ao[half,blur=true]", "curvature_ao", {"blur": True}),
+    ("curvature_ao[half,scale=pixel]", "curvature_ao", {"scale": "pixel"}),
+    ("curvature_ao[half,pipeline=two_pass]", "curvature_ao", {"pipeline": "two_pass"}),
+    ("curvature_ao[half,levels=2]", "curvature_ao", {"levels": 2}),
+)
+ACCUMULATED = ("ssao", "hbao", "gtao", "curvature_ao")  # accumulate = true, frame 4 of a session
+ACCUMULATED_FRAMES = 4
+
+
 def _digest(array: Any) -> str:
     a = np.ascontiguousarray(np.asarray(array))
     return hashlib.sha256(a.dtype.str.encode() + str(a.shape).encode() + a.tobytes()).hexdigest()
@@ -121,6 +143,22 @@ def _render_scene(path: Path) -> dict[str, str]:
                        radius=radius if radius is not None else None,
                        report=lambda line: None) as session:
             shot = session.shot("ao_raw", "ao")
+            out[f"{label}|composite"] = _digest(shot.image.array)
+            out[f"{label}|ao_raw"] = _digest(shot.arrays["ao_raw"])
+            out[f"{label}|ao"] = _digest(shot.arrays["ao"])
+    for label, effect, params in HALF:
+        with kurv.open(path, size=SIZE, effect=effect, params={effect: params},
+                       ao_resolution="half", report=lambda line: None) as session:
+            shot = session.shot("ao_raw", "ao")
+            out[f"{label}|composite"] = _digest(shot.image.array)
+            out[f"{label}|ao_raw"] = _digest(shot.arrays["ao_raw"])
+            out[f"{label}|ao"] = _digest(shot.arrays["ao"])
+    for effect in ACCUMULATED:
+        label = f"{effect}[accumulate]"
+        with kurv.open(path, size=SIZE, effect=effect, params={effect: {"accumulate": True}},
+                       report=lambda line: None) as session:
+            for _ in range(ACCUMULATED_FRAMES):
+                shot = session.shot("ao_raw", "ao")
             out[f"{label}|composite"] = _digest(shot.image.array)
             out[f"{label}|ao_raw"] = _digest(shot.arrays["ao_raw"])
             out[f"{label}|ao"] = _digest(shot.arrays["ao"])
