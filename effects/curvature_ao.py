@@ -172,6 +172,27 @@ class CurvatureAOParams(AOParams):
     falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
+    max_offset: float = param(MAX_OFFSET, 0.05, 0.5, unit="image sides",
+                              applies=AREA_ONLY,
+                              doc="scale = area: the longest sample offset, as a fraction of "
+                              "the image's shorter side")
+    clamp: str = param("each", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
+                       doc="scale = area: where the farthest offset would pass the longest "
+                       "allowed (a quarter of the image's shorter side), cap each sample's "
+                       "offset alone (they meet at the cap) or shorten all alike (they keep "
+                       "their spacing)")
+    stagger: float = param(0.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
+                           doc="scale = area, interleave on: the pattern also moves each nearer "
+                           "sample in by up to this much of the samples' spacing, a different "
+                           "amount per pixel of the tile, which the resolve averages (more "
+                           "distances at no cost per pixel)")
+    stagger_far: float = param(0.0, 0.0, 1.0, unit="sample spacings",
+                               applies=AREA_INTERLEAVED,
+                               doc="scale = area, interleave on: the same for the farthest "
+                               "sample (the circle model's)")
+    gain: float = param(1.0, 0.5, 2.0, applies=AREA_ONLY,
+                        doc="scale = area: multiplies the occlusion (clamped to 1): a "
+                        "calibration of the estimator's under-occlusion")
     tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie")
@@ -334,8 +355,10 @@ class CurvatureAO(AOEffect):
             w, h = pc.size
             set_uniforms(program, {"u_radius": p.world_radius,
                                    "u_radius_scale": p.world_radius * p.curvature_scale,
-                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
+                                   "u_max_px": max(1.0, p.max_offset * min(w, h)),
                                    "u_area": p.area,
+                                   "u_stagger": (p.stagger, p.stagger_far),
+                                   "u_gain": p.gain,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())

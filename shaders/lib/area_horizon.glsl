@@ -57,9 +57,13 @@ uniform float u_area;
 uniform vec2 u_circle_cut;
 uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
+uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
+uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
 #define CIRCLE_FAR 1
+#define CLAMP_EACH 0
+#define CLAMP_TOGETHER 1
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -109,13 +113,27 @@ float area_occlusion(vec2 uv) {
 #endif
     float turn = (rank + 0.5) / float(TILE * TILE) * PI / float(AREA_AZIMUTHS);
     vec2 rot = vec2(cos(turn), sin(turn));
+    // and its stagger of the distances: another order of the same ranks (7 is prime to TILE²:
+    // a permutation), so that within a block every turn meets a different distance; the
+    // resolve's average then sees TILE² distances per sample instead of one.
+    float stagger = (mod(rank * 7.0 + 5.0, float(TILE * TILE)) + 0.5) / float(TILE * TILE);
+    float spacing = u_distances[0];  // the distances are i + 1 spacings (the first: one)
 #endif
     float reach[DISTANCES];
 #if LEVELS > 0
     int level[DISTANCES];
 #endif
+#if CLAMP == CLAMP_TOGETHER
+    // the longest offset capped at u_max_px shortens every distance alike: the samples keep
+    // their spacing (each capped alone, they would all meet at the cap)
+    footprint = min(footprint, u_max_px / u_distances[DISTANCES - 1]);
+#endif
     for (int i = 0; i < DISTANCES; ++i) {
-        reach[i] = clamp(u_distances[i] * footprint, 1.0, u_max_px);
+        float s = u_distances[i];
+#if TILE > 1
+        s -= stagger * spacing * (i == DISTANCES - 1 ? u_stagger.y : u_stagger.x);
+#endif
+        reach[i] = clamp(s * footprint, 1.0, u_max_px);
 #if LEVELS > 0
         level[i] = int(clamp(floor(log2(max(u_area * reach[i], 1.0))), 0.0, float(LEVELS)));
 #endif
@@ -164,5 +182,5 @@ float area_occlusion(vec2 uv) {
             seen += on_screen;
         }
     }
-    return sum / max(seen, 1.0);
+    return min(u_gain * sum / max(seen, 1.0), 1.0);
 }
