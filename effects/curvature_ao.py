@@ -166,6 +166,19 @@ class CurvatureAOParams(AOParams):
     direct: bool = param(True, define="DIRECT", applies=AREA_ONLY,
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
+    occluder: str = param("fade", choices=("fade", "column", "slice"), define="OCCLUDER",
+                          applies=when(estimator_scale="area", direct=True),
+                          doc="scale = area: what a sample's own elevation stands for; fade: "
+                          "an occluder up to it, weighted by the falloff ramp; column: the top "
+                          "of a column `thickness` deep, which blocks the elevations between "
+                          "its foot and its top as far as the rays stay within the radius; slice: GTAO's "
+                          "horizon in the plane through the view vector and the screen "
+                          "direction, integrated about the projected normal (the samples' "
+                          "falloff weights as in fade)")
+    thickness: float = param(1.0, 0.05, 8.0, unit="radii",
+                             applies=when(estimator_scale="area", direct=True,
+                                          occluder="column"),
+                             doc="scale = area, occluder = column: the columns' depth")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
@@ -359,6 +372,7 @@ class CurvatureAO(AOEffect):
                                    "u_area": p.area,
                                    "u_stagger": (p.stagger, p.stagger_far),
                                    "u_gain": p.gain,
+                                   "u_thickness": p.thickness,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())

@@ -58,11 +58,15 @@ uniform vec2 u_circle_cut;
 uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
 uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
+uniform float u_thickness;  // OCCLUDER_COLUMN: a sample's column depth / radius
 uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
 #define CIRCLE_FAR 1
 #define CLAMP_EACH 0
+#define OCCLUDER_FADE 0
+#define OCCLUDER_COLUMN 1
+#define OCCLUDER_SLICE 2
 #define CLAMP_TOGETHER 1
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
@@ -145,6 +149,25 @@ float area_occlusion(vec2 uv) {
 #if TILE > 1
         dir = vec2(dir.x * rot.x - dir.y * rot.y, dir.x * rot.y + dir.y * rot.x);
 #endif
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE
+        // GTAO's slice (Jimenez et al. 2016, as XeGTAO writes it): the plane through the view
+        // vector and this screen direction, the normal projected into it at angle gamma from
+        // the view vector; each side's horizon is the highest sample seen from the view
+        // vector, everything behind the visible surface taken as solid.
+        vec3 view = normalize(-p);
+        vec3 ortho = vec3(dir, 0.0) - dot(vec3(dir, 0.0), view) * view;
+        vec3 axis = normalize(cross(ortho, view));
+        vec3 pn = n - axis * dot(n, axis);
+        float pn_len = length(pn);
+        float cos_g = clamp(dot(pn, view) / max(pn_len, 1e-30), 0.0, 1.0);
+        float gamma = (dot(ortho, pn) < 0.0 ? -1.0 : 1.0) * acos(cos_g);
+        float sin_g = sin(gamma);
+        // cosine of the horizon per side: the open side's edge (the tangent plane) to start
+        vec2 low = vec2(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        vec2 horizon = low;
+        float circles = 0.0;
+        float on_sides = 0.0;
+#endif
         for (int side = 0; side < 2; ++side) {
             vec2 sdir = side == 0 ? dir : -dir;
             float circle = 0.0;
@@ -169,7 +192,25 @@ float area_occlusion(vec2 uv) {
 #else
                 circle += share * wc * sh * sh;
 #endif
-#if DIRECT
+#if DIRECT && OCCLUDER == OCCLUDER_COLUMN
+                // Q as the top of a column u_thickness r deep along n, t from P across the
+                // tangent plane: it blocks the elevations from the column's foot to its top,
+                // as far as the rays stay within r (cos e <= t / r); their cosine-weighted share
+                // of the side is sin² e_top - sin² e_foot (the slice integral of the elevation).
+                float t2 = max(vv - h * h, 0.0);
+                float top = min(h * h / max(vv, 1e-30), max(1.0 - t2 * inv_r2, 0.0));
+                float foot_h = max(h - u_thickness * u_radius, 0.0);
+                float foot = foot_h * foot_h / max(foot_h * foot_h + t2, 1e-30);
+                direct = max(direct, share * max(top - foot, 0.0));
+#elif DIRECT && OCCLUDER == OCCLUDER_SLICE
+                float len = sqrt(vv);
+                float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
+                float cos_h = dot(v, view) / max(len, 1e-30);
+                float lo = side == 0 ? low.x : low.y;
+                cos_h = q.w > 0.0 ? mix(lo, cos_h, wd) : lo;
+                if (side == 0) horizon.x = max(horizon.x, cos_h);
+                else horizon.y = max(horizon.y, cos_h);
+#elif DIRECT
                 float len = sqrt(vv);
                 float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
                 float se = share * wd * h / max(len, 1e-30);
@@ -178,9 +219,28 @@ float area_occlusion(vec2 uv) {
             }
             float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
                                     && all(lessThan(pix_s, u_viewport.xy)));
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE
+            circles += on_screen * circle / float(DISTANCES);
+            on_sides += on_screen;
+        }
+        // the visible arc from h0 (the negative side) to h1, clamped to the hemisphere, and
+        // its cosine-weighted integral (cos_g + 2 h sin gamma - cos(2 h - gamma)) / 4 per side;
+        // the open hemisphere's is cos gamma + gamma sin gamma, the slice's weight in the
+        // mean over slices (with the projected normal's length)
+        float h0 = gamma + clamp(-acos(horizon.y) - gamma, -0.5 * PI, 0.5 * PI);
+        float h1 = gamma + clamp(acos(horizon.x) - gamma, -0.5 * PI, 0.5 * PI);
+        float arcs = 0.25 * (2.0 * cos_g + 2.0 * (h0 + h1) * sin_g - cos(2.0 * h0 - gamma)
+                             - cos(2.0 * h1 - gamma));
+        float open = cos_g + gamma * sin_g;
+        float occluded = clamp(1.0 - arcs / max(open, 1e-30), 0.0, 1.0);
+        float weight = pn_len * open * 0.5 * on_sides;
+        sum += weight * max(circles / max(on_sides, 1.0), occluded);
+        seen += weight;
+#else
             sum += on_screen * max(circle / float(DISTANCES), direct);
             seen += on_screen;
         }
+#endif
     }
-    return min(u_gain * sum / max(seen, 1.0), 1.0);
+    return min(u_gain * sum / max(seen, 1e-30), 1.0);
 }
