@@ -179,6 +179,11 @@ class CurvatureAOParams(AOParams):
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
                              doc="scale = area, occluder = column: the columns' depth")
+    thin: float = param(0.0, 0.0, 8.0,
+                        applies=when(estimator_scale="area", direct=True, occluder="slice"),
+                        doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
+                        "the falloff reads a sample's distance with its view-depth part "
+                        "stretched by 1 + thin (parts far in front count less)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
@@ -373,6 +378,7 @@ class CurvatureAO(AOEffect):
                                    "u_stagger": (p.stagger, p.stagger_far),
                                    "u_gain": p.gain,
                                    "u_thickness": p.thickness,
+                                   "u_thin": p.thin,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())

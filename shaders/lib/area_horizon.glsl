@@ -59,6 +59,7 @@ uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
 uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
 uniform float u_thickness;  // OCCLUDER_COLUMN: a sample's column depth / radius
+uniform float u_thin;       // OCCLUDER_SLICE: the thin-occluder heuristic's stretch
 uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
@@ -204,10 +205,14 @@ float area_occlusion(vec2 uv) {
                 direct = max(direct, share * max(top - foot, 0.0));
 #elif DIRECT && OCCLUDER == OCCLUDER_SLICE
                 float len = sqrt(vv);
-                float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
+                // XeGTAO's thin-occluder heuristic: the falloff reads the distance with its
+                // view-depth part stretched by 1 + u_thin (a part far in front counts less)
+                float far = sqrt(vv + (u_thin * (u_thin + 2.0)) * v.z * v.z);
+                float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
                 float cos_h = dot(v, view) / max(len, 1e-30);
                 float lo = side == 0 ? low.x : low.y;
-                cos_h = q.w > 0.0 ? mix(lo, cos_h, wd) : lo;
+                // as in fade, a sample below the tangent plane (or background) leaves it open
+                cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
                 if (side == 0) horizon.x = max(horizon.x, cos_h);
                 else horizon.y = max(horizon.y, cos_h);
 #elif DIRECT
