@@ -156,7 +156,10 @@ float area_occlusion(vec2 uv) {
         // the view vector; each side's horizon is the highest sample seen from the view
         // vector, everything behind the visible surface taken as solid.
         vec3 view = normalize(-p);
-        vec3 ortho = vec3(dir, 0.0) - dot(vec3(dir, 0.0), view) * view;
+        // the screen direction in view space (a pixel's step at P's depth: the signs and
+        // scales of view_position, whatever the projection's)
+        vec3 step = view_position(uv + dir * u_viewport.zw, depth) - p;
+        vec3 ortho = step - dot(step, view) * view;
         vec3 axis = normalize(cross(ortho, view));
         vec3 pn = n - axis * dot(n, axis);
         float pn_len = length(pn);
@@ -165,6 +168,8 @@ float area_occlusion(vec2 uv) {
         float sin_g = sin(gamma);
         // cosine of the horizon per side: the open side's edge (the tangent plane) to start
         vec2 low = vec2(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        // the tangent line on the positive side (at gamma + pi/2 from the view vector)
+        vec3 tangent = -sin_g * view + cos_g * normalize(ortho);
         vec2 horizon = low;
         float circles = 0.0;
         float on_sides = 0.0;
@@ -209,10 +214,15 @@ float area_occlusion(vec2 uv) {
                 // view-depth part stretched by 1 + u_thin (a part far in front counts less)
                 float far = sqrt(vv + (u_thin * (u_thin + 2.0)) * v.z * v.z);
                 float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
-                float cos_h = dot(v, view) / max(len, 1e-30);
-                float lo = side == 0 ? low.x : low.y;
-                // as in fade, a sample below the tangent plane (or background) leaves it open
-                cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
+                // the sample's angle in the slice above the side's tangent line, from 0 to pi
+                // (past the normal: a part in front of P, nearer the camera, closes the side
+                // and some of the other, everything behind it taken as solid): its height over
+                // the tangent plane h / pn_len (the slice's unit normal is pn / pn_len) against
+                // its run along the tangent line (exact 0 for a point of the plane, wherever
+                // its texel's centre lies); the falloff weight brings it down to the line
+                float run = dot(v, side == 0 ? tangent : -tangent);
+                float e = share > 0.0 ? wd * atan(h / max(pn_len, 1e-30), run) : 0.0;
+                float cos_h = cos(side == 0 ? gamma + 0.5 * PI - e : gamma - 0.5 * PI + e);
                 if (side == 0) horizon.x = max(horizon.x, cos_h);
                 else horizon.y = max(horizon.y, cos_h);
 #elif DIRECT
