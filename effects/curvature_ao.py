@@ -166,7 +166,7 @@ class CurvatureAOParams(AOParams):
     direct: bool = param(True, define="DIRECT", applies=AREA_ONLY,
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
-    occluder: str = param("fade", choices=("fade", "column", "slice"), define="OCCLUDER",
+    occluder: str = param("slice", choices=("fade", "column", "slice"), define="OCCLUDER",
                           applies=when(estimator_scale="area", direct=True),
                           doc="scale = area: what a sample's own elevation stands for; fade: "
                           "an occluder up to it, weighted by the falloff ramp; column: the top "
@@ -179,7 +179,7 @@ class CurvatureAOParams(AOParams):
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
                              doc="scale = area, occluder = column: the columns' depth")
-    thin: float = param(0.0, 0.0, 8.0,
+    thin: float = param(1.0, 0.0, 8.0,
                         applies=when(estimator_scale="area", direct=True, occluder="slice"),
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
@@ -190,21 +190,21 @@ class CurvatureAOParams(AOParams):
     falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
-    max_offset: float = param(MAX_OFFSET, 0.05, 0.5, unit="image sides",
+    max_offset: float = param(0.5, 0.05, 0.5, unit="image sides",
                               applies=AREA_ONLY,
                               doc="scale = area: the longest sample offset, as a fraction of "
                               "the image's shorter side")
-    clamp: str = param("each", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
+    clamp: str = param("together", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
                        doc="scale = area: where the farthest offset would pass the longest "
                        "allowed (a quarter of the image's shorter side), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
-    stagger: float = param(0.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
+    stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
                            doc="scale = area, interleave on: the pattern also moves each nearer "
                            "sample in by up to this much of the samples' spacing, a different "
                            "amount per pixel of the tile, which the resolve averages (more "
                            "distances at no cost per pixel)")
-    stagger_far: float = param(0.0, 0.0, 1.0, unit="sample spacings",
+    stagger_far: float = param(0.5, 0.0, 1.0, unit="sample spacings",
                                applies=AREA_INTERLEAVED,
                                doc="scale = area, interleave on: the same for the farthest "
                                "sample (the circle model's)")

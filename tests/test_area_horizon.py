@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from paths import SCENES
+from paths import DATA, SCENES
 
 from kurv.effects import default_config
 from kurv.effects.curvature_ao import MAX_OFFSET, CurvatureAO
@@ -21,6 +21,7 @@ from kurv.tools.options import parse_override
 
 SIZE = (320, 240)
 INTERLEAVES = ("off", "2x2", "4x4")
+OCCLUDERS = ("fade", "slice")
 
 
 def _render(render, scene, *settings, size=SIZE):
@@ -63,7 +64,10 @@ def test_the_area_knobs_leave_the_presets_untouched(render, preset):
     settings = [f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets[preset].items()]
     knobs = ["curvature_ao.azimuths=3", "curvature_ao.distances=3", "curvature_ao.reach=1.2",
              "curvature_ao.levels=2", "curvature_ao.interleave=off", "curvature_ao.circle=mean",
-             "curvature_ao.direct=false", "curvature_ao.cut=2", "curvature_ao.falloff=0.5"]
+             "curvature_ao.direct=false", "curvature_ao.cut=2", "curvature_ao.falloff=0.5",
+             "curvature_ao.occluder=column", "curvature_ao.thickness=0.3",
+             "curvature_ao.thin=2", "curvature_ao.stagger=0.3", "curvature_ao.stagger_far=0.7",
+             "curvature_ao.clamp=each", "curvature_ao.max_offset=0.1", "curvature_ao.occluder=fade", "curvature_ao.gain=1.5"]
     plain = render(scene, exports=("ao_raw",), effect="curvature_ao",
                    overrides=[parse_override(o) for o in settings])
     turned = render(scene, exports=("ao_raw",), effect="curvature_ao",
@@ -72,26 +76,43 @@ def test_the_area_knobs_leave_the_presets_untouched(render, preset):
     np.testing.assert_array_equal(plain.arrays["ao_raw"], turned.arrays["ao_raw"])
 
 
+@pytest.mark.parametrize("occluder", OCCLUDERS)
 @pytest.mark.parametrize("interleave", INTERLEAVES)
 @pytest.mark.parametrize("radius", [0.5, 1.0])
-def test_inside_of_a_sphere_is_exact(render, interleave, radius):
+def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     # Every circle through the point and a point of the sphere tangent to it there is a great
     # circle: sin h = r / (2ρ) from every sample, whichever pyramid block it reads (its points
-    # lie on the sphere), and every sample's own elevation lies below that horizon.
+    # lie on the sphere), and every sample's own elevation lies below that horizon (so does
+    # its horizon in the view-space slice: the samples lie within r, where the sphere is
+    # below the circle's horizon).
     ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
-                    f"curvature_ao.interleave={interleave}")
+                    f"curvature_ao.interleave={interleave}", f"curvature_ao.occluder={occluder}")
     inner = _inner(ao)
     exact = (radius / 2) ** 2
     assert abs(inner.mean() - exact) < 0.002
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
 
 
+@pytest.mark.parametrize("occluder", OCCLUDERS)
 @pytest.mark.parametrize("interleave", INTERLEAVES)
 @pytest.mark.parametrize("scene", ["plane.toml", "sphere_outside.toml"])
-def test_plane_and_convex_sphere_are_open(render, interleave, scene):
+def test_plane_and_convex_sphere_are_open(render, interleave, scene, occluder):
     # The pyramid holds points of the surface, not averages: a plane stays a plane.
     ao, _ = _render(render, SCENES / scene, "curvature_ao.radius=1",
-                    f"curvature_ao.interleave={interleave}")
+                    f"curvature_ao.interleave={interleave}", f"curvature_ao.occluder={occluder}")
+    assert ao.max() < 1e-4
+
+
+@pytest.mark.parametrize("settings", [("curvature_ao.interleave=off", "curvature_ao.azimuths=3"),
+                                      ()])
+def test_an_oblique_plane_stays_open_in_the_slice(render, settings):
+    # Two triangles seen obliquely, at a radius of a few pixels: a sample is read at its texel's
+    # centre, up to 0.7 px off the screen line through the pixel, so its direction leaves the
+    # slice's plane; measured from the view vector it rose above the tangent line (A up to 0.09
+    # with 3 azimuths, before the slice read a sample's height over the tangent plane instead).
+    path = DATA / "simple-meshes" / "glTF" / "SimpleMeshes.gltf"
+    ao, _ = _render(render, path, "curvature_ao.radius=0.0168", "curvature_ao.occluder=slice",
+                    *settings)
     assert ao.max() < 1e-4
 
 
