@@ -22,6 +22,10 @@ from kurv.tools.options import parse_override
 SIZE = (320, 240)
 INTERLEAVES = ("off", "2x2", "4x4")
 OCCLUDERS = ("fade", "slice")
+# The area estimator's first default (before the second tuning study, docs/curvature-ao.md).
+FIRST_AREA_DEFAULT = ("curvature_ao.occluder=fade", "curvature_ao.stagger=0",
+                      "curvature_ao.stagger_far=0", "curvature_ao.clamp=each",
+                      "curvature_ao.max_offset=0.25")
 
 
 def _render(render, scene, *settings, size=SIZE):
@@ -118,14 +122,17 @@ def test_an_oblique_plane_stays_open_in_the_slice(render, settings):
 
 def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     # Fins half the radius apart (an eighth of it thick, as high as the radius): from a slot's
-    # floor the fins on either side stand within r. The radius scale's 8 samples, at 0.75 r,
-    # mostly land on the next slot's floor and leave it light; the area estimator's nearer
-    # samples and their own elevations see the fins.
+    # floor and walls the fins on either side stand within r. The radius scale's 8 samples, at
+    # 0.75 r, mostly land on the next slot's floor and leave it light; the area estimator's
+    # nearer samples see the fins, and the view-space slice (occluder = slice) lets a fin in
+    # front close a side past the normal, which the walls need.
     built, scene, rays = _stress("fins-p0.5", tmp_path)
     radius = 1.0
-    area, camera = _render(render, scene, f"curvature_ao.radius={radius}")
-    before, _ = _render(render, scene, f"curvature_ao.radius={radius}",
-                        "curvature_ao.scale=radius")
+    settings = (f"curvature_ao.radius={radius}",)
+    area, camera = _render(render, scene, *settings)
+    before, _ = _render(render, scene, *settings, "curvature_ao.scale=radius")
+    fade, _ = _render(render, scene, *settings, *FIRST_AREA_DEFAULT)
+    thick, _ = _render(render, scene, *settings, "curvature_ao.thin=0")
     hits = primary_hits(rays, camera, SIZE)
     slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
             & (np.abs(hits.points[..., 2]) < 2.0))  # the slots' floors, away from the ends
@@ -133,11 +140,21 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     reference = trace_occlusion(rays, hits, ReferenceSettings(radius=radius, spp=64), workers=1)
     truth = reference[slot].mean()
     assert truth > 0.4
-    assert area[slot].mean() > before[slot].mean() + 0.05
-    # Still well short of the truth (0.18 against 0.47 at 320x240; docs/curvature-ao.md, "The
-    # area estimator": a side counts only up to its highest sample, and the fins' own faces,
-    # which close the hemisphere from above, are seen by few of the sides).
-    assert area[slot].mean() > 0.33 * truth
+
+    def mae(ao):
+        return np.abs(ao - reference)[hits.mask].mean()
+
+    # The whole image (walls, floors, tops): 0.234 against the first area default's 0.272 and
+    # the radius scale's 0.30 at 320x240; 0.155 without the thin-occluder heuristic.
+    assert mae(area) < mae(fade) - 0.02
+    assert mae(area) < mae(before) - 0.04
+    assert mae(thick) < mae(area) - 0.05
+    # The floor itself: above the radius scale's 0.105, but below the first area default's 0.18
+    # (0.15; 0.25 with thin = 0): the heuristic counts the fins in front of it as farther. All
+    # well short of the truth, 0.47 (docs/curvature-ao.md, "Where it still loses").
+    assert area[slot].mean() > before[slot].mean() + 0.03
+    assert thick[slot].mean() > fade[slot].mean() + 0.05
+    assert area[slot].mean() > 0.28 * truth
 
 
 def test_an_orbs_contact_shadow_is_round(render, tmp_path):
@@ -167,6 +184,22 @@ def test_no_occlusion_on_a_wall_from_a_rod_beyond_the_radius(render, tmp_path):
     assert wall.sum() > 10000
     assert ao[wall].max() < 0.02
     assert ao[wall].mean() < 1e-3
+
+
+def test_the_thin_occluder_heuristic_lightens_the_wall_behind_a_rod(render, tmp_path):
+    # The rod's axis 1 r in front of the wall: the slice takes everything behind a sample as
+    # solid, so wall pixels whose samples land on the rod got a band (MAE 0.020 over the wall
+    # with thin = 0, the reference's mean there 0.005); stretching the samples' view-depth
+    # distance by 1 + thin before the falloff counts the rod as farther (0.006 with thin = 1).
+    built, scene, rays = _stress("rod-s1", tmp_path)
+    ao, camera = _render(render, scene, "curvature_ao.radius=1.0")
+    thick, _ = _render(render, scene, "curvature_ao.radius=1.0", "curvature_ao.thin=0")
+    hits = primary_hits(rays, camera, SIZE)
+    wall = hits.mask & (np.abs(hits.points[..., 2]) < 1e-3)
+    reference = trace_occlusion(rays, hits, ReferenceSettings(radius=1.0, spp=64), workers=1)
+    error, error_thick = (np.abs(a - reference)[wall].mean() for a in (ao, thick))
+    assert error < 0.5 * error_thick
+    assert error < 0.01
 
 
 # The 4x4 resolve on its own (CurvatureAO.add_resolve): chosen (A, depth) and normals uploaded,
