@@ -1,0 +1,108 @@
+"""Totals of quality-suite runs over every case, and the gate of a tuning study.
+
+    python -m benchmarks.quality_totals SUITE_JSON [SUITE_JSON ...] [--baseline EFFECT]
+
+Reads the suite.json of one or more `python -m benchmarks.quality_suite` runs (an effect named in
+several runs takes its scores from the last), and prints per effect, over *all* their cases (the
+suite's own summary leaves out the cases every effect gets within 10⁻³, so its counts move with
+the variants in a run): mean MAE and bias (raw), the cases with an MAE at or below GTAO high's,
+within 1.15x of it, at or below HBAO 8x4's (ratios (a + 10⁻³) / (b + 10⁻³), as the suite), the
+worst ratios, mean ꟻLIP and echo as used, the cases at or below GTAO's ꟻLIP and HBAO's echo, and
+the orbs' contact-shadow spreads. With ``--baseline``, each curvature_ao variant is also put
+through the gate of docs/curvature-ao.md's second study: a lower mean MAE (G1), more cases at or
+below GTAO high (G2), a mean echo not above the baseline's (G3), the spread of the first orb case
+at 1x under 0.15 (G4). The runs need `gtao` and `hbao` among their effects.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RATIO_EPSILON = 1e-3  # as benchmarks/quality_suite.py
+ROUND_LIMIT = 0.15  # issue 19: the orb's spread under 15 % of its mean
+
+
+Table = dict[str, dict[str, Any]]  # case -> effect -> scores
+
+
+def load(paths: list[Path]) -> tuple[Table, Table, list[str]]:
+    """(case -> effect -> scores, case -> effect -> contact symmetry, effects in order)."""
+    rows: Table = {}
+    symmetry: Table = {}
+    effects: list[str] = []
+    for path in paths:
+        for case in json.loads(path.read_text())["cases"]:
+            rows.setdefault(case["case"], {}).update(case["effects"])
+            effects += [e for e in case["effects"] if e not in effects]
+            for name, value in (case.get("symmetry") or {}).items():
+                if isinstance(value, dict):
+                    symmetry.setdefault(case["case"], {})[name] = value
+    return rows, symmetry, effects
+
+
+def totals(rows: Table, symmetry: Table, effect: str) -> dict[str, Any]:
+    """One effect's totals over every case of `rows`."""
+    names = list(rows)
+
+    def raw(e: str, key: str) -> np.ndarray:
+        return np.array([rows[c][e][key] for c in names], dtype=float)
+
+    def used(e: str, key: str) -> np.ndarray:
+        return np.array([rows[c][e]["used"][key] for c in names], dtype=float)
+
+    mae = raw(effect, "mae")
+    to_gtao = (mae + RATIO_EPSILON) / (raw("gtao", "mae") + RATIO_EPSILON)
+    to_hbao = (mae + RATIO_EPSILON) / (raw("hbao", "mae") + RATIO_EPSILON)
+    flip, echo = used(effect, "flip"), used(effect, "echo")
+    orbs = {c: s[effect]["spread"] for c, s in symmetry.items() if effect in s}
+    return {"cases": len(names), "mae": float(mae.mean()),
+            "bias": float(raw(effect, "bias").mean()),
+            "le_gtao": int((to_gtao <= 1).sum()), "le_115_gtao": int((to_gtao <= 1.15).sum()),
+            "worst_gtao": float(to_gtao.max()), "worst_gtao_case": names[int(to_gtao.argmax())],
+            "le_hbao": int((to_hbao <= 1).sum()), "worst_hbao": float(to_hbao.max()),
+            "worst_hbao_case": names[int(to_hbao.argmax())],
+            "flip": float(flip.mean()), "flip_le_gtao": int((flip <= used("gtao", "flip")).sum()),
+            "echo": float(echo.mean()), "echo_le_hbao": int((echo <= used("hbao", "echo")).sum()),
+            "orbs": orbs}
+
+
+def gate(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
+    """The conditions of the second study's gate that `t` fails against `base`."""
+    orb_1x = next((v for c, v in sorted(t["orbs"].items()) if c.endswith("@1x")), None)
+    checks = {"G1": t["mae"] < base["mae"], "G2": t["le_gtao"] > base["le_gtao"],
+              "G3": t["echo"] <= base["echo"], "G4": orb_1x is not None and orb_1x < ROUND_LIMIT}
+    return [name for name, ok in checks.items() if not ok]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("suites", nargs="+", type=Path, metavar="SUITE_JSON")
+    parser.add_argument("--baseline", metavar="EFFECT", help="the default the gate compares with")
+    args = parser.parse_args(argv)
+    rows, symmetry, effects = load(args.suites)
+    base = totals(rows, symmetry, args.baseline) if args.baseline else None
+    print("| effect | cases | mean MAE | bias | MAE <= GTAO | <= 1.15 GTAO | worst / GTAO | "
+          "MAE <= HBAO | worst / HBAO | FLIP | FLIP <= GTAO | echo | echo <= HBAO | orbs | gate |")
+    print("|" + "---|" * 15)
+    for effect in effects:
+        t = totals(rows, symmetry, effect)
+        verdict = ""
+        if base is not None and effect.startswith("curvature_ao[") and effect != args.baseline:
+            failed = gate(t, base)
+            verdict = "passes" if not failed else "fails " + ", ".join(failed)
+        orbs = ", ".join(f"{c.split('@')[-1]} {v:.3f}" for c, v in sorted(t["orbs"].items()))
+        print(f"| `{effect}` | {t['cases']} | {t['mae']:.4f} | {t['bias']:+.4f} | {t['le_gtao']} | "
+              f"{t['le_115_gtao']} | {t['worst_gtao']:.2f} ({t['worst_gtao_case']}) | "
+              f"{t['le_hbao']} | {t['worst_hbao']:.2f} ({t['worst_hbao_case']}) | "
+              f"{t['flip']:.4f} | {t['flip_le_gtao']} | {t['echo']:.4f} | {t['echo_le_hbao']} | "
+              f"{orbs} | {verdict} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
