@@ -214,15 +214,20 @@ float area_occlusion(vec2 uv) {
                 // view-depth part stretched by 1 + u_thin (a part far in front counts less)
                 float far = sqrt(vv + (u_thin * (u_thin + 2.0)) * v.z * v.z);
                 float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
-                // the sample's angle in the slice above the side's tangent line, from 0 to pi
-                // (past the normal: a part in front of P, nearer the camera, closes the side
-                // and some of the other, everything behind it taken as solid): its height over
-                // the tangent plane h / pn_len (the slice's unit normal is pn / pn_len) against
-                // its run along the tangent line (exact 0 for a point of the plane, wherever
-                // its texel's centre lies); the falloff weight brings it down to the line
-                float run = dot(v, side == 0 ? tangent : -tangent);
-                float e = share > 0.0 ? wd * atan(h / max(pn_len, 1e-30), run) : 0.0;
-                float cos_h = cos(side == 0 ? gamma + 0.5 * PI - e : gamma - 0.5 * PI + e);
+                // the sample's direction in the slice: its height over the tangent plane
+                // h / pn_len (the slice's unit normal is pn / pn_len) and its run along the
+                // side's tangent line (exact 0 height for a point of the plane, wherever its
+                // texel's centre lies), and the cosine of its angle from the view vector (the
+                // view vector is -sin(gamma) t + cos(gamma) pn / pn_len, t the positive side's
+                // tangent line): past the normal when a part in front of P, nearer the camera,
+                // closes the side and some of the other, everything behind it taken as solid;
+                // the falloff weight mixes it towards the tangent line, as XeGTAO
+                float rise = h / max(pn_len, 1e-30);
+                float run = dot(v, tangent);
+                float cos_h = (cos_g * rise - sin_g * run) * inversesqrt(max(rise * rise + run * run,
+                                                                            1e-30));
+                float lo = side == 0 ? low.x : low.y;
+                cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
                 if (side == 0) horizon.x = max(horizon.x, cos_h);
                 else horizon.y = max(horizon.y, cos_h);
 #elif DIRECT
