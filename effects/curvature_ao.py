@@ -168,13 +168,13 @@ class CurvatureAOParams(AOParams):
                          "elevation within the radius (separate parts, fine structure)")
     occluder: str = param("slice", choices=("fade", "column", "slice"), define="OCCLUDER",
                           applies=when(estimator_scale="area", direct=True),
-                          doc="scale = area: what a sample's own elevation stands for; fade: "
-                          "an occluder up to it, weighted by the falloff ramp; column: the top "
-                          "of a column `thickness` deep, which blocks the elevations between "
-                          "its foot and its top as far as the rays stay within the radius; slice: GTAO's "
-                          "horizon in the plane through the view vector and the screen "
-                          "direction, integrated about the projected normal (the samples' "
-                          "falloff weights as in fade)")
+                          doc="scale = area: what a sample's own elevation stands for; slice: "
+                          "GTAO's horizon in the plane through the view vector and the screen "
+                          "direction, integrated about the projected normal (a part in front "
+                          "closes a side up to and past the normal); fade: an occluder up to "
+                          "it, weighted by the falloff ramp; column: the top of a column "
+                          "`thickness` deep, which blocks the elevations between its foot and "
+                          "its top as far as the rays stay within the radius")
     thickness: float = param(1.0, 0.05, 8.0, unit="radii",
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
