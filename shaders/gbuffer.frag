@@ -25,6 +25,7 @@
 // BASE_TEXTURE: the batch has a base-colour texture (without, the colour is the vertex colour).
 // VERTEX_COLOR: the batch's vertex colours differ (without, u_color holds its one colour).
 #include "lib/frame_uniforms.glsl"
+#include "lib/geometric_normal.glsl"
 #ifdef WRITE_CURVATURE
 #include "lib/shape_operator.glsl"
 #endif
@@ -57,9 +58,10 @@ uniform sampler2D u_base_color;
 uniform float u_alpha_cutoff;
 #endif
 #ifdef MIRRORED_REPEAT
-// Mirrored repeat per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): the uv is folded into
-// [0, 1] here and the texture clamps.
-uniform ivec2 u_mirror;
+// Mirrored repeat per axis (moderngl sets only REPEAT or CLAMP_TO_EDGE): a mirrored axis's
+// texture holds the image and its mirror side by side and repeats (engine/render/gpu_scene.py
+// mirror_tile), so its uv is halved here: no fold, so the implicit derivatives pick the mip level.
+uniform vec2 u_mirror_scale;  // 0.5 on a mirrored axis, else 1
 #endif
 
 #ifdef WRITE_DEPTH
@@ -91,16 +93,10 @@ layout(location = MOTION_LOCATION) out vec4 out_motion;
 #endif
 
 void main() {
-    vec3 n = v_view_normal;
-    float len2 = dot(n, n);
-    if (!(len2 > 1e-12)) {
-        // Degenerate vertex normals: fall back to the facet normal, from the view position
-        // rebuilt from the pixel and its depth.
-        vec3 p = view_position(gl_FragCoord.xy * u_viewport.zw, v_depth);
-        n = cross(dFdx(p), dFdy(p));
-        len2 = dot(n, n);
-    }
-    n *= inversesqrt(max(len2, 1e-30));
+    // The facet normal's position is rebuilt from the pixel and its depth: v_view_position
+    // is interpolated only for WRITE_CURVATURE.
+    vec3 n = geometric_normal(v_view_normal,
+                              view_position(gl_FragCoord.xy * u_viewport.zw, v_depth));
     vec3 shading = n;
 #ifdef NORMAL_MAP
     vec3 t = v_view_tangent.xyz - n * dot(n, v_view_tangent.xyz);
@@ -132,11 +128,7 @@ void main() {
     vec4 albedo = v_color;  // an untextured batch samples nothing (the texture would be white)
 #else
 #ifdef MIRRORED_REPEAT
-    vec2 uv = v_uv;
-    if (u_mirror.x != 0) uv.x = 1.0 - abs(mod(uv.x, 2.0) - 1.0);
-    if (u_mirror.y != 0) uv.y = 1.0 - abs(mod(uv.y, 2.0) - 1.0);
-    // The unfolded uv's derivatives pick the mip level (the fold's kinks would flip them).
-    vec4 texel = textureGrad(u_base_color, uv, dFdx(v_uv), dFdy(v_uv));
+    vec4 texel = texture(u_base_color, v_uv * u_mirror_scale);
 #else
     vec4 texel = texture(u_base_color, v_uv);
 #endif
