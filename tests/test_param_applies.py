@@ -26,12 +26,17 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert q.applies_to(CURVATURE_AO(pipeline="two_pass"))
     assert q.applies.describe() == "mode = exact and estimator scale = pixel"
     area = ["azimuths", "distances", "reach", "levels", "area", "interleave", "circle",
-            "direct", "cut", "falloff", "tolerance"]
+            "direct", "occluder", "thickness", "thin", "cut", "falloff", "max_offset", "clamp",
+            "stagger", "stagger_far", "gain", "tolerance"]
     assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal", *area]
-    # the default, the area estimator, has knobs of its own and none of the others'
+    # the default, the area estimator, has knobs of its own and none of the others' (and the
+    # column's depth only with occluder = column, the thin-occluder stretch only with slice)
     assert inapplicable(CURVATURE_AO()) == ["mode", "quadrature", "surface", "placement",
-                                            "normal"]
-    assert "tolerance" in inapplicable(CURVATURE_AO(interleave="off"))
+                                            "normal", "thickness"]
+    assert "thin" in inapplicable(CURVATURE_AO(occluder="column"))
+    assert "thickness" not in inapplicable(CURVATURE_AO(occluder="column"))
+    assert {"tolerance", "stagger", "stagger_far"} <= set(
+        inapplicable(CURVATURE_AO(interleave="off")))
 
 
 def test_none_has_no_radius_or_blur_that_applies():
