@@ -97,6 +97,25 @@ def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
 
 
+def test_offsets_past_the_cap_are_shortened_together(render, tmp_path):
+    # At a radius whose footprint passes the longest offset: capped each alone (clamp = each),
+    # both distances land on the cap's texel, so two samples per side give the image of one;
+    # shortened together (the default), the nearer keeps its place between (fins half the
+    # radius apart, where it matters), and inside the sphere every sample still lies on it, so
+    # the circle stays exact.
+    plain = ("curvature_ao.radius=3", "curvature_ao.stagger=0", "curvature_ao.stagger_far=0",
+             "curvature_ao.max_offset=0.05")
+    _, fins, _ = _stress("fins-p0.5", tmp_path)
+    each, _ = _render(render, fins, *plain, "curvature_ao.clamp=each")
+    one, _ = _render(render, fins, *plain, "curvature_ao.clamp=each", "curvature_ao.distances=1")
+    together, _ = _render(render, fins, *plain)
+    np.testing.assert_array_equal(each, one)
+    assert np.abs(together - each).mean() > 1e-3
+    inside, _ = _render(render, SCENES / "sphere_inside.toml", "curvature_ao.radius=1.5",
+                        *plain[1:])
+    assert abs(_inner(inside).mean() - (1.5 / 2) ** 2) < 0.002
+
+
 @pytest.mark.parametrize("occluder", OCCLUDERS)
 @pytest.mark.parametrize("interleave", INTERLEAVES)
 @pytest.mark.parametrize("scene", ["plane.toml", "sphere_outside.toml"])
