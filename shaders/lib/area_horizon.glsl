@@ -9,13 +9,19 @@
 // texels only), TILE (1: the same azimuths at every pixel; 2 or 4: turned per pixel by a
 // TILE x TILE ordered-dither pattern, which the resolve pass averages out), CIRCLE (0: the
 // circle model from every sample of a side, 1: from its farthest only), DIRECT (1: also the
-// samples' own elevations, for separate parts).
+// samples' own elevations, for separate parts), OCCLUDER (with DIRECT, what a sample's elevation
+// stands for: 0 fade, an occluder up to it; 1 column, the top of a column u_thickness r deep;
+// 2 slice, the default, GTAO's view-space slice), CLAMP (0: each offset capped at u_max_px
+// alone; 1: all shortened alike when the farthest passes it).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
 // distance), u_circle_cut (squared distance / radius² where the circle's weight starts to fall,
 // and where it is 0), u_direct_falloff (distance / radius where a sample's own elevation starts
-// to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS).
+// to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS),
+// u_stagger (TILE > 1: how far in, in sample spacings, the pattern moves the nearer samples and
+// the farthest at most), u_thickness (column), u_thin (slice: the view-depth stretch of the
+// falloff distance), u_gain (multiplies A, clamped to 1).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
