@@ -9,13 +9,19 @@
 // texels only), TILE (1: the same azimuths at every pixel; 2 or 4: turned per pixel by a
 // TILE x TILE ordered-dither pattern, which the resolve pass averages out), CIRCLE (0: the
 // circle model from every sample of a side, 1: from its farthest only), DIRECT (1: also the
-// samples' own elevations, for separate parts).
+// samples' own elevations, for separate parts), OCCLUDER (with DIRECT, what a sample's elevation
+// stands for: 0 fade, an occluder up to it; 1 column, the top of a column u_thickness r deep;
+// 2 slice, the default, GTAO's view-space slice), CLAMP (0: each offset capped at u_max_px
+// alone; 1: all shortened alike when the farthest passes it).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
 // distance), u_circle_cut (squared distance / radius² where the circle's weight starts to fall,
 // and where it is 0), u_direct_falloff (distance / radius where a sample's own elevation starts
-// to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS).
+// to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS),
+// u_stagger (TILE > 1: how far in, in sample spacings, the pattern moves the nearer samples and
+// the farthest at most), u_thickness (column), u_thin (slice: the view-depth stretch of the
+// falloff distance), u_gain (multiplies A, clamped to 1).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
@@ -57,9 +63,18 @@ uniform float u_area;
 uniform vec2 u_circle_cut;
 uniform vec2 u_direct_falloff;
 uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
+uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
+uniform float u_thickness;  // OCCLUDER_COLUMN: a sample's column depth / radius
+uniform float u_thin;       // OCCLUDER_SLICE: the thin-occluder heuristic's stretch
+uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
 #define CIRCLE_FAR 1
+#define CLAMP_EACH 0
+#define OCCLUDER_FADE 0
+#define OCCLUDER_COLUMN 1
+#define OCCLUDER_SLICE 2
+#define CLAMP_TOGETHER 1
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -109,13 +124,27 @@ float area_occlusion(vec2 uv) {
 #endif
     float turn = (rank + 0.5) / float(TILE * TILE) * PI / float(AREA_AZIMUTHS);
     vec2 rot = vec2(cos(turn), sin(turn));
+    // and its stagger of the distances: another order of the same ranks (7 is prime to TILE²:
+    // a permutation), so that within a block every turn meets a different distance; the
+    // resolve's average then sees TILE² distances per sample instead of one.
+    float stagger = (mod(rank * 7.0 + 5.0, float(TILE * TILE)) + 0.5) / float(TILE * TILE);
+    float spacing = u_distances[0];  // the distances are i + 1 spacings (the first: one)
 #endif
     float reach[DISTANCES];
 #if LEVELS > 0
     int level[DISTANCES];
 #endif
+#if CLAMP == CLAMP_TOGETHER
+    // the longest offset capped at u_max_px shortens every distance alike: the samples keep
+    // their spacing (each capped alone, they would all meet at the cap)
+    footprint = min(footprint, u_max_px / u_distances[DISTANCES - 1]);
+#endif
     for (int i = 0; i < DISTANCES; ++i) {
-        reach[i] = clamp(u_distances[i] * footprint, 1.0, u_max_px);
+        float s = u_distances[i];
+#if TILE > 1
+        s -= stagger * spacing * (i == DISTANCES - 1 ? u_stagger.y : u_stagger.x);
+#endif
+        reach[i] = clamp(s * footprint, 1.0, u_max_px);
 #if LEVELS > 0
         level[i] = int(clamp(floor(log2(max(u_area * reach[i], 1.0))), 0.0, float(LEVELS)));
 #endif
@@ -126,6 +155,30 @@ float area_occlusion(vec2 uv) {
         vec2 dir = u_azimuths[j];
 #if TILE > 1
         dir = vec2(dir.x * rot.x - dir.y * rot.y, dir.x * rot.y + dir.y * rot.x);
+#endif
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE
+        // GTAO's slice (Jimenez et al. 2016, as XeGTAO writes it): the plane through the view
+        // vector and this screen direction, the normal projected into it at angle gamma from
+        // the view vector; each side's horizon is the highest sample seen from the view
+        // vector, everything behind the visible surface taken as solid.
+        vec3 view = normalize(-p);
+        // the screen direction in view space (a pixel's step at P's depth: the signs and
+        // scales of view_position, whatever the projection's)
+        vec3 step = view_position(uv + dir * u_viewport.zw, depth) - p;
+        vec3 ortho = step - dot(step, view) * view;
+        vec3 axis = normalize(cross(ortho, view));
+        vec3 pn = n - axis * dot(n, axis);
+        float pn_len = length(pn);
+        float cos_g = clamp(dot(pn, view) / max(pn_len, 1e-30), 0.0, 1.0);
+        float gamma = (dot(ortho, pn) < 0.0 ? -1.0 : 1.0) * acos(cos_g);
+        float sin_g = sin(gamma);
+        // cosine of the horizon per side: the open side's edge (the tangent plane) to start
+        vec2 low = vec2(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        // the tangent line on the positive side (at gamma + pi/2 from the view vector)
+        vec3 tangent = -sin_g * view + cos_g * normalize(ortho);
+        vec2 horizon = low;
+        float circles = 0.0;
+        float on_sides = 0.0;
 #endif
         for (int side = 0; side < 2; ++side) {
             vec2 sdir = side == 0 ? dir : -dir;
@@ -151,7 +204,39 @@ float area_occlusion(vec2 uv) {
 #else
                 circle += share * wc * sh * sh;
 #endif
-#if DIRECT
+#if DIRECT && OCCLUDER == OCCLUDER_COLUMN
+                // Q as the top of a column u_thickness r deep along n, t from P across the
+                // tangent plane: it blocks the elevations from the column's foot to its top,
+                // as far as the rays stay within r (cos e <= t / r); their cosine-weighted share
+                // of the side is sin² e_top - sin² e_foot (the slice integral of the elevation).
+                float t2 = max(vv - h * h, 0.0);
+                float top = min(h * h / max(vv, 1e-30), max(1.0 - t2 * inv_r2, 0.0));
+                float foot_h = max(h - u_thickness * u_radius, 0.0);
+                float foot = foot_h * foot_h / max(foot_h * foot_h + t2, 1e-30);
+                direct = max(direct, share * max(top - foot, 0.0));
+#elif DIRECT && OCCLUDER == OCCLUDER_SLICE
+                float len = sqrt(vv);
+                // XeGTAO's thin-occluder heuristic: the falloff reads the distance with its
+                // view-depth part stretched by 1 + u_thin (a part far in front counts less)
+                float far = sqrt(vv + (u_thin * (u_thin + 2.0)) * v.z * v.z);
+                float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
+                // the sample's direction in the slice: its height over the tangent plane
+                // h / pn_len (the slice's unit normal is pn / pn_len) and its run along the
+                // side's tangent line (exact 0 height for a point of the plane, wherever its
+                // texel's centre lies), and the cosine of its angle from the view vector (the
+                // view vector is -sin(gamma) t + cos(gamma) pn / pn_len, t the positive side's
+                // tangent line): past the normal when a part in front of P, nearer the camera,
+                // closes the side and some of the other, everything behind it taken as solid;
+                // the falloff weight mixes it towards the tangent line, as XeGTAO
+                float rise = h / max(pn_len, 1e-30);
+                float run = dot(v, tangent);
+                float cos_h = (cos_g * rise - sin_g * run) * inversesqrt(max(rise * rise + run * run,
+                                                                            1e-30));
+                float lo = side == 0 ? low.x : low.y;
+                cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
+                if (side == 0) horizon.x = max(horizon.x, cos_h);
+                else horizon.y = max(horizon.y, cos_h);
+#elif DIRECT
                 float len = sqrt(vv);
                 float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
                 float se = share * wd * h / max(len, 1e-30);
@@ -160,9 +245,28 @@ float area_occlusion(vec2 uv) {
             }
             float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
                                     && all(lessThan(pix_s, u_viewport.xy)));
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE
+            circles += on_screen * circle / float(DISTANCES);
+            on_sides += on_screen;
+        }
+        // the visible arc from h0 (the negative side) to h1, clamped to the hemisphere, and
+        // its cosine-weighted integral (cos_g + 2 h sin gamma - cos(2 h - gamma)) / 4 per side;
+        // the open hemisphere's is cos gamma + gamma sin gamma, the slice's weight in the
+        // mean over slices (with the projected normal's length)
+        float h0 = gamma + clamp(-acos(horizon.y) - gamma, -0.5 * PI, 0.5 * PI);
+        float h1 = gamma + clamp(acos(horizon.x) - gamma, -0.5 * PI, 0.5 * PI);
+        float arcs = 0.25 * (2.0 * cos_g + 2.0 * (h0 + h1) * sin_g - cos(2.0 * h0 - gamma)
+                             - cos(2.0 * h1 - gamma));
+        float open = cos_g + gamma * sin_g;
+        float occluded = clamp(1.0 - arcs / max(open, 1e-30), 0.0, 1.0);
+        float weight = pn_len * open * 0.5 * on_sides;
+        sum += weight * max(circles / max(on_sides, 1.0), occluded);
+        seen += weight;
+#else
             sum += on_screen * max(circle / float(DISTANCES), direct);
             seen += on_screen;
         }
+#endif
     }
-    return sum / max(seen, 1.0);
+    return min(u_gain * sum / max(seen, 1e-30), 1.0);
 }
