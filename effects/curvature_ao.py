@@ -251,9 +251,13 @@ class CurvatureAO(AOEffect):
     Params = CurvatureAOParams
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
-    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
+    # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
+    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE).
+    # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
-               "paper": {"scale": "pixel", "mode": "paper"}}
+               "paper": {"scale": "pixel", "mode": "paper"},
+               "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
+                        "clamp": "each", "max_offset": 0.25}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[str, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads

@@ -56,7 +56,12 @@ def test_the_presets_keep_the_earlier_estimators():
     presets = CurvatureAO.presets
     assert presets["radius"] == {"scale": "radius"}  # today's radius scale, 8 samples
     assert presets["paper"] == {"scale": "pixel", "mode": "paper"}
+    # the first area default (fade: the side up to its highest sample; checked bit for bit
+    # against the build before the second study on the dragon, Sponza and the bunny)
+    assert presets["fade"] == {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
+                               "clamp": "each", "max_offset": 0.25}
     assert CurvatureAO.Params().scale == "area"
+    assert CurvatureAO.Params().occluder == "slice"
 
 
 @pytest.mark.parametrize("preset", ["radius", "paper"])
