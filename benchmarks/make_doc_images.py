@@ -5,7 +5,8 @@
 The list below is the only place the pictures are defined: the docs show the command of each.
 The close-ups (`CLOSEUPS`) put side by side, cropped from 1280x960 frames: the ray-traced
 reference, HBAO 8x4, curvature AO at the pixel scale (before issue 11), at the radius scale
-(before issue 19) and the area estimator (the default), each as visibility 1 - A.
+(before issue 19), the first area estimator (`curvature_ao[fade]`) and the default, each as
+visibility 1 - A.
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ CLOSEUPS = {
     "closeup_echo": ("scenes/default.toml", 0.2, (560, 300, 320, 320)),
 }
 CLOSEUP_PANELS = ("reference", "hbao", "curvature_ao[scale=pixel]", "curvature_ao[scale=radius]",
+                  "curvature_ao[occluder=fade,stagger=0,stagger_far=0,clamp=each,max_offset=0.25]",
                   "curvature_ao")
 
 
