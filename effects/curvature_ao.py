@@ -164,12 +164,51 @@ class CurvatureAOParams(AOParams):
     direct: bool = param(True, define="DIRECT", applies=AREA_ONLY,
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")
+    occluder: str = param("slice", choices=("fade", "column", "slice"), define="OCCLUDER",
+                          applies=when(estimator_scale="area", direct=True),
+                          doc="scale = area: what a sample's own elevation stands for; slice: "
+                          "GTAO's horizon in the plane through the view vector and the screen "
+                          "direction, integrated about the projected normal (a part in front "
+                          "closes a side up to and past the normal); fade: an occluder up to "
+                          "it, weighted by the falloff ramp; column: the top of a column "
+                          "`thickness` deep, which blocks the elevations between its foot and "
+                          "its top as far as the rays stay within the radius")
+    thickness: float = param(1.0, 0.05, 8.0, unit="radii",
+                             applies=when(estimator_scale="area", direct=True,
+                                          occluder="column"),
+                             doc="scale = area, occluder = column: the columns' depth")
+    thin: float = param(1.0, 0.0, 8.0,
+                        applies=when(estimator_scale="area", direct=True, occluder="slice"),
+                        doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
+                        "the falloff reads a sample's distance with its view-depth part "
+                        "stretched by 1 + thin (parts far in front count less)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
     falloff: float = param(1.0, 0.0, 4.0, unit="radii", applies=AREA_ONLY,
                            doc="scale = area: where a sample's own elevation starts to fade "
                            "(to 0 at falloff + 0.5)")
+    max_offset: float = param(0.5, 0.05, 0.5, unit="image sides",
+                              applies=AREA_ONLY,
+                              doc="scale = area: the longest sample offset, as a fraction of "
+                              "the image's shorter side")
+    clamp: str = param("together", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
+                       doc="scale = area: where the farthest offset would pass the longest "
+                       "allowed (a quarter of the image's shorter side), cap each sample's "
+                       "offset alone (they meet at the cap) or shorten all alike (they keep "
+                       "their spacing)")
+    stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
+                           doc="scale = area, interleave on: the pattern also moves each nearer "
+                           "sample in by up to this much of the samples' spacing, a different "
+                           "amount per pixel of the tile, which the resolve averages (more "
+                           "distances at no cost per pixel)")
+    stagger_far: float = param(0.5, 0.0, 1.0, unit="sample spacings",
+                               applies=AREA_INTERLEAVED,
+                               doc="scale = area, interleave on: the same for the farthest "
+                               "sample (the circle model's)")
+    gain: float = param(1.0, 0.5, 2.0, applies=AREA_ONLY,
+                        doc="scale = area: multiplies the occlusion (clamped to 1): a "
+                        "calibration of the estimator's under-occlusion")
     tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie")
@@ -209,9 +248,13 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     label = "Curvature AO"
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
-    # and model, as before issue 11 (docs/curvature-ao.md has them measured).
+    # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
+    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE).
+    # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
-               "paper": {"scale": "pixel", "mode": "paper"}}
+               "paper": {"scale": "pixel", "mode": "paper"},
+               "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
+                        "clamp": "each", "max_offset": 0.25}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
@@ -330,8 +373,12 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
             w, h = pc.size
             set_uniforms(program, {"u_radius": p.world_radius,
                                    "u_radius_scale": p.world_radius * p.curvature_scale,
-                                   "u_max_px": max(1.0, MAX_OFFSET * min(w, h)),
+                                   "u_max_px": max(1.0, p.max_offset * min(w, h)),
                                    "u_area": p.area,
+                                   "u_stagger": (p.stagger, p.stagger_far),
+                                   "u_gain": p.gain,
+                                   "u_thickness": p.thickness,
+                                   "u_thin": p.thin,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())
