@@ -170,10 +170,12 @@ float area_occlusion(vec2 uv) {
         vec3 pn = n - axis * dot(n, axis);
         float pn_len = length(pn);
         float cos_g = clamp(dot(pn, view) / max(pn_len, 1e-30), 0.0, 1.0);
-        float gamma = (dot(ortho, pn) < 0.0 ? -1.0 : 1.0) * acos(cos_g);
-        float sin_g = sin(gamma);
-        // cosine of the horizon per side: the open side's edge (the tangent plane) to start
-        vec2 low = vec2(cos(gamma + 0.5 * PI), cos(gamma - 0.5 * PI));
+        float sign_g = dot(ortho, pn) < 0.0 ? -1.0 : 1.0;
+        float gamma = sign_g * acos(cos_g);
+        float sin_g = sign_g * sqrt(1.0 - cos_g * cos_g);  // sin(gamma), without a sine
+        // cosine of the horizon per side: the open side's edge (the tangent plane) to start,
+        // cos(gamma + pi/2) and cos(gamma - pi/2)
+        vec2 low = vec2(-sin_g, sin_g);
         // the tangent line on the positive side (at gamma + pi/2 from the view vector)
         vec3 tangent = -sin_g * view + cos_g * normalize(ortho);
         vec2 horizon = low;
