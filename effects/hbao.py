@@ -22,7 +22,6 @@ and the inside of a sphere seen from its centre gives r / (2ρ) up to the step d
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 from kurv.effects.ao_common import (
@@ -33,8 +32,8 @@ from kurv.effects.ao_common import (
     power_param,
     rotation_tile,
 )
-from kurv.effects.base import AOEffect, AOParams
-from kurv.effects.gbuffer import depth_channel
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
+from kurv.effects.gbuffer import GBuffer
 from kurv.engine.params import param
 from kurv.engine.render.frame_declaration import Frame
 
@@ -60,12 +59,11 @@ class HBAOParams(AOParams):
     power: float = power_param()
 
 
-class HBAO(AOEffect):
+class HBAO(AOEffect[HBAOParams]):
     """Horizon-based AO (2008): writes ``ao_raw``."""
 
     name = "hbao"
     label = "HBAO (horizon-based, 2008)"
-    Params = HBAOParams
     presets = {"8x4": {"directions": 8, "steps": 4},
                "4x4": {"directions": 4, "steps": 4}}  # 16 taps, as many as SSAO-16
 
@@ -74,14 +72,14 @@ class HBAO(AOEffect):
         self.noise = NoiseTexture(rotation_tile(NOISE_SEED))
 
     def add(self, frame: Frame, params: HBAOParams,
-            gbuffer: Mapping[str, str]) -> dict[str, str]:
+            gbuffer: GBuffer) -> AOBuffers:
         p = params
         bias = math.radians(p.bias)
         offsets = frame_offsets(noise_frame(p, frame.frame_index))  # (0, 0) without accumulation
         uniforms = {"u_radius": p.world_radius, "u_bias": (math.cos(bias), math.sin(bias)),
                     "u_attenuation": float(p.attenuation), "u_power": p.power,
                     "u_noise_offset": offsets}
-        program = self.program("hbao.frag", p, DEPTH_CHANNEL=depth_channel(gbuffer))
+        program = self.program("hbao.frag", p, DEPTH_CHANNEL=gbuffer.depth_channel)
         return self.add_ao_pass(frame, program, gbuffer,
                                 textures={"u_noise": self.noise.texture},
                                 uniforms=lambda pc: uniforms)

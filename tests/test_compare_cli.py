@@ -16,7 +16,7 @@ from paths import SCENES
 from refusal import refused
 
 from kurv.effects import default_config, registry
-from kurv.effects.base import AOEffect, AOParams
+from kurv.effects.base import AOBuffers, AOEffect, AOParams
 from kurv.engine.params import param
 from kurv.engine.render.resources import TextureDesc
 from kurv.tools.cli import main
@@ -37,10 +37,9 @@ class ConstantParams(AOParams):
     level: float = param(0.25, 0.0, 1.0, doc="The occlusion written on geometry")
 
 
-class ConstantAO(AOEffect):
+class ConstantAO(AOEffect[ConstantParams]):
     name = "constant_ao"
     label = "Constant AO (test only)"
-    Params = ConstantParams
     presets = {"dark": {"level": 0.75}}
 
     def __init__(self, rc):
@@ -57,9 +56,9 @@ class ConstantAO(AOEffect):
             program["u_level"] = params.level
             self.rc.draw_fullscreen(program)
 
-        self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer["depth"]},
+        self.add_pass(frame, "constant_ao", reads={"u_depth": gbuffer.depth},
                       writes={"ao_raw": TextureDesc(1, "f2")}, run=run, program=program)
-        return {"ao_raw": "ao_raw"}
+        return AOBuffers("ao_raw")
 
     def release(self):
         if self._program is not None:
