@@ -43,6 +43,7 @@ import json
 import subprocess
 import sys
 import tempfile
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -290,6 +291,9 @@ def main(argv: list[str] | None = None) -> int:
     n = sum(len(v) for v in result["pixels"].values())
     if bad:
         print(f"{len(bad)} of {n} differ:\n  " + "\n  ".join(bad[:60]))
+        tally = Counter(key.split("|")[1] if "|" in key else key for key in bad)
+        print("by variant (all scenes):\n  " + "\n  ".join(
+            f"{count:4d}  {variant}" for variant, count in tally.most_common()))
         return 1
     print(f"identical: {n} hashes, {len(result['json'])} JSON key sets")
     return 0
