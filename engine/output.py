@@ -63,18 +63,21 @@ def held_signals() -> Iterator[None]:
     the main thread the block also swaps the handlers for one that only notes the signal, and
     raises the first noted signal again once the handlers are back."""
     global _held_depth
-    blocking = hasattr(signal, "pthread_sigmask")
-    previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, ENDING_SIGNALS) if blocking else None
     main = threading.current_thread() is threading.main_thread()
+    previous_mask = None
     handlers: dict[int, Any] = {}
-    if main and _held_depth == 0:
-        for signum in ENDING_SIGNALS:
-            handlers[signum] = signal.signal(signum, _note_signal)
-    _held_depth += main
-    try:
+    counted = False
+    try:  # a signal that acts while the block is set up still leaves everything restored
+        if hasattr(signal, "pthread_sigmask"):
+            previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, ENDING_SIGNALS)
+        if main and _held_depth == 0:
+            for signum in ENDING_SIGNALS:
+                handlers[signum] = signal.signal(signum, _note_signal)
+        _held_depth += main
+        counted = True
         yield
     finally:
-        _held_depth -= main
+        _held_depth -= main and counted
         for signum, handler in handlers.items():
             signal.signal(signum, handler)
         if previous_mask is not None:
