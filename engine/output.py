@@ -77,7 +77,8 @@ def held_signals() -> Iterator[None]:
         counted = True
         yield
     finally:
-        _held_depth -= main and counted
+        if counted:
+            _held_depth -= main
         for signum, handler in handlers.items():
             signal.signal(signum, handler)
         if previous_mask is not None:

@@ -23,6 +23,8 @@ void main() {
         n = -n;
     }
     vec2 uv = v_uv * u_mirror_scale;
+    // explicit derivatives, as this pass has always sampled: llvmpipe's implicit ones pick
+    // other mip levels here (up to 29/255 apart on a minified quad)
     vec4 albedo = v_color * textureGrad(u_base_color, uv, dFdx(uv), dFdy(uv));
     vec3 lit = albedo.rgb * (u_ambient + u_key * max(dot(n, u_light_dir), 0.0));
     out_color = vec4(lit * albedo.a, albedo.a);

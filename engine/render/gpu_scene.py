@@ -24,6 +24,7 @@ from PIL import Image
 
 from kurv.engine.errors import SceneError
 from kurv.engine.render.limits import check_texture_size
+from kurv.engine.scene.gltf_materials import MIRRORED_REPEAT, REPEAT
 from kurv.engine.scene.model import (
     FLOATS_PER_NORMAL_MAPPED_VERTEX,
     NORMAL_MAPPED_ATTRIBUTES,
@@ -38,7 +39,6 @@ from kurv.engine.scene.model import (
 INSTANCE_FORMAT = "16f 9f/i"
 INSTANCE_ATTRIBUTES = ("in_model", "in_normal_matrix")
 SRGB8_ALPHA8 = 0x8C43  # GL internal format: the texture is sRGB-encoded, sampling linearises
-REPEAT, MIRRORED_REPEAT = 10497, 33648  # GL (and glTF sampler) wrap enums
 
 
 class GpuScene:
