@@ -254,17 +254,27 @@ def _turned(camera: Camera, degrees: float) -> Camera:
     return orbit_cameras(camera, 2, degrees)[1]
 
 
+def _fitted(offscreen, scene) -> Camera:
+    """The scene's own camera, fitted for SIZE."""
+    return scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
+
+
+def _plain(offscreen, scene, effect: str, cameras: dict[str, Camera],
+           exports: tuple[str, ...]) -> dict[str, dict[str, np.ndarray]]:
+    """Each named camera's frame of `effect` without any history: its `exports`."""
+    return {name: offscreen.render(offscreen.stage(scene, size=SIZE, effect=effect,
+                                                   camera=camera), exports).arrays
+            for name, camera in cameras.items()}
+
+
 def test_a_static_scene_under_camera_motion_reprojects_the_previous_ao(offscreen, gl):
     # Curvature AO is deterministic: frame 1's own estimate is the plain render from camera b,
     # and with the plain mean (blend below 1/2) and no clamp the output is (history + A_1) / 2.
     scene = _scene("default.toml")
     effect = "curvature_ao"
-    a = scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
+    a = _fitted(offscreen, scene)
     b = _turned(a, 4.0)
-    plain = {}
-    for name, camera in (("a", a), ("b", b)):
-        stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=camera)
-        plain[name] = offscreen.render(stage, ("ao_raw", "depth", "normal")).arrays
+    plain = _plain(offscreen, scene, effect, {"a": a, "b": b}, ("ao_raw", "depth", "normal"))
     stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a, overrides=[
         *_accumulating(effect), Override("temporal", "clamp", False)])
     offscreen.reset_history()
@@ -284,7 +294,7 @@ def test_the_cameras_motion_from_the_depth_is_the_g_buffers(offscreen, gl):
     # exporting the motion makes the G-buffer write it and the pass read it instead.
     scene = _scene("default.toml")
     effect = "gtao"
-    a = scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
+    a = _fitted(offscreen, scene)
     results = []
     for exports in ((), ("motion",)):
         stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a,
@@ -307,12 +317,9 @@ def test_a_newly_uncovered_pixel_takes_the_current_value(offscreen, gl, tmp_path
     # The dragon turned 12 degrees: its nearer parts uncover farther ones.
     scene = _scene("default.toml")
     effect = "curvature_ao"
-    a = scene.resolve_camera(offscreen.load_model(scene.model), SIZE[0] / SIZE[1])
+    a = _fitted(offscreen, scene)
     b = _turned(a, 12.0)
-    plain = {}
-    for name, camera in (("a", a), ("b", b)):
-        stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=camera)
-        plain[name] = offscreen.render(stage, ("ao_raw", "depth")).arrays
+    plain = _plain(offscreen, scene, effect, {"a": a, "b": b}, ("ao_raw", "depth"))
     stage = offscreen.stage(scene, size=SIZE, effect=effect, camera=a,
                             overrides=_accumulating(effect))
     offscreen.reset_history()
