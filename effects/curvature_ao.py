@@ -70,6 +70,7 @@ AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 INTERLEAVES = ("off", "2x2", "4x4")
+OFFSCREEN = ("skip", "open", "edge")  # scale = area: a side that leaves the screen
 AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
 AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
@@ -197,6 +198,11 @@ class CurvatureAOParams(AOParams):
                        "allowed (a quarter of the image's shorter side), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
+    offscreen: str = param("skip", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
+                           doc="scale = area: a side whose farthest sample leaves the screen: "
+                           "skip: it takes no part (the other sides' mean stands for it); "
+                           "open: it counts, its samples off the screen read as open; edge: it "
+                           "counts, its samples off the screen moved in along it to the edge")
     stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
                            doc="scale = area, interleave on: the pattern also moves each nearer "
                            "sample in by up to this much of the samples' spacing, a different "

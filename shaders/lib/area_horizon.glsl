@@ -12,7 +12,10 @@
 // samples' own elevations, for separate parts), OCCLUDER (with DIRECT, what a sample's elevation
 // stands for: 0 fade, an occluder up to it; 1 column, the top of a column u_thickness r deep;
 // 2 slice, the default, GTAO's view-space slice), CLAMP (0: each offset capped at u_max_px
-// alone; 1: all shortened alike when the farthest passes it).
+// alone; 1: all shortened alike when the farthest passes it), OFFSCREEN (what a side whose farthest
+// sample leaves the screen does: 0 skip, it takes no part in A; 1 open, it counts, its samples off
+// the screen reading background; 2 edge, it counts, its samples off the screen moved in along it
+// to the last texel).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -75,6 +78,9 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define OCCLUDER_COLUMN 1
 #define OCCLUDER_SLICE 2
 #define CLAMP_TOGETHER 1
+#define OFFSCREEN_SKIP 0
+#define OFFSCREEN_OPEN 1
+#define OFFSCREEN_EDGE 2
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -187,8 +193,18 @@ float area_occlusion(vec2 uv) {
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
+#if OFFSCREEN == OFFSCREEN_EDGE
+            // how far the side runs before it leaves the screen: to the last texel's centre
+            vec2 room = mix(pix - 0.5, u_viewport.xy - 0.5 - pix,
+                            greaterThanEqual(sdir, vec2(0.0))) / max(abs(sdir), 1e-6);
+            float edge = min(room.x, room.y);
+#endif
             for (int i = 0; i < DISTANCES; ++i) {
+#if OFFSCREEN == OFFSCREEN_EDGE
+                pix_s = pix + min(reach[i], edge) * sdir;
+#else
                 pix_s = pix + reach[i] * sdir;
+#endif
 #if LEVELS > 0
                 vec4 q = surface_at(pix_s, level[i]);
 #else
@@ -245,8 +261,15 @@ float area_occlusion(vec2 uv) {
                 direct = max(direct, se * se);
 #endif
             }
+#if OFFSCREEN == OFFSCREEN_SKIP
             float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
                                     && all(lessThan(pix_s, u_viewport.xy)));
+#else
+            // every side counts, whatever the screen's edges: a side dropped where it leaves the
+            // screen gives the slices that stay on it more weight, so a round shadow round a
+            // point near the edge takes the shape of the screen (the orb at 3x its radius)
+            const float on_screen = 1.0;
+#endif
 #if DIRECT && OCCLUDER == OCCLUDER_SLICE
             circles += on_screen * circle / float(DISTANCES);
             on_sides += on_screen;
