@@ -11,7 +11,11 @@ worst ratios, mean ꟻLIP and echo as used, the cases at or below GTAO's ꟻLIP 
 the orbs' contact-shadow spreads. With ``--baseline``, each curvature_ao variant is also put
 through the gate of docs/curvature-ao.md's second study: a lower mean MAE (G1), more cases at or
 below GTAO high (G2), a mean echo not above the baseline's (G3), the spread of the first orb case
-at 1x under 0.15 (G4). The runs need `gtao` and `hbao` among their effects.
+at 1x under 0.15 (G4); or, with ``--gate third``, through the third study's (/work/notes/gate3.md,
+docs/curvature-ao.md "The third study"): a mean MAE at or below the baseline's (G1), as many cases
+at or below GTAO high (G2), a mean echo not above (G3), the first orb case's spread at 1x under
+0.15 and at 3x not above the baseline's (G4; G5, the cost, is a `kurv profile` run). The runs need
+`gtao` and `hbao` among their effects.
 """
 
 from __future__ import annotations
@@ -79,10 +83,28 @@ def gate(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     return [name for name, ok in checks.items() if not ok]
 
 
+def gate_third(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
+    """The conditions G1 to G4 of the third study's gate that `t` fails against `base`."""
+    def orb(totals: dict[str, Any], scale: str) -> float | None:
+        return next((v for c, v in sorted(totals["orbs"].items()) if c.endswith(scale)), None)
+
+    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
+    checks = {"G1": t["mae"] <= base["mae"], "G2": t["le_gtao"] >= base["le_gtao"],
+              "G3": t["echo"] <= base["echo"],
+              "G4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
+                     and base_3x is not None and orb_3x <= base_3x)}
+    return [name for name, ok in checks.items() if not ok]
+
+
+GATES = {"second": gate, "third": gate_third}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("suites", nargs="+", type=Path, metavar="SUITE_JSON")
     parser.add_argument("--baseline", metavar="EFFECT", help="the default the gate compares with")
+    parser.add_argument("--gate", choices=tuple(GATES), default="second",
+                        help="which study's gate (default: second)")
     args = parser.parse_args(argv)
     rows, symmetry, effects = load(args.suites)
     base = totals(rows, symmetry, args.baseline) if args.baseline else None
@@ -93,8 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         t = totals(rows, symmetry, effect)
         verdict = ""
         if base is not None and effect.startswith("curvature_ao[") and effect != args.baseline:
-            failed = gate(t, base)
-            verdict = "passes" if not failed else "fails " + ", ".join(failed)
+            failed = GATES[args.gate](t, base)
+            passes = "passes" if args.gate == "second" else "passes G1-G4"
+            verdict = passes if not failed else "fails " + ", ".join(failed)
         orbs = ", ".join(f"{c.split('@')[-1]} {v:.3f}" for c, v in sorted(t["orbs"].items()))
         print(f"| `{effect}` | {t['cases']} | {t['mae']:.4f} | {t['bias']:+.4f} | {t['le_gtao']} | "
               f"{t['le_115_gtao']} | {t['worst_gtao']:.2f} ({t['worst_gtao_case']}) | "

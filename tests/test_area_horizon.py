@@ -102,6 +102,38 @@ def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
 
 
+def test_the_offscreen_policy_changes_only_the_sides_that_leave_the_screen(render):
+    # offscreen = skip, open and edge differ only for a side whose farthest sample would leave
+    # the screen: away from the edges (the offsets at the scene's radius stay under 64 pixels)
+    # the images are the same bit for bit, near them they are not.
+    scene = SCENES / "sphere_inside.toml"
+    skip, _ = _render(render, scene, "curvature_ao.offscreen=skip")
+    for mode in ("open", "edge"):
+        other, _ = _render(render, scene, f"curvature_ao.offscreen={mode}")
+        np.testing.assert_array_equal(_inner(other), _inner(skip))
+        assert np.abs(other - skip).max() > 1e-3
+
+
+@pytest.mark.parametrize("radius", [0.5, 1.0])
+def test_inside_of_a_sphere_to_the_screens_edge(render, radius):
+    # offscreen = edge moves the samples of a side that would leave the screen in along it, to
+    # its last texel: they still lie on the sphere, so the circle stays exact in principle, but
+    # a sample a few pixels away amplifies the rounding of the depth and the normal by about
+    # (r / |v|)², so near the edges it is exact only on average (skip keeps the other sides'
+    # mean there, which inside a sphere is exact: 1e-4).
+    ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
+                    "curvature_ao.offscreen=edge")
+    exact = (radius / 2) ** 2
+    margin = int(MAX_OFFSET * min(SIZE)) + 4
+    band = np.ones(ao.shape, bool)  # where some sides leave the screen, less the outer 3 pixels
+    band[margin:-margin, margin:-margin] = False
+    band[:3] = band[-3:] = band[:, :3] = band[:, -3:] = False
+    error = np.abs(ao - exact)
+    assert abs(_inner(ao).mean() - exact) < 0.002
+    assert error[band].mean() < 0.01  # 0.002 at r = 0.5, 0.006 at r = 1
+    assert np.mean(error[band] <= 0.01) > 0.85  # 0.96, 0.90
+
+
 def test_offsets_past_the_cap_are_shortened_together(render, tmp_path):
     # At a radius whose footprint passes the longest offset: capped each alone (clamp = each),
     # both distances land on the cap's texel, so two samples per side give the image of one;
@@ -194,6 +226,30 @@ def test_an_orbs_contact_shadow_is_round(render, tmp_path):
                                       contact["normal"], distance, 0.1 * radius)
     assert sym is not None and sym["mean"] > 0.05
     assert sym["spread"] < 0.15
+
+
+def test_an_orbs_contact_shadow_stays_round_where_its_samples_leave_the_screen(render, tmp_path):
+    # At 3x the radius the ring round the orb lies so far out that the sides pointing away
+    # from the orb leave the screen (the offsets reach half the image's shorter side). Dropped
+    # (offscreen = skip), they leave more weight to the slices that stay on the screen, and
+    # which those are depends on the ring's angle against the screen's rectangle: the shadow
+    # takes the screen's shape (spread 0.51). Moved in to the edge, every side counts at every
+    # angle (0.12; the reference's 0.02 at 640x480 and 256 spp).
+    built, scene, rays = _stress("orb-g0.05", tmp_path)
+    radius = 3.0
+    contact = built.contact
+    spread = {}
+    for mode in ("skip", "edge"):
+        ao, camera = _render(render, scene, f"curvature_ao.radius={radius}",
+                             f"curvature_ao.offscreen={mode}")
+        hits = primary_hits(rays, camera, SIZE)
+        sym = perceptual.contact_symmetry(ao, hits.points, hits.mask, contact["centre"],
+                                          contact["normal"], contact["orb"] + 0.35 * radius,
+                                          0.1 * radius)
+        assert sym is not None and sym["mean"] > 0.02
+        spread[mode] = sym["spread"]
+    assert spread["edge"] < 0.15
+    assert spread["skip"] > 0.4
 
 
 def test_no_occlusion_on_a_wall_from_a_rod_beyond_the_radius(render, tmp_path):
