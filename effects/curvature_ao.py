@@ -35,7 +35,9 @@ its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_are
 lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
 curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
-Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
+A side whose samples would leave the screen is moved in to its edge (`offscreen`), so that every
+side counts at every pixel. Presets: ``radius`` (issue 11's radius scale, the default before),
+``multi``, ``paper``, ``fade`` (the first area default), ``second`` (the second study's).
 """
 
 from __future__ import annotations
@@ -178,7 +180,7 @@ class CurvatureAOParams(AOParams):
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
                              doc="scale = area, occluder = column: the columns' depth")
-    thin: float = param(1.0, 0.0, 8.0,
+    thin: float = param(0.9, 0.0, 8.0,
                         applies=when(estimator_scale="area", direct=True, occluder="slice"),
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
@@ -198,11 +200,13 @@ class CurvatureAOParams(AOParams):
                        "allowed (a quarter of the image's shorter side), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
-    offscreen: str = param("skip", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
+    offscreen: str = param("edge", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
                            doc="scale = area: a side whose farthest sample leaves the screen: "
                            "skip: it takes no part (the other sides' mean stands for it); "
                            "open: it counts, its samples off the screen read as open; edge: it "
-                           "counts, its samples off the screen moved in along it to the edge")
+                           "counts, its samples off the screen moved in along it to the edge "
+                           "(every side counts at every pixel: a round shadow near the screen's "
+                           "edges stays round)")
     stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
                            doc="scale = area, interleave on: the pattern also moves each nearer "
                            "sample in by up to this much of the samples' spacing, a different "
@@ -215,9 +219,11 @@ class CurvatureAOParams(AOParams):
     gain: float = param(1.0, 0.5, 2.0, applies=AREA_ONLY,
                         doc="scale = area: multiplies the occlusion (clamped to 1): a "
                         "calibration of the estimator's under-occlusion")
-    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
+    tolerance: float = param(0.25, 0.0, 100.0, unit="pixel footprints",
+                             applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
-                             "plane, per pixel of offset, a resolve tap may lie")
+                             "plane, per pixel of offset, a resolve tap may lie (about the sine "
+                             "of the steepest crease the resolve averages across)")
 
     def estimator_scale(self) -> str:
         """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
@@ -255,12 +261,16 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
     # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
-    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE).
+    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
+    # second: the second study's default (the default before the third study, the same images
+    # bit for bit: sides that leave the screen skipped, the resolve's tolerance 1, thin 1).
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                        "clamp": "each", "max_offset": 0.25}}
+                        "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
+                        "tolerance": 1.0},
+               "second": {"offscreen": "skip", "tolerance": 1.0, "thin": 1.0}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads

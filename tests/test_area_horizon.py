@@ -59,7 +59,15 @@ def test_the_presets_keep_the_earlier_estimators():
     # the first area default (fade: the side up to its highest sample; checked bit for bit
     # against the build before the second study on the dragon, Sponza and the bunny)
     assert presets["fade"] == {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                               "clamp": "each", "max_offset": 0.25}
+                               "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
+                               "tolerance": 1.0}
+    # the second study's default (checked bit for bit against the build before the third study
+    # on the dragon, Sponza, the bunny, the tuning orb and the fins a quarter of the radius
+    # apart, 640x480): what the third study changed, back
+    assert presets["second"] == {"offscreen": "skip", "tolerance": 1.0, "thin": 1.0}
+    changed = {k for k, v in vars(CurvatureAO.Params()).items()
+               if v != getattr(CurvatureAO.Params(**presets["second"]), k)}
+    assert changed == set(presets["second"])
     assert CurvatureAO.Params().scale == "area"
     assert CurvatureAO.Params().occluder == "slice"
 
