@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     for effect in effects:
         t = totals(rows, symmetry, effect)
         verdict = ""
-        if base is not None and effect.startswith("curvature_ao[") and effect != args.baseline:
+        if base is not None and effect.startswith("curvature_ao") and effect != args.baseline:
             failed = GATES[args.gate](t, base)
             passes = "passes" if args.gate == "second" else "passes G1-G4"
             verdict = passes if not failed else "fails " + ", ".join(failed)

@@ -224,6 +224,11 @@ class CurvatureAOParams(AOParams):
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie (about the sine "
                              "of the steepest crease the resolve averages across)")
+    balance: bool = param(False, applies=when(estimator_scale="area", interleave="4x4"),
+                          doc="scale = area, interleave = 4x4: the resolve keeps the pattern's "
+                          "4 phases per axis at equal weight where it rejects taps (a rejected "
+                          "tap's phase falls back on the tap 4 pixels on: 7 taps per axis), so "
+                          "the pattern does not show beside creases and silhouettes")
 
     def estimator_scale(self) -> str:
         """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
@@ -426,7 +431,8 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
         ``ao_raw``, whose name this returns."""
         base = frame.graph.desc(gbuffer.zbuffer).scale  # full or half (ao_resolution)
         for axis, final in (((1, 0), 0), ((0, 1), 1)):
-            resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
+            resolve = self.program("curvature_ao_resolve.frag", FINAL=final,
+                                   BALANCE=int(p.balance))
             target = "ao_raw" if final else "curvature_ao_resolve_h"
 
             def run_resolve(pc: PassContext, resolve: Any = resolve,

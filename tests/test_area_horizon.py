@@ -296,9 +296,10 @@ RESOLVE_SIZE = (64, 48)
 BAYER = np.array([0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5]).reshape(4, 4)
 
 
-def _run_resolve(offscreen, ao, depth, normal):
+def _run_resolve(offscreen, ao, depth, normal, params=None):
     """The resolve of `ao` over the surface of `depth` (linear, rows from the top) and its
-    view-space `normal` (h, w, 3): every pixel has geometry."""
+    view-space `normal` (h, w, 3): every pixel has geometry; `params` CurvatureAO's (default:
+    its defaults)."""
     from kurv.effects.curvature_ao import RESOLVE_INPUT
     from kurv.effects.gbuffer import NORMAL_DEPTH, ZBUFFER, GBuffer
     from kurv.engine.render.frame_declaration import Frame
@@ -324,7 +325,7 @@ def _run_resolve(offscreen, ao, depth, normal):
     camera = Camera()
     frame = Frame(graph, rc, renderer.effects, config, camera, None)
     effect = frame.effect(CurvatureAO)
-    graph.export(effect.add_resolve(frame, CurvatureAO.Params(), "main",
+    graph.export(effect.add_resolve(frame, params or CurvatureAO.Params(), "main",
                                     GBuffer("zbuffer", normal_target="normal")))
     rc.set_frame_uniforms(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
                           camera.near, camera.far, 1.0, (camera.near, camera.far))
@@ -391,3 +392,24 @@ def test_the_resolve_keeps_taps_on_a_slanted_plane(offscreen, gl):
     normal = np.broadcast_to(n, (h, w, 3)).astype(np.float32)
     out, _ = _run_resolve(offscreen, 0.37 + _pattern(depth.shape), depth, normal)
     np.testing.assert_allclose(out[2:-2, 2:-2], 0.37, atol=5e-4)
+
+
+def test_the_balanced_resolve_removes_the_pattern_beside_a_depth_edge(offscreen, gl):
+    # Beside the edge the taps across it take no part: the plain weights then miss the phases
+    # of the rejected taps and leave the pattern (up to 0.018 here, 1e-4 balanced);
+    # balance = true takes the tap 4 pixels on in their place (same phase), so the pattern
+    # averages out up to the edge (all but the image's 3-pixel border, where taps are clamped).
+    depth, normal, near = _two_planes()
+    ao = 0.37 + _pattern(depth.shape)
+    plain, _ = _run_resolve(offscreen, ao, depth, normal, CurvatureAO.Params(balance=False))
+    balanced, _ = _run_resolve(offscreen, ao, depth, normal, CurvatureAO.Params(balance=True))
+    inner = np.zeros(depth.shape, bool)
+    inner[3:-3, 3:-3] = True
+    edge = inner & (np.abs(np.arange(depth.shape[1]) - RESOLVE_SIZE[0] // 2 + 0.5) < 3)[None, :]
+    np.testing.assert_allclose(balanced[inner], 0.37, atol=5e-4)
+    assert np.abs(plain[edge] - 0.37).max() > 0.01
+    # and it keeps the constant and the edge as the plain one does
+    step, _ = _run_resolve(offscreen, np.where(near, 0.8, 0.1), depth, normal,
+                           CurvatureAO.Params(balance=True))
+    np.testing.assert_allclose(step[near], 0.8, atol=5e-4)
+    np.testing.assert_allclose(step[~near], 0.1, atol=5e-4)

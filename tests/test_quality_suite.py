@@ -351,3 +351,20 @@ def test_suite_refuses_bad_options_in_one_line(capsys):
     assert quality_suite.main(["--radii", "1,-2"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("kurv: --radii:")
+
+
+def test_the_third_studys_gate():
+    # benchmarks/quality_totals.py --gate third: at or below the baseline's mean MAE (G1), as
+    # many cases at or below GTAO high (G2), an echo not above (G3), the first orb round at 1x
+    # and at 3x not less round than the baseline (G4); ties pass, unlike the second study's.
+    from kurv.benchmarks.quality_totals import gate, gate_third
+
+    base = {"mae": 0.0464, "le_gtao": 30, "echo": 0.0058,
+            "orbs": {"stress/orb-g0.05@1x": 0.114, "stress/orb-g0.05@3x": 0.506}}
+    assert gate_third(dict(base), base) == []
+    assert gate(dict(base), base) == ["G1", "G2"]
+    worse = {"mae": 0.0465, "le_gtao": 29, "echo": 0.0059,
+             "orbs": {"stress/orb-g0.05@1x": 0.114, "stress/orb-g0.05@3x": 0.507}}
+    assert gate_third(worse, base) == ["G1", "G2", "G3", "G4"]
+    square = dict(base, orbs={"stress/orb-g0.05@1x": 0.15, "stress/orb-g0.05@3x": 0.1})
+    assert gate_third(square, base) == ["G4"]
