@@ -27,7 +27,7 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert q.applies.describe() == "mode = exact and estimator scale = pixel"
     area = ["azimuths", "distances", "reach", "levels", "area", "interleave", "circle",
             "direct", "occluder", "thickness", "thin", "cut", "falloff", "max_offset", "clamp",
-            "offscreen", "stagger", "stagger_far", "gain", "tolerance"]
+            "offscreen", "stagger", "stagger_far", "gain", "tolerance", "balance"]
     assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal", *area]
     # the default, the area estimator, has knobs of its own and none of the others' (and the
     # column's depth only with occluder = column, the thin-occluder stretch only with slice)
@@ -35,7 +35,7 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
                                             "normal", "thickness"]
     assert "thin" in inapplicable(CURVATURE_AO(occluder="column"))
     assert "thickness" not in inapplicable(CURVATURE_AO(occluder="column"))
-    assert {"tolerance", "stagger", "stagger_far"} <= set(
+    assert {"tolerance", "balance", "stagger", "stagger_far"} <= set(
         inapplicable(CURVATURE_AO(interleave="off")))
 
 
