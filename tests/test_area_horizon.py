@@ -111,30 +111,26 @@ def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
 
 
 def test_the_offscreen_policy_changes_only_the_sides_that_leave_the_screen(render):
-    # offscreen = skip, open, edge and inset differ only for a side whose farthest sample would
-    # leave the screen: away from the edges (the offsets at the scene's radius stay under 64
-    # pixels) the images are the same bit for bit, near them they are not.
+    # offscreen = skip, open and edge differ only for a side whose farthest sample would leave
+    # the screen: away from the edges (the offsets at the scene's radius stay under 64 pixels)
+    # the images are the same bit for bit, near them they are not.
     scene = SCENES / "sphere_inside.toml"
     skip, _ = _render(render, scene, "curvature_ao.offscreen=skip")
-    for mode in ("open", "edge", "inset"):
+    for mode in ("open", "edge"):
         other, _ = _render(render, scene, f"curvature_ao.offscreen={mode}")
         np.testing.assert_array_equal(_inner(other), _inner(skip))
         assert np.abs(other - skip).max() > 1e-3
 
 
-@pytest.mark.parametrize(("mode", "mean_error", "within"), [("edge", 0.01, 0.85),
-                                                          ("inset", 0.002, 0.95)])
 @pytest.mark.parametrize("radius", [0.5, 1.0])
-def test_inside_of_a_sphere_to_the_screens_edge(render, radius, mode, mean_error, within):
+def test_inside_of_a_sphere_to_the_screens_edge(render, radius):
     # offscreen = edge moves the samples of a side that would leave the screen in along it, to
     # its last texel: they still lie on the sphere, so the circle stays exact in principle, but
-    # a sample a few pixels away amplifies the rounding of the depth and the facets by about
-    # (r / |v|)², so near the edges it is exact only on average (mean error 0.002 at r = 0.5,
-    # 0.006 at r = 1; 96 % and 90 % of the pixels within 0.01). inset takes the circle from the
-    # sides whose farthest sample stays put, as skip does (exact inside a sphere), and the
-    # slice from all: 0.0003 and 0.001, 99.6 % and 97 % (skip: 1e-4 everywhere).
+    # a sample a few pixels away amplifies the rounding of the depth and the normal by about
+    # (r / |v|)², so near the edges it is exact only on average (skip keeps the other sides'
+    # mean there, which inside a sphere is exact: 1e-4).
     ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
-                    f"curvature_ao.offscreen={mode}")
+                    "curvature_ao.offscreen=edge")
     exact = (radius / 2) ** 2
     margin = int(MAX_OFFSET * min(SIZE)) + 4
     band = np.ones(ao.shape, bool)  # where some sides leave the screen, less the outer 3 pixels
@@ -142,8 +138,8 @@ def test_inside_of_a_sphere_to_the_screens_edge(render, radius, mode, mean_error
     band[:3] = band[-3:] = band[:, :3] = band[:, -3:] = False
     error = np.abs(ao - exact)
     assert abs(_inner(ao).mean() - exact) < 0.002
-    assert error[band].mean() < mean_error
-    assert np.mean(error[band] <= 0.01) > within
+    assert error[band].mean() < 0.01  # 0.002 at r = 0.5, 0.006 at r = 1
+    assert np.mean(error[band] <= 0.01) > 0.85  # 0.96, 0.90
 
 
 def test_offsets_past_the_cap_are_shortened_together(render, tmp_path):
@@ -251,7 +247,7 @@ def test_an_orbs_contact_shadow_stays_round_where_its_samples_leave_the_screen(r
     radius = 3.0
     contact = built.contact
     spread = {}
-    for mode in ("skip", "edge", "inset"):
+    for mode in ("skip", "edge"):
         ao, camera = _render(render, scene, f"curvature_ao.radius={radius}",
                              f"curvature_ao.offscreen={mode}")
         hits = primary_hits(rays, camera, SIZE)
@@ -261,7 +257,6 @@ def test_an_orbs_contact_shadow_stays_round_where_its_samples_leave_the_screen(r
         assert sym is not None and sym["mean"] > 0.02
         spread[mode] = sym["spread"]
     assert spread["edge"] < 0.15
-    assert spread["inset"] < 0.15  # 0.126: the circle's mean over the sides that stay put
     assert spread["skip"] > 0.4
 
 

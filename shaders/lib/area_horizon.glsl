@@ -15,8 +15,7 @@
 // alone; 1: all shortened alike when the farthest passes it), OFFSCREEN (what a side whose farthest
 // sample leaves the screen does: 0 skip, it takes no part in A; 1 open, it counts, its samples off
 // the screen reading background; 2 edge, it counts, its samples off the screen moved in along it
-// to the last texel; 3 inset, as edge for the slice, and the circle from the sides whose farthest
-// sample stays put only, as with skip).
+// to the last texel).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -82,7 +81,6 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define OFFSCREEN_SKIP 0
 #define OFFSCREEN_OPEN 1
 #define OFFSCREEN_EDGE 2
-#define OFFSCREEN_INSET 3
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -189,22 +187,20 @@ float area_occlusion(vec2 uv) {
         vec2 horizon = low;
         float circles = 0.0;
         float on_sides = 0.0;
-        float circle_sides = 0.0;  // OFFSCREEN_INSET: sides whose farthest sample stayed put
-        float moved_circles = 0.0;  // OFFSCREEN_INSET: the others' circles
 #endif
         for (int side = 0; side < 2; ++side) {
             vec2 sdir = side == 0 ? dir : -dir;
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
-#if OFFSCREEN >= OFFSCREEN_EDGE
+#if OFFSCREEN == OFFSCREEN_EDGE
             // how far the side runs before it leaves the screen: to the last texel's centre
             vec2 room = mix(pix - 0.5, u_viewport.xy - 0.5 - pix,
                             greaterThanEqual(sdir, vec2(0.0))) / max(abs(sdir), 1e-6);
             float edge = min(room.x, room.y);
 #endif
             for (int i = 0; i < DISTANCES; ++i) {
-#if OFFSCREEN >= OFFSCREEN_EDGE
+#if OFFSCREEN == OFFSCREEN_EDGE
                 pix_s = pix + min(reach[i], edge) * sdir;
 #else
                 pix_s = pix + reach[i] * sdir;
@@ -275,18 +271,7 @@ float area_occlusion(vec2 uv) {
             const float on_screen = 1.0;
 #endif
 #if DIRECT && OCCLUDER == OCCLUDER_SLICE
-#if OFFSCREEN == OFFSCREEN_INSET
-            // the circle only from a side whose farthest sample was not moved (a moved one a
-            // few pixels away amplifies the depth's rounding and the facets by (r / |v|)²),
-            // the mean over those as with skip; the slice from every side
-            float kept = float(edge >= reach[DISTANCES - 1]);
-            circles += kept * circle / float(DISTANCES);
-            moved_circles += (1.0 - kept) * circle / float(DISTANCES);
-            circle_sides += kept;
-#else
             circles += on_screen * circle / float(DISTANCES);
-            circle_sides += on_screen;
-#endif
             on_sides += on_screen;
         }
         // the visible arc from h0 (the negative side) to h1, clamped to the hemisphere, and
@@ -300,14 +285,7 @@ float area_occlusion(vec2 uv) {
         float open = cos_g + gamma * sin_g;
         float occluded = clamp(1.0 - arcs / max(open, 1e-30), 0.0, 1.0);
         float weight = pn_len * open * 0.5 * on_sides;
-#if OFFSCREEN == OFFSCREEN_INSET
-        // (a slice whose two sides were both moved keeps their circles: a corner of the screen)
-        if (circle_sides == 0.0) {
-            circles = moved_circles;
-            circle_sides = on_sides;
-        }
-#endif
-        sum += weight * max(circles / max(circle_sides, 1.0), occluded);
+        sum += weight * max(circles / max(on_sides, 1.0), occluded);
         seen += weight;
 #else
             sum += on_screen * max(circle / float(DISTANCES), direct);
