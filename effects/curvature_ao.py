@@ -72,7 +72,7 @@ AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 INTERLEAVES = ("off", "2x2", "4x4")
-OFFSCREEN = ("skip", "open", "edge")  # scale = area: a side that leaves the screen
+OFFSCREEN = ("skip", "open", "edge", "horizon")  # scale = area: a side that leaves the screen
 AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
 AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
@@ -206,7 +206,9 @@ class CurvatureAOParams(AOParams):
                            "open: it counts, its samples off the screen read as open; edge: it "
                            "counts, its samples off the screen moved in along it to the edge "
                            "(every side counts at every pixel: a round shadow near the screen's "
-                           "edges stays round)")
+                           "edges stays round); horizon: as edge, but a moved sample's circle "
+                           "fades out as it is moved in to half its reach (its horizon in the "
+                           "slice still counts)")
     stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
                            doc="scale = area, interleave on: the pattern also moves each nearer "
                            "sample in by up to this much of the samples' spacing, a different "

@@ -15,7 +15,8 @@
 // alone; 1: all shortened alike when the farthest passes it), OFFSCREEN (what a side whose farthest
 // sample leaves the screen does: 0 skip, it takes no part in A; 1 open, it counts, its samples off
 // the screen reading background; 2 edge, it counts, its samples off the screen moved in along it
-// to the last texel).
+// to the last texel; 3 horizon, as edge, but a moved sample's circle fades out as it is moved in
+// from its place to half its reach).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -81,6 +82,7 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define OFFSCREEN_SKIP 0
 #define OFFSCREEN_OPEN 1
 #define OFFSCREEN_EDGE 2
+#define OFFSCREEN_HORIZON 3
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -193,14 +195,14 @@ float area_occlusion(vec2 uv) {
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
-#if OFFSCREEN == OFFSCREEN_EDGE
+#if OFFSCREEN >= OFFSCREEN_EDGE
             // how far the side runs before it leaves the screen: to the last texel's centre
             vec2 room = mix(pix - 0.5, u_viewport.xy - 0.5 - pix,
                             greaterThanEqual(sdir, vec2(0.0))) / max(abs(sdir), 1e-6);
             float edge = min(room.x, room.y);
 #endif
             for (int i = 0; i < DISTANCES; ++i) {
-#if OFFSCREEN == OFFSCREEN_EDGE
+#if OFFSCREEN >= OFFSCREEN_EDGE
                 pix_s = pix + min(reach[i], edge) * sdir;
 #else
                 pix_s = pix + reach[i] * sdir;
@@ -216,6 +218,14 @@ float area_occlusion(vec2 uv) {
                 // background (w = 0) and the side falling away (h <= 0) are open
                 float share = q.w > 0.0 && h > 0.0 ? q.w : 0.0;
                 float wc = clamp((u_circle_cut.y - vv * inv_r2) * circle_slope, 0.0, 1.0);
+#if OFFSCREEN == OFFSCREEN_HORIZON
+                // a sample moved in nearer than the nearer samples' place amplifies the normal's
+                // noise and the facets by (r / |v|)² in the circle's curvature, which is why the
+                // circle reads the farthest sample only (a dark band along the screen's edges on
+                // Sponza with edge): its circle fades out as it is moved in to half its reach,
+                // while its horizon in the slice still counts
+                wc *= edge < reach[i] ? clamp(2.0 * edge / reach[i] - 1.0, 0.0, 1.0) : 1.0;
+#endif
                 float sh = min(u_radius_scale * h / max(vv, 1e-30), 1.0);  // sin h = r kappa / 2
 #if CIRCLE == CIRCLE_FAR
                 circle = i == DISTANCES - 1 ? share * wc * sh * sh * float(DISTANCES) : circle;
