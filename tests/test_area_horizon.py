@@ -142,6 +142,23 @@ def test_inside_of_a_sphere_to_the_screens_edge(render, radius):
     assert np.mean(error[band] <= 0.01) > 0.85  # 0.96, 0.90
 
 
+def test_the_horizon_policy_takes_no_circle_from_samples_moved_in_far(render):
+    # offscreen = horizon moves the samples as edge does, but a moved sample's circle fades out
+    # as it is moved in to half its reach: inside a sphere near the screen's edges the circle
+    # then comes only from the samples that stayed (nearly) put, so A never rises above the
+    # closed form there, where edge's moved samples a few pixels away over-occlude in spots.
+    radius = 1.0
+    scene = SCENES / "sphere_inside.toml"
+    exact = (radius / 2) ** 2
+    edge, _ = _render(render, scene, f"curvature_ao.radius={radius}", "curvature_ao.offscreen=edge")
+    horizon, _ = _render(render, scene, f"curvature_ao.radius={radius}",
+                         "curvature_ao.offscreen=horizon")
+    inner = np.zeros(edge.shape, bool)
+    inner[3:-3, 3:-3] = True
+    assert edge[inner].max() > exact + 0.05  # + 0.27
+    assert horizon[inner].max() < exact + 0.002  # + 2e-4 (and down to - 0.18: under-occluded)
+
+
 def test_offsets_past_the_cap_are_shortened_together(render, tmp_path):
     # At a radius whose footprint passes the longest offset: capped each alone (clamp = each),
     # both distances land on the cap's texel, so two samples per side give the image of one;
