@@ -182,6 +182,18 @@ class CurvatureAOParams(AOParams):
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
                         "stretched by 1 + thin (parts far in front count less)")
+    thin_test: str = param("all", choices=("all", "linked"), define="THIN_TEST",
+                           applies=when(estimator_scale="area", direct=True, occluder="slice"),
+                           doc="scale = area, occluder = slice: which samples `thin` stretches; "
+                           "all: every one (XeGTAO); linked: none of a side whose samples all "
+                           "rise above the tangent plane (a wall joined to the pixel's surface, "
+                           "a fin beside a slot's floor, not a separate part in front)")
+    link_rise: float = param(0.2, 0.01, 1.0,
+                             applies=when(estimator_scale="area", direct=True, occluder="slice",
+                                          thin_test="linked"),
+                             doc="scale = area, thin_test = linked: the sine of elevation of a "
+                             "side's lowest sample from which the side counts as joined (the "
+                             "stretch fades out linearly up to it)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
@@ -379,6 +391,7 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
                                    "u_gain": p.gain,
                                    "u_thickness": p.thickness,
                                    "u_thin": p.thin,
+                                   "u_link_rise": p.link_rise,
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())

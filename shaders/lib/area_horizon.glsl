@@ -12,7 +12,9 @@
 // samples' own elevations, for separate parts), OCCLUDER (with DIRECT, what a sample's elevation
 // stands for: 0 fade, an occluder up to it; 1 column, the top of a column u_thickness r deep;
 // 2 slice, the default, GTAO's view-space slice), CLAMP (0: each offset capped at u_max_px
-// alone; 1: all shortened alike when the farthest passes it).
+// alone; 1: all shortened alike when the farthest passes it), THIN_TEST (with the slice, which
+// samples the thin-occluder heuristic stretches: 0 every one, XeGTAO's; 1 linked, none of a side
+// whose samples all rise above the tangent plane, a wall joined to P's surface).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -21,7 +23,8 @@
 // to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS),
 // u_stagger (TILE > 1: how far in, in sample spacings, the pattern moves the nearer samples and
 // the farthest at most), u_thickness (column), u_thin (slice: the view-depth stretch of the
-// falloff distance), u_gain (multiplies A, clamped to 1).
+// falloff distance), u_link_rise (THIN_TEST linked: the sine of elevation of a side's lowest
+// sample from which the side counts as joined), u_gain (multiplies A, clamped to 1).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
@@ -66,6 +69,7 @@ uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
 uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
 uniform float u_thickness;  // OCCLUDER_COLUMN: a sample's column depth / radius
 uniform float u_thin;       // OCCLUDER_SLICE: the thin-occluder heuristic's stretch
+uniform float u_link_rise;  // THIN_TEST_LINKED: a side's lowest sine of elevation for "joined"
 uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
@@ -75,6 +79,8 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define OCCLUDER_COLUMN 1
 #define OCCLUDER_SLICE 2
 #define CLAMP_TOGETHER 1
+#define THIN_TEST_ALL 0
+#define THIN_TEST_LINKED 1
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -187,6 +193,14 @@ float area_occlusion(vec2 uv) {
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST == THIN_TEST_LINKED
+            // the side's samples, kept until the side is read as joined or not: the cosine of
+            // each one's angle from the view vector (or -2: open), |v|² and v.z², and the sine
+            // of the lowest one's elevation over the tangent plane
+            float side_cos[DISTANCES];
+            vec2 side_len[DISTANCES];
+            float lowest = 1.0;
+#endif
             for (int i = 0; i < DISTANCES; ++i) {
                 pix_s = pix + reach[i] * sdir;
 #if LEVELS > 0
@@ -234,10 +248,16 @@ float area_occlusion(vec2 uv) {
                 float run = dot(v, tangent);
                 float cos_h = (cos_g * rise - sin_g * run) * inversesqrt(max(rise * rise + run * run,
                                                                             1e-30));
+#if THIN_TEST == THIN_TEST_LINKED
+                side_cos[i] = share > 0.0 ? cos_h : -2.0;
+                side_len[i] = vec2(vv, v.z * v.z);
+                lowest = min(lowest, share > 0.0 ? h * inversesqrt(max(vv, 1e-30)) : 0.0);
+#else
                 float lo = side == 0 ? low.x : low.y;
                 cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
                 if (side == 0) horizon.x = max(horizon.x, cos_h);
                 else horizon.y = max(horizon.y, cos_h);
+#endif
 #elif DIRECT
                 float len = sqrt(vv);
                 float wd = clamp((u_direct_falloff.y - len / u_radius) * direct_slope, 0.0, 1.0);
@@ -245,6 +265,24 @@ float area_occlusion(vec2 uv) {
                 direct = max(direct, se * se);
 #endif
             }
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST == THIN_TEST_LINKED
+            // The heuristic is for a part in front that is not joined to P's surface (a rod
+            // before a wall: the nearer sample lies on the wall, P's own plane, and only the
+            // farther jumps forward). Where every sample of the side rises above the tangent
+            // plane, the side reads as a wall joined to it (a fin beside a slot's floor), and
+            // what lies behind its samples is solid: the stretch fades out as the lowest
+            // sample's elevation rises to u_link_rise.
+            float joined = clamp(lowest / u_link_rise, 0.0, 1.0);
+            float thin = u_thin * (1.0 - joined);
+            float lo = side == 0 ? low.x : low.y;
+            for (int i = 0; i < DISTANCES; ++i) {
+                float far = sqrt(side_len[i].x + (thin * (thin + 2.0)) * side_len[i].y);
+                float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
+                float cos_h = side_cos[i] > -1.5 ? mix(lo, side_cos[i], wd) : lo;
+                if (side == 0) horizon.x = max(horizon.x, cos_h);
+                else horizon.y = max(horizon.y, cos_h);
+            }
+#endif
             float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
                                     && all(lessThan(pix_s, u_viewport.xy)));
 #if DIRECT && OCCLUDER == OCCLUDER_SLICE
