@@ -194,6 +194,11 @@ class CurvatureAOParams(AOParams):
                              doc="scale = area, thin_test = linked: the sine of elevation of a "
                              "side's lowest sample from which the side counts as joined (the "
                              "stretch fades out linearly up to it)")
+    link_drop: float = param(1.0, 0.0, 1.0,
+                             applies=when(estimator_scale="area", direct=True, occluder="slice",
+                                          thin_test="linked"),
+                             doc="scale = area, thin_test = linked: the share of the stretch a "
+                             "joined side drops (1: all of it)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
                        doc="scale = area: where a sample's weight in the circle model starts "
                        "to fall (to 0 at cut + 0.5)")
@@ -391,7 +396,7 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
                                    "u_gain": p.gain,
                                    "u_thickness": p.thickness,
                                    "u_thin": p.thin,
-                                   "u_link_rise": p.link_rise,
+                                   "u_link": (p.link_rise, p.link_drop),
                                    "u_circle_cut": (p.cut ** 2, (p.cut + 0.5) ** 2),
                                    "u_direct_falloff": (p.falloff, p.falloff + 0.5)})
             write_uniform(program, "u_distances", distances.tobytes())

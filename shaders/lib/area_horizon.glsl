@@ -23,8 +23,8 @@
 // to fade, and where it is 0), u_azimuths[AREA_AZIMUTHS] ((cos, sin) of j pi / AREA_AZIMUTHS),
 // u_stagger (TILE > 1: how far in, in sample spacings, the pattern moves the nearer samples and
 // the farthest at most), u_thickness (column), u_thin (slice: the view-depth stretch of the
-// falloff distance), u_link_rise (THIN_TEST linked: the sine of elevation of a side's lowest
-// sample from which the side counts as joined), u_gain (multiplies A, clamped to 1).
+// falloff distance), u_link (THIN_TEST linked: the sine of elevation of a side's lowest
+// sample from which the side counts as joined, and the share of the stretch it drops), u_gain (multiplies A, clamped to 1).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
@@ -69,7 +69,8 @@ uniform vec2 u_azimuths[AREA_AZIMUTHS];  // (cos, sin) of j pi / AREA_AZIMUTHS
 uniform vec2 u_stagger;  // (nearer samples, farthest): how far in, in sample spacings, at most
 uniform float u_thickness;  // OCCLUDER_COLUMN: a sample's column depth / radius
 uniform float u_thin;       // OCCLUDER_SLICE: the thin-occluder heuristic's stretch
-uniform float u_link_rise;  // THIN_TEST_LINKED: a side's lowest sine of elevation for "joined"
+uniform vec2 u_link;  // THIN_TEST_LINKED: (lowest sine of elevation of a joined side, share of
+                      // the stretch it drops)
 uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 
 #define CIRCLE_MEAN 0
@@ -271,9 +272,9 @@ float area_occlusion(vec2 uv) {
             // farther jumps forward). Where every sample of the side rises above the tangent
             // plane, the side reads as a wall joined to it (a fin beside a slot's floor), and
             // what lies behind its samples is solid: the stretch fades out as the lowest
-            // sample's elevation rises to u_link_rise.
-            float joined = clamp(lowest / u_link_rise, 0.0, 1.0);
-            float thin = u_thin * (1.0 - joined);
+            // sample's elevation rises to u_link.x (by the share u_link.y of it).
+            float joined = clamp(lowest / u_link.x, 0.0, 1.0);
+            float thin = u_thin * (1.0 - u_link.y * joined);
             float lo = side == 0 ? low.x : low.y;
             for (int i = 0; i < DISTANCES; ++i) {
                 float far = sqrt(side_len[i].x + (thin * (thin + 2.0)) * side_len[i].y);
