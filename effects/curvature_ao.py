@@ -161,13 +161,6 @@ class CurvatureAOParams(AOParams):
     circle: str = param("far", choices=("mean", "far"), define="CIRCLE", applies=AREA_ONLY,
                         doc="scale = area: the circle model from every sample of a side (the "
                         "mean of their occlusions) or from its farthest only")
-    circle_test: str = param("none", choices=("none", "near", "both"), define="CIRCLE_TEST",
-                             applies=when(estimator_scale="area", circle="far"),
-                             doc="scale = area, circle = far: what the farthest sample's circle "
-                             "must agree with; near: it is weighted by the ratio of the nearer "
-                             "sample's curvature to its own, up to 1 (off where the nearer lies "
-                             "on the floor under a part that hovers); both: by the smaller "
-                             "ratio either way (off too where both lie on a separate part)")
     direct: bool = param(True, define="DIRECT", applies=AREA_ONLY,
                          doc="scale = area: a side also occludes up to its samples' own "
                          "elevation within the radius (separate parts, fine structure)")

@@ -14,10 +14,7 @@
 // 2 slice, the default, GTAO's view-space slice), CLAMP (0: each offset capped at u_max_px
 // alone; 1: all shortened alike when the farthest passes it), THIN_TEST (with the slice, which
 // samples the thin-occluder heuristic stretches: 0 every one, XeGTAO's; 1 linked, none of a side
-// whose samples all rise above the tangent plane, a wall joined to P's surface), CIRCLE_TEST
-// (with CIRCLE far and DISTANCES >= 2, what the farthest sample's circle must agree with: 0
-// nothing; 1 near, the nearer sample may not lie below the circle; 2 both, the two samples'
-// curvatures must match).
+// whose samples all rise above the tangent plane, a wall joined to P's surface).
 // Uniforms: u_radius (world units: where the samples go), u_radius_scale (radius x
 // curvature_scale: the radius of the model), u_max_px (the longest screen offset, pixels),
 // u_distances[DISTANCES] (sample distance / radius), u_area (pyramid block size / sample
@@ -85,9 +82,6 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define CLAMP_TOGETHER 1
 #define THIN_TEST_ALL 0
 #define THIN_TEST_LINKED 1
-#define CIRCLE_TEST_NONE 0
-#define CIRCLE_TEST_NEAR 1
-#define CIRCLE_TEST_BOTH 2
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -200,9 +194,6 @@ float area_occlusion(vec2 uv) {
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
-#if CIRCLE == CIRCLE_FAR && CIRCLE_TEST != CIRCLE_TEST_NONE
-            float bend_near = 0.0;  // h / |v|² of the side's last nearer sample (0: open)
-#endif
 #if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST == THIN_TEST_LINKED
             // the side's samples, kept until the side is read as joined or not: the cosine of
             // each one's angle from the view vector (or -2: open), |v|² and v.z², and the sine
@@ -225,22 +216,7 @@ float area_occlusion(vec2 uv) {
                 float share = q.w > 0.0 && h > 0.0 ? q.w : 0.0;
                 float wc = clamp((u_circle_cut.y - vv * inv_r2) * circle_slope, 0.0, 1.0);
                 float sh = min(u_radius_scale * h / max(vv, 1e-30), 1.0);  // sin h = r kappa / 2
-#if CIRCLE == CIRCLE_FAR && CIRCLE_TEST != CIRCLE_TEST_NONE
-                // The circle through P and the farthest sample stands for the surface between
-                // them only where the nearer sample lies on it too: its curvature 2 h / |v|²
-                // matches (inside a sphere, exactly). A nearer sample below the circle (the
-                // floor under a part that hovers, a step beyond it) weights it by the ratio of
-                // their curvatures; with `both`, one above it too (a part in front of the floor
-                // caught by both samples).
-                float bend = share * h / max(vv, 1e-30);
-                float agree = clamp(bend_near / max(bend, 1e-30), 0.0, 1.0);
-#if CIRCLE_TEST == CIRCLE_TEST_BOTH
-                agree = min(agree, clamp(bend / max(bend_near, 1e-30), 0.0, 1.0));
-#endif
-                circle = i == DISTANCES - 1 ? agree * share * wc * sh * sh * float(DISTANCES)
-                                            : circle;
-                bend_near = bend;
-#elif CIRCLE == CIRCLE_FAR
+#if CIRCLE == CIRCLE_FAR
                 circle = i == DISTANCES - 1 ? share * wc * sh * sh * float(DISTANCES) : circle;
 #else
                 circle += share * wc * sh * sh;
