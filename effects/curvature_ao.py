@@ -35,7 +35,10 @@ its samples read a nearest-surface pyramid (`levels`). Shaders: curvature_ao_are
 lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
 curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
-Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``.
+Its slice's thin-occluder heuristic stretches only the samples of sides that do not read as a
+wall joined to the pixel's surface (`thin_test = linked`, the third study).
+Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``,
+``fade`` (the first area estimator), ``slice2`` (the second study's area estimator).
 """
 
 from __future__ import annotations
@@ -177,24 +180,25 @@ class CurvatureAOParams(AOParams):
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
                              doc="scale = area, occluder = column: the columns' depth")
-    thin: float = param(1.0, 0.0, 8.0,
+    thin: float = param(1.25, 0.0, 8.0,
                         applies=when(estimator_scale="area", direct=True, occluder="slice"),
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
                         "stretched by 1 + thin (parts far in front count less)")
-    thin_test: str = param("all", choices=("all", "linked"), define="THIN_TEST",
+    thin_test: str = param("linked", choices=("all", "linked"), define="THIN_TEST",
                            applies=when(estimator_scale="area", direct=True, occluder="slice"),
                            doc="scale = area, occluder = slice: which samples `thin` stretches; "
-                           "all: every one (XeGTAO); linked: none of a side whose samples all "
-                           "rise above the tangent plane (a wall joined to the pixel's surface, "
-                           "a fin beside a slot's floor, not a separate part in front)")
-    link_rise: float = param(0.2, 0.01, 1.0,
+                           "all: every one (XeGTAO); linked: a side whose samples all rise "
+                           "above the tangent plane (a wall joined to the pixel's surface, a "
+                           "fin beside a slot's floor, not a separate part in front) keeps "
+                           "only 1 - link_drop of the stretch")
+    link_rise: float = param(0.1, 0.01, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
                                           thin_test="linked"),
                              doc="scale = area, thin_test = linked: the sine of elevation of a "
                              "side's lowest sample from which the side counts as joined (the "
                              "stretch fades out linearly up to it)")
-    link_drop: float = param(1.0, 0.0, 1.0,
+    link_drop: float = param(0.9, 0.0, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
                                           thin_test="linked"),
                              doc="scale = area, thin_test = linked: the share of the stretch a "
@@ -266,12 +270,15 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # radius: issue 11's radius scale (the default before issue 19, the same images bit for
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
     # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
-    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE).
+    # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
+    # slice2: the second study's default (the slice with XeGTAO's stretch on every sample, the
+    # same images bit for bit), before the third study linked the stretch to separate parts.
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                        "clamp": "each", "max_offset": 0.25}}
+                        "clamp": "each", "max_offset": 0.25},
+               "slice2": {"thin_test": "all", "thin": 1.0}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
