@@ -1,7 +1,8 @@
 """Curvature AO's area estimator (``scale = area``, shaders/lib/area_horizon.glsl) against closed
 forms and against the ray-traced reference of small scenes built here: the inside of a sphere,
 a plane, the floor of a slot between fins, an orb's contact shadow, a rod beyond the radius in
-front of a wall; and the presets that keep the earlier estimators."""
+front of a wall, the wall behind a rod within it; and the presets that keep the earlier
+estimators."""
 
 from __future__ import annotations
 
@@ -26,6 +27,8 @@ OCCLUDERS = ("fade", "slice")
 FIRST_AREA_DEFAULT = ("curvature_ao.occluder=fade", "curvature_ao.stagger=0",
                       "curvature_ao.stagger_far=0", "curvature_ao.clamp=each",
                       "curvature_ao.max_offset=0.25")
+# The second study's default (the slice, XeGTAO's stretch on every sample): preset slice2.
+SECOND_AREA_DEFAULT = ("curvature_ao.thin_test=all", "curvature_ao.thin=1")
 
 
 def _render(render, scene, *settings, size=SIZE):
@@ -60,8 +63,25 @@ def test_the_presets_keep_the_earlier_estimators():
     # against the build before the second study on the dragon, Sponza and the bunny)
     assert presets["fade"] == {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
                                "clamp": "each", "max_offset": 0.25}
+    # the second study's default (checked bit for bit against the build before the third
+    # study on the dragon, Sponza and the fins, rod and orb stress scenes at 640x480)
+    assert presets["slice2"] == {"thin_test": "all", "thin": 1.0}
     assert CurvatureAO.Params().scale == "area"
     assert CurvatureAO.Params().occluder == "slice"
+    assert CurvatureAO.Params().thin_test == "linked"
+
+
+def test_slice2_is_the_second_default_whatever_the_joined_test_says(render, tmp_path):
+    # With every sample stretched (thin_test = all) the joined-side test's knobs reach nothing:
+    # the preset's shader is the second study's, bit for bit; the default differs from it.
+    _, fins, _ = _stress("fins-p0.25", tmp_path)
+    settings = [f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets["slice2"].items()]
+    preset, _ = _render(render, fins, *settings)
+    turned, _ = _render(render, fins, *settings, "curvature_ao.link_rise=0.7",
+                        "curvature_ao.link_drop=0.3")
+    default, _ = _render(render, fins)
+    np.testing.assert_array_equal(preset, turned)
+    assert np.abs(default - preset).mean() > 0.01
 
 
 @pytest.mark.parametrize("preset", ["radius", "paper"])
@@ -156,6 +176,7 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     area, camera = _render(render, scene, *settings)
     before, _ = _render(render, scene, *settings, "curvature_ao.scale=radius")
     fade, _ = _render(render, scene, *settings, *FIRST_AREA_DEFAULT)
+    second, _ = _render(render, scene, *settings, *SECOND_AREA_DEFAULT)
     thick, _ = _render(render, scene, *settings, "curvature_ao.thin=0")
     hits = primary_hits(rays, camera, SIZE)
     slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
@@ -168,17 +189,22 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     def mae(ao):
         return np.abs(ao - reference)[hits.mask].mean()
 
-    # The whole image (walls, floors, tops): 0.234 against the first area default's 0.272 and
-    # the radius scale's 0.30 at 320x240; 0.155 without the thin-occluder heuristic.
-    assert mae(area) < mae(fade) - 0.02
-    assert mae(area) < mae(before) - 0.04
-    assert mae(thick) < mae(area) - 0.05
-    # The floor itself: above the radius scale's 0.105, but below the first area default's 0.18
-    # (0.15; 0.25 with thin = 0): the heuristic counts the fins in front of it as farther. All
-    # well short of the truth, 0.47 (docs/curvature-ao.md, "Where it still loses").
-    assert area[slot].mean() > before[slot].mean() + 0.03
+    # The whole image (walls, floors, tops) at 320x240: 0.196 against the second area default's
+    # 0.235 (XeGTAO's stretch on every sample: it counts the fins in front of a slot as
+    # farther), the first's 0.272 and the radius scale's 0.30; 0.161 without the stretch. The
+    # default leaves most of it off the sides whose samples all rise above the tangent plane
+    # (thin_test = linked: a fin beside the slot is joined to its floor).
+    assert mae(area) < mae(second) - 0.03
+    assert mae(area) < mae(fade) - 0.05
+    assert mae(area) < mae(before) - 0.08
+    assert mae(thick) < mae(area) - 0.02
+    # The floor itself: 0.167 against the second default's 0.146, the radius scale's 0.105
+    # (0.235 without the stretch, 0.18 with the first area default). All well short of the
+    # truth, 0.47 (docs/curvature-ao.md, "Where it still loses").
+    assert area[slot].mean() > second[slot].mean() + 0.01
+    assert area[slot].mean() > before[slot].mean() + 0.05
     assert thick[slot].mean() > fade[slot].mean() + 0.05
-    assert area[slot].mean() > 0.28 * truth
+    assert area[slot].mean() > 0.33 * truth
 
 
 def test_an_orbs_contact_shadow_is_round(render, tmp_path):
@@ -215,15 +241,21 @@ def test_the_thin_occluder_heuristic_lightens_the_wall_behind_a_rod(render, tmp_
     # solid, so wall pixels whose samples land on the rod got a band (MAE 0.020 over the wall
     # with thin = 0, the reference's mean there 0.005); stretching the samples' view-depth
     # distance by 1 + thin before the falloff counts the rod as farther (0.006 with thin = 1).
+    # The default's joined-side test keeps it there: a wall pixel's samples do not all rise
+    # (one lies on the wall, P's own plane, or beyond the rod), so the rod stays a separate part
+    # and is stretched (0.0057, as the second default's).
     built, scene, rays = _stress("rod-s1", tmp_path)
     ao, camera = _render(render, scene, "curvature_ao.radius=1.0")
     thick, _ = _render(render, scene, "curvature_ao.radius=1.0", "curvature_ao.thin=0")
+    second, _ = _render(render, scene, "curvature_ao.radius=1.0", *SECOND_AREA_DEFAULT)
     hits = primary_hits(rays, camera, SIZE)
     wall = hits.mask & (np.abs(hits.points[..., 2]) < 1e-3)
     reference = trace_occlusion(rays, hits, ReferenceSettings(radius=1.0, spp=64), workers=1)
-    error, error_thick = (np.abs(a - reference)[wall].mean() for a in (ao, thick))
+    error, error_thick, error_second = (np.abs(a - reference)[wall].mean()
+                                        for a in (ao, thick, second))
     assert error < 0.5 * error_thick
     assert error < 0.01
+    assert error < error_second + 5e-4
 
 
 # The 4x4 resolve on its own (CurvatureAO.add_resolve): chosen (A, depth) and normals uploaded,

@@ -26,7 +26,8 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert q.applies_to(CURVATURE_AO(pipeline="two_pass"))
     assert q.applies.describe() == "mode = exact and estimator scale = pixel"
     area = ["azimuths", "distances", "reach", "levels", "area", "interleave", "circle",
-            "direct", "occluder", "thickness", "thin", "cut", "falloff", "max_offset", "clamp",
+            "direct", "occluder", "thickness", "thin", "thin_test", "link_rise", "link_drop",
+            "cut", "falloff", "max_offset", "clamp",
             "stagger", "stagger_far", "gain", "tolerance"]
     assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal", *area]
     # the default, the area estimator, has knobs of its own and none of the others' (and the
@@ -34,6 +35,8 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert inapplicable(CURVATURE_AO()) == ["mode", "quadrature", "surface", "placement",
                                             "normal", "thickness"]
     assert "thin" in inapplicable(CURVATURE_AO(occluder="column"))
+    # the joined-side test's knobs only with it (the default; slice2 stretches every sample)
+    assert {"link_rise", "link_drop"} <= set(inapplicable(CURVATURE_AO(thin_test="all")))
     assert "thickness" not in inapplicable(CURVATURE_AO(occluder="column"))
     assert {"tolerance", "stagger", "stagger_far"} <= set(
         inapplicable(CURVATURE_AO(interleave="off")))
