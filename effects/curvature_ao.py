@@ -185,23 +185,22 @@ class CurvatureAOParams(AOParams):
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
                         "stretched by 1 + thin (parts far in front count less)")
-    thin_test: str = param("linked", choices=("all", "linked", "farther"), define="THIN_TEST",
+    thin_test: str = param("linked", choices=("all", "linked"), define="THIN_TEST",
                            applies=when(estimator_scale="area", direct=True, occluder="slice"),
                            doc="scale = area, occluder = slice: which samples `thin` stretches; "
                            "all: every one (XeGTAO); linked: a side whose samples all rise "
                            "above the tangent plane (a wall joined to the pixel's surface, a "
                            "fin beside a slot's floor, not a separate part in front) keeps "
-                           "only 1 - link_drop of the stretch; farther: only the farthest "
-                           "sample's stretch reads the join, from the nearer samples")
+                           "only 1 - link_drop of the stretch")
     link_rise: float = param(0.1, 0.01, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
-                                          thin_test=("linked", "farther")),
+                                          thin_test="linked"),
                              doc="scale = area, thin_test = linked: the sine of elevation of a "
                              "side's lowest sample from which the side counts as joined (the "
                              "stretch fades out linearly up to it)")
     link_drop: float = param(0.9, 0.0, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
-                                          thin_test=("linked", "farther")),
+                                          thin_test="linked"),
                              doc="scale = area, thin_test = linked: the share of the stretch a "
                              "joined side drops (1: all of it)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,

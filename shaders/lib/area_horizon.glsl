@@ -82,7 +82,6 @@ uniform float u_gain;    // multiplies the sides' mean occlusion (clamped to 1)
 #define CLAMP_TOGETHER 1
 #define THIN_TEST_ALL 0
 #define THIN_TEST_LINKED 1
-#define THIN_TEST_FARTHER 2
 const float PI = 3.14159265358979;
 // The 4x4 ordered-dither (Bayer) matrix (TILE = 4): neighbours get turns far apart, and every
 // 4x4 block holds each of the 16 turns once.
@@ -195,7 +194,7 @@ float area_occlusion(vec2 uv) {
             float circle = 0.0;
             float direct = 0.0;
             vec2 pix_s = pix;
-#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST != THIN_TEST_ALL
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST == THIN_TEST_LINKED
             // the side's samples, kept until the side is read as joined or not: the cosine of
             // each one's angle from the view vector (or -2: open), |v|² and v.z², and the sine
             // of the lowest one's elevation over the tangent plane
@@ -250,12 +249,9 @@ float area_occlusion(vec2 uv) {
                 float run = dot(v, tangent);
                 float cos_h = (cos_g * rise - sin_g * run) * inversesqrt(max(rise * rise + run * run,
                                                                             1e-30));
-#if THIN_TEST != THIN_TEST_ALL
+#if THIN_TEST == THIN_TEST_LINKED
                 side_cos[i] = share > 0.0 ? cos_h : -2.0;
                 side_len[i] = vec2(vv, v.z * v.z);
-#if THIN_TEST == THIN_TEST_FARTHER
-                if (i < DISTANCES - 1)  // the join reads the nearer samples only
-#endif
                 lowest = min(lowest, share > 0.0 ? h * inversesqrt(max(vv, 1e-30)) : 0.0);
 #else
                 float lo = side == 0 ? low.x : low.y;
@@ -270,7 +266,7 @@ float area_occlusion(vec2 uv) {
                 direct = max(direct, se * se);
 #endif
             }
-#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST != THIN_TEST_ALL
+#if DIRECT && OCCLUDER == OCCLUDER_SLICE && THIN_TEST == THIN_TEST_LINKED
             // The heuristic is for a part in front that is not joined to P's surface (a rod
             // before a wall: the nearer sample lies on the wall, P's own plane, and only the
             // farther jumps forward). Where every sample of the side rises above the tangent
@@ -281,12 +277,7 @@ float area_occlusion(vec2 uv) {
             float thin = u_thin * (1.0 - u_link.y * joined);
             float lo = side == 0 ? low.x : low.y;
             for (int i = 0; i < DISTANCES; ++i) {
-#if THIN_TEST == THIN_TEST_FARTHER
-                float t = i == DISTANCES - 1 ? thin : u_thin;  // the nearer keep the stretch
-#else
-                float t = thin;
-#endif
-                float far = sqrt(side_len[i].x + (t * (t + 2.0)) * side_len[i].y);
+                float far = sqrt(side_len[i].x + (thin * (thin + 2.0)) * side_len[i].y);
                 float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
                 float cos_h = side_cos[i] > -1.5 ? mix(lo, side_cos[i], wd) : lo;
                 if (side == 0) horizon.x = max(horizon.x, cos_h);
