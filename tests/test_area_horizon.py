@@ -96,7 +96,9 @@ def test_the_area_knobs_leave_the_presets_untouched(render, preset):
              "curvature_ao.direct=false", "curvature_ao.cut=2", "curvature_ao.falloff=0.5",
              "curvature_ao.occluder=column", "curvature_ao.thickness=0.3",
              "curvature_ao.thin=2", "curvature_ao.stagger=0.3", "curvature_ao.stagger_far=0.7",
-             "curvature_ao.clamp=each", "curvature_ao.max_offset=0.1", "curvature_ao.gain=1.5"]
+             "curvature_ao.clamp=each", "curvature_ao.max_offset=0.1", "curvature_ao.gain=1.5",
+             "curvature_ao.thin_test=all", "curvature_ao.link_rise=0.5",
+             "curvature_ao.link_drop=0.2"]
     plain = render(scene, exports=("ao_raw",), effect="curvature_ao",
                    overrides=[parse_override(o) for o in settings])
     turned = render(scene, exports=("ao_raw",), effect="curvature_ao",
