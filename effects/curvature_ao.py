@@ -38,7 +38,7 @@ shading normal (`mode`, `surface`, `placement` and `normal` are the other scales
 Its slice's thin-occluder heuristic stretches only the samples of sides that do not read as a
 wall joined to the pixel's surface (`thin_test = linked`, the third study).
 Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``,
-``fade`` (the first area estimator), ``slice2`` (the second study's area estimator).
+``fade`` (the first area estimator), ``second`` (the second study's area estimator).
 """
 
 from __future__ import annotations
@@ -271,14 +271,14 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # bit); multi: its mean of two sample distances (16 samples); paper: the paper's estimator
     # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
     # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
-    # slice2: the second study's default (the slice with XeGTAO's stretch on every sample, the
+    # second: the second study's default (the slice with XeGTAO's stretch on every sample, the
     # same images bit for bit), before the third study linked the stretch to separate parts.
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
                         "clamp": "each", "max_offset": 0.25},
-               "slice2": {"thin_test": "all", "thin": 1.0}}
+               "second": {"thin_test": "all", "thin": 1.0}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads

@@ -27,7 +27,7 @@ OCCLUDERS = ("fade", "slice")
 FIRST_AREA_DEFAULT = ("curvature_ao.occluder=fade", "curvature_ao.stagger=0",
                       "curvature_ao.stagger_far=0", "curvature_ao.clamp=each",
                       "curvature_ao.max_offset=0.25")
-# The second study's default (the slice, XeGTAO's stretch on every sample): preset slice2.
+# The second study's default (the slice, XeGTAO's stretch on every sample): preset second.
 SECOND_AREA_DEFAULT = ("curvature_ao.thin_test=all", "curvature_ao.thin=1")
 
 
@@ -65,17 +65,17 @@ def test_the_presets_keep_the_earlier_estimators():
                                "clamp": "each", "max_offset": 0.25}
     # the second study's default (checked bit for bit against the build before the third
     # study on the dragon, Sponza and the fins, rod and orb stress scenes at 640x480)
-    assert presets["slice2"] == {"thin_test": "all", "thin": 1.0}
+    assert presets["second"] == {"thin_test": "all", "thin": 1.0}
     assert CurvatureAO.Params().scale == "area"
     assert CurvatureAO.Params().occluder == "slice"
     assert CurvatureAO.Params().thin_test == "linked"
 
 
-def test_slice2_is_the_second_default_whatever_the_joined_test_says(render, tmp_path):
+def test_preset_second_is_the_second_default_whatever_the_joined_test_says(render, tmp_path):
     # With every sample stretched (thin_test = all) the joined-side test's knobs reach nothing:
     # the preset's shader is the second study's, bit for bit; the default differs from it.
     _, fins, _ = _stress("fins-p0.25", tmp_path)
-    settings = [f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets["slice2"].items()]
+    settings = [f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets["second"].items()]
     preset, _ = _render(render, fins, *settings)
     turned, _ = _render(render, fins, *settings, "curvature_ao.link_rise=0.7",
                         "curvature_ao.link_drop=0.3")

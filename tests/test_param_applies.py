@@ -35,7 +35,7 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert inapplicable(CURVATURE_AO()) == ["mode", "quadrature", "surface", "placement",
                                             "normal", "thickness"]
     assert "thin" in inapplicable(CURVATURE_AO(occluder="column"))
-    # the joined-side test's knobs only with it (the default; slice2 stretches every sample)
+    # the joined-side test's knobs only with it (the default; second stretches every sample)
     assert {"link_rise", "link_drop"} <= set(inapplicable(CURVATURE_AO(thin_test="all")))
     assert "thickness" not in inapplicable(CURVATURE_AO(occluder="column"))
     assert {"tolerance", "stagger", "stagger_far"} <= set(
