@@ -191,7 +191,8 @@ class CurvatureAOParams(AOParams):
                            "all: every one (XeGTAO); linked: a side whose samples all rise "
                            "above the tangent plane (a wall joined to the pixel's surface, a "
                            "fin beside a slot's floor, not a separate part in front) keeps "
-                           "only 1 - link_drop of the stretch")
+                           "only 1 - link_drop of the stretch (with distances = 1 the one "
+                           "sample judges itself: where it rises, it is joined)")
     link_rise: float = param(0.1, 0.01, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
                                           thin_test="linked"),
