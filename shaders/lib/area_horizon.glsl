@@ -24,7 +24,8 @@
 // u_stagger (TILE > 1: how far in, in sample spacings, the pattern moves the nearer samples and
 // the farthest at most), u_thickness (column), u_thin (slice: the view-depth stretch of the
 // falloff distance), u_link (THIN_TEST linked: the sine of elevation of a side's lowest
-// sample from which the side counts as joined, and the share of the stretch it drops), u_gain (multiplies A, clamped to 1).
+// sample from which the side counts as joined, and the share of the stretch it drops), u_gain
+// (multiplies A, clamped to 1).
 // Output of area_occlusion(): cosine-weighted occlusion A in [0, 1], 0 = open.
 //
 // Method. Per side of each azimuth, the samples Q at the pixel offsets s r f / d (s in
