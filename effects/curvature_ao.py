@@ -36,9 +36,10 @@ lib/area_horizon.glsl, curvature_ao_resolve.frag / curvature_ao_tent.frag,
 curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen placement and the
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
 Its slice's thin-occluder heuristic stretches only the samples of sides that do not read as a
-wall joined to the pixel's surface (`thin_test = linked`, the third study).
-Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``,
-``fade`` (the first area estimator), ``second`` (the second study's area estimator).
+wall joined to the pixel's surface (`thin_test = linked`, the third study), and a side whose
+samples would leave the screen is moved in to its edge (`offscreen`), so that every side counts
+at every pixel. Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``,
+``paper``, ``fade`` (the first area estimator), ``second`` (the second study's area estimator).
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ AZIMUTHS = 4  # per scale; both sides of each: 8 samples per scale
 MAX_OFFSET = 0.25  # longest sample offset, as a fraction of the shorter image side
 CUTOFF = 2.0  # samples farther than this many radii from the pixel's point do not count
 INTERLEAVES = ("off", "2x2", "4x4")
+OFFSCREEN = ("skip", "open", "edge", "horizon")  # scale = area: a side that leaves the screen
 AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
 AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
@@ -219,6 +221,15 @@ class CurvatureAOParams(AOParams):
                        "allowed (a quarter of the image's shorter side), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
+    offscreen: str = param("edge", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
+                           doc="scale = area: a side whose farthest sample leaves the screen: "
+                           "skip: it takes no part (the other sides' mean stands for it); "
+                           "open: it counts, its samples off the screen read as open; edge: it "
+                           "counts, its samples off the screen moved in along it to the edge "
+                           "(every side counts at every pixel: a round shadow near the screen's "
+                           "edges stays round); horizon: as edge, but a moved sample's circle "
+                           "fades out as it is moved in to half its reach (its horizon in the "
+                           "slice still counts)")
     stagger: float = param(1.0, 0.0, 1.0, unit="sample spacings", applies=AREA_INTERLEAVED,
                            doc="scale = area, interleave on: the pattern also moves each nearer "
                            "sample in by up to this much of the samples' spacing, a different "
@@ -231,9 +242,16 @@ class CurvatureAOParams(AOParams):
     gain: float = param(1.0, 0.5, 2.0, applies=AREA_ONLY,
                         doc="scale = area: multiplies the occlusion (clamped to 1): a "
                         "calibration of the estimator's under-occlusion")
-    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints", applies=AREA_INTERLEAVED,
+    tolerance: float = param(0.25, 0.0, 100.0, unit="pixel footprints",
+                             applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
-                             "plane, per pixel of offset, a resolve tap may lie")
+                             "plane, per pixel of offset, a resolve tap may lie (about the sine "
+                             "of the steepest crease the resolve averages across)")
+    balance: bool = param(False, applies=when(estimator_scale="area", interleave="4x4"),
+                          doc="scale = area, interleave = 4x4: the resolve keeps the pattern's "
+                          "4 phases per axis at equal weight where it rejects taps (a rejected "
+                          "tap's phase falls back on the tap 4 pixels on: 7 taps per axis), so "
+                          "the pattern does not show beside creases and silhouettes")
 
     def estimator_scale(self) -> str:
         """The scale in force: `scale`, except that two_pass and gbuffer carry (k_max, k_min)
@@ -273,13 +291,15 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
     # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
     # second: the second study's default (the slice with XeGTAO's stretch on every sample, the
-    # same images bit for bit), before the third study linked the stretch to separate parts.
+    # same images bit for bit), before the third study linked the stretch to separate parts,
+    # moved the sides that leave the screen in to its edge and tightened the resolve.
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                        "clamp": "each", "max_offset": 0.25},
-               "second": {"thin_test": "all", "thin": 1.0}}
+                        "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
+                        "tolerance": 1.0},
+               "second": {"thin_test": "all", "thin": 1.0, "offscreen": "skip", "tolerance": 1.0}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
@@ -436,7 +456,8 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
         ``ao_raw``, whose name this returns."""
         base = frame.graph.desc(gbuffer.zbuffer).scale  # full or half (ao_resolution)
         for axis, final in (((1, 0), 0), ((0, 1), 1)):
-            resolve = self.program("curvature_ao_resolve.frag", FINAL=final)
+            resolve = self.program("curvature_ao_resolve.frag", FINAL=final,
+                                   BALANCE=int(p.balance))
             target = "ao_raw" if final else "curvature_ao_resolve_h"
 
             def run_resolve(pc: PassContext, resolve: Any = resolve,

@@ -62,10 +62,16 @@ def test_the_presets_keep_the_earlier_estimators():
     # the first area default (fade: the side up to its highest sample; checked bit for bit
     # against the build before the second study on the dragon, Sponza and the bunny)
     assert presets["fade"] == {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                               "clamp": "each", "max_offset": 0.25}
-    # the second study's default (checked bit for bit against the build before the third
-    # study on the dragon, Sponza and the fins, rod and orb stress scenes at 640x480)
-    assert presets["second"] == {"thin_test": "all", "thin": 1.0}
+                               "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
+                               "tolerance": 1.0}
+    # the second study's default (checked bit for bit against the builds before the third
+    # study's two halves on the dragon, Sponza, the bunny and the fins, rod and orb stress scenes
+    # at 640x480): what the third study changed, back
+    assert presets["second"] == {"thin_test": "all", "thin": 1.0, "offscreen": "skip",
+                                 "tolerance": 1.0}
+    changed = {k for k, v in vars(CurvatureAO.Params()).items()
+               if v != getattr(CurvatureAO.Params(**presets["second"]), k)}
+    assert changed == set(presets["second"])
     assert CurvatureAO.Params().scale == "area"
     assert CurvatureAO.Params().occluder == "slice"
     assert CurvatureAO.Params().thin_test == "linked"
@@ -122,6 +128,55 @@ def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     exact = (radius / 2) ** 2
     assert abs(inner.mean() - exact) < 0.002
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
+
+
+def test_the_offscreen_policy_changes_only_the_sides_that_leave_the_screen(render):
+    # offscreen = skip, open and edge differ only for a side whose farthest sample would leave
+    # the screen: away from the edges (the offsets at the scene's radius stay under 64 pixels)
+    # the images are the same bit for bit, near them they are not.
+    scene = SCENES / "sphere_inside.toml"
+    skip, _ = _render(render, scene, "curvature_ao.offscreen=skip")
+    for mode in ("open", "edge"):
+        other, _ = _render(render, scene, f"curvature_ao.offscreen={mode}")
+        np.testing.assert_array_equal(_inner(other), _inner(skip))
+        assert np.abs(other - skip).max() > 1e-3
+
+
+@pytest.mark.parametrize("radius", [0.5, 1.0])
+def test_inside_of_a_sphere_to_the_screens_edge(render, radius):
+    # offscreen = edge moves the samples of a side that would leave the screen in along it, to
+    # its last texel: they still lie on the sphere, so the circle stays exact in principle, but
+    # a sample a few pixels away amplifies the rounding of the depth and the normal by about
+    # (r / |v|)², so near the edges it is exact only on average (skip keeps the other sides'
+    # mean there, which inside a sphere is exact: 1e-4).
+    ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
+                    "curvature_ao.offscreen=edge")
+    exact = (radius / 2) ** 2
+    margin = int(MAX_OFFSET * min(SIZE)) + 4
+    band = np.ones(ao.shape, bool)  # where some sides leave the screen, less the outer 3 pixels
+    band[margin:-margin, margin:-margin] = False
+    band[:3] = band[-3:] = band[:, :3] = band[:, -3:] = False
+    error = np.abs(ao - exact)
+    assert abs(_inner(ao).mean() - exact) < 0.002
+    assert error[band].mean() < 0.01  # 0.002 at r = 0.5, 0.006 at r = 1
+    assert np.mean(error[band] <= 0.01) > 0.85  # 0.96, 0.90
+
+
+def test_the_horizon_policy_takes_no_circle_from_samples_moved_in_far(render):
+    # offscreen = horizon moves the samples as edge does, but a moved sample's circle fades out
+    # as it is moved in to half its reach: inside a sphere near the screen's edges the circle
+    # then comes only from the samples that stayed (nearly) put, so A never rises above the
+    # closed form there, where edge's moved samples a few pixels away over-occlude in spots.
+    radius = 1.0
+    scene = SCENES / "sphere_inside.toml"
+    exact = (radius / 2) ** 2
+    edge, _ = _render(render, scene, f"curvature_ao.radius={radius}", "curvature_ao.offscreen=edge")
+    horizon, _ = _render(render, scene, f"curvature_ao.radius={radius}",
+                         "curvature_ao.offscreen=horizon")
+    inner = np.zeros(edge.shape, bool)
+    inner[3:-3, 3:-3] = True
+    assert edge[inner].max() > exact + 0.05  # + 0.27
+    assert horizon[inner].max() < exact + 0.002  # + 2e-4 (and down to - 0.18: under-occluded)
 
 
 def test_offsets_past_the_cap_are_shortened_together(render, tmp_path):
@@ -224,6 +279,30 @@ def test_an_orbs_contact_shadow_is_round(render, tmp_path):
     assert sym["spread"] < 0.15
 
 
+def test_an_orbs_contact_shadow_stays_round_where_its_samples_leave_the_screen(render, tmp_path):
+    # At 3x the radius the ring round the orb lies so far out that the sides pointing away
+    # from the orb leave the screen (the offsets reach half the image's shorter side). Dropped
+    # (offscreen = skip), they leave more weight to the slices that stay on the screen, and
+    # which those are depends on the ring's angle against the screen's rectangle: the shadow
+    # takes the screen's shape (spread 0.51). Moved in to the edge, every side counts at every
+    # angle (0.12; the reference's 0.02 at 640x480 and 256 spp).
+    built, scene, rays = _stress("orb-g0.05", tmp_path)
+    radius = 3.0
+    contact = built.contact
+    spread = {}
+    for mode in ("skip", "edge"):
+        ao, camera = _render(render, scene, f"curvature_ao.radius={radius}",
+                             f"curvature_ao.offscreen={mode}")
+        hits = primary_hits(rays, camera, SIZE)
+        sym = perceptual.contact_symmetry(ao, hits.points, hits.mask, contact["centre"],
+                                          contact["normal"], contact["orb"] + 0.35 * radius,
+                                          0.1 * radius)
+        assert sym is not None and sym["mean"] > 0.02
+        spread[mode] = sym["spread"]
+    assert spread["edge"] < 0.15
+    assert spread["skip"] > 0.4
+
+
 def test_no_occlusion_on_a_wall_from_a_rod_beyond_the_radius(render, tmp_path):
     # The rod's axis 1.5 in front of the wall (its surface 1.4 away), radius 1: no ray of a wall
     # point meets it within r, though the samples of wall pixels next to its silhouette land
@@ -266,9 +345,10 @@ RESOLVE_SIZE = (64, 48)
 BAYER = np.array([0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5]).reshape(4, 4)
 
 
-def _run_resolve(offscreen, ao, depth, normal):
+def _run_resolve(offscreen, ao, depth, normal, params=None):
     """The resolve of `ao` over the surface of `depth` (linear, rows from the top) and its
-    view-space `normal` (h, w, 3): every pixel has geometry."""
+    view-space `normal` (h, w, 3): every pixel has geometry; `params` CurvatureAO's (default:
+    its defaults)."""
     from kurv.effects.curvature_ao import RESOLVE_INPUT
     from kurv.effects.gbuffer import NORMAL_DEPTH, ZBUFFER, GBuffer
     from kurv.engine.render.frame_declaration import Frame
@@ -294,7 +374,7 @@ def _run_resolve(offscreen, ao, depth, normal):
     camera = Camera()
     frame = Frame(graph, rc, renderer.effects, config, camera, None)
     effect = frame.effect(CurvatureAO)
-    graph.export(effect.add_resolve(frame, CurvatureAO.Params(), "main",
+    graph.export(effect.add_resolve(frame, params or CurvatureAO.Params(), "main",
                                     GBuffer("zbuffer", normal_target="normal")))
     rc.set_frame_uniforms(camera.view_matrix(), camera.projection(w / h), (w, h), camera.fov,
                           camera.near, camera.far, 1.0, (camera.near, camera.far))
@@ -361,3 +441,24 @@ def test_the_resolve_keeps_taps_on_a_slanted_plane(offscreen, gl):
     normal = np.broadcast_to(n, (h, w, 3)).astype(np.float32)
     out, _ = _run_resolve(offscreen, 0.37 + _pattern(depth.shape), depth, normal)
     np.testing.assert_allclose(out[2:-2, 2:-2], 0.37, atol=5e-4)
+
+
+def test_the_balanced_resolve_removes_the_pattern_beside_a_depth_edge(offscreen, gl):
+    # Beside the edge the taps across it take no part: the plain weights then miss the phases
+    # of the rejected taps and leave the pattern (up to 0.018 here, 1e-4 balanced);
+    # balance = true takes the tap 4 pixels on in their place (same phase), so the pattern
+    # averages out up to the edge (all but the image's 3-pixel border, where taps are clamped).
+    depth, normal, near = _two_planes()
+    ao = 0.37 + _pattern(depth.shape)
+    plain, _ = _run_resolve(offscreen, ao, depth, normal, CurvatureAO.Params(balance=False))
+    balanced, _ = _run_resolve(offscreen, ao, depth, normal, CurvatureAO.Params(balance=True))
+    inner = np.zeros(depth.shape, bool)
+    inner[3:-3, 3:-3] = True
+    edge = inner & (np.abs(np.arange(depth.shape[1]) - RESOLVE_SIZE[0] // 2 + 0.5) < 3)[None, :]
+    np.testing.assert_allclose(balanced[inner], 0.37, atol=5e-4)
+    assert np.abs(plain[edge] - 0.37).max() > 0.01
+    # and it keeps the constant and the edge as the plain one does
+    step, _ = _run_resolve(offscreen, np.where(near, 0.8, 0.1), depth, normal,
+                           CurvatureAO.Params(balance=True))
+    np.testing.assert_allclose(step[near], 0.8, atol=5e-4)
+    np.testing.assert_allclose(step[~near], 0.1, atol=5e-4)

@@ -27,8 +27,8 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     assert q.applies.describe() == "mode = exact and estimator scale = pixel"
     area = ["azimuths", "distances", "reach", "levels", "area", "interleave", "circle",
             "direct", "occluder", "thickness", "thin", "thin_test", "link_rise", "link_drop",
-            "cut", "falloff", "max_offset", "clamp",
-            "stagger", "stagger_far", "gain", "tolerance"]
+            "cut", "falloff", "max_offset", "clamp", "offscreen",
+            "stagger", "stagger_far", "gain", "tolerance", "balance"]
     assert inapplicable(CURVATURE_AO(scale="pixel")) == ["placement", "normal", *area]
     # the default, the area estimator, has knobs of its own and none of the others' (and the
     # column's depth only with occluder = column, the thin-occluder stretch only with slice)
@@ -38,7 +38,7 @@ def test_quadrature_applies_only_to_the_exact_pixel_scale_estimator():
     # the joined-side test's knobs only with it (the default; second stretches every sample)
     assert {"link_rise", "link_drop"} <= set(inapplicable(CURVATURE_AO(thin_test="all")))
     assert "thickness" not in inapplicable(CURVATURE_AO(occluder="column"))
-    assert {"tolerance", "stagger", "stagger_far"} <= set(
+    assert {"tolerance", "balance", "stagger", "stagger_far"} <= set(
         inapplicable(CURVATURE_AO(interleave="off")))
 
 
