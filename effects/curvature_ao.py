@@ -37,8 +37,8 @@ curvature_ao_pyramid.frag. It is always the exact mode, the circle, the screen p
 shading normal (`mode`, `surface`, `placement` and `normal` are the other scales' knobs).
 Its slice's thin-occluder heuristic stretches only the samples of sides that do not read as a
 wall joined to the pixel's surface (`thin_test = linked`, the third study), and a side whose
-samples would leave the screen is moved in to its edge (`offscreen`), so that every side counts
-at every pixel. Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``,
+samples would leave the screen is moved in to its edge, the circle of a sample moved in by half
+its reach or more fading out (`offscreen = horizon`), so that every side counts at every pixel. Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``,
 ``paper``, ``fade`` (the first area estimator), ``second`` (the second study's area estimator).
 """
 
@@ -221,7 +221,7 @@ class CurvatureAOParams(AOParams):
                        "allowed (a quarter of the image's shorter side), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
-    offscreen: str = param("edge", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
+    offscreen: str = param("horizon", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
                            doc="scale = area: a side whose farthest sample leaves the screen: "
                            "skip: it takes no part (the other sides' mean stands for it); "
                            "open: it counts, its samples off the screen read as open; edge: it "
@@ -242,7 +242,7 @@ class CurvatureAOParams(AOParams):
     gain: float = param(1.0, 0.5, 2.0, applies=AREA_ONLY,
                         doc="scale = area: multiplies the occlusion (clamped to 1): a "
                         "calibration of the estimator's under-occlusion")
-    tolerance: float = param(0.25, 0.0, 100.0, unit="pixel footprints",
+    tolerance: float = param(1.0, 0.0, 100.0, unit="pixel footprints",
                              applies=AREA_INTERLEAVED,
                              doc="scale = area, interleave on: how far off the pixel's tangent "
                              "plane, per pixel of offset, a resolve tap may lie (about the sine "
@@ -291,15 +291,14 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # and model, as before issue 11; fade: the first area estimator (issue 19's first default,
     # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
     # second: the second study's default (the slice with XeGTAO's stretch on every sample, the
-    # same images bit for bit), before the third study linked the stretch to separate parts,
-    # moved the sides that leave the screen in to its edge and tightened the resolve.
+    # same images bit for bit), before the third study linked the stretch to separate parts
+    # and moved the sides that leave the screen in to its edge.
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                        "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
-                        "tolerance": 1.0},
-               "second": {"thin_test": "all", "thin": 1.0, "offscreen": "skip", "tolerance": 1.0}}
+                        "clamp": "each", "max_offset": 0.25, "offscreen": "skip"},
+               "second": {"thin_test": "all", "thin": 1.0, "offscreen": "skip"}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads

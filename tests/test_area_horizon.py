@@ -62,19 +62,19 @@ def test_the_presets_keep_the_earlier_estimators():
     # the first area default (fade: the side up to its highest sample; checked bit for bit
     # against the build before the second study on the dragon, Sponza and the bunny)
     assert presets["fade"] == {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
-                               "clamp": "each", "max_offset": 0.25, "offscreen": "skip",
-                               "tolerance": 1.0}
+                               "clamp": "each", "max_offset": 0.25, "offscreen": "skip"}
     # the second study's default (checked bit for bit against the builds before the third
     # study's two halves on the dragon, Sponza, the bunny and the fins, rod and orb stress scenes
     # at 640x480): what the third study changed, back
-    assert presets["second"] == {"thin_test": "all", "thin": 1.0, "offscreen": "skip",
-                                 "tolerance": 1.0}
+    assert presets["second"] == {"thin_test": "all", "thin": 1.0, "offscreen": "skip"}
     changed = {k for k, v in vars(CurvatureAO.Params()).items()
                if v != getattr(CurvatureAO.Params(**presets["second"]), k)}
     assert changed == set(presets["second"])
     assert CurvatureAO.Params().scale == "area"
     assert CurvatureAO.Params().occluder == "slice"
     assert CurvatureAO.Params().thin_test == "linked"
+    assert CurvatureAO.Params().offscreen == "horizon"
+    assert CurvatureAO.Params().tolerance == 1.0  # the resolve as the second study left it
 
 
 def test_preset_second_is_the_second_default_whatever_the_joined_test_says(render, tmp_path):
@@ -113,18 +113,35 @@ def test_the_area_knobs_leave_the_presets_untouched(render, preset):
     np.testing.assert_array_equal(plain.arrays["ao_raw"], turned.arrays["ao_raw"])
 
 
+def _samples_on_screen(radius, size=SIZE, fov=60.0):
+    """Inside the unit sphere seen from its centre (scenes/sphere_inside.toml): the pixels whose
+    farthest area samples (reach x radius x focal / depth pixels, capped at max_offset of the
+    shorter side) and the resolve's taps all stay on screen, so no side is moved in (the
+    offscreen policy decides only for the others)."""
+    params = CurvatureAO.Params()
+    w, h = size
+    focal = 0.5 * h / np.tan(np.radians(fov) / 2)
+    y, x = np.mgrid[0:h, 0:w] + 0.5
+    depth = 1.0 / np.sqrt(1.0 + ((x - w / 2) / focal) ** 2 + ((y - h / 2) / focal) ** 2)
+    reach = np.minimum(params.reach * radius * focal / depth, params.max_offset * min(w, h))
+    to_edge = np.minimum(np.minimum(x, w - x), np.minimum(y, h - y))
+    return to_edge > reach + 4
+
+
 @pytest.mark.parametrize("occluder", OCCLUDERS)
 @pytest.mark.parametrize("interleave", INTERLEAVES)
-@pytest.mark.parametrize("radius", [0.5, 1.0])
+@pytest.mark.parametrize("radius", [0.25, 0.5])
 def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     # Every circle through the point and a point of the sphere tangent to it there is a great
     # circle: sin h = r / (2ρ) from every sample, whichever pyramid block it reads (its points
     # lie on the sphere), and every sample's own elevation lies below that horizon (so does
     # its horizon in the view-space slice: the samples lie within r, where the sphere is
-    # below the circle's horizon).
+    # below the circle's horizon). Where sides leave the screen the offscreen policy decides
+    # (the tests below).
     ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
                     f"curvature_ao.interleave={interleave}", f"curvature_ao.occluder={occluder}")
-    inner = _inner(ao)
+    inner = ao[_samples_on_screen(radius)]
+    assert inner.size > 2000
     exact = (radius / 2) ** 2
     assert abs(inner.mean() - exact) < 0.002
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
