@@ -38,8 +38,9 @@ shading normal (`mode`, `surface`, `placement` and `normal` are the other scales
 Its slice's thin-occluder heuristic stretches only the samples of sides that do not read as a
 wall joined to the pixel's surface (`thin_test = linked`, the third study), and a side whose
 samples would leave the screen is moved in to its edge, the circle of a sample moved in by half
-its reach or more fading out (`offscreen = horizon`), so that every side counts at every pixel. Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``,
-``paper``, ``fade`` (the first area estimator), ``second`` (the second study's area estimator).
+its reach or more fading out (`offscreen = horizon`), so that every side counts at every pixel.
+Presets: ``radius`` (issue 11's radius scale, the default before), ``multi``, ``paper``,
+``fade`` (the first area estimator), ``second`` (the second study's area estimator).
 """
 
 from __future__ import annotations
