@@ -202,7 +202,7 @@ class CurvatureAOParams(AOParams):
                              doc="scale = area, thin_test = linked: the sine of elevation of a "
                              "side's lowest sample from which the side counts as joined (the "
                              "stretch fades out linearly up to it)")
-    link_drop: float = param(0.9, 0.0, 1.0,
+    link_drop: float = param(0.6, 0.0, 1.0,
                              applies=when(estimator_scale="area", direct=True, occluder="slice",
                                           thin_test="linked"),
                              doc="scale = area, thin_test = linked: the share of the stretch a "

@@ -263,22 +263,23 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     def mae(ao):
         return np.abs(ao - reference)[hits.mask].mean()
 
-    # The whole image (walls, floors, tops) at 320x240: 0.196 against the second area default's
-    # 0.235 (XeGTAO's stretch on every sample: it counts the fins in front of a slot as
-    # farther), the first's 0.272 and the radius scale's 0.30; 0.161 without the stretch. The
-    # default leaves most of it off the sides whose samples all rise above the tangent plane
-    # (thin_test = linked: a fin beside the slot is joined to its floor).
-    assert mae(area) < mae(second) - 0.03
+    # The whole image (walls, floors, tops) at 320x240: 0.225 against the second area default's
+    # 0.245 (XeGTAO's stretch on every sample: it counts the fins in front of a slot as
+    # farther), the first's 0.292 and the radius scale's 0.301; 0.167 without the stretch. The
+    # default leaves 60 % of it off the sides whose samples all rise above the tangent plane
+    # (thin_test = linked: a fin beside the slot is joined to its floor; with 90 % off, 0.196,
+    # which made the orb's shadow less round: docs/curvature-ao.md, the third study).
+    assert mae(area) < mae(second) - 0.015
     assert mae(area) < mae(fade) - 0.05
-    assert mae(area) < mae(before) - 0.08
+    assert mae(area) < mae(before) - 0.06
     assert mae(thick) < mae(area) - 0.02
-    # The floor itself: 0.167 against the second default's 0.146, the radius scale's 0.105
-    # (0.235 without the stretch, 0.18 with the first area default). All well short of the
+    # The floor itself: 0.150 against the second default's 0.143, the radius scale's 0.105
+    # (0.233 without the stretch, 0.18 with the first area default). All well short of the
     # truth, 0.47 (docs/curvature-ao.md, "Where it still loses").
-    assert area[slot].mean() > second[slot].mean() + 0.01
-    assert area[slot].mean() > before[slot].mean() + 0.05
+    assert area[slot].mean() > second[slot].mean() + 0.005
+    assert area[slot].mean() > before[slot].mean() + 0.04
     assert thick[slot].mean() > fade[slot].mean() + 0.05
-    assert area[slot].mean() > 0.33 * truth
+    assert area[slot].mean() > 0.3 * truth
 
 
 def test_an_orbs_contact_shadow_is_round(render, tmp_path):
