@@ -2,7 +2,8 @@
 
     python -m benchmarks.quality_totals SUITE_JSON [SUITE_JSON ...] [--baseline EFFECT]
 
-Reads the suite.json of one or more `python -m benchmarks.quality_suite` runs (an effect named in
+Reads the suite.json or headline.json of one or more `python -m benchmarks.quality_suite` runs
+(benchmarks/results/ keeps the headlines; an effect named in
 several runs takes its scores from the last), and prints per effect, over *all* their cases (the
 suite's own summary leaves out the cases every effect gets within 10⁻³, so its counts move with
 the variants in a run): mean MAE and bias (raw), the cases with an MAE at or below GTAO high's,
@@ -57,7 +58,9 @@ def totals(rows: Table, symmetry: Table, effect: str) -> dict[str, Any]:
         return np.array([rows[c][e][key] for c in names], dtype=float)
 
     def used(e: str, key: str) -> np.ndarray:
-        return np.array([rows[c][e]["used"][key] for c in names], dtype=float)
+        # suite.json nests the image as used; headline.json (benchmarks/results/) flattens it
+        return np.array([rows[c][e]["used"][key] if "used" in rows[c][e]
+                         else rows[c][e][f"used_{key}"] for c in names], dtype=float)
 
     mae = raw(effect, "mae")
     to_gtao = (mae + RATIO_EPSILON) / (raw("gtao", "mae") + RATIO_EPSILON)

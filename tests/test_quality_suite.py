@@ -368,3 +368,29 @@ def test_the_third_studys_gate():
     assert gate_third(worse, base) == ["G1", "G2", "G3", "G4"]
     square = dict(base, orbs={"stress/orb-g0.05@1x": 0.15, "stress/orb-g0.05@3x": 0.1})
     assert gate_third(square, base) == ["G4"]
+
+
+def test_totals_read_a_headline_as_the_suite_json(tmp_path):
+    # benchmarks/results/ keeps headline.json (the image as used flattened to used_mae,
+    # used_flip, used_echo): quality_totals scores it as it scores the suite.json it came from.
+    import json
+
+    from kurv.benchmarks.quality_suite import headline
+    from kurv.benchmarks.quality_totals import load, totals
+
+    def scores(mae, flip, echo):
+        return {"mae": mae, "bias": -mae, "ssim": 0.9, "artefact": 0.01, "echo": echo,
+                "temporal": None, "used": {"mae": mae, "flip": flip, "echo": echo}}
+
+    cases = [{"case": f"stress/fins-p0.5@{s}x", "set": "check", "kind": "stress",
+              "effects": {"curvature_ao": scores(0.02 * s, 0.1 * s, 0.001),
+                          "gtao": scores(0.025 * s, 0.09 * s, 0.01),
+                          "hbao": scores(0.03 * s, 0.12 * s, 0.0)}} for s in (1, 3)]
+    document = {"size": [320, 240], "cases": cases}
+    suite, brief = tmp_path / "suite.json", tmp_path / "headline.json"
+    suite.write_text(json.dumps(document))
+    brief.write_text(json.dumps(headline(document)))
+    from_suite = totals(*load([suite])[:2], "curvature_ao")
+    from_headline = totals(*load([brief])[:2], "curvature_ao")
+    assert from_headline == from_suite
+    assert from_suite["le_gtao"] == 2 and from_suite["le_hbao"] == 2
