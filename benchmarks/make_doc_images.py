@@ -59,7 +59,8 @@ CLOSEUPS = {
     "closeup_echo": ("scenes/default.toml", 0.2, (560, 300, 320, 320)),
 }
 CLOSEUP_PANELS = ("reference", "hbao", "curvature_ao[scale=pixel]", "curvature_ao[scale=radius]",
-                  "curvature_ao[occluder=fade,stagger=0,stagger_far=0,clamp=each,max_offset=0.25]",
+                  "curvature_ao[occluder=fade,stagger=0,stagger_far=0,clamp=each,max_offset=0.25,"
+                  "offscreen=skip]",
                   "curvature_ao")
 
 
