@@ -78,6 +78,8 @@ INTERLEAVES = ("off", "2x2", "4x4")
 OFFSCREEN = ("skip", "open", "edge", "horizon")  # scale = area: a side that leaves the screen
 AREA_ONLY = when(estimator_scale="area")  # the area estimator's knobs
 AREA_INTERLEAVED = when(estimator_scale="area", interleave=("2x2", "4x4"))
+AREA_SLICE = when(estimator_scale="area", direct=True, occluder="slice")  # the slice's knobs
+AREA_LINKED = when(estimator_scale="area", direct=True, occluder="slice", thin_test="linked")
 # Between the area estimator's main pass and its resolve: (A, 1) for the 2x2 tent's linear
 # fetches, (A, linear depth) for the 4x4 filter's depth test.
 RESOLVE_INPUT = {"2x2": TextureDesc(2, "f2", filter="linear"), "4x4": TextureDesc(2, "f4")}
@@ -183,28 +185,23 @@ class CurvatureAOParams(AOParams):
                              applies=when(estimator_scale="area", direct=True,
                                           occluder="column"),
                              doc="scale = area, occluder = column: the columns' depth")
-    thin: float = param(1.25, 0.0, 8.0,
-                        applies=when(estimator_scale="area", direct=True, occluder="slice"),
+    thin: float = param(1.25, 0.0, 8.0, applies=AREA_SLICE,
                         doc="scale = area, occluder = slice: XeGTAO's thin-occluder heuristic, "
                         "the falloff reads a sample's distance with its view-depth part "
                         "stretched by 1 + thin (parts far in front count less)")
     thin_test: str = param("linked", choices=("all", "linked"), define="THIN_TEST",
-                           applies=when(estimator_scale="area", direct=True, occluder="slice"),
+                           applies=AREA_SLICE,
                            doc="scale = area, occluder = slice: which samples `thin` stretches; "
                            "all: every one (XeGTAO); linked: a side whose samples all rise "
                            "above the tangent plane (a wall joined to the pixel's surface, a "
                            "fin beside a slot's floor, not a separate part in front) keeps "
                            "only 1 - link_drop of the stretch (with distances = 1 the one "
                            "sample judges itself: where it rises, it is joined)")
-    link_rise: float = param(0.1, 0.01, 1.0,
-                             applies=when(estimator_scale="area", direct=True, occluder="slice",
-                                          thin_test="linked"),
+    link_rise: float = param(0.1, 0.01, 1.0, applies=AREA_LINKED,
                              doc="scale = area, thin_test = linked: the sine of elevation of a "
                              "side's lowest sample from which the side counts as joined (the "
                              "stretch fades out linearly up to it)")
-    link_drop: float = param(0.6, 0.0, 1.0,
-                             applies=when(estimator_scale="area", direct=True, occluder="slice",
-                                          thin_test="linked"),
+    link_drop: float = param(0.6, 0.0, 1.0, applies=AREA_LINKED,
                              doc="scale = area, thin_test = linked: the share of the stretch a "
                              "joined side drops (1: all of it)")
     cut: float = param(1.0, 0.5, 4.0, unit="radii", applies=AREA_ONLY,
