@@ -523,6 +523,15 @@ def _quadric_ao(x: float, surface: str = "parabola") -> float:
     return ((math.sqrt(1 + x * x) - 1) / x) ** 2
 
 
+def _central(ao: np.ndarray) -> np.ndarray:
+    """The middle half of the frame in each direction: inside the sphere at the radii these tests
+    drag to (at most about 0.16 of the frame's height of reach), every area sample stays on the
+    screen there, so the closed form holds (near the edges curvature AO's `offscreen` policy
+    decides, tests/test_area_horizon.py)."""
+    h, w = ao.shape
+    return ao[h // 4:h - h // 4, w // 4:w - w // 4]
+
+
 def _expected_ao(session) -> float:
     p = session.shown_params("curvature_ao")  # an unset radius as the one it runs with
     # the shader uses radius x scale x k
@@ -538,14 +547,14 @@ def test_curvature_ao_slider_changes_the_next_ao(fresh, name, end):
     fresh.app.exports = ("ao",)
     fresh.frame()
     before_value = getattr(s.shown_params("curvature_ao"), name)
-    before = np.median(fresh.read("ao"))
+    before = np.median(_central(fresh.read("ao")))
     assert before == pytest.approx(_expected_ao(s), rel=0.05, abs=2e-3)
     fresh.drag_slider(f"curvature_ao.{name}", 0.1, end)  # both sliders are logarithmic
     value = getattr(s.shown_params("curvature_ao"), name)
     assert value > before_value
     # The frame after the drag already shows the closed form for the new value: more radius
     # or more curvature, more occlusion.
-    after = np.median(fresh.read("ao"))
+    after = np.median(_central(fresh.read("ao")))
     assert after == pytest.approx(_expected_ao(s), rel=0.05, abs=2e-3)
     assert after > before + 0.01
 
