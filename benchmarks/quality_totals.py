@@ -13,9 +13,10 @@ the orbs' contact-shadow spreads. With ``--baseline``, each curvature_ao variant
 through the gate of docs/curvature-ao.md's second study: a lower mean MAE (G1), more cases at or
 below GTAO high (G2), a mean echo not above the baseline's (G3), the spread of the first orb case
 at 1x under 0.15 (G4); or, with ``--gate third``, through the third study's
-(benchmarks/results/curvature-area3-gate.md, docs/curvature-ao.md "The third study"): a mean MAE at or below the baseline's (G1), as many cases
-at or below GTAO high (G2), a mean echo not above (G3), the first orb case's spread at 1x under
-0.15 and at 3x not above the baseline's (G4; G5, the cost, is a `kurv profile` run). The runs need
+(benchmarks/results/curvature-area3-gate.md, docs/curvature-ao.md "The third study"): a mean
+MAE at or below the baseline's (G1), as many cases at or below GTAO high (G2), a mean echo not
+above (G3), the first orb case's spread at 1x under 0.15 and at 3x not above the baseline's (G4;
+G5, the cost, is a `kurv profile` run). The runs need
 `gtao` and `hbao` among their effects.
 """
 
