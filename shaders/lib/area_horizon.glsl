@@ -119,6 +119,17 @@ vec4 surface_at(vec2 pix, int level) {
     return d > 0.0 ? vec4(view_position(uv, d), 1.0) : vec4(0.0);
 }
 
+// OCCLUDER_SLICE: folds one sample into its side's horizon (the cosine from the view vector, the
+// highest kept): the sample's cosine cos_h mixed towards the side's open edge lo (the tangent
+// plane's cosine) by the falloff weight of its distance, read as sqrt(far2) (far2: |v|² with its
+// view-depth part stretched by XeGTAO's thin-occluder heuristic, 1 + thin, squared); lo itself
+// for an open sample.
+void fold_horizon(inout vec2 horizon, int side, float lo, bool solid, float cos_h, float far2,
+                  float direct_slope) {
+    float wd = clamp((u_direct_falloff.y - sqrt(far2) / u_radius) * direct_slope, 0.0, 1.0);
+    horizon[side] = max(horizon[side], solid ? mix(lo, cos_h, wd) : lo);
+}
+
 float area_occlusion(vec2 uv) {
     vec4 centre = texture(u_normal, uv);
     float depth = centre.w;
@@ -259,11 +270,6 @@ float area_occlusion(vec2 uv) {
                 float foot = foot_h * foot_h / max(foot_h * foot_h + t2, 1e-30);
                 direct = max(direct, share * max(top - foot, 0.0));
 #elif DIRECT && OCCLUDER == OCCLUDER_SLICE
-                float len = sqrt(vv);
-                // XeGTAO's thin-occluder heuristic: the falloff reads the distance with its
-                // view-depth part stretched by 1 + u_thin (a part far in front counts less)
-                float far = sqrt(vv + (u_thin * (u_thin + 2.0)) * v.z * v.z);
-                float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
                 // the sample's direction in the slice: its height over the tangent plane
                 // h / pn_len (the slice's unit normal is pn / pn_len) and its run along the
                 // side's tangent line (exact 0 height for a point of the plane, wherever its
@@ -271,7 +277,8 @@ float area_occlusion(vec2 uv) {
                 // view vector is -sin(gamma) t + cos(gamma) pn / pn_len, t the positive side's
                 // tangent line): past the normal when a part in front of P, nearer the camera,
                 // closes the side and some of the other, everything behind it taken as solid;
-                // the falloff weight mixes it towards the tangent line, as XeGTAO
+                // the falloff weight mixes it towards the tangent line, as XeGTAO, with the
+                // thin-occluder heuristic's view-depth stretch (a part far in front counts less)
                 float rise = h / max(pn_len, 1e-30);
                 float run = dot(v, tangent);
                 float cos_h = (cos_g * rise - sin_g * run) * inversesqrt(max(rise * rise + run * run,
@@ -281,10 +288,8 @@ float area_occlusion(vec2 uv) {
                 side_len[i] = vec2(vv, v.z * v.z);
                 lowest = min(lowest, share > 0.0 ? h * inversesqrt(max(vv, 1e-30)) : 0.0);
 #else
-                float lo = side == 0 ? low.x : low.y;
-                cos_h = share > 0.0 ? mix(lo, cos_h, wd) : lo;
-                if (side == 0) horizon.x = max(horizon.x, cos_h);
-                else horizon.y = max(horizon.y, cos_h);
+                fold_horizon(horizon, side, low[side], share > 0.0, cos_h,
+                             vv + (u_thin * (u_thin + 2.0)) * v.z * v.z, direct_slope);
 #endif
 #elif DIRECT
                 float len = sqrt(vv);
@@ -302,14 +307,9 @@ float area_occlusion(vec2 uv) {
             // sample's elevation rises to u_link.x (by the share u_link.y of it).
             float joined = clamp(lowest / u_link.x, 0.0, 1.0);
             float thin = u_thin * (1.0 - u_link.y * joined);
-            float lo = side == 0 ? low.x : low.y;
-            for (int i = 0; i < DISTANCES; ++i) {
-                float far = sqrt(side_len[i].x + (thin * (thin + 2.0)) * side_len[i].y);
-                float wd = clamp((u_direct_falloff.y - far / u_radius) * direct_slope, 0.0, 1.0);
-                float cos_h = side_cos[i] > -1.5 ? mix(lo, side_cos[i], wd) : lo;
-                if (side == 0) horizon.x = max(horizon.x, cos_h);
-                else horizon.y = max(horizon.y, cos_h);
-            }
+            for (int i = 0; i < DISTANCES; ++i)
+                fold_horizon(horizon, side, low[side], side_cos[i] > -1.5, side_cos[i],
+                             side_len[i].x + (thin * (thin + 2.0)) * side_len[i].y, direct_slope);
 #endif
 #if OFFSCREEN == OFFSCREEN_SKIP
             float on_screen = float(all(greaterThanEqual(pix_s, vec2(0.0)))
