@@ -40,10 +40,15 @@ def _render(render, scene, *settings, size=SIZE):
     return result.arrays["ao_raw"].astype(np.float64), result.camera
 
 
-def _inner(ao, size=SIZE):
-    """Pixels whose samples all stay on screen (and the resolve's taps with them)."""
-    margin = int(MAX_OFFSET * min(size)) + 4
-    return ao[margin:-margin, margin:-margin]
+# A quarter of the shorter side (the radius scale's longest offset) and the resolve's taps.
+MARGIN = int(MAX_OFFSET * min(SIZE)) + 4
+
+
+def _inner(ao):
+    """The pixels at least MARGIN from the edges: where every sample stays on screen for offsets
+    up to a quarter of the shorter side (the area estimator's reach at the radius in use decides
+    whether its offsets are that short; `_samples_on_screen` computes it for the sphere)."""
+    return ao[MARGIN:-MARGIN, MARGIN:-MARGIN]
 
 
 def _stress(name: str, folder):
@@ -169,9 +174,8 @@ def test_inside_of_a_sphere_to_the_screens_edge(render, radius):
     ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}",
                     "curvature_ao.offscreen=edge")
     exact = (radius / 2) ** 2
-    margin = int(MAX_OFFSET * min(SIZE)) + 4
     band = np.ones(ao.shape, bool)  # where some sides leave the screen, less the outer 3 pixels
-    band[margin:-margin, margin:-margin] = False
+    band[MARGIN:-MARGIN, MARGIN:-MARGIN] = False
     band[:3] = band[-3:] = band[:, :3] = band[:, -3:] = False
     error = np.abs(ao - exact)
     assert abs(_inner(ao).mean() - exact) < 0.002
