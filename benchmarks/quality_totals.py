@@ -16,8 +16,11 @@ at 1x under 0.15 (G4); or, with ``--gate third``, through the third study's
 (benchmarks/results/curvature-area3-gate.md, docs/curvature-ao.md "The third study"): a mean
 MAE at or below the baseline's (G1), as many cases at or below GTAO high (G2), a mean echo not
 above (G3), the first orb case's spread at 1x under 0.15 and at 3x not above the baseline's (G4;
-G5, the cost, is a `kurv profile` run). The runs need
-`gtao` and `hbao` among their effects.
+G5, the cost, is a `kurv profile` run); or, with ``--gate fourth``, through the fourth study's
+(benchmarks/results/curvature-area4-gate.md, a `high` preset): a mean MAE at most 0.97x the
+baseline's (H1), as many cases within 1.15x of GTAO high (H2), a mean echo not above (H3), the
+first orb case's spread at 1x under 0.15 and at 3x at most the baseline's or 0.15, whichever is
+larger (H4). The runs need `gtao` and `hbao` among their effects.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import numpy as np
 
 RATIO_EPSILON = 1e-3  # as benchmarks/quality_suite.py
 ROUND_LIMIT = 0.15  # issue 19: the orb's spread under 15 % of its mean
+HIGH_MAE_RATIO = 0.97  # the fourth study: a preset that costs more must cut the mean MAE by 3 %
 
 
 Table = dict[str, dict[str, Any]]  # case -> effect -> scores
@@ -87,11 +91,13 @@ def gate(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     return [name for name, ok in checks.items() if not ok]
 
 
+def orb(totals: dict[str, Any], scale: str) -> float | None:
+    """The spread of the first orb case at this radius scale (``@1x``), None without one."""
+    return next((v for c, v in sorted(totals["orbs"].items()) if c.endswith(scale)), None)
+
+
 def gate_third(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     """The conditions G1 to G4 of the third study's gate that `t` fails against `base`."""
-    def orb(totals: dict[str, Any], scale: str) -> float | None:
-        return next((v for c, v in sorted(totals["orbs"].items()) if c.endswith(scale)), None)
-
     orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
     checks = {"G1": t["mae"] <= base["mae"], "G2": t["le_gtao"] >= base["le_gtao"],
               "G3": t["echo"] <= base["echo"],
@@ -100,7 +106,19 @@ def gate_third(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     return [name for name, ok in checks.items() if not ok]
 
 
-GATES = {"second": gate, "third": gate_third}
+def gate_fourth(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
+    """The conditions H1 to H4 of the fourth study's gate (a `high` preset: more samples must
+    buy a lower MAE) that `t` fails against `base`."""
+    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
+    checks = {"H1": t["mae"] <= HIGH_MAE_RATIO * base["mae"],
+              "H2": t["le_115_gtao"] >= base["le_115_gtao"],
+              "H3": t["echo"] <= base["echo"],
+              "H4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
+                     and base_3x is not None and orb_3x <= max(base_3x, ROUND_LIMIT))}
+    return [name for name, ok in checks.items() if not ok]
+
+
+GATES = {"second": gate, "third": gate_third, "fourth": gate_fourth}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
         verdict = ""
         if base is not None and effect.startswith("curvature_ao") and effect != args.baseline:
             failed = GATES[args.gate](t, base)
-            passes = "passes" if args.gate == "second" else "passes G1-G4"
+            passes = {"second": "passes", "third": "passes G1-G4",
+                      "fourth": "passes H1-H4"}[args.gate]
             verdict = passes if not failed else "fails " + ", ".join(failed)
         orbs = ", ".join(f"{c.split('@')[-1]} {v:.3f}" for c, v in sorted(t["orbs"].items()))
         print(f"| `{effect}` | {t['cases']} | {t['mae']:.4f} | {t['bias']:+.4f} | {t['le_gtao']} | "

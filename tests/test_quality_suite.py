@@ -370,6 +370,28 @@ def test_the_third_studys_gate():
     assert gate_third(square, base) == ["G4"]
 
 
+def test_the_fourth_studys_gate():
+    # benchmarks/quality_totals.py --gate fourth (benchmarks/results/curvature-area4-gate.md):
+    # a mean MAE at most 0.97x the baseline's (H1), as many cases within 1.15x of GTAO high
+    # (H2), an echo not above (H3), the first orb under 0.15 at 1x and at 3x at most the
+    # baseline's or 0.15, whichever is larger (H4).
+    from kurv.benchmarks.quality_totals import gate_fourth
+
+    base = {"mae": 0.0400, "le_115_gtao": 42, "echo": 0.0050,
+            "orbs": {"stress/orb-g0.05@1x": 0.114, "stress/orb-g0.05@3x": 0.118}}
+    assert gate_fourth(dict(base), base) == ["H1"]  # the default is not 3 % better than itself
+    better = dict(base, mae=0.0388)  # 0.97 x 0.04, the bound itself
+    assert gate_fourth(better, base) == []
+    assert gate_fourth(dict(better, orbs={"stress/orb-g0.05@1x": 0.1,
+                                          "stress/orb-g0.05@3x": 0.149}), base) == []
+    worse = {"mae": 0.0389, "le_115_gtao": 41, "echo": 0.0051,
+             "orbs": {"stress/orb-g0.05@1x": 0.15, "stress/orb-g0.05@3x": 0.1}}
+    assert gate_fourth(worse, base) == ["H1", "H2", "H3", "H4"]
+    flat = dict(better, orbs={"stress/orb-g0.05@1x": 0.1, "stress/orb-g0.05@3x": 0.151})
+    assert gate_fourth(flat, base) == ["H4"]
+    assert gate_fourth(flat, dict(base, orbs={"stress/orb-g0.05@3x": 0.2})) == []
+
+
 def test_totals_read_a_headline_as_the_suite_json(tmp_path):
     # benchmarks/results/ keeps headline.json (the image as used flattened to used_mae,
     # used_flip, used_echo): quality_totals scores it as it scores the suite.json it came from.
