@@ -290,13 +290,16 @@ class CurvatureAO(AOEffect[CurvatureAOParams]):
     # the same images bit for bit: two thirds of the slice's cost on llvmpipe, a higher MAE);
     # second: the second study's default (the slice with XeGTAO's stretch on every sample, the
     # same images bit for bit), before the third study linked the stretch to separate parts
-    # and moved the sides that leave the screen in to its edge.
+    # and moved the sides that leave the screen in to its edge; high: the default's estimator
+    # with more samples, 3 azimuths x 3 distances x 2 sides (18 in place of 8), the fourth
+    # study's pick (benchmarks/results/curvature-area4-gate.md).
     # docs/curvature-ao.md has them measured.
     presets = {"radius": {"scale": "radius"}, "multi": {"scale": "multi"},
                "paper": {"scale": "pixel", "mode": "paper"},
                "fade": {"occluder": "fade", "stagger": 0.0, "stagger_far": 0.0,
                         "clamp": "each", "max_offset": 0.25, "offscreen": "skip"},
-               "second": {"thin_test": "all", "thin": 1.0, "offscreen": "skip"}}
+               "second": {"thin_test": "all", "thin": 1.0, "offscreen": "skip"},
+               "high": {"azimuths": 3, "distances": 3}}
 
     def gbuffer_inputs(self, params: CurvatureAOParams) -> tuple[GBufferInput, ...]:
         """The estimators read the RGBA32F normal and depth; the ``gbuffer`` pipeline reads
