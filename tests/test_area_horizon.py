@@ -29,6 +29,8 @@ FIRST_AREA_DEFAULT = ("curvature_ao.occluder=fade", "curvature_ao.stagger=0",
                       "curvature_ao.max_offset=0.25")
 # The second study's default (the slice, XeGTAO's stretch on every sample): preset second.
 SECOND_AREA_DEFAULT = ("curvature_ao.thin_test=all", "curvature_ao.thin=1")
+# The fourth study's preset high, spelled as --set spells it: more samples, the same estimator.
+HIGH = tuple(f"curvature_ao.{k}={v}" for k, v in CurvatureAO.presets["high"].items())
 
 
 def _render(render, scene, *settings, size=SIZE):
@@ -95,6 +97,30 @@ def test_preset_second_is_the_second_default_whatever_the_joined_test_says(rende
     assert np.abs(default - preset).mean() > 0.01
 
 
+def test_preset_high_is_the_default_with_more_samples(capsys):
+    # The fourth study's pick (benchmarks/results/curvature-area4-high-tune.md): 3 azimuths x 3
+    # distances x 2 sides, 18 samples a pixel in place of the default's 8; nothing else moves,
+    # whether the preset is read from its declaration or from the command line's spelling.
+    from kurv.effects import registry
+    from kurv.tools.cli import main
+    from kurv.tools.variants import parse_variants
+
+    assert CurvatureAO.presets["high"] == {"azimuths": 3, "distances": 3}
+    default = CurvatureAO.Params()
+    assert (default.azimuths, default.distances) == (2, 2)
+    (variant,) = parse_variants("curvature_ao[high]", registry())
+    assert variant.effect == "curvature_ao" and variant.name == "curvature_ao[high]"
+    high = default
+    for o in variant.overrides:
+        high = o.apply(high)
+    assert (high.azimuths, high.distances) == (3, 3)
+    changed = {k for k, v in vars(default).items() if v != getattr(high, k)}
+    assert changed == {"azimuths", "distances"}
+    assert main(["params", "curvature_ao"]) == 0
+    rows = [" ".join(line.split()) for line in capsys.readouterr().out.splitlines()]
+    assert "curvature_ao[high] preset sets azimuths = 3, distances = 3" in rows
+
+
 @pytest.mark.parametrize("preset", ["radius", "paper"])
 def test_the_area_knobs_leave_the_presets_untouched(render, preset):
     # The presets keep the earlier estimators bit for bit (checked against the build before
@@ -150,6 +176,20 @@ def test_inside_of_a_sphere_is_exact(render, interleave, radius, occluder):
     exact = (radius / 2) ** 2
     assert abs(inner.mean() - exact) < 0.002
     assert np.mean(np.abs(inner - exact) <= 0.01) >= 0.99
+
+
+@pytest.mark.parametrize("radius", [0.25, 0.5])
+def test_inside_of_a_sphere_preset_high_is_exact(render, radius):
+    # The same closed form as the default's (above): every sample of the preset's 3 distances
+    # and 3 azimuths lies on the sphere too, so each circle is a great circle, sin h = r / (2ρ).
+    ao, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}", *HIGH)
+    default, _ = _render(render, SCENES / "sphere_inside.toml", f"curvature_ao.radius={radius}")
+    inner = _samples_on_screen(radius)
+    exact = (radius / 2) ** 2
+    assert abs(ao[inner].mean() - exact) < 0.002  # 2e-5 off
+    assert np.mean(np.abs(ao[inner] - exact) <= 0.01) >= 0.99
+    # the same answer as the default's from other samples: 6e-5 apart (the R16F rounding)
+    assert np.abs(ao - default)[inner].max() < 1e-3
 
 
 def test_the_offscreen_policy_changes_only_the_sides_that_leave_the_screen(render):
@@ -284,6 +324,32 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     assert area[slot].mean() > before[slot].mean() + 0.04
     assert thick[slot].mean() > fade[slot].mean() + 0.05
     assert area[slot].mean() > 0.3 * truth
+
+
+def test_preset_high_occludes_the_slot_between_fins_at_least_as_the_default(render, tmp_path):
+    # Fins half the radius apart, as above: the preset's third distance and third azimuth put
+    # more samples between the fins, so the slots' floors and walls come closer to the
+    # ray-traced reference than with the default's 8 samples.
+    built, scene, rays = _stress("fins-p0.5", tmp_path)
+    radius = 1.0
+    default, camera = _render(render, scene, f"curvature_ao.radius={radius}")
+    high, _ = _render(render, scene, f"curvature_ao.radius={radius}", *HIGH)
+    hits = primary_hits(rays, camera, SIZE)
+    slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
+            & (np.abs(hits.points[..., 2]) < 2.0))
+    assert slot.sum() > 200
+    reference = trace_occlusion(rays, hits, ReferenceSettings(radius=radius, spp=64), workers=1)
+    truth = reference[slot].mean()
+    assert truth > 0.4
+
+    def mae(ao):
+        return np.abs(ao - reference)[hits.mask].mean()
+
+    # The whole image at 320x240: 0.189 against the default's 0.225 (the walls gain most); the
+    # floor 0.157 against 0.150, both still far from the truth, 0.47 (docs/curvature-ao.md,
+    # "Where it still loses": no slice along a wall sees the fin opposite it).
+    assert mae(high) < mae(default) - 0.02
+    assert high[slot].mean() > default[slot].mean() + 0.003
 
 
 def test_an_orbs_contact_shadow_is_round(render, tmp_path):

@@ -2,7 +2,9 @@
 
 A parameter that applies only under some values of its set (engine/params.py `when`) says so,
 with ``(not with the defaults)`` when the defaults leave it without effect; one that never
-applies (``none``'s inherited radius and blur) is not listed."""
+applies (``none``'s inherited radius and blur) is not listed. An effect's presets follow its
+parameters, one row each (``curvature_ao[high]``, the values it sets), as `--effects` and
+`kurv compare` spell them."""
 
 from __future__ import annotations
 
@@ -54,5 +56,9 @@ def run(args: argparse.Namespace) -> int:
             default = "unset" if s.optional else repr(s.default)
             table.add_row(*(markup(t) for t in (f"{name}.{s.name}", default,
                                                  s.describe_range(), s.doc + note)))
+        for preset, values in getattr(effects.get(name), "presets", {}).items():
+            sets = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+            table.add_row(*(markup(t) for t in (f"{name}[{preset}]", "preset", "",
+                                                 f"sets {sets}")))
     Console(width=max(Console().width, 140)).print(table)
     return 0
