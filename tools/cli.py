@@ -188,16 +188,24 @@ def _deliver_later(signum: int) -> None:
     timer.start()
 
 
+def _handled_already(signum: int, frame) -> bool:
+    """Whether an ending signal needs nothing more now: it repeats one whose clean-up is running
+    (ignored), or it came during an import (sent again a moment later, `_deliver_later`)."""
+    if _ending and (_unwinding() or time.monotonic() - _ending_at < CLEANUP_GRACE_S):
+        return True
+    if _importing(frame):
+        _deliver_later(signum)
+        return True
+    return False
+
+
 def _terminate(signum, frame):
     """SIGTERM or SIGHUP: unwind like Ctrl-C (``finally`` blocks remove temporary files), then
     exit with 128 + the signal's number. A further ending signal while the clean-up runs is
     ignored, so that a supervisor's repeated kill cannot cut it short; one that comes during an
     import is delivered again a moment later (`_importing`)."""
     global _ending, _ending_at
-    if _ending and (_unwinding() or time.monotonic() - _ending_at < CLEANUP_GRACE_S):
-        return
-    if _importing(frame):
-        _deliver_later(signum)
+    if _handled_already(signum, frame):
         return
     if not _ending:
         _ending, _ending_at = signum, time.monotonic()
@@ -208,10 +216,7 @@ def _interrupt(signum, frame):
     """Ctrl-C: KeyboardInterrupt (exit status 130), with the rules of `_terminate` for a
     second one (two Ctrl-C once left a 0-byte temporary file behind)."""
     global _ending, _ending_at
-    if _ending and (_unwinding() or time.monotonic() - _ending_at < CLEANUP_GRACE_S):
-        return
-    if _importing(frame):
-        _deliver_later(signum)
+    if _handled_already(signum, frame):
         return
     if _ending and _ending != signum:  # after a SIGTERM that was swallowed: its exit status
         raise SystemExit(128 + _ending)
