@@ -326,7 +326,7 @@ def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     assert area[slot].mean() > 0.3 * truth
 
 
-def test_preset_high_occludes_the_slot_between_fins_at_least_as_the_default(render, tmp_path):
+def test_preset_high_comes_nearer_the_slot_between_fins_than_the_default(render, tmp_path):
     # Fins half the radius apart, as above: the preset's third distance and third azimuth put
     # more samples between the fins, so the slots' floors and walls come closer to the
     # ray-traced reference than with the default's 8 samples.
