@@ -1,9 +1,11 @@
 """The tables of docs/quality.md: `kurv compare` over the shipped scenes at two radii each.
 
-Each (scene, radius) below is one comparison of the default effect list (`COMPARE_EFFECTS` of
-tools/variants.py) against the cosine reference; the output is Markdown, one table per
-comparison, with the command that reproduces it. References are cached, so a second run only
-renders the effects.
+Each (scene, radius) below is one comparison of `TABLE_EFFECTS` against the cosine reference:
+`kurv compare`'s default effect list (`COMPARE_EFFECTS` of tools/variants.py) with
+`curvature_ao[radius]`, the radius-scale estimator that was the default before issue 19, beside
+the default, so that the old default and the new stand in one table. The output is Markdown, one
+table per comparison, with the command that reproduces it. References are cached, so a second run
+only renders the effects.
 
 Run: ``python -m benchmarks.quality_tables [--size 640x480] [--spp 256] [--out FILE.md]``.
 """
@@ -34,6 +36,9 @@ CASES = {
     "box_corner.toml": (0.5, 1.0),  # side 4
     "sphere_outside.toml": (0.5, 1.0),  # convex: A = 0
 }
+
+# `kurv compare`'s default list with the pre-issue-19 default after the default
+TABLE_EFFECTS = (COMPARE_EFFECTS[0], "curvature_ao[radius]", *COMPARE_EFFECTS[1:])
 
 
 def table(result, command: str, seconds: float) -> str:
@@ -68,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", help="write the Markdown here instead of printing it")
     args = parser.parse_args(argv)
     size = parse_size(args.size)
-    variants = variants_or_defaults(None, COMPARE_EFFECTS)
+    variants = variants_or_defaults(None, TABLE_EFFECTS)
+    effects = ",".join(v.name for v in variants)  # quoted in the command: brackets glob
     parts = []
     with OffscreenRenderer(pipeline()) as offscreen:
         for name, radii in CASES.items():
@@ -78,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
                 result = compare(offscreen, scene, variants, size=size, radius=radius,
                                  spp=args.spp, progress=False)
                 command = (f"kurv compare scenes/{name} --size {args.size} "
-                           f"--radius {radius:g} --spp {args.spp}")
+                           f"--radius {radius:g} --spp {args.spp} --effects '{effects}'")
                 parts.append(table(result, command, time.perf_counter() - start))
                 print(parts[-1] if not args.out else f"done: {command}", flush=True)
     if args.out:
