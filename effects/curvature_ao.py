@@ -216,7 +216,7 @@ class CurvatureAOParams(AOParams):
                               "the image's shorter side")
     clamp: str = param("together", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
                        doc="scale = area: where the farthest offset would pass the longest "
-                       "allowed (a quarter of the image's shorter side), cap each sample's "
+                       "allowed (max_offset), cap each sample's "
                        "offset alone (they meet at the cap) or shorten all alike (they keep "
                        "their spacing)")
     offscreen: str = param("horizon", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
