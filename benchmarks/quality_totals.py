@@ -20,13 +20,20 @@ G5, the cost, is a `kurv profile` run); or, with ``--gate fourth``, through the 
 (benchmarks/results/curvature-area4-gate.md, a `high` preset): a mean MAE at most 0.97x the
 baseline's (H1), as many cases within 1.15x of GTAO high (H2), a mean echo not above (H3), the
 first orb case's spread at 1x under 0.15 and at 3x at most the baseline's or 0.15, whichever is
-larger (H4). The runs need `gtao` and `hbao` among their effects.
+larger (H4); or, with ``--gate fifth``, through the fifth study's
+(benchmarks/results/curvature-area5-gate.md, the cost target at half resolution), which judges
+only the variants computed at half resolution (``ao_resolution=half``): a mean MAE at or below
+GTAO high's (P1), an MAE at or below GTAO high's on at least half of the cases (P2), a mean echo
+not above the baseline's (P3), the first orb case's spread at 1x under 0.15 and at 3x at most the
+baseline's or 0.15, whichever is larger (P4; P5, the cost, is a `kurv profile` run). The runs
+need `gtao` and `hbao` among their effects.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -118,7 +125,22 @@ def gate_fourth(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     return [name for name, ok in checks.items() if not ok]
 
 
-GATES = {"second": gate, "third": gate_third, "fourth": gate_fourth}
+def gate_fifth(t: dict[str, Any], base: dict[str, Any], gtao: dict[str, Any]) -> list[str]:
+    """The conditions P1 to P4 of the fifth study's gate (half resolution must keep GTAO high's
+    accuracy) that `t` fails against the full-resolution `base` and GTAO high's totals `gtao`."""
+    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
+    checks = {"P1": t["mae"] <= gtao["mae"],
+              "P2": t["le_gtao"] >= math.ceil(t["cases"] / 2),  # 26 of 51
+              "P3": t["echo"] <= base["echo"],
+              "P4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
+                     and base_3x is not None and orb_3x <= max(base_3x, ROUND_LIMIT))}
+    return [name for name, ok in checks.items() if not ok]
+
+
+GATES = {"second": gate, "third": gate_third, "fourth": gate_fourth, "fifth": gate_fifth}
+PASSES = {"second": "passes", "third": "passes G1-G4", "fourth": "passes H1-H4",
+          "fifth": "passes P1-P4"}
+HALF = "ao_resolution=half"  # the fifth study's candidates carry it in their variant string
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -130,17 +152,19 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     rows, symmetry, effects = load(args.suites)
     base = totals(rows, symmetry, args.baseline) if args.baseline else None
+    gtao = totals(rows, symmetry, "gtao")
     print("| effect | cases | mean MAE | bias | MAE <= GTAO | <= 1.15 GTAO | worst / GTAO | "
           "MAE <= HBAO | worst / HBAO | FLIP | FLIP <= GTAO | echo | echo <= HBAO | orbs | gate |")
     print("|" + "---|" * 15)
     for effect in effects:
         t = totals(rows, symmetry, effect)
         verdict = ""
-        if base is not None and effect.startswith("curvature_ao") and effect != args.baseline:
-            failed = GATES[args.gate](t, base)
-            passes = {"second": "passes", "third": "passes G1-G4",
-                      "fourth": "passes H1-H4"}[args.gate]
-            verdict = passes if not failed else "fails " + ", ".join(failed)
+        judged = (base is not None and effect.startswith("curvature_ao")
+                  and effect != args.baseline and (args.gate != "fifth" or HALF in effect))
+        if judged:
+            failed = (gate_fifth(t, base, gtao) if args.gate == "fifth"
+                      else GATES[args.gate](t, base))
+            verdict = PASSES[args.gate] if not failed else "fails " + ", ".join(failed)
         orbs = ", ".join(f"{c.split('@')[-1]} {v:.3f}" for c, v in sorted(t["orbs"].items()))
         print(f"| `{effect}` | {t['cases']} | {t['mae']:.4f} | {t['bias']:+.4f} | {t['le_gtao']} | "
               f"{t['le_115_gtao']} | {t['worst_gtao']:.2f} ({t['worst_gtao_case']}) | "

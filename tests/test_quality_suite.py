@@ -392,6 +392,60 @@ def test_the_fourth_studys_gate():
     assert gate_fourth(flat, dict(base, orbs={"stress/orb-g0.05@3x": 0.2})) == []
 
 
+def test_the_fifth_studys_gate():
+    # benchmarks/quality_totals.py --gate fifth (benchmarks/results/curvature-area5-gate.md):
+    # a mean MAE at or below GTAO high's (P1), at or below GTAO high's MAE on at least half of
+    # the cases (P2), an echo not above the full-resolution baseline's (P3), the first orb under
+    # 0.15 at 1x and at 3x at most the baseline's or 0.15, whichever is larger (P4). The values
+    # are the tuning run's (curvature-area5-half-tune.md): the default, GTAO high and
+    # `curvature_ao[ao_resolution=half]`, which passes by 3·10⁻⁴ in mean MAE.
+    from kurv.benchmarks.quality_totals import gate_fifth
+
+    base = {"cases": 51, "mae": 0.043470, "le_gtao": 33, "echo": 0.008877,
+            "orbs": {"stress/orb-g0.05@0.3x": 0.05, "stress/orb-g0.05@1x": 0.0663,
+                     "stress/orb-g0.05@3x": 0.1102}}
+    gtao = {"cases": 51, "mae": 0.046183, "le_gtao": 51, "echo": 0.0540, "orbs": {}}
+    half = {"cases": 51, "mae": 0.045865, "le_gtao": 29, "echo": 0.005008,
+            "orbs": {"stress/orb-g0.05@1x": 0.1214, "stress/orb-g0.05@3x": 0.1165}}
+    assert gate_fifth(half, base, gtao) == []
+    bounds = dict(half, mae=0.046183, le_gtao=26, echo=0.008877,  # each bound itself passes
+                  orbs={"stress/orb-g0.05@1x": 0.1499, "stress/orb-g0.05@3x": 0.15})
+    assert gate_fifth(bounds, base, gtao) == []
+    worse = {"cases": 51, "mae": 0.046184, "le_gtao": 25, "echo": 0.008878,
+             "orbs": {"stress/orb-g0.05@1x": 0.15, "stress/orb-g0.05@3x": 0.1}}
+    assert gate_fifth(worse, base, gtao) == ["P1", "P2", "P3", "P4"]
+    flat = dict(half, orbs={"stress/orb-g0.05@1x": 0.1, "stress/orb-g0.05@3x": 0.151})
+    assert gate_fifth(flat, base, gtao) == ["P4"]  # 3x: max(0.1102, 0.15) is the bound
+    assert gate_fifth(flat, dict(base, orbs={"stress/orb-g0.05@3x": 0.2}), gtao) == []
+    assert gate_fifth(dict(half, orbs={}), base, gtao) == ["P4"]  # no orb case: no pass
+
+
+def test_the_fifth_gate_judges_only_the_half_resolution_variants(tmp_path, capsys):
+    # The fifth study's candidates carry ao_resolution=half; curvature_ao[high] (full
+    # resolution) in the same run gets no verdict, the half-resolution variant one.
+    import json
+
+    from kurv.benchmarks import quality_totals
+
+    def scores(mae, echo):
+        return {"mae": mae, "bias": -mae, "used_mae": mae, "used_flip": 0.1, "used_echo": echo}
+
+    effects = {"curvature_ao": (0.040, 0.009), "curvature_ao[high]": (0.035, 0.007),
+               "curvature_ao[ao_resolution=half]": (0.041, 0.005), "gtao": (0.045, 0.05),
+               "hbao": (0.06, 0.003)}
+    cases = [{"case": f"stress/orb-g0.05@{s}x", "set": "tune", "kind": "stress",
+              "effects": {e: scores(m * s, echo) for e, (m, echo) in effects.items()},
+              "symmetry": {e: {"spread": 0.1} for e in effects}} for s in (1, 3)]
+    path = tmp_path / "headline.json"
+    path.write_text(json.dumps({"size": [640, 480], "cases": cases}))
+    assert quality_totals.main([str(path), "--baseline", "curvature_ao", "--gate", "fifth"]) == 0
+    verdicts = {row.split("|")[1].strip(" `"): row.split("|")[-2].strip()
+                for row in capsys.readouterr().out.splitlines()[2:]}
+    assert verdicts == {"curvature_ao": "", "curvature_ao[high]": "",
+                        "curvature_ao[ao_resolution=half]": "passes P1-P4", "gtao": "",
+                        "hbao": ""}
+
+
 def test_totals_read_a_headline_as_the_suite_json(tmp_path):
     # benchmarks/results/ keeps headline.json (the image as used flattened to used_mae,
     # used_flip, used_echo): quality_totals scores it as it scores the suite.json it came from.
