@@ -192,6 +192,35 @@ def test_inside_of_a_sphere_preset_high_is_exact(render, radius):
     assert np.abs(ao - default)[inner].max() < 1e-3
 
 
+@pytest.mark.parametrize("counts", [(2, 2), (3, 4)])
+@pytest.mark.parametrize("radius", [0.25, 0.5])
+def test_inside_of_a_sphere_at_half_resolution_is_exact(render, radius, counts):
+    # The fifth study's half-resolution configurations (docs/curvature-ao.md, "The fifth study":
+    # the default's counts and the most accurate candidate, `ao_resolution = half`): the
+    # half-size G-buffer's points lie on the sphere, so each circle is still a great circle,
+    # sin h = r / (2ρ), and the depth-aware upsample of a constant is that constant. The pixels
+    # checked are those whose samples stay on the half-size screen (its own focal length and
+    # max_offset), one half-size pixel more for the upsample's taps.
+    azimuths, distances = counts
+    scene = SceneFile.load(SCENES / "sphere_inside.toml", default_config())
+    settings = ("curvature_ao.scale=area", f"curvature_ao.radius={radius}",
+                f"curvature_ao.azimuths={azimuths}", f"curvature_ao.distances={distances}")
+    result = render(scene, exports=("ao",), size=SIZE, effect="curvature_ao",
+                    ao_resolution="half", overrides=[parse_override(o) for o in settings])
+    ao = result.arrays["ao"].astype(np.float64)
+    half = (SIZE[0] // 2, SIZE[1] // 2)
+    on_screen = _samples_on_screen(radius, size=half)
+    on_screen &= np.roll(on_screen, 1, 0) & np.roll(on_screen, -1, 0)
+    on_screen &= np.roll(on_screen, 1, 1) & np.roll(on_screen, -1, 1)
+    inner = ao[on_screen.repeat(2, 0).repeat(2, 1)]
+    assert inner.size > 6000
+    exact = (radius / 2) ** 2
+    # measured: the mean 1e-5 to 2.4e-5 off, no pixel more than 2.8e-4 (R16F and the samples'
+    # rounding to half-size texels)
+    assert abs(inner.mean() - exact) < 2e-4
+    assert np.abs(inner - exact).max() < 2e-3
+
+
 def test_the_offscreen_policy_changes_only_the_sides_that_leave_the_screen(render):
     # offscreen = skip, open and edge differ only for a side whose farthest sample would leave
     # the screen: away from the edges (the offsets at the scene's radius stay under 64 pixels)
