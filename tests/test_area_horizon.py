@@ -207,7 +207,9 @@ def test_inside_of_a_sphere_at_half_resolution_is_exact(render, radius, counts):
                 f"curvature_ao.azimuths={azimuths}", f"curvature_ao.distances={distances}")
     result = render(scene, exports=("ao",), size=SIZE, effect="curvature_ao",
                     ao_resolution="half", overrides=[parse_override(o) for o in settings])
+    assert result.config is not None and result.config.settings.ao_resolution == "half"
     ao = result.arrays["ao"].astype(np.float64)
+    assert ao.shape == (SIZE[1], SIZE[0])  # brought back to full size by the upsample
     half = (SIZE[0] // 2, SIZE[1] // 2)
     on_screen = _samples_on_screen(radius, size=half)
     on_screen &= np.roll(on_screen, 1, 0) & np.roll(on_screen, -1, 0)
