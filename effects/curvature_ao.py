@@ -216,9 +216,8 @@ class CurvatureAOParams(AOParams):
                               "the image's shorter side")
     clamp: str = param("together", choices=("each", "together"), define="CLAMP", applies=AREA_ONLY,
                        doc="scale = area: where the farthest offset would pass the longest "
-                       "allowed (max_offset), cap each sample's "
-                       "offset alone (they meet at the cap) or shorten all alike (they keep "
-                       "their spacing)")
+                       "allowed (max_offset), cap each sample's offset alone (they meet at the "
+                       "cap) or shorten all alike (they keep their spacing)")
     offscreen: str = param("horizon", choices=OFFSCREEN, define="OFFSCREEN", applies=AREA_ONLY,
                            doc="scale = area: a side whose farthest sample leaves the screen: "
                            "skip: it takes no part (the other sides' mean stands for it); "
