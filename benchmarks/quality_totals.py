@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -137,7 +138,12 @@ def gate_fifth(t: dict[str, Any], base: dict[str, Any], gtao: dict[str, Any]) ->
     return [name for name, ok in checks.items() if not ok]
 
 
-GATES = {"second": gate, "third": gate_third, "fourth": gate_fourth, "fifth": gate_fifth}
+# Each study's gate as (totals, baseline's, GTAO high's) -> the conditions failed.
+Gate = Callable[[dict[str, Any], dict[str, Any], dict[str, Any]], list[str]]
+GATES: dict[str, Gate] = {"second": lambda t, base, _: gate(t, base),
+                          "third": lambda t, base, _: gate_third(t, base),
+                          "fourth": lambda t, base, _: gate_fourth(t, base),
+                          "fifth": gate_fifth}
 PASSES = {"second": "passes", "third": "passes G1-G4", "fourth": "passes H1-H4",
           "fifth": "passes P1-P4"}
 HALF = "ao_resolution=half"  # the fifth study's candidates carry it in their variant string
@@ -159,11 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     for effect in effects:
         t = totals(rows, symmetry, effect)
         verdict = ""
-        judged = (base is not None and effect.startswith("curvature_ao")
-                  and effect != args.baseline and (args.gate != "fifth" or HALF in effect))
-        if judged:
-            failed = (gate_fifth(t, base, gtao) if args.gate == "fifth"
-                      else GATES[args.gate](t, base))
+        if (base is not None and effect.startswith("curvature_ao") and effect != args.baseline
+                and (args.gate != "fifth" or HALF in effect)):
+            failed = GATES[args.gate](t, base, gtao)
             verdict = PASSES[args.gate] if not failed else "fails " + ", ".join(failed)
         orbs = ", ".join(f"{c.split('@')[-1]} {v:.3f}" for c, v in sorted(t["orbs"].items()))
         print(f"| `{effect}` | {t['cases']} | {t['mae']:.4f} | {t['bias']:+.4f} | {t['le_gtao']} | "
