@@ -6,6 +6,8 @@ estimators."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 from paths import DATA, SCENES
@@ -313,31 +315,50 @@ def test_an_oblique_plane_stays_open_in_the_slice(render, settings):
     assert ao.max() < 1e-4
 
 
+@dataclass(frozen=True)
+class FinsAgainstTheReference:
+    """The fins stress scene half the radius apart at r = 1, its default AO and the ray tracer's."""
+
+    scene: SceneFile
+    settings: tuple[str, ...]  # the radius, for the other renders to compare
+    default: np.ndarray  # the default's AO
+    slot: np.ndarray  # the slots' floors, away from the fins' ends (a pixel mask)
+    truth: float  # the reference's mean over the slots' floors
+    reference: np.ndarray
+    visible: np.ndarray  # the pixels with geometry
+
+    def mae(self, ao: np.ndarray) -> float:
+        """`ao`'s mean absolute error to the reference over every pixel with geometry."""
+        return float(np.abs(ao - self.reference)[self.visible].mean())
+
+
+def _fins_against_the_reference(render, tmp_path) -> FinsAgainstTheReference:
+    _, scene, rays = _stress("fins-p0.5", tmp_path)
+    radius = 1.0
+    settings = (f"curvature_ao.radius={radius}",)
+    default, camera = _render(render, scene, *settings)
+    hits = primary_hits(rays, camera, SIZE)
+    slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
+            & (np.abs(hits.points[..., 2]) < 2.0))
+    assert slot.sum() > 200
+    reference = trace_occlusion(rays, hits, ReferenceSettings(radius=radius, spp=64), workers=1)
+    truth = float(reference[slot].mean())
+    assert truth > 0.4
+    return FinsAgainstTheReference(scene, settings, default, slot, truth, reference, hits.mask)
+
+
 def test_the_floor_of_a_slot_between_fins_is_occluded(render, tmp_path):
     # Fins half the radius apart (an eighth of it thick, as high as the radius): from a slot's
     # floor and walls the fins on either side stand within r. The radius scale's 8 samples, at
     # 0.75 r, mostly land on the next slot's floor and leave it light; the area estimator's
     # nearer samples see the fins, and the view-space slice (occluder = slice) lets a fin in
     # front close a side past the normal, which the walls need.
-    built, scene, rays = _stress("fins-p0.5", tmp_path)
-    radius = 1.0
-    settings = (f"curvature_ao.radius={radius}",)
-    area, camera = _render(render, scene, *settings)
-    before, _ = _render(render, scene, *settings, "curvature_ao.scale=radius")
-    fade, _ = _render(render, scene, *settings, *FIRST_AREA_DEFAULT)
-    second, _ = _render(render, scene, *settings, *SECOND_AREA_DEFAULT)
-    thick, _ = _render(render, scene, *settings, "curvature_ao.thin=0")
-    hits = primary_hits(rays, camera, SIZE)
-    slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
-            & (np.abs(hits.points[..., 2]) < 2.0))  # the slots' floors, away from the ends
-    assert slot.sum() > 200
-    reference = trace_occlusion(rays, hits, ReferenceSettings(radius=radius, spp=64), workers=1)
-    truth = reference[slot].mean()
-    assert truth > 0.4
-
-    def mae(ao):
-        return np.abs(ao - reference)[hits.mask].mean()
-
+    fins = _fins_against_the_reference(render, tmp_path)
+    area, slot, truth, mae = fins.default, fins.slot, fins.truth, fins.mae
+    before, _ = _render(render, fins.scene, *fins.settings, "curvature_ao.scale=radius")
+    fade, _ = _render(render, fins.scene, *fins.settings, *FIRST_AREA_DEFAULT)
+    second, _ = _render(render, fins.scene, *fins.settings, *SECOND_AREA_DEFAULT)
+    thick, _ = _render(render, fins.scene, *fins.settings, "curvature_ao.thin=0")
     # The whole image (walls, floors, tops) at 320x240: 0.225 against the second area default's
     # 0.245 (XeGTAO's stretch on every sample: it counts the fins in front of a slot as
     # farther), the first's 0.292 and the radius scale's 0.301; 0.167 without the stretch. The
@@ -361,21 +382,9 @@ def test_preset_high_comes_nearer_the_slot_between_fins_than_the_default(render,
     # Fins half the radius apart, as above: the preset's third distance and third azimuth put
     # more samples between the fins, so the slots' floors and walls come closer to the
     # ray-traced reference than with the default's 8 samples.
-    built, scene, rays = _stress("fins-p0.5", tmp_path)
-    radius = 1.0
-    default, camera = _render(render, scene, f"curvature_ao.radius={radius}")
-    high, _ = _render(render, scene, f"curvature_ao.radius={radius}", *HIGH)
-    hits = primary_hits(rays, camera, SIZE)
-    slot = (hits.mask & (hits.normals[..., 1] > 0.999) & (hits.points[..., 1] < 1e-3)
-            & (np.abs(hits.points[..., 2]) < 2.0))
-    assert slot.sum() > 200
-    reference = trace_occlusion(rays, hits, ReferenceSettings(radius=radius, spp=64), workers=1)
-    truth = reference[slot].mean()
-    assert truth > 0.4
-
-    def mae(ao):
-        return np.abs(ao - reference)[hits.mask].mean()
-
+    fins = _fins_against_the_reference(render, tmp_path)
+    default, slot, mae = fins.default, fins.slot, fins.mae
+    high, _ = _render(render, fins.scene, *fins.settings, *HIGH)
     # The whole image at 320x240: 0.189 against the default's 0.225 (the walls gain most); the
     # floor 0.157 against 0.150, both still far from the truth, 0.47 (docs/curvature-ao.md,
     # "Where it still loses": no slice along a wall sees the fin opposite it).
