@@ -42,7 +42,8 @@ def frame_settings(ao_effects: tuple[str, ...]) -> type:
 
         size: tuple = size_param(DEFAULT_SIZE)
         effect: str = param(default_effect, choices=ao_effects,
-                            doc="The AO effect ('none': no AO)")
+                            doc="The AO effect ('none': no AO); with presets in brackets, "
+                            "e.g. curvature_ao[high], also the values they set")
         radius: float | str = param(
             "auto", 0.0, None, lo_open=True, choices=("auto",), number=True,
             unit="world units",

@@ -12,16 +12,18 @@ nothing can change a configuration another part is using.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from kurv.engine.errors import ParamError
+from kurv.engine.errors import ParamError, quote
 from kurv.engine.params import Override, param, specs, to_dict
 
 MAX_SIZE = 16384  # pixels per side; the driver's own limits are checked before allocating
 SETTINGS = "frame"  # the owner of the frame-level settings in an Override ("frame.size")
+EFFECT_CHOICE = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[([^\[\]]*)\])?")  # name[preset,...]
 
 
 def size_param(default: tuple[int, int]) -> Any:
@@ -56,12 +58,37 @@ class FrameConfig:
 
     settings: Any
     params: Mapping[str, Any]
+    # effect name -> preset name -> the parameter values it sets (each effect's `presets`)
+    presets: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(
+        default_factory=lambda: MappingProxyType({}))
 
     @classmethod
     def defaults(cls, pipeline: Any) -> FrameConfig:
         """Every declared default of `pipeline` (a `Pipeline`)."""
         params = {name: effect.Params() for name, effect in pipeline.effects.items()}
-        return cls(pipeline.Settings(), MappingProxyType(params))
+        presets = {name: MappingProxyType(dict(effect.presets))
+                   for name, effect in pipeline.effects.items() if effect.presets}
+        return cls(pipeline.Settings(), MappingProxyType(params), MappingProxyType(presets))
+
+    def effect_choice(self, text: str) -> list[Override]:
+        """The overrides of the frame setting ``effect`` as a user writes it: an effect's name
+        (``ssao``), or the name with presets in brackets (``curvature_ao[high]``,
+        ``hbao[4x4]``: the effect, then each preset's values in order, so a later layer's
+        ``[params]`` or ``--set`` still wins). ParamError names an unknown preset and the
+        effect's presets; anything else is checked as the setting's choice (its error lists
+        the effects)."""
+        match = EFFECT_CHOICE.fullmatch(text.strip())
+        if match is None or match.group(2) is None or match.group(1) not in self.params:
+            return [Override(SETTINGS, "effect", text)]
+        name, inside = match.group(1), match.group(2)
+        layer = [Override(SETTINGS, "effect", name)]
+        known = self.presets.get(name, {})
+        for preset in (p.strip() for p in inside.split(",")):
+            if preset not in known:
+                names = f"presets: {', '.join(known)}" if known else "it has no presets"
+                raise ParamError(f"{quote(preset)} is not a preset of {name} ({names})")
+            layer += Override.each(name, known[preset])
+        return layer
 
     def of(self, owner: str) -> Any:
         """The parameters of effect `owner`; ParamError naming the known ones if unknown."""
@@ -97,7 +124,7 @@ class FrameConfig:
             if source is None:
                 raise
             raise ParamError(err.message, source) from None
-        return FrameConfig(settings, MappingProxyType(params))
+        return FrameConfig(settings, MappingProxyType(params), self.presets)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain TOML/JSON values: ``{"settings": {...}, "params": {effect: {...}}}``."""

@@ -56,6 +56,7 @@ REFERENCE = "reference"  # the ray-traced reference AO (tools/reference.py), not
 IMAGE = "image"  # the composite: what `render()` gives without an AOV
 CLIP_FIT_POSES = 16  # poses a sequence's fitted camera frames (spread over its frames)
 CLIP_FIT_POINTS = 5_000  # vertices of each
+PRESET_SOURCE = "effect"  # where the values of the presets named with an effect come from
 
 
 def _stderr(line: str) -> None:
@@ -189,8 +190,9 @@ class Profile:
 class SessionLayer:
     """What a session puts over the scene file, as one value: the typed values of its `set`
     calls in order (a later one wins), each with where it came from (``"settings"``,
-    ``"--set"``, ``"params"``), the ``[camera]`` keys over the scene's (with the name their
-    errors carry) and the pose's time."""
+    ``"effect"`` for the values of the presets an effect was chosen with, ``"--set"``,
+    ``"params"``), the ``[camera]`` keys over the scene's (with the name their errors carry)
+    and the pose's time."""
 
     values: tuple[tuple[str, Override], ...] = ()
     camera: Mapping[str, Any] = field(default_factory=dict)
@@ -203,8 +205,11 @@ class SessionLayer:
         """This layer with `values` after its own, `camera` (keys, source) replacing its camera
         keys and `time` its time (None: kept)."""
         keys, source = camera if camera is not None else (self.camera, self.camera_source)
-        return SessionLayer(self.values + values, keys, source,
-                            self.time if time is None else time)
+        kept = self.values
+        if any(o.owner == SETTINGS and o.name == "effect" for _, o in values):
+            # a new effect choice replaces the values of the last one's presets
+            kept = tuple(v for v in kept if v[0] != PRESET_SOURCE)
+        return SessionLayer(kept + values, keys, source, self.time if time is None else time)
 
     def settings(self) -> list[Override]:
         """The frame settings set (owner ``frame``)."""
@@ -726,18 +731,25 @@ def _layer(*, params: Mapping[str, Mapping[str, Any]] | None,
     KurvError naming the first wrong one): the settings given, ``--set`` texts (parsed here,
     the API's edge) or Overrides, then parameter values; each with where it came from."""
     defaults = default_config()
+    effect = settings.pop("effect", None)
     given = [Override(SETTINGS, k, parse_size(v) if k == "size" and isinstance(v, str) else v)
              for k, v in settings.items() if v is not None]
+    # "curvature_ao[high]": the effect, then its presets' values (engine/config.py)
+    choice = (defaults.effect_choice(effect) if isinstance(effect, str)
+              else [Override(SETTINGS, "effect", effect)] if effect is not None else [])
+    given += choice[:1]
     sets = [o if isinstance(o, Override) else parse_override(o, defaults) for o in overrides]
     values: list[Override] = []
     for owner, table in (params or {}).items():
         if not isinstance(table, Mapping):
             raise ParamError(f"params['{owner}'] must be a mapping of parameter values")
         values += Override.each(owner, table)
-    checked = defaults.with_layer(given).with_layer(sets, source="--set").with_layer(values)
+    checked = (defaults.with_layer(given).with_layer(choice[1:], source="effect")
+               .with_layer(sets, source="--set").with_layer(values))
     return tuple((source, Override(o.owner, o.name, getattr(
         checked.settings if o.owner == SETTINGS else checked.of(o.owner), o.name)))
-        for source, group in (("settings", given), ("--set", sets), ("params", values))
+        for source, group in (("settings", given), (PRESET_SOURCE, choice[1:]),
+                              ("--set", sets), ("params", values))
         for o in group)
 
 

@@ -132,6 +132,7 @@ def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
     """Parse and check the frame options present on `args` (--size, --effect, --radius,
     --view, --set and the camera): the one place their text becomes typed values."""
     settings: dict[str, Any] = {}
+    presets: list[Override] = []  # the values of the presets --effect names, before --set's
     defaults = default_config()
     for name, option in SETTING_OPTIONS.items():
         given = getattr(args, name, None)
@@ -143,13 +144,16 @@ def parse_frame_options(args: argparse.Namespace) -> FrameOptions:
                 value = coerce(declared, given)
             elif name == "size":
                 value = parse_size(given)  # "WxH"
+            elif name == "effect":  # "curvature_ao[high]": the effect and its presets' values
+                effect, *presets = defaults.effect_choice(given)
+                value = parse_text(declared, effect.value)
             else:
                 value = parse_text(declared, given)  # as --set reads it ("0.5" is a number)
         except ParamError as err:  # "effect: 'x' is not one of ..." -> "--effect: 'x' is ..."
             raise KurvError(err.message.removeprefix(f"{name}: "), option) from None
         settings[name] = value
     overrides = parse_overrides(getattr(args, "overrides", []))
-    return FrameOptions(settings, tuple(overrides), parse_camera_options(args))
+    return FrameOptions(settings, (*presets, *overrides), parse_camera_options(args))
 
 
 def parse_camera_options(args: argparse.Namespace) -> dict[str, Any]:

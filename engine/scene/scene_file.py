@@ -159,7 +159,14 @@ class SceneFile:
         settings = {k: data[k] for k in setting_keys if k in data}
         if isinstance(settings.get("size"), str):  # as the command line writes it, "1280x960"
             settings["size"] = parse_size(settings["size"])
-        config = config.with_layer(Override.each(SETTINGS, settings))
+        layer = list(Override.each(SETTINGS, settings))
+        tables: tuple[str, ...] = ()
+        if isinstance(settings.get("effect"), str):  # "curvature_ao[high]": a preset's values
+            choice = config.effect_choice(settings["effect"])
+            layer = [o for o in layer if o.name != "effect"] + choice
+            if len(choice) > 1:  # written back as the effect's [params] table
+                tables = (choice[0].value,)
+        config = config.with_layer(layer)
         output = None
         if "output" in data:
             out = _string(data, "output")
@@ -183,7 +190,6 @@ class SceneFile:
         camera, fit, file_camera = None, Fit(), None
         if "camera" in data:
             camera, fit, file_camera = _camera_table(data["camera"])
-        tables: tuple[str, ...] = ()
         if "params" in data:
             if not isinstance(data["params"], dict):
                 raise ParamError("'params' must be a table of tables, e.g. [params.ssao]")
@@ -194,7 +200,7 @@ class SceneFile:
                 if not isinstance(table, dict):
                     raise ParamError(f"'params.{owner}' must be a table")
                 config = config.with_layer(Override.each(owner, table), where="params.")
-            tables = tuple(data["params"])
+            tables = tuple(dict.fromkeys((*tables, *data["params"])))
         animation = _animation_table(data["animation"]) if "animation" in data else None
         return cls(path=path, model=model, config=config, output=output, camera=camera,
                    fit=fit, tables=tables, file_camera=file_camera, animation=animation)
