@@ -70,16 +70,16 @@ class FrameConfig:
                    for name, effect in pipeline.effects.items() if effect.presets}
         return cls(pipeline.Settings(), MappingProxyType(params), MappingProxyType(presets))
 
-    def effect_choice(self, text: str) -> list[Override]:
-        """The overrides of the frame setting ``effect`` as a user writes it: an effect's name
+    def effect_choice(self, value: Any) -> list[Override]:
+        """The overrides of the frame setting ``effect`` as a user gives it: an effect's name
         (``ssao``), or the name with presets in brackets (``curvature_ao[high]``,
         ``hbao[4x4]``: the effect, then each preset's values in order, so a later layer's
         ``[params]`` or ``--set`` still wins). ParamError names an unknown preset and the
-        effect's presets; anything else is checked as the setting's choice (its error lists
-        the effects)."""
-        match = EFFECT_CHOICE.fullmatch(text.strip())
+        effect's presets; anything else (another text, a value that is no text) is checked as
+        the setting's choice (its error lists the effects)."""
+        match = EFFECT_CHOICE.fullmatch(value.strip()) if isinstance(value, str) else None
         if match is None or match.group(2) is None or match.group(1) not in self.params:
-            return [Override(SETTINGS, "effect", text)]
+            return [Override(SETTINGS, "effect", value)]
         name, inside = match.group(1), match.group(2)
         layer = [Override(SETTINGS, "effect", name)]
         known = self.presets.get(name, {})

@@ -735,8 +735,7 @@ def _layer(*, params: Mapping[str, Mapping[str, Any]] | None,
     given = [Override(SETTINGS, k, parse_size(v) if k == "size" and isinstance(v, str) else v)
              for k, v in settings.items() if v is not None]
     # "curvature_ao[high]": the effect, then its presets' values (engine/config.py)
-    choice = (defaults.effect_choice(effect) if isinstance(effect, str)
-              else [Override(SETTINGS, "effect", effect)] if effect is not None else [])
+    choice = defaults.effect_choice(effect) if effect is not None else []
     given += choice[:1]
     sets = [o if isinstance(o, Override) else parse_override(o, defaults) for o in overrides]
     values: list[Override] = []

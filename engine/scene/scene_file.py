@@ -159,14 +159,12 @@ class SceneFile:
         settings = {k: data[k] for k in setting_keys if k in data}
         if isinstance(settings.get("size"), str):  # as the command line writes it, "1280x960"
             settings["size"] = parse_size(settings["size"])
-        layer = list(Override.each(SETTINGS, settings))
-        tables: tuple[str, ...] = ()
-        if isinstance(settings.get("effect"), str):  # "curvature_ao[high]": a preset's values
-            choice = config.effect_choice(settings["effect"])
-            layer = [o for o in layer if o.name != "effect"] + choice
-            if len(choice) > 1:  # written back as the effect's [params] table
-                tables = (choice[0].value,)
+        # the effect may name presets ("curvature_ao[high]"): their values follow it
+        layer = [o for k, v in settings.items() for o in (
+            config.effect_choice(v) if k == "effect" else [Override(SETTINGS, k, v)])]
         config = config.with_layer(layer)
+        # a preset's values are written back as its effect's [params] table
+        tables = tuple(dict.fromkeys(o.owner for o in layer if o.owner != SETTINGS))
         output = None
         if "output" in data:
             out = _string(data, "output")
