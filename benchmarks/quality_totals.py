@@ -104,37 +104,36 @@ def orb(totals: dict[str, Any], scale: str) -> float | None:
     return next((v for c, v in sorted(totals["orbs"].items()) if c.endswith(scale)), None)
 
 
+def round_orb(t: dict[str, Any], base: dict[str, Any], floor: float = 0.0) -> bool:
+    """The orb condition of the third to fifth gates: the first orb case's spread under 0.15 at
+    1x, and at 3x at most the baseline's (or `floor`, if larger)."""
+    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
+    return (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
+            and base_3x is not None and orb_3x <= max(base_3x, floor))
+
+
 def gate_third(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     """The conditions G1 to G4 of the third study's gate that `t` fails against `base`."""
-    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
     checks = {"G1": t["mae"] <= base["mae"], "G2": t["le_gtao"] >= base["le_gtao"],
-              "G3": t["echo"] <= base["echo"],
-              "G4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
-                     and base_3x is not None and orb_3x <= base_3x)}
+              "G3": t["echo"] <= base["echo"], "G4": round_orb(t, base)}
     return [name for name, ok in checks.items() if not ok]
 
 
 def gate_fourth(t: dict[str, Any], base: dict[str, Any]) -> list[str]:
     """The conditions H1 to H4 of the fourth study's gate (a `high` preset: more samples must
     buy a lower MAE) that `t` fails against `base`."""
-    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
     checks = {"H1": t["mae"] <= HIGH_MAE_RATIO * base["mae"],
               "H2": t["le_115_gtao"] >= base["le_115_gtao"],
-              "H3": t["echo"] <= base["echo"],
-              "H4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
-                     and base_3x is not None and orb_3x <= max(base_3x, ROUND_LIMIT))}
+              "H3": t["echo"] <= base["echo"], "H4": round_orb(t, base, ROUND_LIMIT)}
     return [name for name, ok in checks.items() if not ok]
 
 
 def gate_fifth(t: dict[str, Any], base: dict[str, Any], gtao: dict[str, Any]) -> list[str]:
     """The conditions P1 to P4 of the fifth study's gate (half resolution must keep GTAO high's
     accuracy) that `t` fails against the full-resolution `base` and GTAO high's totals `gtao`."""
-    orb_1x, orb_3x, base_3x = orb(t, "@1x"), orb(t, "@3x"), orb(base, "@3x")
     checks = {"P1": t["mae"] <= gtao["mae"],
               "P2": t["le_gtao"] >= math.ceil(t["cases"] / 2),  # 26 of 51
-              "P3": t["echo"] <= base["echo"],
-              "P4": (orb_1x is not None and orb_1x < ROUND_LIMIT and orb_3x is not None
-                     and base_3x is not None and orb_3x <= max(base_3x, ROUND_LIMIT))}
+              "P3": t["echo"] <= base["echo"], "P4": round_orb(t, base, ROUND_LIMIT)}
     return [name for name, ok in checks.items() if not ok]
 
 
