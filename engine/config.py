@@ -47,6 +47,28 @@ def parse_size(value: Any) -> tuple[int, int]:
     return int(w), int(h)
 
 
+def preset_overrides(effect: str, declared: Mapping[str, Mapping[str, Any]],
+                     chosen: Iterable[str]) -> list[Override]:
+    """The values of presets `chosen` of `effect`, whose `declared` presets (its ``presets``)
+    map each name to the parameter values it sets: each preset's values in turn, so a later
+    preset wins where two set one parameter. ParamError names an unknown preset and the
+    effect's presets.
+
+    The one expansion of a preset's name, shared by `FrameConfig.effect_choice` (a scene
+    file's ``effect``, ``--effect``, `kurv.open`) and tools/variants.py (``--effects``, the
+    benchmarks' lists), so ``hbao[4x4]`` means the same values and an unknown preset reads the
+    same wherever it is written; each caller splits its own brackets (the variants' take
+    ``param=value`` items and frame settings too).
+    """
+    overrides: list[Override] = []
+    for preset in chosen:
+        if preset not in declared:
+            names = f"presets: {', '.join(declared)}" if declared else "it has no presets"
+            raise ParamError(f"{quote(preset)} is not a preset of {effect} ({names})")
+        overrides += Override.each(effect, declared[preset])
+    return overrides
+
+
 @dataclass(frozen=True)
 class FrameConfig:
     """The frame-level settings plus the parameters of every effect of a pipeline.
@@ -74,21 +96,16 @@ class FrameConfig:
         """The overrides of the frame setting ``effect`` as a user gives it: an effect's name
         (``ssao``), or the name with presets in brackets (``curvature_ao[high]``,
         ``hbao[4x4]``: the effect, then each preset's values in order, so a later layer's
-        ``[params]`` or ``--set`` still wins). ParamError names an unknown preset and the
-        effect's presets; anything else (another text, a value that is no text) is checked as
-        the setting's choice (its error lists the effects)."""
+        ``[params]`` or ``--set`` still wins; `preset_overrides`, shared with the variants'
+        lists). ParamError names an unknown preset and the effect's presets; anything else
+        (another text, a value that is no text) is checked as the setting's choice (its error
+        lists the effects)."""
         match = EFFECT_CHOICE.fullmatch(value.strip()) if isinstance(value, str) else None
         if match is None or match.group(2) is None or match.group(1) not in self.params:
             return [Override(SETTINGS, "effect", value)]
-        name, inside = match.group(1), match.group(2)
-        layer = [Override(SETTINGS, "effect", name)]
-        known = self.presets.get(name, {})
-        for preset in (p.strip() for p in inside.split(",")):
-            if preset not in known:
-                names = f"presets: {', '.join(known)}" if known else "it has no presets"
-                raise ParamError(f"{quote(preset)} is not a preset of {name} ({names})")
-            layer += Override.each(name, known[preset])
-        return layer
+        name, chosen = match.group(1), [p.strip() for p in match.group(2).split(",")]
+        return [Override(SETTINGS, "effect", name),
+                *preset_overrides(name, self.presets.get(name, {}), chosen)]
 
     def of(self, owner: str) -> Any:
         """The parameters of effect `owner`; ParamError naming the known ones if unknown."""

@@ -176,7 +176,7 @@ def test_render_exports_the_same_reference(constant_ao, tmp_path):
     (["--effects", "no_such_ao"], "unknown AO effect 'no_such_ao'"),
     (["--effects", "constant_ao[levle=0.5]"], "unknown parameter 'constant_ao.levle'"),
     (["--effects", "constant_ao[level=2]"], "out of range"),
-    (["--effects", "constant_ao[bright]"], "neither param=value nor a preset"),
+    (["--effects", "constant_ao[bright]"], "'bright' is not a preset of constant_ao"),
     (["--effects", "constant_ao", "--radius", "0"], "--radius"),
     (["--effects", "constant_ao", "--radius", "-1"], "--radius"),
     (["--effects", "constant_ao[radius=0.2]"], "use --radius"),

@@ -1,7 +1,9 @@
 """An effect chosen with presets, ``curvature_ao[high]``, wherever an effect is chosen: a scene
 file's ``effect``, ``kurv render --effect`` and `kurv.open` / `Session.set` (one parser,
-engine/config.py `FrameConfig.effect_choice`). The preset's values come before the file's
-``[params]`` tables, ``--set`` and ``params``, which still win; a bad preset is one line."""
+engine/config.py `FrameConfig.effect_choice`), and a variant of ``kurv compare/profile
+--effects`` (tools/variants.py), both expanding presets by `preset_overrides`. The preset's
+values come before the file's ``[params]`` tables, ``--set`` and ``params``, which still win; a
+bad preset is one line."""
 
 from __future__ import annotations
 
@@ -11,14 +13,15 @@ from paths import SCENES
 from refusal import refused
 
 import kurv
-from kurv.effects import default_config
+from kurv.effects import default_config, registry
 from kurv.effects.curvature_ao import CurvatureAO
 from kurv.effects.hbao import HBAO
 from kurv.engine.config import SETTINGS
-from kurv.engine.errors import ParamError
+from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override
 from kurv.engine.scene.scene_file import SceneFile
 from kurv.tools.cli import main
+from kurv.tools.variants import parse_variants
 
 SPHERE = SCENES / "assets" / "analytic" / "sphere_inside.glb"
 
@@ -44,6 +47,32 @@ def test_a_bad_preset_is_named_with_the_effects_presets(text, message):
     with pytest.raises(ParamError) as err:
         default_config().effect_choice(text)
     assert err.value.message.startswith(message)
+
+
+# Every declared preset of every AO effect, and two in a row (the later wins where both set one).
+CHOICES = [f"{name}[{preset}]" for name, cls in registry().items() for preset in cls.presets]
+
+
+@pytest.mark.parametrize("text", [*CHOICES, "curvature_ao[radius,high]", "gtao[ultra,low]"])
+def test_an_effect_choice_and_a_variant_expand_a_preset_alike(text):
+    name, _, inside = text.partition("[")
+    presets = registry()[name].presets
+    values = [(k, v) for preset in inside.rstrip("]").split(",")
+              for k, v in presets[preset].items()]
+    (variant,) = parse_variants(text, registry())
+    choice = default_config().effect_choice(text)
+    assert choice[0] == Override(SETTINGS, "effect", name) and variant.effect == name
+    assert choice[1:] == list(variant.overrides) == [Override(name, k, v) for k, v in values]
+
+
+@pytest.mark.parametrize("text", ["curvature_ao[bogus]", "ssao[high]", "hbao[4x4,8x8]"])
+def test_an_effect_choice_and_a_variant_refuse_a_bad_preset_alike(text):
+    with pytest.raises(ParamError) as choice:
+        default_config().effect_choice(text)
+    with pytest.raises(KurvError) as variant:
+        parse_variants(text, registry())
+    assert variant.value.message == f"{text}: {choice.value.message}"
+    assert variant.value.source == "--effects"
 
 
 @pytest.mark.parametrize("text", ["curvature_ao[high", "bogus[high]", "ssao]"])

@@ -64,7 +64,7 @@ def test_variants_are_parsed_and_checked_against_the_declared_params():
     ("gbuffer", "unknown AO effect 'gbuffer'"),
     ("fake[taps=99]", "out of range"),
     ("fake[speed=1]", "unknown parameter 'fake.speed'"),
-    ("fake[slow]", "neither param=value nor a preset of fake (presets: quick)"),
+    ("fake[slow]", "fake[slow]: 'slow' is not a preset of fake (presets: quick)"),
     ("fake,fake", "listed twice"),
     ("fake[taps=4", "unbalanced brackets"),
     ("none[taps=4]", "takes no parameters"),

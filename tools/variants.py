@@ -1,7 +1,8 @@
 """Effect variants on the command line: ``ssao``, ``curvature_ao[mode=paper]``, ``hbao[4x4]``.
 
 A variant is an AO effect (or ``none``) plus parameter values, written ``NAME[param=value,...]``;
-a bare word inside the brackets names one of the effect's presets (``hbao[4x4]``). A name that
+a bare word inside the brackets names one of the effect's presets (``hbao[4x4]``, expanded by
+engine/config.py `preset_overrides`, as ``--effect`` and a scene file's are). A name that
 is not the effect's parameter but a frame setting of the AO (`VARIANT_SETTINGS`:
 ``ssao[ao_resolution=half]``) sets that for the variant's frames. The values are checked
 against the declarations when the list is parsed, before anything renders, and the variant's
@@ -17,7 +18,7 @@ from typing import Any
 
 from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects.base import AOEffect
-from kurv.engine.config import SETTINGS, FrameConfig
+from kurv.engine.config import SETTINGS, FrameConfig, preset_overrides
 from kurv.engine.errors import KurvError, ParamError
 from kurv.engine.params import Override, parse_text, spec
 
@@ -154,12 +155,8 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
                 where = f"{name}."
                 overrides.append(Override(name, key, parse_text(spec(cls.Params, key, where),
                                                                 value, where)))
-            elif part in cls.presets:  # typed values, checked below
-                overrides += Override.each(name, cls.presets[part])
-            else:
-                presets = ", ".join(cls.presets) or "none"
-                raise KurvError(f"'{part}' in '{item}' is neither param=value nor a preset of "
-                                f"{name} (presets: {presets})", option)
+            else:  # a preset: typed values (the one expansion, as `--effect`'s), checked below
+                overrides += preset_overrides(name, cls.presets, [part])
         params = cls.Params()
         for o in overrides:
             params = o.apply(params, f"{name}.")
