@@ -4,7 +4,7 @@
 # fast test suite, on the vendor's OpenGL through EGL. Prepare its carry folders here first
 # (benchmarks/gpu/prepare.sh), then one call of the tool, from the repository root:
 #
-#   run(command="bash benchmarks/gpu/run.sh", carry=[".gl", ".whl"], timeout_s=540)
+#   run(command="bash benchmarks/gpu/run.sh", carry=[".gl", ".whl"], timeout_s=420)
 #
 # It writes into $OUT (the folder the tool brings back): log.txt, every command's output with
 # its exit status and the GL device it ran on, and one JSON per run: profile-dragon.json,
@@ -14,14 +14,15 @@
 #
 # Settings (environment): PYTHON (default python3), WHL (the wheels' folder, default .whl; none
 # there: the packages are already installed), SIZE (1280x960), FRAMES (60 timed frames), TESTS
-# (1: run the fast suite after the measurements; 0: not).
+# (0, the default: the measurements only, which leaves a loan's 15 minutes room for a second
+# call; 1: then the fast suite too, cut off at 5 minutes).
 set -uo pipefail
 OUT=${OUT:?set OUT to the folder the results go to}
 PYTHON=${PYTHON:-python3}
 WHL=${WHL:-.whl}
 SIZE=${SIZE:-1280x960}
 FRAMES=${FRAMES:-60}
-TESTS=${TESTS:-1}
+TESTS=${TESTS:-0}
 # The comparison of issue 19: curvature AO's default, its `high` preset and the default at half
 # resolution against SSAO-16, HBAO 8x4 and 4x4, and GTAO high raw and with its denoiser.
 EFFECTS="curvature_ao,curvature_ao[high],curvature_ao[ao_resolution=half],ssao,hbao"
