@@ -75,6 +75,14 @@ def test_an_effect_choice_and_a_variant_refuse_a_bad_preset_alike(text):
     assert variant.value.source == "--effects"
 
 
+def test_a_variants_bare_parameter_name_asks_for_its_value():
+    # ssao[radius] in an effect list is a parameter written without its value, not a preset
+    with pytest.raises(KurvError) as err:
+        parse_variants("ssao[radius]", registry())
+    assert err.value.message == ("ssao[radius]: 'radius' is a parameter of ssao, not a preset: "
+                                 "give it a value (radius=...)")
+
+
 @pytest.mark.parametrize("text", ["curvature_ao[high", "bogus[high]", "ssao]"])
 def test_any_other_text_is_checked_as_the_effects_name(text):
     config = default_config()

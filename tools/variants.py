@@ -20,7 +20,7 @@ from kurv.effects import NO_AO as NO_EFFECT
 from kurv.effects.base import AOEffect
 from kurv.engine.config import SETTINGS, FrameConfig, preset_overrides
 from kurv.engine.errors import KurvError, ParamError
-from kurv.engine.params import Override, parse_text, spec
+from kurv.engine.params import Override, parse_text, spec, specs
 
 _ITEM = re.compile(r"([A-Za-z_]\w*)(?:\[(.*)\])?")
 # Frame settings a variant may set for its own frames (effects/frame_settings.py FrameSettings).
@@ -155,6 +155,9 @@ def _parse_item(item: str, effects: dict[str, Any], option: str) -> Variant:
                 where = f"{name}."
                 overrides.append(Override(name, key, parse_text(spec(cls.Params, key, where),
                                                                 value, where)))
+            elif part not in cls.presets and part in {p.name for p in specs(cls.Params)}:
+                raise ParamError(f"'{part}' is a parameter of {name}, not a preset: give it a "
+                                 f"value ({part}=...)")
             else:  # a preset: typed values (the one expansion, as `--effect`'s), checked below
                 overrides += preset_overrides(name, cls.presets, [part])
         params = cls.Params()
