@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The GPU check, run on a machine that the `device` tool lends (an NVIDIA GPU, no network, no
-# display): `kurv profile` and `kurv compare` on the dragon and on Sponza at 1280x960, then the
-# fast test suite, on the vendor's OpenGL through EGL. Prepare its carry folders here first
+# display): `kurv profile` and `kurv compare` on the dragon and on Sponza at 1280x960 (with
+# TESTS=1, then the fast test suite), on the vendor's OpenGL through EGL. Prepare its carry folders here first
 # (benchmarks/gpu/prepare.sh), then one call of the tool, from the repository root:
 #
 #   run(command="bash benchmarks/gpu/run.sh", carry=[".gl", ".whl"], timeout_s=420)
