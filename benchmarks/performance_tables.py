@@ -22,6 +22,7 @@ def table(doc: dict) -> str:
     """One markdown table for one profile run."""
     effects = doc["effects"]
     base = {t: effects[t]["ao_cost_ms"] for t in TARGETS if t in effects}
+    gtao = effects.get(GTAO_HIGH, {}).get("ao_cost_ms")
     w, h = doc["size"]
     load = doc.get("load_average")
     cpu = doc.get("cpu")
@@ -42,7 +43,6 @@ def table(doc: dict) -> str:
         reference = name == doc.get("reference")  # the frame without AO: no ratio to make
         ratios = [f"{base[t] / cost:.2f}x" if t in base and cost > 0 and not reference else "-"
                   for t in TARGETS]
-        gtao = effects.get(GTAO_HIGH, {}).get("ao_cost_ms")
         of_gtao = f"{cost / gtao:.2f}x" if gtao and not reference else "-"
         lines.append(
             f"| `{name}` | {cost:.2f} [{lo:.2f}, {hi:.2f}] | {ratios[0]} | {ratios[1]} | {of_gtao} "
